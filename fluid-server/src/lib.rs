@@ -1,0 +1,24 @@
+//! `wcsph`: the weakly-compressible SPH fluid solver of the paper's section 2,
+//! with dummy-particle walls (Adami et al. 2012) that may move and that may be
+//! the solid solver's coupling particles. A plain library: [`FluidSolver`] is
+//! configured from the contract's [`FluidConfig`] and advanced in time; the
+//! `fluid-server` binary only wraps it in gRPC.
+//!
+//! Equations (paper numbering) and where they are:
+//! - Eq. 3 Tait equation of state, Eq. 9 its inverse: [`eos`]
+//! - Eq. 4 continuity, Eq. 5 momentum, Eq. 6-7 artificial viscosity: [`forces`]
+//! - Eq. 8 dummy-particle pressure: [`boundary`]
+//! - Eq. 22-23 interface force, momentum-conserving option: [`coupling`]
+//! - Eq. 24 time step (fluid terms): [`solver::FluidSolver::stable_dt`]
+
+pub mod boundary;
+pub mod coupling;
+pub mod eos;
+pub mod forces;
+pub mod particles;
+pub mod probes;
+pub mod server;
+pub mod solver;
+
+pub use cosim_proto::{FluidConfig, FluidLoads, SolidKinematics};
+pub use solver::{FluidError, FluidSolver};

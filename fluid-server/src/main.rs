@@ -1,1 +1,26 @@
-fn main(){}
+//! `fluid-server`: the WCSPH solver served as `cosim.v1.FluidSolver`.
+use clap::Parser;
+use cosim_proto::fluid_solver_server::FluidSolverServer;
+use std::sync::Arc;
+use tonic::server::NamedService;
+
+#[derive(Parser)]
+#[command(about = "WCSPH fluid solver, served over gRPC (cosim.v1.FluidSolver)")]
+struct Args {
+    #[command(flatten)]
+    serve: cosim_serve::ServeArgs,
+}
+
+#[tokio::main]
+async fn main() {
+    let args = Args::parse();
+    let shutdown = Arc::new(tokio::sync::Notify::new());
+    let svc = FluidSolverServer::new(wcsph::server::FluidServer::new(shutdown.clone()))
+        .max_decoding_message_size(cosim_proto::MAX_MESSAGE_BYTES)
+        .max_encoding_message_size(cosim_proto::MAX_MESSAGE_BYTES);
+    let name = <FluidSolverServer<wcsph::server::FluidServer> as NamedService>::NAME;
+    if let Err(e) = cosim_serve::serve(args.serve, tonic::service::Routes::new(svc), name, shutdown).await {
+        eprintln!("fluid-server: {e}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,11 @@
+//! What both solvers share: smoothing kernels, the cell-linked-list neighbour
+//! search and particle lattices. Plain data, no I/O.
+
+pub mod kernel;
+pub mod lattice;
+pub mod neighbours;
+pub mod reduce;
+
+pub use kernel::{Kernel, KernelKind};
+pub use lattice::{fill_rect, tank_walls, wall_layers, Rect};
+pub use neighbours::CellGrid;

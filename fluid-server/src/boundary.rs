@@ -1,0 +1,46 @@
+//! Dummy-particle boundary condition of Adami, Hu and Adams (2012), Eq. 8-9.
+
+use crate::eos::Tait;
+use sph::{CellGrid, Kernel};
+
+/// Eq. 8: pressure of dummy particle d from its fluid neighbours f,
+///   p_d = [sum_f p_f W_df + (g - a_d) . sum_f rho_f (r_d - r_f) W_df] / sum_f W_df.
+/// The paper prints (r_f - r_d); with gravity pointing down that gives a wall
+/// pressure *below* the fluid's, so we use Adami's r_d - r_f (their Eq. 27),
+/// which gives p_d = p_f + rho g depth for a wall under a resting column.
+/// Returns (p_d, rho_d) with rho_d from Eq. 9; a dummy with no fluid neighbour
+/// gets p = 0, rho = rho0.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn adami_wall_pressure(
+    xd: f64,
+    yd: f64,
+    a_d: [f64; 2],
+    g: [f64; 2],
+    kernel: &Kernel,
+    grid: &CellGrid,
+    x: &[f64],
+    y: &[f64],
+    p: &[f64],
+    rho: &[f64],
+    n_fluid: usize,
+    eos: &Tait,
+) -> (f64, f64) {
+    let r2max = kernel.support() * kernel.support();
+    let (mut sw, mut spw, mut srx, mut sry) = (0.0, 0.0, 0.0, 0.0);
+    grid.for_each_neighbour(xd, yd, r2max, x, y, |f, dx, dy, r2| {
+        if f < n_fluid {
+            let w = kernel.w_r2(r2);
+            sw += w;
+            spw += p[f] * w;
+            // (dx, dy) = r_d - r_f
+            srx += rho[f] * dx * w;
+            sry += rho[f] * dy * w;
+        }
+    });
+    if sw <= 0.0 {
+        return (0.0, eos.rho0);
+    }
+    let pd = (spw + (g[0] - a_d[0]) * srx + (g[1] - a_d[1]) * sry) / sw;
+    (pd, eos.density(pd))
+}

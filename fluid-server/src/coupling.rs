@@ -1,0 +1,45 @@
+//! Loads the fluid returns to the solid (paper section 4).
+
+use crate::forces::{artificial_viscosity, PairInputs, PairParams};
+use sph::CellGrid;
+
+/// Eq. 22: f_k = p_k dS_k n_k on interface particle k. The paper's n is the
+/// normal pointing into the solid; the contract sends the outward normal, so
+/// the force pushing the solid is -p dS n_out.
+#[inline]
+pub fn interface_pressure_force(p: f64, segment_length: f64, n_out: [f64; 2]) -> [f64; 2] {
+    [-p * segment_length * n_out[0], -p * segment_length * n_out[1]]
+}
+
+/// Momentum-conserving option: the exact reaction on dummy particle d of the
+/// pressure and viscous forces the fluid feels from it in Eq. 5,
+///   F_d = -sum_f m_f m_d (p_f/rho_f^2 + p_d/rho_d^2 + Pi_fd) grad_f W_fd,
+/// evaluated with the same operands in the same order as the fluid pass, so
+/// fluid plus solid momentum balances to round-off.
+pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams) -> [f64; 2] {
+    let h = prm.kernel.h;
+    let r2max = prm.kernel.support() * prm.kernel.support();
+    let (xd, yd, vxd, vyd, rhod, pd) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d], inp.p[d]);
+    let md = rhod * inp.dummy_volume[d - inp.n_fluid];
+    let pd_r2 = pd / (rhod * rhod);
+    let (mut fx, mut fy) = (0.0, 0.0);
+    grid.for_each_neighbour(xd, yd, r2max, inp.x, inp.y, |f, dx, dy, r2| {
+        if f >= inp.n_fluid {
+            return;
+        }
+        // Operands as the fluid pass sees them, with i = f, j = d.
+        let (rdx, rdy) = (-dx, -dy); // r_f - r_d
+        let gf = prm.kernel.grad_factor_r2(rdx * rdx + rdy * rdy);
+        let (gx, gy) = (gf * rdx, gf * rdy);
+        let rhof = inp.rho[f];
+        let (dvx, dvy) = (inp.vx[f] - vxd, inp.vy[f] - vyd);
+        let vr = dvx * rdx + dvy * rdy;
+        let pij = artificial_viscosity(vr, rdx * rdx + rdy * rdy, h, prm.alpha, prm.c, 0.5 * (rhof + rhod));
+        let s = md * (inp.p[f] / (rhof * rhof) + pd_r2 + pij);
+        // The fluid particle gets m_f * (-s grad_f W); the dummy the opposite.
+        fx += prm.mass * (s * gx);
+        fy += prm.mass * (s * gy);
+        let _ = r2;
+    });
+    [fx, fy]
+}

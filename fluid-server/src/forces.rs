@@ -1,0 +1,112 @@
+//! The fluid pair loop: continuity (Eq. 4) and momentum with artificial
+//! viscosity (Eq. 5-7) for one fluid particle, gathered over its neighbours
+//! (fluid and dummy alike), plus the optional delta-SPH density diffusion.
+
+use sph::{CellGrid, Kernel};
+
+/// Constants of the pair loop.
+#[derive(Clone, Copy, Debug)]
+pub struct PairParams {
+    pub kernel: Kernel,
+    /// Fluid particle mass, kg/m.
+    pub mass: f64,
+    /// Sound speed c_f, m/s.
+    pub c: f64,
+    /// Artificial viscosity alpha (Eq. 6).
+    pub alpha: f64,
+    pub g: [f64; 2],
+    pub rho0: f64,
+    /// delta of delta-SPH (0: off).
+    pub delta: f64,
+}
+
+/// Eq. 6-7: Monaghan-Gingold artificial viscosity Pi_ij for a pair with
+/// r_ij = r_i - r_j, v_ij = v_i - v_j (so v_ij . r_ij = (v_j - v_i) . (r_j - r_i)).
+#[inline]
+pub fn artificial_viscosity(vr: f64, r2: f64, h: f64, alpha: f64, c: f64, rho_mean: f64) -> f64 {
+    if vr < 0.0 {
+        let mu = h * vr / (r2 + 0.01 * h * h); // Eq. 7
+        -alpha * mu * c / rho_mean // Eq. 6
+    } else {
+        0.0
+    }
+}
+
+/// Read-only view of the particle arrays the pair loop needs.
+pub struct PairInputs<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub vx: &'a [f64],
+    pub vy: &'a [f64],
+    pub rho: &'a [f64],
+    pub p: &'a [f64],
+    /// Volumes of dummies, indexed from the first dummy (n_fluid).
+    pub dummy_volume: &'a [f64],
+    pub n_fluid: usize,
+}
+
+/// Eq. 4 (sign corrected) with delta-SPH: density rate of fluid particle i,
+///   drho_i/dt = rho_i sum_j V_j (v_i - v_j) . grad_i W_ij  [+ delta h c sum_f V_f psi_if . grad_i W_if],
+/// with V_j = m_j / rho_j (a dummy's own volume). The paper's Eq. 1 and 4 print
+/// the continuity equation with the opposite sign (compression would lower the
+/// density); grad_i W_ij is the gradient with respect to r_i throughout.
+/// delta-SPH is Molteni and Colagrossi (2009) with the hydrostatic part of the
+/// density difference removed (Fourtakas et al. 2019), over fluid neighbours only.
+/// Positions are (x + shift * vx, y + shift * vy): the continuity pass runs at
+/// the half-step positions with the grid of the last rebuild.
+#[inline]
+pub fn continuity_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, shift: f64) -> f64 {
+    let h = prm.kernel.h;
+    let r2max = prm.kernel.support() * prm.kernel.support();
+    let (vxi, vyi, rhoi) = (inp.vx[i], inp.vy[i], inp.rho[i]);
+    let (xi, yi) = (inp.x[i] + shift * vxi, inp.y[i] + shift * vyi);
+    let (mut div, mut diff) = (0.0, 0.0);
+    let dcoef = prm.rho0 / (prm.c * prm.c);
+    grid.for_each_neighbour(inp.x[i], inp.y[i], r2max, inp.x, inp.y, |j, _, _, _| {
+        if j == i {
+            return;
+        }
+        let (vxj, vyj) = (inp.vx[j], inp.vy[j]);
+        let dx = xi - (inp.x[j] + shift * vxj);
+        let dy = yi - (inp.y[j] + shift * vyj);
+        let r2 = dx * dx + dy * dy;
+        let gf = prm.kernel.grad_factor_r2(r2);
+        let rhoj = inp.rho[j];
+        let vol_j = if j < inp.n_fluid { prm.mass / rhoj } else { inp.dummy_volume[j - inp.n_fluid] };
+        div += vol_j * gf * ((vxi - vxj) * dx + (vyi - vyj) * dy);
+        if prm.delta > 0.0 && j < inp.n_fluid {
+            // psi_ij . grad_i W = 2 (rho_j - rho_i - hydrostatic part) (r_j - r_i) . grad_i W / r^2
+            let hydro = dcoef * (prm.g[0] * (-dx) + prm.g[1] * (-dy));
+            diff += vol_j * 2.0 * (rhoj - rhoi - hydro) * (-gf * r2) / (r2 + 0.01 * h * h);
+        }
+    });
+    rhoi * div + prm.delta * h * prm.c * diff
+}
+
+/// Eq. 5 with Eq. 6-7: acceleration of fluid particle i,
+///   dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij + g,
+/// where a dummy j has m_j = rho_j V_j (its Eq. 9 density and its own volume).
+#[inline]
+pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams) -> (f64, f64) {
+    let h = prm.kernel.h;
+    let r2max = prm.kernel.support() * prm.kernel.support();
+    let (xi, yi, vxi, vyi, rhoi, pi) = (inp.x[i], inp.y[i], inp.vx[i], inp.vy[i], inp.rho[i], inp.p[i]);
+    let pi_r2 = pi / (rhoi * rhoi);
+    let (mut ax, mut ay) = (0.0, 0.0);
+    grid.for_each_neighbour(xi, yi, r2max, inp.x, inp.y, |j, dx, dy, r2| {
+        if j == i {
+            return;
+        }
+        let gf = prm.kernel.grad_factor_r2(r2);
+        // grad_i W_ij = gf (r_i - r_j) = gf (dx, dy)
+        let (gx, gy) = (gf * dx, gf * dy);
+        let rhoj = inp.rho[j];
+        let m_j = if j < inp.n_fluid { prm.mass } else { rhoj * inp.dummy_volume[j - inp.n_fluid] };
+        let vr = (vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy;
+        let pij = artificial_viscosity(vr, r2, h, prm.alpha, prm.c, 0.5 * (rhoi + rhoj));
+        let s = m_j * (pi_r2 + inp.p[j] / (rhoj * rhoj) + pij);
+        ax -= s * gx;
+        ay -= s * gy;
+    });
+    (ax + prm.g[0], ay + prm.g[1])
+}

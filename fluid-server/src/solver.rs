@@ -1,0 +1,531 @@
+//! The fluid solver: configure from a [`FluidConfig`], advance, snapshot.
+//!
+//! One step is Stormer-Verlet with the density as a position-like variable:
+//!   v += dt/2 a(n);                          (kick)
+//!   rho += dt drho(x(n+1/2), v(n+1/2));      (continuity pass, Eq. 4)
+//!   x += dt v;  t += dt;                     (drift)
+//!   a(n+1) = evaluate();  v += dt/2 a(n+1).  (force pass, Eq. 3, 5-9; kick)
+//! Second order and symplectic for the acoustic (rho, v) system: it keeps the
+//! amplitude of sound waves exactly for omega dt < 2. We measured the
+//! one-evaluation kick-drift-kick that updates rho and v together at their half
+//! step (and PySPH-style predict-evaluate-correct): both amplify acoustic modes
+//! (|g| = 1.22 and 1.15 at omega dt = 0.7) and a resting column blew up at the
+//! paper's CFL 0.25, so the continuity pass is kept separate; it costs no
+//! neighbour rebuild (it reuses the last grid at half-step positions).
+//! `evaluate` is the pipeline: move walls -> sort into cells -> equation of
+//! state -> dummy pressures (Eq. 8-9) -> momentum pass (Eq. 5-7) -> loads.
+
+use crate::boundary::adami_wall_pressure;
+use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
+use crate::eos::Tait;
+use crate::forces::{continuity_rate, momentum_rate, PairInputs, PairParams};
+use crate::particles::Particles;
+use sph::reduce::{first_index, fixed_order_sum, max_of};
+use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
+use rayon::prelude::*;
+use sph::{fill_rect, CellGrid, Kernel, KernelKind, Rect};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum FluidError {
+    #[error("invalid configuration: {0}")]
+    Config(String),
+    #[error("invalid request: {0}")]
+    Request(String),
+}
+
+/// Re-sort fluid storage into cell order every this many steps.
+const RESORT_EVERY: u64 = 20;
+
+pub struct FluidSolver {
+    pub cfg: FluidConfig,
+    pub parts: Particles,
+    kernel: Kernel,
+    eos: Tait,
+    pair: PairParams,
+    grid: CellGrid,
+    domain: Rect,
+    /// Fluid particle mass, kg/m.
+    pub mass: f64,
+    pub c: f64,
+    pub h: f64,
+    pub t: f64,
+    pub step: u64,
+    g: [f64; 2],
+    motion: Option<WallMotion>,
+    /// Interface of the solid: coupling index, outward normal, segment length.
+    iface: Vec<(usize, [f64; 2], f64)>,
+    /// Loads of the last evaluation (length n_solid).
+    pub loads: FluidLoads,
+    scratch: Vec<f64>,
+    blow_up: Option<BlowUp>,
+}
+
+fn kernel_kind(k: i32) -> Result<KernelKind, FluidError> {
+    match ProtoKernel::try_from(k) {
+        Ok(ProtoKernel::Gaussian) => Ok(KernelKind::Gaussian),
+        Ok(ProtoKernel::WendlandC2) => Ok(KernelKind::WendlandC2),
+        Err(_) => Err(FluidError::Config(format!("unknown kernel {k}"))),
+    }
+}
+
+fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
+    r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
+}
+
+/// Prescribed wall displacement S(t) - S(0) = A cos(2 pi t / T) - A, with its
+/// exact velocity and acceleration (section 5.1).
+pub fn wall_motion(m: &WallMotion, t: f64) -> (f64, f64, f64) {
+    let w = 2.0 * std::f64::consts::PI / m.period;
+    let (s, c) = (w * t).sin_cos();
+    (m.amplitude * (c - 1.0), -m.amplitude * w * s, -m.amplitude * w * w * c)
+}
+
+impl FluidSolver {
+    pub fn new(cfg: FluidConfig) -> Result<Self, FluidError> {
+        let bad = |s: String| Err(FluidError::Config(s));
+        if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
+            return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
+        }
+        for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("rho0", cfg.rho0), ("depth", cfg.depth), ("sound_speed_factor", cfg.sound_speed_factor), ("gamma", cfg.gamma), ("cfl", cfg.cfl)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} must be positive and finite, got {v}"));
+            }
+        }
+        if !(cfg.alpha.is_finite() && cfg.alpha >= 0.0) || !(cfg.density_diffusion.is_finite() && cfg.density_diffusion >= 0.0) {
+            return bad("alpha and density_diffusion must be >= 0".into());
+        }
+        let domain = rect(&cfg.domain).ok_or_else(|| FluidError::Config("domain missing".into()))?;
+        if !(domain.width() > 0.0 && domain.height() > 0.0) {
+            return bad("domain must have positive width and height".into());
+        }
+        let g = [cfg.gravity_x, cfg.gravity_y];
+        let gnorm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        let dp = cfg.dp;
+        let h = cfg.h_factor * dp;
+        let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h);
+        // c_f = 10 sqrt(g H) (section 2.2); with no gravity, H is a velocity scale^2/g with g = 9.8.
+        let c = cfg.sound_speed_factor * (gnorm.max(9.8) * cfg.depth).sqrt();
+        let p0 = match EosReference::try_from(cfg.eos_reference) {
+            Ok(EosReference::SoundSpeed) => cfg.rho0 * c * c / cfg.gamma,
+            Ok(EosReference::PaperRhoGH) => cfg.rho0 * gnorm.max(9.8) * cfg.depth,
+            Err(_) => return bad(format!("unknown eos_reference {}", cfg.eos_reference)),
+        };
+        let eos = Tait { rho0: cfg.rho0, p0, gamma: cfg.gamma };
+        let mass = cfg.rho0 * dp * dp;
+        if let Some(m) = &cfg.wall_motion {
+            if !(m.period > 0.0 && m.amplitude.is_finite() && m.axis <= 1) {
+                return bad("wall_motion needs period > 0, finite amplitude, axis 0 or 1".into());
+            }
+        }
+
+        let mut parts = Particles::default();
+        // Fluid, initialised hydrostatically: p = rho0 |g| (surface - y), rho from Eq. 9.
+        for b in &cfg.fluid_blocks {
+            let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
+            if !(r.width() > 0.0 && r.height() > 0.0) {
+                return bad(format!("fluid block {r:?} is empty"));
+            }
+            if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
+                return bad(format!("fluid block {r:?} lies outside the domain {domain:?}"));
+            }
+            let surface = if cfg.still_water_level > 0.0 { cfg.still_water_level } else { r.y1 };
+            for [x, y] in fill_rect(&r, dp) {
+                let ph = cfg.rho0 * gnorm * (surface - y).max(0.0);
+                parts.x.push(x);
+                parts.y.push(y);
+                parts.rho.push(eos.density(ph));
+                parts.p.push(ph);
+            }
+        }
+        parts.n_fluid = parts.x.len();
+        if parts.n_fluid == 0 {
+            return bad("no fluid particles".into());
+        }
+        for b in &cfg.wall_blocks {
+            let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
+            for [x, y] in fill_rect(&r, dp) {
+                parts.x.push(x);
+                parts.y.push(y);
+                parts.wall_x0.push(x);
+                parts.wall_y0.push(y);
+                parts.dummy_volume.push(dp * dp);
+            }
+        }
+        parts.n_wall = parts.x.len() - parts.n_fluid;
+        let n = parts.x.len();
+        parts.vx = vec![0.0; n];
+        parts.vy = vec![0.0; n];
+        parts.rho.resize(n, cfg.rho0);
+        parts.p.resize(n, 0.0);
+        parts.dummy_ax = vec![0.0; parts.n_wall];
+        parts.dummy_ay = vec![0.0; parts.n_wall];
+        parts.drho = vec![0.0; parts.n_fluid];
+        parts.ax = vec![0.0; parts.n_fluid];
+        parts.ay = vec![0.0; parts.n_fluid];
+        parts.id = (0..parts.n_fluid as u32).collect();
+
+        // The grid covers the domain plus one cell; a moving tank moves inside it.
+        let s = kernel.support();
+        let grid = CellGrid::new([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s);
+        let pair = PairParams { kernel, mass, c, alpha: cfg.alpha, g, rho0: cfg.rho0, delta: cfg.density_diffusion };
+        let motion = cfg.wall_motion;
+        let mut solver = FluidSolver {
+            parts,
+            kernel,
+            eos,
+            pair,
+            grid,
+            domain,
+            mass,
+            c,
+            h,
+            t: 0.0,
+            step: 0,
+            g,
+            motion,
+            iface: Vec::new(),
+            loads: FluidLoads::default(),
+            scratch: Vec::new(),
+            blow_up: None,
+            cfg,
+        };
+        let solid = solver.cfg.solid.clone().unwrap_or_default();
+        solver.set_solid(&solid, true)?;
+        solver.evaluate();
+        Ok(solver)
+    }
+
+    pub fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+    pub fn p0(&self) -> f64 {
+        self.eos.p0
+    }
+
+    /// Takes the solid's coupling particles (the solid at step n) as dummies.
+    pub fn set_solid(&mut self, s: &SolidKinematics, initial: bool) -> Result<(), FluidError> {
+        s.validate().map_err(FluidError::Request)?;
+        let p = &mut self.parts;
+        if initial {
+            let base = p.n_fluid + p.n_wall;
+            p.n_solid = s.len();
+            for v in [&mut p.x, &mut p.y, &mut p.vx, &mut p.vy, &mut p.p] {
+                v.truncate(base);
+                v.resize(base + s.len(), 0.0);
+            }
+            p.rho.truncate(base);
+            p.rho.resize(base + s.len(), self.cfg.rho0);
+            for v in [&mut p.dummy_ax, &mut p.dummy_ay, &mut p.dummy_volume] {
+                v.truncate(p.n_wall);
+                v.resize(p.n_wall + s.len(), 0.0);
+            }
+            self.loads = FluidLoads { pressure: vec![0.0; s.len()], force_x: vec![0.0; s.len()], force_y: vec![0.0; s.len()] };
+        } else if s.len() != p.n_solid {
+            return Err(FluidError::Request(format!("solid kinematics has {} coupling particles, Configure had {}", s.len(), p.n_solid)));
+        }
+        let base = p.first_solid();
+        for k in 0..s.len() {
+            p.x[base + k] = s.x[k];
+            p.y[base + k] = s.y[k];
+            p.vx[base + k] = s.vx[k];
+            p.vy[base + k] = s.vy[k];
+            p.dummy_ax[p.n_wall + k] = s.ax[k];
+            p.dummy_ay[p.n_wall + k] = s.ay[k];
+            p.dummy_volume[p.n_wall + k] = s.volume[k];
+        }
+        self.iface.clear();
+        for (k, &i) in s.interface_index.iter().enumerate() {
+            self.iface.push((i as usize, [s.normal_x[k], s.normal_y[k]], s.segment_length[k]));
+        }
+        Ok(())
+    }
+
+    /// Moves the wall dummies to their prescribed position at time t.
+    fn move_walls(&mut self, t: f64) {
+        let Some(m) = self.motion else { return };
+        let (s, v, a) = wall_motion(&m, t);
+        let p = &mut self.parts;
+        let (nf, nw) = (p.n_fluid, p.n_wall);
+        for k in 0..nw {
+            let (ox, oy) = if m.axis == 0 { (s, 0.0) } else { (0.0, s) };
+            p.x[nf + k] = p.wall_x0[k] + ox;
+            p.y[nf + k] = p.wall_y0[k] + oy;
+            p.vx[nf + k] = if m.axis == 0 { v } else { 0.0 };
+            p.vy[nf + k] = if m.axis == 0 { 0.0 } else { v };
+            p.dummy_ax[k] = if m.axis == 0 { a } else { 0.0 };
+            p.dummy_ay[k] = if m.axis == 0 { 0.0 } else { a };
+        }
+    }
+
+    /// The evaluation pipeline at the current state (see the module docs).
+    fn evaluate(&mut self) {
+        self.move_walls(self.t);
+        if self.step % RESORT_EVERY == 0 {
+            self.resort();
+        }
+        let p = &mut self.parts;
+        self.grid.rebuild(&p.x, &p.y);
+        let (nf, nd) = (p.n_fluid, p.n_dummy());
+        let eos = self.eos;
+        // Equation of state (Eq. 3).
+        p.p[..nf].par_iter_mut().zip(p.rho[..nf].par_iter()).with_min_len(1024).for_each(|(pp, &r)| *pp = eos.pressure(r));
+        // Dummy pressure and density (Eq. 8-9).
+        {
+            let (x, y, grid, kernel, g) = (&p.x, &p.y, &self.grid, &self.kernel, self.g);
+            let (fp, frho) = p.p.split_at_mut(nf);
+            let (fr, drh) = p.rho.split_at_mut(nf);
+            let (fp, fr): (&[f64], &[f64]) = (fp, fr);
+            let (dax, day) = (&p.dummy_ax, &p.dummy_ay);
+            frho[..nd].par_iter_mut().zip(drh[..nd].par_iter_mut()).enumerate().with_min_len(256).for_each(|(k, (pd, rd))| {
+                let (pp, rr) = adami_wall_pressure(x[nf + k], y[nf + k], [dax[k], day[k]], g, kernel, grid, x, y, fp, fr, nf, &eos);
+                *pd = pp;
+                *rd = rr;
+            });
+        }
+        // Momentum pass (Eq. 5-7).
+        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: nf };
+        let (grid, pair) = (&self.grid, &self.pair);
+        p.ax.par_iter_mut().zip(p.ay.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (ax, ay))| {
+            let (a, b) = momentum_rate(i, grid, &inp, pair);
+            *ax = a;
+            *ay = b;
+        });
+        // Loads for the solid (Eq. 22 or the pairwise reaction).
+        let ns = p.n_solid;
+        if ns > 0 {
+            let base = p.first_solid();
+            let loads = &mut self.loads;
+            loads.pressure.copy_from_slice(&p.p[base..base + ns]);
+            if self.cfg.momentum_conserving_interface {
+                let f: Vec<[f64; 2]> = (0..ns).into_par_iter().map(|k| pairwise_reaction_force(base + k, grid, &inp, pair)).collect();
+                for k in 0..ns {
+                    loads.force_x[k] = f[k][0];
+                    loads.force_y[k] = f[k][1];
+                }
+            } else {
+                loads.force_x.iter_mut().for_each(|v| *v = 0.0);
+                loads.force_y.iter_mut().for_each(|v| *v = 0.0);
+                for &(k, n, ds) in &self.iface {
+                    let f = interface_pressure_force(loads.pressure[k], ds, n);
+                    loads.force_x[k] = f[0];
+                    loads.force_y[k] = f[1];
+                }
+            }
+        }
+    }
+
+    /// Re-orders fluid storage by cell for cache locality (the grid of the last
+    /// rebuild gives the order).
+    fn resort(&mut self) {
+        let nf = self.parts.n_fluid;
+        self.grid.rebuild(&self.parts.x[..nf], &self.parts.y[..nf]);
+        let perm: Vec<u32> = self.grid.sorted_indices().to_vec();
+        self.parts.permute_fluid(&perm, &mut self.scratch);
+    }
+
+    /// Eq. 24, fluid terms: min(cfl h / (c_f + v_max), 0.25 sqrt(h / |g|)).
+    pub fn stable_dt(&self) -> f64 {
+        let vmax = self.v_max();
+        let acoustic = self.cfg.cfl * self.h / (self.c + vmax);
+        let gn = (self.g[0] * self.g[0] + self.g[1] * self.g[1]).sqrt();
+        if gn > 0.0 {
+            acoustic.min(0.25 * (self.h / gn).sqrt())
+        } else {
+            acoustic
+        }
+    }
+
+    pub fn v_max(&self) -> f64 {
+        let p = &self.parts;
+        max_of(p.n_fluid, |i| (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt())
+    }
+
+    /// One Stormer-Verlet step of size dt (see the module docs).
+    fn substep(&mut self, dt: f64) {
+        let nf = self.parts.n_fluid;
+        let half = 0.5 * dt;
+        self.kick(half);
+        // Walls at mid-step velocity for the continuity pass (positions stay
+        // those of the last grid; the pass shifts everything by dt/2 v).
+        if let Some(m) = self.motion {
+            let (_, v, _) = wall_motion(&m, self.t + half);
+            let p = &mut self.parts;
+            for k in 0..p.n_wall {
+                if m.axis == 0 { p.vx[nf + k] = v } else { p.vy[nf + k] = v }
+            }
+        }
+        {
+            let p = &mut self.parts;
+            let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: nf };
+            let (grid, pair) = (&self.grid, &self.pair);
+            p.drho.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dr)| *dr = continuity_rate(i, grid, &inp, pair, half));
+            let (x, y, rho) = (&mut p.x[..nf], &mut p.y[..nf], &mut p.rho[..nf]);
+            let (vx, vy, dr) = (&p.vx, &p.vy, &p.drho);
+            x.par_iter_mut().zip(y.par_iter_mut()).zip(rho.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, ((x, y), r))| {
+                *r += dt * dr[i];
+                *x += dt * vx[i];
+                *y += dt * vy[i];
+            });
+        }
+        self.t += dt;
+        self.step += 1;
+        self.evaluate();
+        self.kick(half);
+    }
+
+    fn kick(&mut self, h: f64) {
+        let p = &mut self.parts;
+        let nf = p.n_fluid;
+        let (ax, ay) = (&p.ax, &p.ay);
+        p.vx[..nf].par_iter_mut().zip(p.vy[..nf].par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (vx, vy))| {
+            *vx += h * ax[i];
+            *vy += h * ay[i];
+        });
+    }
+
+    /// NaN, a particle out of the domain, or a speed above c_f.
+    fn check_blow_up(&self) -> Option<BlowUp> {
+        let p = &self.parts;
+        let d = &self.domain;
+        let c = self.c;
+        let bad = |i: usize| {
+            let v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+            !(p.x[i].is_finite() && p.y[i].is_finite() && v2.is_finite() && p.rho[i].is_finite()) || !d.contains(p.x[i], p.y[i]) || v2 > c * c
+        };
+        let i = first_index(p.n_fluid, bad)?;
+        let v = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
+        let reason = if !(p.x[i].is_finite() && p.y[i].is_finite() && v.is_finite() && p.rho[i].is_finite()) {
+            "NaN or infinite state".to_string()
+        } else if !d.contains(p.x[i], p.y[i]) {
+            format!("left the domain at ({:.6}, {:.6})", p.x[i], p.y[i])
+        } else {
+            format!("speed {v:.4} m/s above the sound speed {c:.4} m/s")
+        };
+        Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
+    }
+
+    /// Advances from `t` to `t + dt` in substeps no larger than the stable step,
+    /// with the solid's coupling particles (step n) as dummies.
+    pub fn advance(&mut self, t: f64, dt: f64, solid: Option<&SolidKinematics>) -> Result<(FluidLoads, f64, StepStats), FluidError> {
+        if !(t.is_finite() && dt.is_finite() && dt > 0.0) {
+            return Err(FluidError::Request(format!("t = {t} and dt = {dt} must be finite with dt > 0")));
+        }
+        if (t - self.t).abs() > 1e-9 * (1.0 + t.abs()) {
+            return Err(FluidError::Request(format!("t = {t} does not match the solver's time {}", self.t)));
+        }
+        if let Some(b) = &self.blow_up {
+            return Err(FluidError::Request(format!("solver stopped after a blow-up: {}", b.reason)));
+        }
+        if let Some(s) = solid {
+            if !(s.is_empty() && self.parts.n_solid == 0) {
+                self.set_solid(s, false)?;
+            }
+        }
+        let start = Instant::now();
+        let t_end = t + dt;
+        let mut substeps = 0;
+        while self.t < t_end - 1e-12 * dt {
+            let h = self.stable_dt().min(t_end - self.t);
+            self.substep(h);
+            substeps += 1;
+            if let Some(b) = self.check_blow_up() {
+                self.blow_up = Some(b);
+                break;
+            }
+        }
+        // Land exactly on t_end so coordinator and solver clocks agree.
+        if self.blow_up.is_none() {
+            self.t = t_end;
+        }
+        let mut stats = self.stats();
+        stats.substeps = substeps;
+        stats.compute_seconds = start.elapsed().as_secs_f64();
+        stats.blow_up = self.blow_up.clone();
+        Ok((self.loads.clone(), self.stable_dt(), stats))
+    }
+
+    pub fn stats(&self) -> StepStats {
+        let p = &self.parts;
+        let m = self.mass;
+        let n = p.n_fluid;
+        StepStats {
+            v_max: self.v_max(),
+            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
+            momentum_x: fixed_order_sum(n, |i| m * p.vx[i]),
+            momentum_y: fixed_order_sum(n, |i| m * p.vy[i]),
+            mass: m * n as f64,
+            ..Default::default()
+        }
+    }
+
+    /// Fluid mass times acceleration summed (N/m): with the force balance of
+    /// the momentum-conserving interface this equals M g plus the reactions.
+    pub fn total_fluid_force(&self) -> [f64; 2] {
+        let p = &self.parts;
+        let m = self.mass;
+        [fixed_order_sum(p.n_fluid, |i| m * p.ax[i]), fixed_order_sum(p.n_fluid, |i| m * p.ay[i])]
+    }
+
+    /// Reaction of every wall dummy (N/m), the same pairwise form as the solid's.
+    pub fn total_wall_reaction(&self) -> [f64; 2] {
+        let p = &self.parts;
+        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: p.n_fluid };
+        let f: Vec<[f64; 2]> = (0..p.n_wall).into_par_iter().map(|k| pairwise_reaction_force(p.n_fluid + k, &self.grid, &inp, &self.pair)).collect();
+        [f.iter().map(|v| v[0]).sum(), f.iter().map(|v| v[1]).sum()]
+    }
+
+    /// Probe values in configured order.
+    pub fn probe_values(&self) -> Vec<f64> {
+        self.cfg.probes.iter().map(|pr| self.probe(pr)).collect()
+    }
+
+    fn probe(&self, pr: &Probe) -> f64 {
+        let shift = match &self.motion {
+            Some(m) => {
+                let s = wall_motion(m, self.t).0;
+                if m.axis == 0 { [s, 0.0] } else { [0.0, s] }
+            }
+            None => [0.0, 0.0],
+        };
+        // Probe positions are in the tank's frame: they move with the walls.
+        let (px, py) = (pr.x + shift[0], pr.y + shift[1]);
+        match ProbeKind::try_from(pr.kind) {
+            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, &self.grid_fluid(), &self.kernel, self.mass, self.domain) - shift[1],
+            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, &self.grid_fluid(), &self.kernel, self.mass),
+            Ok(ProbeKind::ProbeFrontX) => {
+                let p = &self.parts;
+                (0..p.n_fluid).map(|i| p.x[i]).fold(f64::NEG_INFINITY, f64::max) - shift[0]
+            }
+            _ => f64::NAN,
+        }
+    }
+
+    /// The current grid (rebuilt at the last evaluation; positions have not moved since).
+    fn grid_fluid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    pub fn snapshot(&self, particles: bool) -> FluidSnapshot {
+        let mut s = FluidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
+        if particles {
+            let p = &self.parts;
+            let nf = p.n_fluid;
+            let n = nf + p.n_wall;
+            // Fluid in creation order, then walls.
+            let mut order: Vec<usize> = vec![0; nf];
+            for (k, &id) in p.id.iter().enumerate() {
+                order[id as usize] = k;
+            }
+            order.extend(nf..n);
+            s.x = order.iter().map(|&i| p.x[i]).collect();
+            s.y = order.iter().map(|&i| p.y[i]).collect();
+            s.vx = order.iter().map(|&i| p.vx[i]).collect();
+            s.vy = order.iter().map(|&i| p.vy[i]).collect();
+            s.pressure = order.iter().map(|&i| p.p[i]).collect();
+            s.density = order.iter().map(|&i| p.rho[i]).collect();
+            s.fluid_count = nf as u64;
+        }
+        s
+    }
+}

@@ -1,0 +1,36 @@
+mod common;
+use common::*;
+use cosim_proto::ProbeKind;
+use wcsph::FluidSolver;
+
+/// A 0.6 m column at rest in a 1 m tank, 2 s: pressure near the bed within 1 %
+/// of rho g (H - y) after settling, spurious speeds below 1 % of sqrt(gH), no
+/// particle lost.
+#[test]
+fn hydrostatic_column_settles_to_rho_g_h() {
+    let dp: f64 = std::env::var("DP").map(|v| v.parse().unwrap()).unwrap_or(0.02);
+    let depth = 0.6;
+    let mut cfg = with_tank(paper_fluid(dp, depth), 1.0, 0.8);
+    cfg.fluid_blocks.push(prect(0.0, 0.0, 1.0, depth));
+    let y_probe = 0.1;
+    cfg.probes.push(probe("p", ProbeKind::ProbePressure, 0.5, y_probe));
+    let mut s = FluidSolver::new(cfg).unwrap();
+    let n = s.parts.n_fluid;
+    let (mut pmean, mut samples, mut vmax_late) = (0.0, 0, 0.0f64);
+    for k in 0..40 {
+        let (_, _, st) = s.advance(s.t, 0.05, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+        if k >= 20 {
+            pmean += s.probe_values()[0];
+            samples += 1;
+            vmax_late = vmax_late.max(st.v_max);
+        }
+    }
+    pmean /= samples as f64;
+    let expect = 1000.0 * 9.8 * (depth - y_probe);
+    let err = (pmean - expect).abs() / expect;
+    println!("p at y = {y_probe}: {pmean:.1} Pa vs {expect:.1} Pa ({:.3} %), v_max after 1 s {vmax_late:.2e} m/s", err * 100.0);
+    assert!(err < 0.01, "bed pressure error {err}");
+    assert!(vmax_late < 0.01 * (9.8f64 * depth).sqrt(), "spurious speed {vmax_late}");
+    assert_eq!(s.parts.n_fluid, n);
+}

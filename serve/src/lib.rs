@@ -1,0 +1,64 @@
+//! Hosting a solver service the way every cosim solver process does it:
+//! bind to 127.0.0.1 (unless told otherwise) at the port given (0: any free
+//! port), print `LISTENING <addr>` on stdout for the parent, serve the solver
+//! with the standard gRPC health service and server reflection, and stop on the
+//! solver's Shutdown RPC or on SIGINT/SIGTERM.
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use tokio::sync::Notify;
+use tonic::service::Routes;
+use tonic::transport::server::TcpIncoming;
+
+/// Command line every solver server takes.
+#[derive(clap::Parser, Debug, Clone)]
+pub struct ServeArgs {
+    /// TCP port; 0 takes a free one and prints it.
+    #[arg(long, default_value_t = 0)]
+    pub port: u16,
+    /// Address to bind.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: std::net::IpAddr,
+}
+
+/// Serves `svc` until `shutdown` is notified or a termination signal arrives.
+/// `routes` holds the solver service (`Routes::new(SolverServer::new(..))`),
+/// `service_name` its full gRPC name, reported SERVING by the health service.
+pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown: Arc<Notify>) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let addr = SocketAddr::new(args.host, args.port);
+    // nodelay on each accepted stream: without it small unary calls wait ~40 ms
+    // for Nagle's algorithm.
+    let incoming = TcpIncoming::bind(addr)?.with_nodelay(Some(true));
+    let local = incoming.local_addr()?;
+    println!("LISTENING {local}");
+    use std::io::Write;
+    std::io::stdout().flush()?;
+
+    let (reporter, health) = tonic_health::server::health_reporter();
+    reporter.set_service_status(service_name, tonic_health::ServingStatus::Serving).await;
+    let reflection = tonic_reflection::server::Builder::configure()
+        .register_encoded_file_descriptor_set(cosim_proto::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+        .build_v1()?;
+    let stop = async move {
+        let term = async {
+            #[cfg(unix)]
+            {
+                let mut s = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).expect("SIGTERM handler");
+                s.recv().await;
+            }
+        };
+        tokio::select! {
+            _ = shutdown.notified() => {},
+            _ = tokio::signal::ctrl_c() => {},
+            _ = term => {},
+        }
+    };
+    let routes = routes.add_service(health).add_service(reflection);
+    tonic::transport::Server::builder()
+        .add_routes(routes)
+        .serve_with_incoming_shutdown(incoming, stop)
+        .await?;
+    Ok(())
+}
+

@@ -1,0 +1,150 @@
+//! Two-dimensional smoothing kernels W(r, h) and their gradients.
+
+use std::f64::consts::PI;
+
+/// exp(-9): the Gaussian at its truncation radius 3h.
+const GAUSS_TAIL: f64 = 1.2340980408667956e-4;
+
+/// Which kernel function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KernelKind {
+    /// Gaussian truncated at 3h (the paper, section 2.2; Monaghan 1994).
+    Gaussian,
+    /// Wendland C2 with support 2h (option: about half the neighbours).
+    WendlandC2,
+}
+
+/// A kernel of a given smoothing length, with its constants precomputed.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernel {
+    pub kind: KernelKind,
+    pub h: f64,
+    support: f64,
+    norm: f64,
+    inv_h2: f64,
+}
+
+impl Kernel {
+    pub fn new(kind: KernelKind, h: f64) -> Self {
+        let inv_h2 = 1.0 / (h * h);
+        let (support, norm) = match kind {
+            // (exp(-q^2) - exp(-9)) / (pi h^2 (1 - 10 exp(-9))): the Gaussian truncated at
+            // q = 3, shifted by its tail value so W is continuous there and
+            // renormalised so the disk integrates to 1 (a 1e-4 change).
+            KernelKind::Gaussian => (3.0 * h, inv_h2 / (PI * (1.0 - 10.0 * GAUSS_TAIL))),
+            KernelKind::WendlandC2 => (2.0 * h, 7.0 * inv_h2 / (4.0 * PI)),
+        };
+        Kernel { kind, h, support, norm, inv_h2 }
+    }
+
+    /// Radius beyond which W = 0.
+    #[inline]
+    pub fn support(&self) -> f64 {
+        self.support
+    }
+
+    /// W(r) for r = |r_i - r_j| given as r^2.
+    #[inline]
+    pub fn w_r2(&self, r2: f64) -> f64 {
+        self.w_and_grad_factor_r2(r2).0
+    }
+
+    #[inline]
+    pub fn w(&self, r: f64) -> f64 {
+        self.w_r2(r * r)
+    }
+
+    /// (1/r) dW/dr, so that grad_i W_ij = grad_factor * (r_i - r_j).
+    /// Finite at r = 0 for both kernels, so no division by r is needed.
+    #[inline]
+    pub fn grad_factor_r2(&self, r2: f64) -> f64 {
+        self.w_and_grad_factor_r2(r2).1
+    }
+
+    /// W and (1/r) dW/dr together (one exp for the Gaussian).
+    #[inline]
+    pub fn w_and_grad_factor_r2(&self, r2: f64) -> (f64, f64) {
+        let q2 = r2 * self.inv_h2;
+        match self.kind {
+            KernelKind::Gaussian => {
+                if q2 >= 9.0 {
+                    (0.0, 0.0)
+                } else {
+                    let e = (-q2).exp();
+                    (self.norm * (e - GAUSS_TAIL), -2.0 * self.inv_h2 * self.norm * e)
+                }
+            }
+            KernelKind::WendlandC2 => {
+                let q = q2.sqrt();
+                if q >= 2.0 {
+                    (0.0, 0.0)
+                } else {
+                    let a = 1.0 - 0.5 * q;
+                    let a3 = a * a * a;
+                    (self.norm * a3 * a * (2.0 * q + 1.0), -5.0 * self.inv_h2 * self.norm * a3)
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Integrate over a fine lattice: sum W dA -> 1, sum grad W dA -> 0,
+    /// and the first moment sum (r_j - r_i) x grad_i W dA -> identity.
+    fn moments(kind: KernelKind) -> (f64, [f64; 2], [[f64; 2]; 2]) {
+        let h = 1.0;
+        let k = Kernel::new(kind, h);
+        let d = 0.02;
+        let n = (k.support() / d).ceil() as i64 + 1;
+        let (mut s, mut g, mut m) = (0.0, [0.0; 2], [[0.0; 2]; 2]);
+        for i in -n..=n {
+            for j in -n..=n {
+                let (x, y) = (i as f64 * d + 0.3 * d, j as f64 * d + 0.1 * d);
+                let r2 = x * x + y * y;
+                s += k.w_r2(r2) * d * d;
+                let f = k.grad_factor_r2(r2);
+                // r_i = 0, r_j = (x, y): grad_i W = f (r_i - r_j).
+                let gr = [-f * x, -f * y];
+                g[0] += gr[0] * d * d;
+                g[1] += gr[1] * d * d;
+                let rj = [x, y];
+                for a in 0..2 {
+                    for b in 0..2 {
+                        m[a][b] += rj[a] * gr[b] * d * d;
+                    }
+                }
+            }
+        }
+        (s, g, m)
+    }
+
+    #[test]
+    fn kernels_are_normalised_and_consistent() {
+        for kind in [KernelKind::Gaussian, KernelKind::WendlandC2] {
+            let (s, g, m) = moments(kind);
+            assert!((s - 1.0).abs() < 1e-6, "{kind:?}: integral of W = {s}");
+            assert!(g[0].abs() < 1e-6 && g[1].abs() < 1e-6, "{kind:?}: integral of grad W = {g:?}");
+            assert!((m[0][0] - 1.0).abs() < 1e-4 && (m[1][1] - 1.0).abs() < 1e-4, "{kind:?}: {m:?}");
+            assert!(m[0][1].abs() < 1e-6 && m[1][0].abs() < 1e-6, "{kind:?}: {m:?}");
+        }
+    }
+
+    #[test]
+    fn gradient_matches_finite_difference() {
+        for kind in [KernelKind::Gaussian, KernelKind::WendlandC2] {
+            let k = Kernel::new(kind, 0.7);
+            for &r in &[0.1, 0.5, 1.0, 1.3, 1.9] {
+                let e = 1e-6;
+                let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+                let an = k.grad_factor_r2(r * r) * r;
+                assert!((fd - an).abs() < 1e-6 * (1.0 + an.abs()), "{kind:?} r={r}: {fd} vs {an}");
+                let (w, gf) = k.w_and_grad_factor_r2(r * r);
+                assert_eq!(w, k.w(r));
+                assert_eq!(gf, k.grad_factor_r2(r * r));
+            }
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! Cell-linked-list neighbour search: a uniform grid of cells as wide as the
+//! kernel support, rebuilt each step by a stable counting sort of particles by
+//! cell. All buffers are kept between rebuilds (no allocation per step once
+//! the particle count is steady). Neighbours of a point are visited in a fixed
+//! order (cell rows bottom to top, then sorted order within a row), so sums over
+//! them are bit-for-bit repeatable whatever the thread count.
+
+use rayon::prelude::*;
+
+#[derive(Clone, Debug)]
+pub struct CellGrid {
+    origin: [f64; 2],
+    cell: f64,
+    inv_cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Start of each cell in `sorted`; length nx * ny + 1.
+    cell_start: Vec<u32>,
+    /// Particle indices ordered by cell (stable: by index within a cell).
+    sorted: Vec<u32>,
+    cell_of: Vec<u32>,
+    cursor: Vec<u32>,
+}
+
+impl CellGrid {
+    /// A grid covering [lo, hi] with cells of at least `cell` (the kernel support).
+    pub fn new(lo: [f64; 2], hi: [f64; 2], cell: f64) -> Self {
+        assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
+        let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
+        let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
+        CellGrid {
+            origin: lo,
+            cell,
+            inv_cell: 1.0 / cell,
+            nx,
+            ny,
+            cell_start: vec![0; nx * ny + 1],
+            sorted: Vec::new(),
+            cell_of: Vec::new(),
+            cursor: vec![0; nx * ny],
+        }
+    }
+
+    pub fn cell_size(&self) -> f64 {
+        self.cell
+    }
+
+    pub fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// Cell coordinates of a point, clamped to the grid (a particle outside the
+    /// grid is a blow-up the solver reports; clamping keeps the search safe).
+    #[inline]
+    pub fn cell_coords(&self, x: f64, y: f64) -> (usize, usize) {
+        self.clone_shape().cell_coords(x, y)
+    }
+
+    /// Re-sorts the particles at positions (x, y) into cells.
+    pub fn rebuild(&mut self, x: &[f64], y: &[f64]) {
+        let n = x.len();
+        assert_eq!(n, y.len());
+        self.cell_of.resize(n, 0);
+        self.sorted.resize(n, 0);
+        let nx = self.nx;
+        let g = self.clone_shape();
+        let cells: &mut [u32] = &mut self.cell_of;
+        cells.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, c)| {
+            let (cx, cy) = g.cell_coords(x[i], y[i]);
+            *c = (cy * nx + cx) as u32;
+        });
+        // Stable counting sort.
+        self.cell_start.iter_mut().for_each(|c| *c = 0);
+        for &c in self.cell_of.iter() {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for k in 0..self.nx * self.ny {
+            self.cell_start[k + 1] += self.cell_start[k];
+        }
+        self.cursor.copy_from_slice(&self.cell_start[..self.nx * self.ny]);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut self.cursor[c as usize];
+            self.sorted[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    fn clone_shape(&self) -> GridShape {
+        GridShape { origin: self.origin, inv_cell: self.inv_cell, nx: self.nx, ny: self.ny }
+    }
+
+    /// Particle indices in cell order (a permutation that makes storage cell-ordered).
+    pub fn sorted_indices(&self) -> &[u32] {
+        &self.sorted
+    }
+
+    /// Calls `f(j, dx, dy, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
+    /// where (dx, dy) = p - x_j. `r2max` must not exceed the cell size squared.
+    #[inline]
+    pub fn for_each_neighbour<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
+        let (cx, cy) = self.cell_coords(px, py);
+        let x_lo = cx.saturating_sub(1);
+        let x_hi = (cx + 1).min(self.nx - 1);
+        let y_lo = cy.saturating_sub(1);
+        let y_hi = (cy + 1).min(self.ny - 1);
+        for row in y_lo..=y_hi {
+            let a = self.cell_start[row * self.nx + x_lo] as usize;
+            let b = self.cell_start[row * self.nx + x_hi + 1] as usize;
+            for &j in &self.sorted[a..b] {
+                let j = j as usize;
+                let dx = px - x[j];
+                let dy = py - y[j];
+                let r2 = dx * dx + dy * dy;
+                if r2 < r2max {
+                    f(j, dx, dy, r2);
+                }
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct GridShape {
+    origin: [f64; 2],
+    inv_cell: f64,
+    nx: usize,
+    ny: usize,
+}
+
+impl GridShape {
+    #[inline]
+    fn cell_coords(&self, x: f64, y: f64) -> (usize, usize) {
+        let cx = ((x - self.origin[0]) * self.inv_cell).floor();
+        let cy = ((y - self.origin[1]) * self.inv_cell).floor();
+        let cx = if cx.is_nan() { 0.0 } else { cx.clamp(0.0, (self.nx - 1) as f64) };
+        let cy = if cy.is_nan() { 0.0 } else { cy.clamp(0.0, (self.ny - 1) as f64) };
+        (cx as usize, cy as usize)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The cell list finds exactly the pairs brute force finds.
+        #[test]
+        fn matches_brute_force(pts in proptest::collection::vec((-0.2f64..1.2, -0.1f64..0.9), 1..400),
+                               radius in 0.01f64..0.3) {
+            let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+            let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+            let mut g = CellGrid::new([-0.2, -0.1], [1.2, 0.9], radius);
+            g.rebuild(&x, &y);
+            let r2 = radius * radius;
+            for i in 0..x.len() {
+                let mut found = Vec::new();
+                g.for_each_neighbour(x[i], y[i], r2, &x, &y, |j, _, _, _| found.push(j));
+                found.sort();
+                let brute: Vec<usize> = (0..x.len()).filter(|&j| {
+                    let (dx, dy) = (x[i] - x[j], y[i] - y[j]);
+                    dx * dx + dy * dy < r2
+                }).collect();
+                prop_assert_eq!(found, brute);
+            }
+        }
+    }
+
+    #[test]
+    fn sorted_is_a_stable_permutation() {
+        let x = vec![0.9, 0.1, 0.5, 0.1, 0.9];
+        let y = vec![0.1, 0.1, 0.1, 0.1, 0.1];
+        let mut g = CellGrid::new([0.0, 0.0], [1.0, 1.0], 0.3);
+        g.rebuild(&x, &y);
+        assert_eq!(g.sorted_indices(), &[1, 3, 2, 0, 4]);
+    }
+}
