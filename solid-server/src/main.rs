@@ -1,1 +1,26 @@
-fn main(){}
+//! `solid-server`: the TLSPH solver served as `cosim.v1.SolidSolver`.
+use clap::Parser;
+use cosim_proto::solid_solver_server::SolidSolverServer;
+use std::sync::Arc;
+use tonic::server::NamedService;
+
+#[derive(Parser)]
+#[command(about = "TLSPH solid solver, served over gRPC (cosim.v1.SolidSolver)")]
+struct Args {
+    #[command(flatten)]
+    serve: cosim_serve::ServeArgs,
+}
+
+#[tokio::main]
+async fn main() {
+    let args = Args::parse();
+    let shutdown = Arc::new(tokio::sync::Notify::new());
+    let svc = SolidSolverServer::new(tlsph::server::SolidServer::new(shutdown.clone()))
+        .max_decoding_message_size(cosim_proto::MAX_MESSAGE_BYTES)
+        .max_encoding_message_size(cosim_proto::MAX_MESSAGE_BYTES);
+    let name = <SolidSolverServer<tlsph::server::SolidServer> as NamedService>::NAME;
+    if let Err(e) = cosim_serve::serve(args.serve, tonic::service::Routes::new(svc), name, shutdown).await {
+        eprintln!("solid-server: {e}");
+        std::process::exit(1);
+    }
+}

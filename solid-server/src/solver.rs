@@ -1,0 +1,572 @@
+//! The solid solver: configure from a [`SolidConfig`], advance, snapshot.
+//!
+//! Reference kernel gradients and the neighbour list are built once (total
+//! Lagrangian: they never change). One substep is velocity Verlet
+//! (kick-drift-kick, second order, symplectic for the elastic forces):
+//!   v += dt/2 a(n);  x += dt v;  a(n+1) = accelerations();  v += dt/2 a(n+1),
+//! with `accelerations` the pipeline: deformation gradient (Eq. 14/19) ->
+//! stress (Eq. 13, 15-18) -> momentum (Eq. 20-21) + loads + gravity.
+
+use crate::forces::{deformation_gradient, internal_acceleration, MomentumInputs, MomentumParams, RefPair, V2};
+use crate::interface::{segment_and_normal, Chain};
+use crate::stress::{paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
+use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, Probe, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
+use rayon::prelude::*;
+use sph::reduce::{first_index, fixed_order_sum, max_of};
+use sph::{fill_rect, CellGrid, Kernel, KernelKind, Rect};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SolidError {
+    #[error("invalid configuration: {0}")]
+    Config(String),
+    #[error("invalid request: {0}")]
+    Request(String),
+}
+
+/// Eq. 25-26: transverse velocity of the first bending mode of a clamped-free
+/// plate, v_y(s) = v_tip f(s) / f(L), s the distance from the clamp.
+pub fn plate_mode_velocity(s: f64, length: f64, kl: f64, v_tip: f64) -> f64 {
+    let k = kl / length;
+    let f = |s: f64| (kl.cos() + kl.cosh()) * ((k * s).cosh() - (k * s).cos()) + (kl.sin() - kl.sinh()) * ((k * s).sinh() - (k * s).sin());
+    v_tip * f(s) / f(length)
+}
+
+/// Per-body material data.
+#[derive(Clone, Copy, Debug)]
+struct Body {
+    rho0: f64,
+    youngs: f64,
+    nu: f64,
+    plane_strain: bool,
+    hooke: Hooke2D,
+    c: f64,
+}
+
+pub struct SolidSolver {
+    pub cfg: SolidConfig,
+    bodies: Vec<Body>,
+    pub body_of: Vec<u16>,
+    pub x0: Vec<V2>,
+    pub x: Vec<V2>,
+    pub v: Vec<V2>,
+    pub a: Vec<V2>,
+    u: Vec<V2>,
+    pub vol0: Vec<f64>,
+    pub clamped: Vec<bool>,
+    /// CSR reference neighbour list.
+    start: Vec<usize>,
+    pairs: Vec<RefPair>,
+    /// Bonet-Lok correction matrices (identity when off).
+    corr: Vec<M2>,
+    f: Vec<M2>,
+    pb: Vec<M2>,
+    jfit: Vec<M2>,
+    state: Vec<StressState>,
+    /// External acceleration from loads (cases) and from the fluid.
+    load_particles: Vec<(usize, V2, f64)>,
+    fluid_acc: Vec<V2>,
+    /// Coupling set: solid particle indices, and which of them are interface.
+    pub coupling: Vec<usize>,
+    chains: Vec<Chain>,
+    /// (chain, node) of each interface entry, and its coupling index.
+    iface: Vec<(usize, usize, u32)>,
+    kernel: Kernel,
+    h: f64,
+    g: V2,
+    pub t: f64,
+    pub step: u64,
+    domain: Rect,
+    blow_up: Option<BlowUp>,
+}
+
+fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
+    r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
+}
+
+impl SolidSolver {
+    pub fn new(cfg: SolidConfig) -> Result<Self, SolidError> {
+        let bad = |s: String| Err(SolidError::Config(s));
+        if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
+            return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
+        }
+        for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("cfl", cfg.cfl)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} must be positive and finite, got {v}"));
+            }
+        }
+        for (name, v) in [("alpha", cfg.alpha), ("hourglass", cfg.hourglass), ("damping", cfg.damping), ("coupling_reach", cfg.coupling_reach)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{name} must be >= 0, got {v}"));
+            }
+        }
+        if cfg.bodies.is_empty() {
+            return bad("no solid bodies".into());
+        }
+        let domain = rect(&cfg.domain).ok_or_else(|| SolidError::Config("domain missing".into()))?;
+        let dp = cfg.dp;
+        let h = cfg.h_factor * dp;
+        let kind = match ProtoKernel::try_from(cfg.kernel) {
+            Ok(ProtoKernel::Gaussian) => KernelKind::Gaussian,
+            Ok(ProtoKernel::WendlandC2) => KernelKind::WendlandC2,
+            Err(_) => return bad(format!("unknown kernel {}", cfg.kernel)),
+        };
+        let kernel = Kernel::new(kind, h);
+        let mut bodies = Vec::new();
+        let (mut x0, mut body_of, mut vol0) = (Vec::new(), Vec::new(), Vec::new());
+        let mut chains = Vec::new();
+        for (b, sb) in cfg.bodies.iter().enumerate() {
+            let m = sb.material.clone().unwrap_or_default();
+            if !(m.youngs_modulus > 0.0 && m.youngs_modulus.is_finite()) {
+                return bad(format!("bodies[{b}].youngs_modulus must be > 0, got {}", m.youngs_modulus));
+            }
+            if !(m.rho0 > 0.0 && m.rho0.is_finite()) {
+                return bad(format!("bodies[{b}].rho0 must be > 0, got {}", m.rho0));
+            }
+            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
+                return bad(format!("bodies[{b}].poisson_ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
+            }
+            let r = rect(&sb.rect).ok_or_else(|| SolidError::Config(format!("bodies[{b}].rect missing")))?;
+            if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
+                return bad(format!("bodies[{b}] {r:?} lies outside the domain {domain:?}"));
+            }
+            let hooke = Hooke2D::new(m.youngs_modulus, m.poisson_ratio, sb.plane_strain);
+            bodies.push(Body { rho0: m.rho0, youngs: m.youngs_modulus, nu: m.poisson_ratio, plane_strain: sb.plane_strain, hooke, c: (m.youngs_modulus / m.rho0).sqrt() });
+            let first = x0.len();
+            let pts = fill_rect(&r, dp);
+            if pts.is_empty() {
+                return bad(format!("bodies[{b}] holds no particle at dp = {dp}"));
+            }
+            let nx = sph::lattice::cells_across(r.width(), dp);
+            let ny = sph::lattice::cells_across(r.height(), dp);
+            for p in pts {
+                x0.push(V2::new(p[0], p[1]));
+                body_of.push(b as u16);
+                vol0.push(dp * dp);
+            }
+            // Outer layer, counter-clockwise: bottom, right, top, left.
+            let id = |i: usize, j: usize| first + j * nx + i;
+            let mut ring = Vec::new();
+            for i in 0..nx {
+                ring.push(id(i, 0));
+            }
+            for j in 1..ny {
+                ring.push(id(nx - 1, j));
+            }
+            if ny > 1 {
+                for i in (0..nx.saturating_sub(1)).rev() {
+                    ring.push(id(i, ny - 1));
+                }
+            }
+            if nx > 1 {
+                for j in (1..ny.saturating_sub(1)).rev() {
+                    ring.push(id(0, j));
+                }
+            }
+            let corners = [id(0, 0), id(nx - 1, 0), id(nx - 1, ny - 1), id(0, ny - 1)];
+            chains.push((ring, corners));
+        }
+        let n = x0.len();
+        let mut clamped = vec![false; n];
+        for (c, cl) in cfg.clamps.iter().enumerate() {
+            let r = rect(&cl.region).ok_or_else(|| SolidError::Config(format!("clamps[{c}].region missing")))?;
+            let mut any = false;
+            for i in 0..n {
+                if r.contains(x0[i].x, x0[i].y) {
+                    clamped[i] = true;
+                    any = true;
+                }
+            }
+            if !any {
+                return bad(format!("clamps[{c}] {r:?} holds no solid particle"));
+            }
+        }
+        // Split rings at clamped particles into open chains.
+        let mut out_chains = Vec::new();
+        for (ring, corners) in chains {
+            let free: Vec<bool> = ring.iter().map(|&i| !clamped[i]).collect();
+            let mk = |nodes: Vec<usize>, closed| Chain { corner: nodes.iter().map(|i| corners.contains(i)).collect(), nodes, closed };
+            if free.iter().all(|&f| f) {
+                out_chains.push(mk(ring, true));
+                continue;
+            }
+            // Start just after a clamped node so that chains do not wrap.
+            let m = ring.len();
+            let s0 = (0..m).find(|&k| !free[k]).unwrap();
+            let mut cur = Vec::new();
+            for d in 1..=m {
+                let k = (s0 + d) % m;
+                if free[k] {
+                    cur.push(ring[k]);
+                } else if !cur.is_empty() {
+                    out_chains.push(mk(std::mem::take(&mut cur), false));
+                }
+            }
+            if !cur.is_empty() {
+                out_chains.push(mk(cur, false));
+            }
+        }
+
+        // Reference neighbour list, kernel gradients and the correction.
+        let s = kernel.support();
+        let (lo, hi) = x0.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| ([lo[0].min(p.x), lo[1].min(p.y)], [hi[0].max(p.x), hi[1].max(p.y)]));
+        let mut grid = CellGrid::new(lo, hi, s);
+        let xs: Vec<f64> = x0.iter().map(|p| p.x).collect();
+        let ys: Vec<f64> = x0.iter().map(|p| p.y).collect();
+        grid.rebuild(&xs, &ys);
+        let mut start = vec![0usize; n + 1];
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            let mut list = Vec::new();
+            grid.for_each_neighbour(xs[i], ys[i], s * s, &xs, &ys, |j, dx, dy, r2| {
+                if j != i && body_of[j] == body_of[i] {
+                    let (w, gf) = kernel.w_and_grad_factor_r2(r2);
+                    list.push(RefPair { j: j as u32, grad: V2::new(gf * dx, gf * dy), w, dx0: V2::new(-dx, -dy), vol_j: vol0[j] });
+                }
+            });
+            list.sort_by_key(|q| q.j);
+            pairs.extend(list);
+            start[i + 1] = pairs.len();
+        }
+        let mut corr = vec![M2::identity(); n];
+        if cfg.kernel_correction {
+            for i in 0..n {
+                let mut m = M2::zeros();
+                for q in &pairs[start[i]..start[i + 1]] {
+                    m += q.dx0 * q.grad.transpose() * q.vol_j;
+                }
+                corr[i] = m.try_inverse().map(|mi| mi.transpose()).ok_or_else(|| SolidError::Config(format!("kernel correction singular at particle {i}")))?;
+            }
+        }
+        let mut v = vec![V2::zeros(); n];
+        if let Some(pm) = &cfg.initial_velocity {
+            if !(pm.length > 0.0 && pm.kl > 0.0 && pm.v_tip.is_finite()) {
+                return bad("initial_velocity needs length > 0, kl > 0 and a finite v_tip".into());
+            }
+            for i in 0..n {
+                let sd = x0[i].x - pm.x_clamp;
+                if sd > 0.0 && !clamped[i] {
+                    v[i].y = plate_mode_velocity(sd, pm.length, pm.kl, pm.v_tip);
+                }
+            }
+        }
+        // Loads.
+        let mut load_particles = Vec::new();
+        for (l, ld) in cfg.loads.iter().enumerate() {
+            let r = rect(&ld.region).ok_or_else(|| SolidError::Config(format!("loads[{l}].region missing")))?;
+            let ids: Vec<usize> = (0..n).filter(|&i| r.contains(x0[i].x, x0[i].y) && !clamped[i]).collect();
+            if ids.is_empty() {
+                return bad(format!("loads[{l}] {r:?} holds no free solid particle"));
+            }
+            if !(ld.fx.is_finite() && ld.fy.is_finite() && ld.ramp_time >= 0.0) {
+                return bad(format!("loads[{l}] needs finite fx, fy and ramp_time >= 0"));
+            }
+            for &i in &ids {
+                let b = &cfg.bodies[body_of[i] as usize];
+                let thick = if b.plane_strain || b.thickness <= 0.0 { 1.0 } else { b.thickness };
+                let m = bodies[body_of[i] as usize].rho0 * vol0[i];
+                load_particles.push((i, V2::new(ld.fx, ld.fy) / (thick * ids.len() as f64 * m), ld.ramp_time));
+            }
+        }
+        // Coupling set: particles within the fluid kernel's reach of their body's surface.
+        let mut coupling = Vec::new();
+        if cfg.coupling_reach > 0.0 {
+            for i in 0..n {
+                let r = rect(&cfg.bodies[body_of[i] as usize].rect).unwrap();
+                let d = (x0[i].x - r.x0).min(r.x1 - x0[i].x).min(x0[i].y - r.y0).min(r.y1 - x0[i].y);
+                if d < cfg.coupling_reach {
+                    coupling.push(i);
+                }
+            }
+        }
+        let mut cidx = vec![u32::MAX; n];
+        for (k, &i) in coupling.iter().enumerate() {
+            cidx[i] = k as u32;
+        }
+        let mut iface = Vec::new();
+        if !coupling.is_empty() {
+            for (c, ch) in out_chains.iter().enumerate() {
+                for (k, &i) in ch.nodes.iter().enumerate() {
+                    if !ch.corner[k] && cidx[i] != u32::MAX {
+                        iface.push((c, k, cidx[i]));
+                    }
+                }
+            }
+        }
+        let gvec = V2::new(cfg.gravity_x, cfg.gravity_y);
+        let mut solver = SolidSolver {
+            bodies,
+            body_of,
+            x: x0.clone(),
+            u: vec![V2::zeros(); n],
+            a: vec![V2::zeros(); n],
+            v,
+            x0,
+            vol0,
+            clamped,
+            start,
+            pairs,
+            corr,
+            f: vec![M2::identity(); n],
+            pb: vec![M2::zeros(); n],
+            jfit: vec![M2::identity(); n],
+            state: vec![StressState::default(); n],
+            load_particles,
+            fluid_acc: vec![V2::zeros(); n],
+            coupling,
+            chains: out_chains,
+            iface,
+            kernel,
+            h,
+            g: gvec,
+            t: 0.0,
+            step: 0,
+            domain,
+            blow_up: None,
+            cfg,
+        };
+        if let Some(i) = solver.accelerations() {
+            return bad(format!("deformation gradient singular at particle {i} in the reference state"));
+        }
+        Ok(solver)
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    pub fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+    /// Largest c_s = sqrt(E / rho0) of the bodies.
+    pub fn sound_speed(&self) -> f64 {
+        self.bodies.iter().map(|b| b.c).fold(0.0, f64::max)
+    }
+
+    /// Eq. 24, solid term: cfl h / c_s (paper: 0.8 h / c_s).
+    pub fn stable_dt(&self) -> f64 {
+        self.cfg.cfl * self.h / self.sound_speed()
+    }
+
+    /// The stress pipeline and the momentum equation at the current state.
+    /// Returns the first particle whose F is singular, if any.
+    fn accelerations(&mut self) -> Option<usize> {
+        let n = self.len();
+        let svk = self.cfg.stress_model == StressModel::StVenantKirchhoff as i32;
+        {
+            let (x, x0, u) = (&self.x, &self.x0, &mut self.u);
+            u.par_iter_mut().enumerate().for_each(|(i, u)| *u = x[i] - x0[i]);
+        }
+        let (start, pairs, u, corr, bodies, body_of) = (&self.start, &self.pairs, &self.u, &self.corr, &self.bodies, &self.body_of);
+        self.f.par_iter_mut().zip(self.state.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (f, st))| {
+            *f = deformation_gradient(i, &pairs[start[i]..start[i + 1]], u, &corr[i]);
+            let b = &bodies[body_of[i] as usize];
+            let s = if svk { st_venant_kirchhoff(f, &b.hooke) } else { paper_hooke_almansi(f, &b.hooke) };
+            *st = s.unwrap_or(StressState { p: M2::from_element(f64::NAN), sigma: M2::from_element(f64::NAN), energy: f64::NAN, j_f_inv_t: M2::from_element(f64::NAN) });
+        });
+        let singular = first_index(n, |i| !self.state[i].p[(0, 0)].is_finite());
+        for i in 0..n {
+            self.pb[i] = self.state[i].p * self.corr[i];
+            self.jfit[i] = self.state[i].j_f_inv_t;
+        }
+        let inp = MomentumInputs { x: &self.x, v: &self.v, u: &self.u, pb: &self.pb, jfit: &self.jfit, f: &self.f };
+        let ramp = |t: f64, r: f64| if r > 0.0 { (t / r).min(1.0) } else { 1.0 };
+        let (clamped, fluid, g, damping) = (&self.clamped, &self.fluid_acc, self.g, self.cfg.damping);
+        let (cfg, h, v) = (&self.cfg, self.h, &self.v);
+        self.a.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, a)| {
+            if clamped[i] {
+                *a = V2::zeros();
+                return;
+            }
+            let b = &bodies[body_of[i] as usize];
+            let prm = MomentumParams { rho0: b.rho0, h, alpha: cfg.alpha, c: b.c, hourglass: cfg.hourglass, youngs: b.youngs };
+            *a = internal_acceleration(i, &pairs[start[i]..start[i + 1]], &inp, &prm) + g + fluid[i] - v[i] * damping;
+        });
+        for &(i, acc, ramp_time) in &self.load_particles {
+            if !self.clamped[i] {
+                self.a[i] += acc * ramp(self.t, ramp_time);
+            }
+        }
+        singular
+    }
+
+    fn substep(&mut self, dt: f64) -> Option<usize> {
+        let half = 0.5 * dt;
+        let n = self.len();
+        for i in 0..n {
+            if !self.clamped[i] {
+                self.v[i] += self.a[i] * half;
+                self.x[i] += self.v[i] * dt;
+            }
+        }
+        self.t += dt;
+        self.step += 1;
+        let bad = self.accelerations();
+        for i in 0..n {
+            if !self.clamped[i] {
+                self.v[i] += self.a[i] * half;
+            }
+        }
+        bad
+    }
+
+    /// Sets the fluid loads (force per coupling particle, N/m), held fixed
+    /// until the next call.
+    pub fn set_loads(&mut self, loads: &FluidLoads) -> Result<(), SolidError> {
+        loads.validate(self.coupling.len()).map_err(SolidError::Request)?;
+        for (k, &i) in self.coupling.iter().enumerate() {
+            let m = self.bodies[self.body_of[i] as usize].rho0 * self.vol0[i];
+            self.fluid_acc[i] = if self.clamped[i] { V2::zeros() } else { V2::new(loads.force_x[k], loads.force_y[k]) / m };
+        }
+        Ok(())
+    }
+
+    fn check_blow_up(&self, singular: Option<usize>) -> Option<BlowUp> {
+        let c = self.sound_speed();
+        let d = &self.domain;
+        let bad = |i: usize| {
+            let (x, v) = (self.x[i], self.v[i]);
+            !(x.x.is_finite() && x.y.is_finite() && v.norm_squared().is_finite()) || !d.contains(x.x, x.y) || v.norm() > c
+        };
+        if let Some(i) = singular {
+            return Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: deformation gradient singular or stress not finite") });
+        }
+        let i = first_index(self.len(), bad)?;
+        let (x, v) = (self.x[i], self.v[i]);
+        let why = if !(x.x.is_finite() && x.y.is_finite() && v.norm().is_finite()) {
+            "NaN or infinite state".to_string()
+        } else if !d.contains(x.x, x.y) {
+            format!("left the domain at ({:.6}, {:.6})", x.x, x.y)
+        } else {
+            format!("speed {:.4} m/s above the sound speed {c:.4} m/s", v.norm())
+        };
+        Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: {why}") })
+    }
+
+    /// Advances from t to t + dt in equal substeps no larger than the stable
+    /// step, with the fluid loads held fixed.
+    pub fn advance(&mut self, t: f64, dt: f64, loads: Option<&FluidLoads>) -> Result<(SolidKinematics, f64, StepStats), SolidError> {
+        if !(t.is_finite() && dt.is_finite() && dt > 0.0) {
+            return Err(SolidError::Request(format!("t = {t} and dt = {dt} must be finite with dt > 0")));
+        }
+        if (t - self.t).abs() > 1e-9 * (1.0 + t.abs()) {
+            return Err(SolidError::Request(format!("t = {t} does not match the solver's time {}", self.t)));
+        }
+        if let Some(b) = &self.blow_up {
+            return Err(SolidError::Request(format!("solver stopped after a blow-up: {}", b.reason)));
+        }
+        if let Some(l) = loads {
+            if !(l.pressure.is_empty() && l.force_x.is_empty() && self.coupling.is_empty()) {
+                self.set_loads(l)?;
+            }
+        }
+        let start = Instant::now();
+        let sub = (dt / self.stable_dt() * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let h = dt / sub as f64;
+        let t0 = self.t;
+        let mut taken = 0;
+        for k in 0..sub {
+            let bad = self.substep(h);
+            taken += 1;
+            if let Some(b) = self.check_blow_up(bad) {
+                self.blow_up = Some(b);
+                break;
+            }
+            // Keep time exact: t0 + k h accumulates no drift.
+            self.t = t0 + (k + 1) as f64 * h;
+        }
+        if self.blow_up.is_none() {
+            self.t = t0 + dt;
+        }
+        let mut stats = self.stats();
+        stats.substeps = taken;
+        stats.compute_seconds = start.elapsed().as_secs_f64();
+        stats.blow_up = self.blow_up.clone();
+        Ok((self.kinematics(), self.stable_dt(), stats))
+    }
+
+    fn mass(&self, i: usize) -> f64 {
+        self.bodies[self.body_of[i] as usize].rho0 * self.vol0[i]
+    }
+
+    pub fn stats(&self) -> StepStats {
+        let n = self.len();
+        StepStats {
+            v_max: max_of(n, |i| self.v[i].norm()),
+            kinetic_energy: fixed_order_sum(n, |i| 0.5 * self.mass(i) * self.v[i].norm_squared()),
+            strain_energy: fixed_order_sum(n, |i| self.vol0[i] * self.state[i].energy),
+            momentum_x: fixed_order_sum(n, |i| self.mass(i) * self.v[i].x),
+            momentum_y: fixed_order_sum(n, |i| self.mass(i) * self.v[i].y),
+            mass: fixed_order_sum(n, |i| self.mass(i)),
+            ..Default::default()
+        }
+    }
+
+    /// The coupling particles' state (solid -> fluid).
+    pub fn kinematics(&self) -> SolidKinematics {
+        let mut k = SolidKinematics::default();
+        for &i in &self.coupling {
+            k.x.push(self.x[i].x);
+            k.y.push(self.x[i].y);
+            k.vx.push(self.v[i].x);
+            k.vy.push(self.v[i].y);
+            k.ax.push(self.a[i].x);
+            k.ay.push(self.a[i].y);
+            k.volume.push(self.vol0[i] * self.f[i].determinant());
+        }
+        for &(c, node, ci) in &self.iface {
+            let (ds, n) = segment_and_normal(&self.chains[c], node, &self.x);
+            k.interface_index.push(ci);
+            k.normal_x.push(n.x);
+            k.normal_y.push(n.y);
+            k.segment_length.push(ds);
+        }
+        k
+    }
+
+    pub fn clamped_count(&self) -> usize {
+        self.clamped.iter().filter(|&&c| c).count()
+    }
+
+    fn nearest(&self, x: f64, y: f64) -> usize {
+        let p = V2::new(x, y);
+        (0..self.len()).min_by(|&a, &b| (self.x0[a] - p).norm_squared().total_cmp(&(self.x0[b] - p).norm_squared())).unwrap_or(0)
+    }
+
+    pub fn probe(&self, pr: &Probe) -> f64 {
+        let i = self.nearest(pr.x, pr.y);
+        let b = &self.bodies[self.body_of[i] as usize];
+        match ProbeKind::try_from(pr.kind) {
+            Ok(ProbeKind::ProbeDisplacementX) => self.x[i].x - self.x0[i].x,
+            Ok(ProbeKind::ProbeDisplacementY) => self.x[i].y - self.x0[i].y,
+            Ok(ProbeKind::ProbeStressYy) => self.state[i].sigma[(1, 1)],
+            Ok(ProbeKind::ProbeVonMises) => von_mises(&self.state[i].sigma, b.plane_strain, b.nu),
+            _ => f64::NAN,
+        }
+    }
+
+    pub fn probe_values(&self) -> Vec<f64> {
+        self.cfg.probes.iter().map(|p| self.probe(p)).collect()
+    }
+
+    pub fn snapshot(&self, particles: bool) -> SolidSnapshot {
+        let mut s = SolidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
+        if particles {
+            for i in 0..self.len() {
+                let b = &self.bodies[self.body_of[i] as usize];
+                s.x.push(self.x[i].x);
+                s.y.push(self.x[i].y);
+                s.ux.push(self.x[i].x - self.x0[i].x);
+                s.uy.push(self.x[i].y - self.x0[i].y);
+                s.vx.push(self.v[i].x);
+                s.vy.push(self.v[i].y);
+                s.sigma_yy.push(self.state[i].sigma[(1, 1)]);
+                s.von_mises.push(von_mises(&self.state[i].sigma, b.plane_strain, b.nu));
+                s.clamped.push(self.clamped[i] as u32);
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,66 @@
+//! Scene builders shared by the solid tests.
+#![allow(dead_code)]
+use cosim_proto::{Clamp, Probe, ProbeKind, Rect, SolidBody, SolidConfig, SolidMaterial};
+
+pub fn prect(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
+    Rect { x0, y0, x1, y1 }
+}
+
+pub fn probe(name: &str, kind: ProbeKind, x: f64, y: f64) -> Probe {
+    Probe { name: name.into(), kind: kind as i32, x, y }
+}
+
+/// The paper's solid scheme: Gaussian, h = 1.33 dp, alpha = 0.1, dt = 0.8 h / c_s.
+pub fn paper_solid(dp: f64) -> SolidConfig {
+    SolidConfig { contract_version: cosim_proto::CONTRACT_VERSION, dp, h_factor: 1.33, alpha: 0.1, cfl: 0.8, ..Default::default() }
+}
+
+/// A clamped-free beam of free length `l`, height `hh`, centred on y = 0, with
+/// a clamp of `clamp_layers` particle rows extending into the wall at x < 0.
+pub fn beam(mut c: SolidConfig, l: f64, hh: f64, clamp_layers: usize, mat: SolidMaterial, plane_strain: bool, thickness: f64) -> SolidConfig {
+    let cl = clamp_layers as f64 * c.dp;
+    c.bodies.push(SolidBody { rect: Some(prect(-cl, -hh / 2.0, l, hh / 2.0)), material: Some(mat), plane_strain, thickness });
+    c.clamps.push(Clamp { region: Some(prect(-cl - 1.0, -1.0, 0.0, 1.0)) });
+    c.domain = Some(prect(-cl - l, -2.0 * l, 2.0 * l, 2.0 * l));
+    c
+}
+
+pub struct Plate {
+    pub l: f64,
+    pub c0: f64,
+    pub cfg: SolidConfig,
+}
+
+/// Paper 5.2: L = 0.2, H = 0.02, rho = 1000, K = 3.25e6, nu = 0.3975,
+/// E = 1.998e6, plane strain, v_tip = 0.01 c0 in the first mode.
+pub fn oscillating_plate(h_over_dp: f64, base: impl Fn(f64) -> SolidConfig) -> Plate {
+    let (l, hh) = (0.2, 0.02);
+    let dp = hh / h_over_dp;
+    let c0 = (3.25e6f64 / 1000.0).sqrt();
+    let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: 1.998e6, poisson_ratio: 0.3975 };
+    let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);
+    let mut cfg = beam(base(dp), l, hh, layers, mat, true, 1.0);
+    cfg.initial_velocity = Some(cosim_proto::PlateModeVelocity { x_clamp: 0.0, length: l, kl: 1.875, v_tip: 0.01 * c0 });
+    cfg.probes.push(probe("tip_uy", ProbeKind::ProbeDisplacementY, l, 0.0));
+    Plate { l, c0, cfg }
+}
+
+/// Period (from successive upward zero crossings, interpolated) and the first
+/// peak amplitude of a sampled signal.
+pub fn period_and_amplitude(t: &[f64], y: &[f64]) -> (f64, f64) {
+    let mut ups = Vec::new();
+    for k in 1..y.len() {
+        if y[k - 1] < 0.0 && y[k] >= 0.0 {
+            ups.push(t[k - 1] + (t[k] - t[k - 1]) * (-y[k - 1]) / (y[k] - y[k - 1]));
+        }
+    }
+    let mut downs = Vec::new();
+    for k in 1..y.len() {
+        if y[k - 1] > 0.0 && y[k] <= 0.0 {
+            downs.push(t[k - 1] + (t[k] - t[k - 1]) * (y[k - 1]) / (y[k - 1] - y[k]));
+        }
+    }
+    let period = if ups.len() >= 2 { (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64 } else if downs.len() >= 2 { (downs[downs.len() - 1] - downs[0]) / (downs.len() - 1) as f64 } else { f64::NAN };
+    let amp = y.iter().take_while(|_| true).fold(0.0f64, |m, v| m.max(v.abs()));
+    (period, amp)
+}
