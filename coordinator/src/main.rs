@@ -1,1 +1,108 @@
-fn main(){}
+//! `cosim`: the coordinator of the partitioned WCSPH/TLSPH co-simulation.
+
+mod case;
+mod launch;
+mod log;
+mod output;
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "cosim", version, about = "Partitioned WC-TL SPH fluid-structure co-simulation")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a case: start the servers it needs, drive them, write outputs.
+    Run {
+        case: PathBuf,
+        /// Output directory (default: runs/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a case key, e.g. --set fluid.dp=0.01 --set run.end_time=1
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Parse and validate a case without running it.
+    Check {
+        case: PathBuf,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let code = match cli.cmd {
+        Cmd::Check { case, set } => match case::load(&case, &set) {
+            Ok(_) => {
+                println!("{}: ok", case.display());
+                0
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
+        Cmd::Run { case, out, set, quiet } => {
+            let lc = match case::load(&case, &set) {
+                Ok(lc) => lc,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    std::process::exit(2);
+                }
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(lc.path.file_stem().unwrap_or_default()));
+            let rt = tokio::runtime::Runtime::new().expect("tokio runtime");
+            match rt.block_on(run::run_case(&lc, &out, quiet)) {
+                Ok(sum) => {
+                    report(&sum, &out);
+                    if sum.blow_up.is_some() { 3 } else { 0 }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    1
+                }
+            }
+        }
+    };
+    std::process::exit(code);
+}
+
+fn report(s: &run::RunSummary, out: &std::path::Path) {
+    let steps = s.fluid_substeps.max(s.solid_substeps);
+    let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / s.wall_seconds.max(1e-9);
+    println!("particles: fluid {} + wall {} + solid {}", s.fluid_particles, s.wall_particles, s.solid_particles);
+    println!("steps: {} coupled, {} fluid substeps, {} solid substeps", s.coupled_steps, s.fluid_substeps, s.solid_substeps);
+    println!("wall time: {:.3} s ({:.0} steps/s, {:.3e} particle-steps/s)", s.wall_seconds, steps as f64 / s.wall_seconds.max(1e-9), ps);
+    println!("solver compute: fluid {:.3} s, solid {:.3} s; coordination {:.3} s ({:.2} % of wall)", s.fluid_compute, s.solid_compute, s.coordination_seconds(), 100.0 * s.coordination_seconds() / s.wall_seconds.max(1e-9));
+    if s.coupled_steps > 0 && s.log_bytes > 0 {
+        println!("log: {} bytes queued ({:.1} bytes/step)", s.log_bytes, s.log_bytes as f64 / s.coupled_steps as f64);
+    }
+    for c in &s.comparisons {
+        println!(
+            "probe {} vs {}: peak {:.5} at t = {:.4} (reference {:.5} at {:.4}, {:+.2} %), RMS difference {:.5} ({:.1} % of reference peak)",
+            c.probe,
+            c.reference,
+            c.peak,
+            c.t_peak,
+            c.peak_ref,
+            c.t_peak_ref,
+            100.0 * (c.peak - c.peak_ref) / c.peak_ref.abs().max(1e-300),
+            c.rms,
+            100.0 * c.rms / c.peak_ref.abs().max(1e-300)
+        );
+    }
+    println!("outputs in {}", out.display());
+    if let Some(b) = &s.blow_up {
+        eprintln!("error: run stopped: {b}");
+    }
+}

@@ -1,0 +1,128 @@
+//! Starting solver processes (or attaching to running ones), waiting for their
+//! health, and noticing when one dies.
+
+use std::process::Stdio;
+use std::time::Duration;
+use tokio::io::{AsyncBufReadExt, BufReader};
+use tokio::process::{Child, Command};
+use tonic::transport::{Channel, Endpoint};
+
+/// A solver the coordinator talks to.
+pub struct SolverProcess {
+    /// "fluid-server", "solid-server" or the external command's name.
+    pub name: String,
+    pub addr: String,
+    pub child: Option<Child>,
+    pub channel: Channel,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    #[error("{0}: cannot start: {1}")]
+    Spawn(String, String),
+    #[error("{0}: exited before announcing its address ({1})")]
+    Died(String, String),
+    #[error("{0}: no address announced within {1} s")]
+    Timeout(String, u64),
+    #[error("{0}: not healthy at {1}: {2}")]
+    Unhealthy(String, String, String),
+}
+
+/// The built-in server binary `name`, looked up beside the running `cosim`.
+pub fn builtin_command(name: &str) -> Vec<String> {
+    let exe = std::env::current_exe().ok();
+    let dir = exe.as_ref().and_then(|e| e.parent());
+    let path = dir.map(|d| d.join(name)).filter(|p| p.exists()).map(|p| p.display().to_string()).unwrap_or_else(|| name.to_string());
+    vec![path, "--port".into(), "0".into()]
+}
+
+/// Launches `cmd`, reads `LISTENING host:port` from its stdout, connects and
+/// waits for the gRPC health service to report `service` SERVING.
+pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverProcess, LaunchError> {
+    let mut child = Command::new(&cmd[0])
+        .args(&cmd[1..])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .kill_on_drop(true)
+        .spawn()
+        .map_err(|e| LaunchError::Spawn(name.into(), format!("{}: {e}", cmd[0])))?;
+    let stdout = child.stdout.take().unwrap();
+    let mut lines = BufReader::new(stdout).lines();
+    let wait = Duration::from_secs(30);
+    let addr = tokio::time::timeout(wait, async {
+        while let Ok(Some(line)) = lines.next_line().await {
+            if let Some(a) = line.strip_prefix("LISTENING ") {
+                return Some(a.trim().to_string());
+            }
+        }
+        None
+    })
+    .await
+    .map_err(|_| LaunchError::Timeout(name.into(), wait.as_secs()))?;
+    let Some(addr) = addr else {
+        let st = child.try_wait().ok().flatten().map(|s| s.to_string()).unwrap_or_else(|| "closed stdout".into());
+        return Err(LaunchError::Died(name.into(), st));
+    };
+    // Keep draining stdout so the child never blocks on a full pipe.
+    tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
+    let channel = connect(name, &addr, service).await?;
+    Ok(SolverProcess { name: name.into(), addr, child: Some(child), channel })
+}
+
+/// Connects to a solver already running at `addr`.
+pub async fn attach(name: &str, addr: &str, service: &str) -> Result<SolverProcess, LaunchError> {
+    let channel = connect(name, addr, service).await?;
+    Ok(SolverProcess { name: name.into(), addr: addr.into(), child: None, channel })
+}
+
+async fn connect(name: &str, addr: &str, service: &str) -> Result<Channel, LaunchError> {
+    let uri = if addr.starts_with("http") { addr.to_string() } else { format!("http://{addr}") };
+    let unhealthy = |e: String| LaunchError::Unhealthy(name.into(), addr.into(), e);
+    let ep = Endpoint::from_shared(uri).map_err(|e| unhealthy(e.to_string()))?.tcp_nodelay(true).connect_timeout(Duration::from_secs(10));
+    let channel = ep.connect().await.map_err(|e| unhealthy(e.to_string()))?;
+    let mut health = tonic_health::pb::health_client::HealthClient::new(channel.clone());
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    loop {
+        let req = tonic_health::pb::HealthCheckRequest { service: service.into() };
+        match tokio::time::timeout(Duration::from_secs(5), health.check(req)).await {
+            Ok(Ok(r)) if r.get_ref().status == tonic_health::pb::health_check_response::ServingStatus::Serving as i32 => return Ok(channel),
+            Ok(Ok(r)) => {
+                if std::time::Instant::now() > deadline {
+                    return Err(unhealthy(format!("health status {}", r.get_ref().status)));
+                }
+            }
+            Ok(Err(e)) => {
+                if std::time::Instant::now() > deadline {
+                    return Err(unhealthy(e.message().to_string()));
+                }
+            }
+            Err(_) => return Err(unhealthy("health check timed out".into())),
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+impl SolverProcess {
+    /// Why an RPC failed: if the process has exited, say so by name.
+    pub fn explain(&mut self, what: &str, status: &tonic::Status) -> String {
+        if let Some(c) = self.child.as_mut() {
+            if let Ok(Some(st)) = c.try_wait() {
+                return format!("{} died during {what} ({st})", self.name);
+            }
+        }
+        match status.code() {
+            tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Cancelled => format!("{} ({}) unreachable during {what}: {}", self.name, self.addr, status.message()),
+            _ => format!("{} rejected {what}: {} ({:?})", self.name, status.message(), status.code()),
+        }
+    }
+
+    /// Stops the process: it has been asked to shut down; wait briefly, then kill.
+    pub async fn stop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            if tokio::time::timeout(Duration::from_secs(3), c.wait()).await.is_err() {
+                let _ = c.kill().await;
+            }
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! The MCAP run log, written off the solver loop by a writer thread fed
+//! through a bounded queue. Protobuf-encoded, with the FileDescriptorSet of
+//! `cosim.proto` as every schema, so any MCAP reader decodes it. Chunks are
+//! zstd-compressed and closed every `FLUSH_EVERY` messages, so a crash loses
+//! at most those; `finish` writes the index.
+
+use prost::Message;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::thread::JoinHandle;
+
+/// Channels of the log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Topic {
+    Config,
+    Step,
+    SolidToFluid,
+    FluidToSolid,
+    FluidStats,
+    SolidStats,
+}
+
+impl Topic {
+    pub const ALL: [Topic; 6] = [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats];
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::Config => "/config",
+            Topic::Step => "/coupling/step",
+            Topic::SolidToFluid => "/solid_to_fluid/kinematics",
+            Topic::FluidToSolid => "/fluid_to_solid/loads",
+            Topic::FluidStats => "/fluid/stats",
+            Topic::SolidStats => "/solid/stats",
+        }
+    }
+    pub fn schema(self) -> &'static str {
+        match self {
+            Topic::Config => "cosim.v1.RunConfig",
+            Topic::Step => "cosim.v1.StepHeader",
+            Topic::SolidToFluid => "cosim.v1.SolidKinematics",
+            Topic::FluidToSolid => "cosim.v1.FluidLoads",
+            Topic::FluidStats | Topic::SolidStats => "cosim.v1.StepStats",
+        }
+    }
+}
+
+enum Cmd {
+    Msg { topic: Topic, time_ns: u64, data: Vec<u8> },
+    Metadata(String, BTreeMap<String, String>),
+    Attachment(String, String, Vec<u8>),
+    Finish,
+}
+
+const FLUSH_EVERY: u64 = 256;
+
+pub struct RunLog {
+    tx: Option<SyncSender<Cmd>>,
+    thread: Option<JoinHandle<Result<u64, String>>>,
+    pub bytes_queued: u64,
+}
+
+impl RunLog {
+    pub fn create(path: &Path) -> Result<RunLog, String> {
+        let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let (tx, rx) = sync_channel::<Cmd>(256);
+        let path_s = path.display().to_string();
+        let thread = std::thread::Builder::new()
+            .name("mcap-writer".into())
+            .spawn(move || -> Result<u64, String> {
+                let e = |x: mcap::McapError| format!("{path_s}: {x}");
+                let mut w = mcap::WriteOptions::new()
+                    .compression(Some(mcap::Compression::Zstd))
+                    .chunk_size(Some(4 << 20))
+                    .profile("cosim")
+                    .create(BufWriter::new(file))
+                    .map_err(e)?;
+                let mut ids = BTreeMap::new();
+                for t in Topic::ALL {
+                    let sid = w.add_schema(t.schema(), "protobuf", cosim_proto::FILE_DESCRIPTOR_SET).map_err(e)?;
+                    let cid = w.add_channel(sid, t.name(), "protobuf", &BTreeMap::new()).map_err(e)?;
+                    ids.insert(t, cid);
+                }
+                let mut seq = 0u32;
+                let mut count = 0u64;
+                for cmd in rx {
+                    match cmd {
+                        Cmd::Msg { topic, time_ns, data } => {
+                            seq += 1;
+                            w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, &data).map_err(e)?;
+                            count += 1;
+                            if count % FLUSH_EVERY == 0 {
+                                w.flush().map_err(e)?;
+                            }
+                        }
+                        Cmd::Metadata(name, metadata) => w.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(e)?,
+                        Cmd::Attachment(name, media_type, data) => w
+                            .attach(&mcap::Attachment { log_time: 0, create_time: 0, name, media_type, data: std::borrow::Cow::Owned(data) })
+                            .map_err(e)?,
+                        Cmd::Finish => break,
+                    }
+                }
+                w.finish().map_err(e)?;
+                Ok(count)
+            })
+            .map_err(|e| e.to_string())?;
+        Ok(RunLog { tx: Some(tx), thread: Some(thread), bytes_queued: 0 })
+    }
+
+    /// Queues a message; `t` is simulated time (log_time in ns).
+    pub fn write<M: Message>(&mut self, topic: Topic, t: f64, msg: &M) {
+        let data = msg.encode_to_vec();
+        self.bytes_queued += data.len() as u64;
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(Cmd::Msg { topic, time_ns: (t * 1e9).round().max(0.0) as u64, data });
+        }
+    }
+
+    pub fn metadata(&mut self, name: &str, kv: BTreeMap<String, String>) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(Cmd::Metadata(name.into(), kv));
+        }
+    }
+
+    pub fn attach(&mut self, name: &str, media_type: &str, data: Vec<u8>) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(Cmd::Attachment(name.into(), media_type.into(), data));
+        }
+    }
+
+    /// Writes the summary and index and closes the file; returns messages written.
+    pub fn finish(&mut self) -> Result<u64, String> {
+        if let Some(tx) = self.tx.take() {
+            let _ = tx.send(Cmd::Finish);
+        }
+        match self.thread.take() {
+            Some(t) => t.join().map_err(|_| "MCAP writer panicked".to_string())?,
+            None => Ok(0),
+        }
+    }
+}
+
+impl Drop for RunLog {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
