@@ -231,6 +231,9 @@ pub struct Coupling {
     /// Momentum-conserving interface force instead of Eq. 22.
     #[serde(default)]
     pub momentum_conserving: bool,
+    /// Leave the solid's acceleration out of Eq. 8 (option; the paper keeps it).
+    #[serde(default)]
+    pub ignore_solid_acceleration: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -584,6 +587,7 @@ impl Case {
             solid: None,
             momentum_conserving_interface: self.coupling.momentum_conserving,
             still_water_level: f.still_water_level,
+            ignore_solid_acceleration: self.coupling.ignore_solid_acceleration,
         })
     }
 

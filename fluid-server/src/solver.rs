@@ -230,8 +230,9 @@ impl FluidSolver {
             p.y[base + k] = s.y[k];
             p.vx[base + k] = s.vx[k];
             p.vy[base + k] = s.vy[k];
-            p.dummy_ax[p.n_wall + k] = s.ax[k];
-            p.dummy_ay[p.n_wall + k] = s.ay[k];
+            let use_a = !self.cfg.ignore_solid_acceleration;
+            p.dummy_ax[p.n_wall + k] = if use_a { s.ax[k] } else { 0.0 };
+            p.dummy_ay[p.n_wall + k] = if use_a { s.ay[k] } else { 0.0 };
             p.dummy_volume[p.n_wall + k] = s.volume[k];
         }
         self.iface.clear();

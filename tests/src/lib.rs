@@ -1,0 +1,40 @@
+//! Helpers for the end-to-end tests: where the built binaries are, and how to
+//! run the coordinator on a case.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The directory holding `cosim`, `fluid-server` and `solid-server`
+/// (target/<profile>), found from this test binary's own path.
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap(); // target/<profile>/deps
+    let dir = if dir.ends_with("deps") { dir.parent().unwrap() } else { dir };
+    for b in ["cosim", "fluid-server", "solid-server"] {
+        assert!(dir.join(b).exists(), "{} missing: build the workspace first (cargo build --release --workspace)", dir.join(b).display());
+    }
+    dir.to_path_buf()
+}
+
+pub fn cosim() -> Command {
+    Command::new(bin_dir().join("cosim"))
+}
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+pub fn case(name: &str) -> PathBuf {
+    repo().join("cases").join(name)
+}
+
+pub fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cosim-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}

@@ -1,0 +1,139 @@
+//! The three real processes: coordinator, fluid-server, solid-server.
+
+use cosim_tests::*;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+/// A small coupled case: water on an elastic floor, a few steps.
+fn small_coupled(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut c = cosim();
+    c.arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(out).arg("--quiet");
+    for s in ["fluid.dp=0.005", "solid.dp=0.005", "run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"] {
+        c.arg("--set").arg(s);
+    }
+    for s in extra {
+        c.arg("--set").arg(s);
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
+    let out = tmp("coupled");
+    let o = small_coupled(&out, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let log = std::fs::read(out.join("hydrostatic_elastic_plate.mcap")).unwrap();
+    let summary = mcap::Summary::read(&log).unwrap().expect("finished file has a summary");
+    let topics: BTreeMap<u16, String> = summary.channels.iter().map(|(id, c)| (*id, c.topic.clone())).collect();
+    for t in ["/config", "/coupling/step", "/solid_to_fluid/kinematics", "/fluid_to_solid/loads", "/fluid/stats", "/solid/stats"] {
+        assert!(topics.values().any(|v| v == t), "channel {t} missing: {topics:?}");
+    }
+    let mut count: BTreeMap<String, usize> = BTreeMap::new();
+    let mut decoded = 0;
+    for m in mcap::MessageStream::new(&log).unwrap() {
+        let m = m.unwrap();
+        *count.entry(m.channel.topic.clone()).or_default() += 1;
+        // Decode with the schema in the file, not with our generated types.
+        let schema = m.channel.schema.as_ref().expect("schema");
+        assert_eq!(schema.encoding, "protobuf");
+        let pool = prost_reflect::DescriptorPool::decode(schema.data.as_ref()).unwrap();
+        let desc = pool.get_message_by_name(&schema.name).unwrap();
+        let msg = prost_reflect::DynamicMessage::decode(desc, m.data.as_ref()).unwrap();
+        if m.channel.topic == "/solid_to_fluid/kinematics" {
+            let x = msg.get_field_by_name("x").unwrap();
+            assert!(x.as_list().unwrap().len() > 0);
+            decoded += 1;
+        }
+    }
+    let steps = count["/coupling/step"];
+    assert!(steps >= 2, "{count:?}");
+    for t in ["/solid_to_fluid/kinematics", "/fluid_to_solid/loads", "/fluid/stats", "/solid/stats"] {
+        assert_eq!(count[t], steps, "one {t} per step: {count:?}");
+    }
+    assert_eq!(count["/config"], 1);
+    assert_eq!(decoded, steps);
+    // The case file is stored in the log.
+    let meta = summary.metadata_indexes.iter().any(|m| m.name == "case");
+    assert!(meta, "case metadata missing");
+}
+
+#[test]
+fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
+    let out = tmp("bad");
+    let bad = out.join("bad.toml");
+    std::fs::write(&bad, std::fs::read_to_string(case("hydrostatic.toml")).unwrap().replace("dp = 0.02", "dp = -0.02")).unwrap();
+    let o = cosim().arg("run").arg(&bad).arg("--quiet").output().unwrap();
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("bad.toml") && t.contains("fluid.dp") && t.contains("must be > 0"), "{t}");
+    // Unknown key.
+    std::fs::write(&bad, std::fs::read_to_string(case("hydrostatic.toml")).unwrap().replace("depth = 0.6", "depth = 0.6\nviscosity = 1")).unwrap();
+    let o = cosim().arg("check").arg(&bad).output().unwrap();
+    assert!(!o.status.success());
+    assert!(text(&o).contains("viscosity"), "{}", text(&o));
+    // E <= 0 and a body outside the domain, through --set.
+    let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("solid.bodies.0.youngs_modulus=0").output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("youngs_modulus"), "{}", text(&o));
+    let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("domain=[0.0, 0.0, 0.1, 0.1]").output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("outside the domain"), "{}", text(&o));
+}
+
+#[test]
+fn killed_server_is_named_and_the_log_stays_readable() {
+    let out = tmp("kill");
+    let mut child = cosim()
+        .arg("run")
+        .arg(case("hydrostatic_elastic_plate.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005", "--set", "run.end_time=100"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the solid server runs and the log has data, then kill it.
+    let log = out.join("hydrostatic_elastic_plate.mcap");
+    let t0 = Instant::now();
+    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 200_000 {
+        assert!(t0.elapsed() < Duration::from_secs(60), "log never grew");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // Only this run's solid server (other tests run servers in parallel).
+    let st = std::process::Command::new("pkill").args(["-9", "-P", &child.id().to_string(), "-f", "solid-server"]).status().unwrap();
+    assert!(st.success());
+    let killed = Instant::now();
+    let o = child.wait_with_output().unwrap();
+    assert!(killed.elapsed() < Duration::from_secs(10), "cosim took {:?} to notice", killed.elapsed());
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("solid-server"), "message should name the server: {t}");
+    // The file was finished on the error path: it has its summary.
+    let bytes = std::fs::read(&log).unwrap();
+    let n = mcap::MessageStream::new(&bytes).unwrap().filter(|m| m.is_ok()).count();
+    assert!(n > 10, "{n} messages readable");
+    assert!(mcap::Summary::read(&bytes).unwrap().is_some());
+}
+
+#[test]
+fn fluid_only_case_starts_no_solid_server() {
+    let out = tmp("fluid-only");
+    let o = cosim().arg("run").arg(case("hydrostatic.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "run.end_time=0.05"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("solid 0") && t.contains("0 solid substeps"), "{t}");
+    // Strides: one Advance per output interval, not per step.
+    assert!(t.contains("steps: 5 coupled"), "{t}");
+    assert!(out.join("hydrostatic_probes.csv").exists() && out.join("hydrostatic_fluid.pvd").exists());
+    let csv = std::fs::read_to_string(out.join("hydrostatic_probes.csv")).unwrap();
+    assert!(csv.starts_with("t [s],p_bed pressure at (0.5,0.1) [Pa]"), "{csv}");
+}
+
+#[test]
+fn solid_only_case_starts_no_fluid_server() {
+    let out = tmp("solid-only");
+    let o = cosim().arg("run").arg(case("oscillating_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "run.end_time=0.01", "--set", "solid.dp=0.002", "--set", "solid.bodies.0.rect=[-0.008, -0.01, 0.2, 0.01]"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("fluid 0 + wall 0") && t.contains(" 0 fluid substeps"), "{t}");
+}
