@@ -350,6 +350,17 @@ impl SolidSolver {
         self.cfg.cfl * self.h / self.sound_speed()
     }
 
+    /// Recomputes deformation gradients, stresses and accelerations from the
+    /// current positions (after positions were set by hand, as tests do).
+    pub fn update_stress(&mut self) -> Option<usize> {
+        self.accelerations()
+    }
+
+    /// Cauchy stress of particle i at the last update.
+    pub fn cauchy_stress(&self, i: usize) -> M2 {
+        self.state[i].sigma
+    }
+
     /// The stress pipeline and the momentum equation at the current state.
     /// Returns the first particle whose F is singular, if any.
     fn accelerations(&mut self) -> Option<usize> {

@@ -1,0 +1,83 @@
+mod common;
+use common::*;
+use wcsph::FluidSolver;
+
+/// A free blob with no walls and no gravity, set moving with a shear and a
+/// translation: mass is exact and linear momentum conserved to round-off.
+#[test]
+fn free_blob_conserves_mass_and_momentum() {
+    let mut cfg = paper_fluid(0.02, 0.5);
+    cfg.gravity_y = 0.0;
+    cfg.domain = Some(prect(-2.0, -2.0, 2.0, 2.0));
+    cfg.fluid_blocks.push(prect(-0.2, -0.2, 0.2, 0.2));
+    let mut s = FluidSolver::new(cfg).unwrap();
+    // Give it a velocity field: uniform drift plus a vortex.
+    let n = s.parts.n_fluid;
+    for i in 0..n {
+        let (x, y) = (s.parts.x[i], s.parts.y[i]);
+        s.parts.vx[i] = 0.3 - 2.0 * y;
+        s.parts.vy[i] = 0.1 + 2.0 * x;
+    }
+    let st0 = s.stats();
+    for _ in 0..20 {
+        let (_, _, st) = s.advance(s.t, 0.01, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+    }
+    let st = s.stats();
+    assert_eq!(st.mass, st0.mass, "mass is exact");
+    let scale = st0.mass * 1.0;
+    let (dx, dy) = ((st.momentum_x - st0.momentum_x).abs(), (st.momentum_y - st0.momentum_y).abs());
+    println!("momentum drift {dx:.3e} {dy:.3e} of {scale:.3e}, {} steps", s.step);
+    assert!(dx < 1e-10 * scale && dy < 1e-10 * scale, "momentum drift {dx} {dy}");
+}
+
+/// Thread count does not change the bits.
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut cfg = with_tank(paper_fluid(0.04, 0.4), 0.8, 0.6);
+            cfg.fluid_blocks.push(prect(0.0, 0.0, 0.3, 0.4));
+            let mut s = FluidSolver::new(cfg).unwrap();
+            s.advance(0.0, 0.05, None).unwrap();
+            let snap = s.snapshot(true);
+            (snap.x, snap.y, snap.pressure, s.stats().kinetic_energy)
+        })
+    };
+    let a = run(1);
+    let b = run(2);
+    assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3.to_bits() == b.3.to_bits());
+}
+
+/// Dam break (a column a wide, 2a high) at coarse resolution: the surge front
+/// against Martin & Moyce (1952), n^2 = 2, within 10 % over T = 1.5..3.5.
+/// The experiment's first points (T < 1.5) lag every simulation while its gate
+/// is still being lifted; at T = 1.2 we are +10.3 % at this spacing.
+#[test]
+fn dam_break_front_within_ten_percent_of_experiment() {
+    let a = 1.0;
+    let mut cfg = with_tank(paper_fluid(0.04, 2.0 * a), 4.0 * a, 3.0 * a);
+    cfg.fluid_blocks.push(prect(0.0, 0.0, a, 2.0 * a));
+    cfg.probes.push(probe("front", cosim_proto::ProbeKind::ProbeFrontX, 0.0, 0.0));
+    let mut s = FluidSolver::new(cfg).unwrap();
+    let exp: Vec<(f64, f64)> = include_str!("../../cases/reference/martin_moyce1952_n2_2_a2.25in.tsv")
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1])
+        })
+        .collect();
+    let tscale = (2.0 * 9.8 / a).sqrt();
+    let mut worst: f64 = 0.0;
+    for &(tt, z) in exp.iter().filter(|(tt, _)| *tt >= 1.5 && *tt <= 3.5) {
+        let t = tt / tscale;
+        s.advance(s.t, t - s.t, None).unwrap();
+        let front = s.probe_values()[0] / a;
+        let err = (front - z).abs() / z;
+        println!("T = {tt:.3}: Z/a = {front:.3} vs {z:.3} ({:+.1} %)", 100.0 * (front - z) / z);
+        worst = worst.max(err);
+    }
+    assert!(worst < 0.10, "worst front error {worst}");
+}

@@ -1,0 +1,90 @@
+mod common;
+use common::*;
+use cosim_proto::SolidMaterial;
+use tlsph::SolidSolver;
+
+fn block(correction: bool) -> SolidSolver {
+    let mut c = paper_solid(0.01);
+    c.kernel_correction = correction;
+    c.bodies.push(cosim_proto::SolidBody { rect: Some(prect(0.0, 0.0, 0.2, 0.1)), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 });
+    c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
+    SolidSolver::new(c).unwrap()
+}
+
+/// A uniform stretch F = diag(1 + e, 1) gives the exact uniform stress at
+/// every particle, boundaries included, with the kernel correction.
+#[test]
+fn uniform_stretch_gives_exact_uniform_stress() {
+    let mut s = block(true);
+    let e = 1e-3;
+    for i in 0..s.len() {
+        s.x[i].x = s.x0[i].x * (1.0 + e);
+    }
+    s.update_stress();
+    // Paper model: sigma from the Euler-Almansi strain eps_xx = (F^2 - 1) / (2 F^2).
+    let f = 1.0 + e;
+    let eps = (f * f - 1.0) / (2.0 * f * f);
+    let (nu, em) = (0.3, 1e6);
+    let lam = em * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let mu = em / (2.0 * (1.0 + nu));
+    let sxx = (lam + 2.0 * mu) * eps;
+    let syy = lam * eps;
+    for i in 0..s.len() {
+        let sg = s.cauchy_stress(i);
+        assert!((sg[(0, 0)] - sxx).abs() < 1e-9 * sxx, "particle {i}: {} vs {sxx}", sg[(0, 0)]);
+        assert!((sg[(1, 1)] - syy).abs() < 1e-9 * sxx && sg[(0, 1)].abs() < 1e-9 * sxx);
+    }
+}
+
+/// A rigid rotation by 90 degrees gives zero stress (objectivity): everywhere
+/// with the correction; without it only where the kernel support is full
+/// (at a free surface the uncorrected sum of Eq. 19 is not I - R, which is the
+/// uncorrected scheme's known boundary error).
+#[test]
+fn rigid_rotation_gives_zero_stress() {
+    for corr in [true, false] {
+        let mut s = block(corr);
+        for i in 0..s.len() {
+            let p = s.x0[i];
+            s.x[i] = tlsph::forces::V2::new(-p.y, p.x);
+        }
+        s.update_stress();
+        let reach = 3.0 * 1.33 * 0.01;
+        for i in 0..s.len() {
+            let p = s.x0[i];
+            let interior = p.x > reach && p.x < 0.2 - reach && p.y > reach && p.y < 0.1 - reach;
+            if !corr && !interior {
+                continue;
+            }
+            assert!(s.cauchy_stress(i).norm() < 1e-6, "correction {corr}, particle {i}: {:?}", s.cauchy_stress(i));
+        }
+    }
+}
+
+/// Free vibration with artificial viscosity off: total energy within 1 % over
+/// 10 periods (the plate of 5.2 at H/dp = 8, a small amplitude).
+#[test]
+fn free_vibration_keeps_its_energy() {
+    for hg in [0.0, 0.05] {
+        let mut plate = oscillating_plate(8.0, |dp| {
+            let mut c = paper_solid(dp);
+            c.alpha = 0.0;
+            c.kernel_correction = true;
+            c.hourglass = hg;
+            c
+        });
+        plate.cfg.initial_velocity.as_mut().unwrap().v_tip *= 0.2;
+        let period = 72.39 * plate.l / plate.c0;
+        let mut s = SolidSolver::new(plate.cfg).unwrap();
+        let e0 = s.stats().kinetic_energy + s.stats().strain_energy;
+        let mut worst: f64 = 0.0;
+        while s.t < 10.0 * period {
+            let (_, _, st) = s.advance(s.t, period / 20.0, None).unwrap();
+            assert!(st.blow_up.is_none());
+            let e = st.kinetic_energy + st.strain_energy;
+            worst = worst.max((e - e0).abs() / e0);
+        }
+        println!("hourglass {hg}: worst energy error over 10 periods {:.3} %", worst * 100.0);
+        assert!(worst < 0.01, "hourglass {hg}: energy error {worst}");
+    }
+}
