@@ -39,7 +39,8 @@ fn uniform_stretch_gives_exact_uniform_stress() {
 /// A rigid rotation by 90 degrees gives zero stress (objectivity): everywhere
 /// with the correction; without it only where the kernel support is full
 /// (at a free surface the uncorrected sum of Eq. 19 is not I - R, which is the
-/// uncorrected scheme's known boundary error).
+/// uncorrected scheme's known boundary error), and there to 0.5 % of E: the
+/// lattice sum of the uncorrected Gaussian gradient moment is 1 - 2e-3, not 1.
 #[test]
 fn rigid_rotation_gives_zero_stress() {
     for corr in [true, false] {
@@ -56,7 +57,8 @@ fn rigid_rotation_gives_zero_stress() {
             if !corr && !interior {
                 continue;
             }
-            assert!(s.cauchy_stress(i).norm() < 1e-6, "correction {corr}, particle {i}: {:?}", s.cauchy_stress(i));
+            let tol = if corr { 1e-6 } else { 5e-3 * 1e6 };
+            assert!(s.cauchy_stress(i).norm() < tol, "correction {corr}, particle {i}: {:?}", s.cauchy_stress(i));
         }
     }
 }
