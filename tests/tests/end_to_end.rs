@@ -81,7 +81,7 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
 #[test]
 fn killed_server_is_named_and_the_log_stays_readable() {
     let out = tmp("kill");
-    let mut child = cosim()
+    let child = cosim()
         .arg("run")
         .arg(case("hydrostatic_elastic_plate.toml"))
         .arg("--out")
