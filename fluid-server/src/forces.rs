@@ -45,6 +45,25 @@ pub struct PairInputs<'a> {
     pub n_fluid: usize,
 }
 
+/// Neighbours of a chunk of fluid particles as the momentum pass found them:
+/// for each particle its neighbour indices and (1/r) dW/dr. The continuity pass
+/// of the next step reuses them (same positions), so it needs no neighbour
+/// search and no kernel evaluation. Buffers keep their capacity between steps.
+#[derive(Clone, Debug, Default)]
+pub struct ChunkPairs {
+    pub start: Vec<u32>,
+    pub j: Vec<u32>,
+    pub gf: Vec<f64>,
+}
+
+impl ChunkPairs {
+    pub fn clear(&mut self) {
+        self.start.clear();
+        self.j.clear();
+        self.gf.clear();
+    }
+}
+
 /// Eq. 4 (sign corrected) with delta-SPH: density rate of fluid particle i,
 ///   drho_i/dt = rho_i sum_j V_j (v_i - v_j) . grad_i W_ij  [+ delta h c sum_f V_f psi_if . grad_i W_if],
 /// with V_j = m_j / rho_j (a dummy's own volume). The paper's Eq. 1 and 4 print
@@ -52,34 +71,28 @@ pub struct PairInputs<'a> {
 /// density); grad_i W_ij is the gradient with respect to r_i throughout.
 /// delta-SPH is Molteni and Colagrossi (2009) with the hydrostatic part of the
 /// density difference removed (Fourtakas et al. 2019), over fluid neighbours only.
-/// Positions are (x + shift * vx, y + shift * vy): the continuity pass runs at
-/// the half-step positions with the grid of the last rebuild.
+/// `js`, `gfs`: the neighbours and (1/r) dW/dr of the last momentum pass, at
+/// the current positions.
 #[inline]
-pub fn continuity_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, shift: f64) -> f64 {
+pub fn continuity_rate(i: usize, js: &[u32], gfs: &[f64], inp: &PairInputs, prm: &PairParams) -> f64 {
     let h = prm.kernel.h;
-    let r2max = prm.kernel.support() * prm.kernel.support();
-    let (vxi, vyi, rhoi) = (inp.vx[i], inp.vy[i], inp.rho[i]);
-    let (xi, yi) = (inp.x[i] + shift * vxi, inp.y[i] + shift * vyi);
+    let (xi, yi, vxi, vyi, rhoi) = (inp.x[i], inp.y[i], inp.vx[i], inp.vy[i], inp.rho[i]);
     let (mut div, mut diff) = (0.0, 0.0);
     let dcoef = prm.rho0 / (prm.c * prm.c);
-    grid.for_each_neighbour(inp.x[i], inp.y[i], r2max, inp.x, inp.y, |j, _, _, _| {
-        if j == i {
-            return;
-        }
-        let (vxj, vyj) = (inp.vx[j], inp.vy[j]);
-        let dx = xi - (inp.x[j] + shift * vxj);
-        let dy = yi - (inp.y[j] + shift * vyj);
-        let r2 = dx * dx + dy * dy;
-        let gf = prm.kernel.grad_factor_r2(r2);
+    for (&j, &gf) in js.iter().zip(gfs) {
+        let j = j as usize;
+        let dx = xi - inp.x[j];
+        let dy = yi - inp.y[j];
         let rhoj = inp.rho[j];
         let vol_j = if j < inp.n_fluid { prm.mass / rhoj } else { inp.dummy_volume[j - inp.n_fluid] };
-        div += vol_j * gf * ((vxi - vxj) * dx + (vyi - vyj) * dy);
+        div += vol_j * gf * ((vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy);
         if prm.delta > 0.0 && j < inp.n_fluid {
             // psi_ij . grad_i W = 2 (rho_j - rho_i - hydrostatic part) (r_j - r_i) . grad_i W / r^2
+            let r2 = dx * dx + dy * dy;
             let hydro = dcoef * (prm.g[0] * (-dx) + prm.g[1] * (-dy));
             diff += vol_j * 2.0 * (rhoj - rhoi - hydro) * (-gf * r2) / (r2 + 0.01 * h * h);
         }
-    });
+    }
     rhoi * div + prm.delta * h * prm.c * diff
 }
 
@@ -87,7 +100,7 @@ pub fn continuity_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPa
 ///   dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij + g,
 /// where a dummy j has m_j = rho_j V_j (its Eq. 9 density and its own volume).
 #[inline]
-pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams) -> (f64, f64) {
+pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, cache: &mut ChunkPairs) -> (f64, f64) {
     let h = prm.kernel.h;
     let r2max = prm.kernel.support() * prm.kernel.support();
     let (xi, yi, vxi, vyi, rhoi, pi) = (inp.x[i], inp.y[i], inp.vx[i], inp.vy[i], inp.rho[i], inp.p[i]);
@@ -98,6 +111,8 @@ pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
             return;
         }
         let gf = prm.kernel.grad_factor_r2(r2);
+        cache.j.push(j as u32);
+        cache.gf.push(gf);
         // grad_i W_ij = gf (r_i - r_j) = gf (dx, dy)
         let (gx, gy) = (gf * dx, gf * dy);
         let rhoj = inp.rho[j];

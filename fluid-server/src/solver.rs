@@ -2,7 +2,7 @@
 //!
 //! One step is Stormer-Verlet with the density as a position-like variable:
 //!   v += dt/2 a(n);                          (kick)
-//!   rho += dt drho(x(n+1/2), v(n+1/2));      (continuity pass, Eq. 4)
+//!   rho += dt drho(x(n), v(n+1/2));          (continuity pass, Eq. 4)
 //!   x += dt v;  t += dt;                     (drift)
 //!   a(n+1) = evaluate();  v += dt/2 a(n+1).  (force pass, Eq. 3, 5-9; kick)
 //! Second order and symplectic for the acoustic (rho, v) system: it keeps the
@@ -10,15 +10,19 @@
 //! one-evaluation kick-drift-kick that updates rho and v together at their half
 //! step (and PySPH-style predict-evaluate-correct): both amplify acoustic modes
 //! (|g| = 1.22 and 1.15 at omega dt = 0.7) and a resting column blew up at the
-//! paper's CFL 0.25, so the continuity pass is kept separate; it costs no
-//! neighbour rebuild (it reuses the last grid at half-step positions).
+//! paper's CFL 0.25, so the continuity pass is kept separate. It runs at the
+//! positions of the last momentum pass and reuses that pass's neighbours and
+//! kernel gradients, so it costs a fraction of a pair loop (the geometry of
+//! drho is taken at x(n), first order in that factor only; the acoustic
+//! (rho, v) update stays symplectic). Solid dummies moved by the coupling
+//! since then keep their cached kernel gradient (they move by v dt << dp).
 //! `evaluate` is the pipeline: move walls -> sort into cells -> equation of
 //! state -> dummy pressures (Eq. 8-9) -> momentum pass (Eq. 5-7) -> loads.
 
 use crate::boundary::adami_wall_pressure;
 use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
 use crate::eos::Tait;
-use crate::forces::{continuity_rate, momentum_rate, PairInputs, PairParams};
+use crate::forces::{continuity_rate, momentum_rate, ChunkPairs, PairInputs, PairParams};
 use crate::particles::Particles;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
@@ -36,6 +40,8 @@ pub enum FluidError {
 
 /// Re-sort fluid storage into cell order every this many steps.
 const RESORT_EVERY: u64 = 20;
+/// Fluid particles per task of the pair loops (fixed: results do not depend on threads).
+const CHUNK: usize = 512;
 
 pub struct FluidSolver {
     pub cfg: FluidConfig,
@@ -58,6 +64,7 @@ pub struct FluidSolver {
     /// Loads of the last evaluation (length n_solid).
     pub loads: FluidLoads,
     scratch: Vec<f64>,
+    pairs: Vec<ChunkPairs>,
     blow_up: Option<BlowUp>,
 }
 
@@ -167,7 +174,7 @@ impl FluidSolver {
 
         // The grid covers the domain plus one cell; a moving tank moves inside it.
         let s = kernel.support();
-        let grid = CellGrid::new([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s);
+        let grid = CellGrid::with_span([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s, 2);
         let pair = PairParams { kernel, mass, c, alpha: cfg.alpha, g, rho0: cfg.rho0, delta: cfg.density_diffusion };
         let motion = cfg.wall_motion;
         let mut solver = FluidSolver {
@@ -187,6 +194,7 @@ impl FluidSolver {
             iface: Vec::new(),
             loads: FluidLoads::default(),
             scratch: Vec::new(),
+            pairs: Vec::new(),
             blow_up: None,
             cfg,
         };
@@ -287,10 +295,16 @@ impl FluidSolver {
         // Momentum pass (Eq. 5-7).
         let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: nf };
         let (grid, pair) = (&self.grid, &self.pair);
-        p.ax.par_iter_mut().zip(p.ay.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (ax, ay))| {
-            let (a, b) = momentum_rate(i, grid, &inp, pair);
-            *ax = a;
-            *ay = b;
+        self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
+        p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
+            cache.clear();
+            for k in 0..ax.len() {
+                cache.start.push(cache.j.len() as u32);
+                let (a, b) = momentum_rate(c * CHUNK + k, grid, &inp, pair, cache);
+                ax[k] = a;
+                ay[k] = b;
+            }
+            cache.start.push(cache.j.len() as u32);
         });
         // Loads for the solid (Eq. 22 or the pairwise reaction).
         let ns = p.n_solid;
@@ -359,8 +373,13 @@ impl FluidSolver {
         {
             let p = &mut self.parts;
             let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: nf };
-            let (grid, pair) = (&self.grid, &self.pair);
-            p.drho.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dr)| *dr = continuity_rate(i, grid, &inp, pair, half));
+            let pair = &self.pair;
+            p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
+                for k in 0..dr.len() {
+                    let (a, b) = (cache.start[k] as usize, cache.start[k + 1] as usize);
+                    dr[k] = continuity_rate(c * CHUNK + k, &cache.j[a..b], &cache.gf[a..b], &inp, pair);
+                }
+            });
             let (x, y, rho) = (&mut p.x[..nf], &mut p.y[..nf], &mut p.rho[..nf]);
             let (vx, vy, dr) = (&p.vx, &p.vy, &p.drho);
             x.par_iter_mut().zip(y.par_iter_mut()).zip(rho.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, ((x, y), r))| {

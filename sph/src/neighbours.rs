@@ -12,6 +12,8 @@ pub struct CellGrid {
     origin: [f64; 2],
     cell: f64,
     inv_cell: f64,
+    /// Cells scanned on each side of a point's own cell (support = span * cell).
+    span: usize,
     nx: usize,
     ny: usize,
     /// Start of each cell in `sorted`; length nx * ny + 1.
@@ -23,8 +25,17 @@ pub struct CellGrid {
 }
 
 impl CellGrid {
-    /// A grid covering [lo, hi] with cells of at least `cell` (the kernel support).
+    /// A grid covering [lo, hi] with cells as wide as `cell` (the kernel support).
     pub fn new(lo: [f64; 2], hi: [f64; 2], cell: f64) -> Self {
+        Self::with_span(lo, hi, cell, 1)
+    }
+
+    /// A grid for searches within `support`, with cells support / span wide:
+    /// span = 2 scans 5 x 5 half-size cells, an area of 6.25 support^2 instead
+    /// of 9, so fewer candidates are tested and rejected.
+    pub fn with_span(lo: [f64; 2], hi: [f64; 2], support: f64, span: usize) -> Self {
+        let span = span.max(1);
+        let cell = support / span as f64;
         assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
         let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
         let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
@@ -32,6 +43,7 @@ impl CellGrid {
             origin: lo,
             cell,
             inv_cell: 1.0 / cell,
+            span,
             nx,
             ny,
             cell_start: vec![0; nx * ny + 1],
@@ -95,14 +107,15 @@ impl CellGrid {
     }
 
     /// Calls `f(j, dx, dy, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
-    /// where (dx, dy) = p - x_j. `r2max` must not exceed the cell size squared.
+    /// where (dx, dy) = p - x_j. `r2max` must not exceed (span * cell size)^2.
     #[inline]
     pub fn for_each_neighbour<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
         let (cx, cy) = self.cell_coords(px, py);
-        let x_lo = cx.saturating_sub(1);
-        let x_hi = (cx + 1).min(self.nx - 1);
-        let y_lo = cy.saturating_sub(1);
-        let y_hi = (cy + 1).min(self.ny - 1);
+        let sp = self.span;
+        let x_lo = cx.saturating_sub(sp);
+        let x_hi = (cx + sp).min(self.nx - 1);
+        let y_lo = cy.saturating_sub(sp);
+        let y_hi = (cy + sp).min(self.ny - 1);
         for row in y_lo..=y_hi {
             let a = self.cell_start[row * self.nx + x_lo] as usize;
             let b = self.cell_start[row * self.nx + x_hi + 1] as usize;
@@ -151,7 +164,8 @@ mod tests {
                                radius in 0.01f64..0.3) {
             let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
             let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
-            let mut g = CellGrid::new([-0.2, -0.1], [1.2, 0.9], radius);
+            for span in [1, 2, 3] {
+            let mut g = CellGrid::with_span([-0.2, -0.1], [1.2, 0.9], radius, span);
             g.rebuild(&x, &y);
             let r2 = radius * radius;
             for i in 0..x.len() {
@@ -163,6 +177,7 @@ mod tests {
                     dx * dx + dy * dy < r2
                 }).collect();
                 prop_assert_eq!(found, brute);
+            }
             }
         }
     }
