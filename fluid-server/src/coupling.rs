@@ -37,8 +37,8 @@ pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm:
         let pij = artificial_viscosity(vr, rdx * rdx + rdy * rdy, h, prm.alpha, prm.c, 0.5 * (rhof + rhod));
         let s = md * (inp.p[f] / (rhof * rhof) + pd_r2 + pij);
         // The fluid particle gets m_f * (-s grad_f W); the dummy the opposite.
-        fx += prm.mass * (s * gx);
-        fy += prm.mass * (s * gy);
+        fx += inp.mass[f] * (s * gx);
+        fy += inp.mass[f] * (s * gy);
         let _ = r2;
     });
     [fx, fy]

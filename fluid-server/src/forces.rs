@@ -8,8 +8,6 @@ use sph::{CellGrid, Kernel};
 #[derive(Clone, Copy, Debug)]
 pub struct PairParams {
     pub kernel: Kernel,
-    /// Fluid particle mass, kg/m.
-    pub mass: f64,
     /// Sound speed c_f, m/s.
     pub c: f64,
     /// Artificial viscosity alpha (Eq. 6).
@@ -42,6 +40,8 @@ pub struct PairInputs<'a> {
     pub p: &'a [f64],
     /// Volumes of dummies, indexed from the first dummy (n_fluid).
     pub dummy_volume: &'a [f64],
+    /// Fluid masses.
+    pub mass: &'a [f64],
     pub n_fluid: usize,
 }
 
@@ -84,7 +84,7 @@ pub fn continuity_rate(i: usize, js: &[u32], gfs: &[f64], inp: &PairInputs, prm:
         let dx = xi - inp.x[j];
         let dy = yi - inp.y[j];
         let rhoj = inp.rho[j];
-        let vol_j = if j < inp.n_fluid { prm.mass / rhoj } else { inp.dummy_volume[j - inp.n_fluid] };
+        let vol_j = if j < inp.n_fluid { inp.mass[j] / rhoj } else { inp.dummy_volume[j - inp.n_fluid] };
         div += vol_j * gf * ((vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy);
         if prm.delta > 0.0 && j < inp.n_fluid {
             // psi_ij . grad_i W = 2 (rho_j - rho_i - hydrostatic part) (r_j - r_i) . grad_i W / r^2
@@ -116,7 +116,7 @@ pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
         // grad_i W_ij = gf (r_i - r_j) = gf (dx, dy)
         let (gx, gy) = (gf * dx, gf * dy);
         let rhoj = inp.rho[j];
-        let m_j = if j < inp.n_fluid { prm.mass } else { rhoj * inp.dummy_volume[j - inp.n_fluid] };
+        let m_j = if j < inp.n_fluid { inp.mass[j] } else { rhoj * inp.dummy_volume[j - inp.n_fluid] };
         let vr = (vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy;
         let pij = artificial_viscosity(vr, r2, h, prm.alpha, prm.c, 0.5 * (rhoi + rhoj));
         let s = m_j * (pi_r2 + inp.p[j] / (rhoj * rhoj) + pij);

@@ -31,6 +31,8 @@ pub struct Particles {
     pub ay: Vec<f64>,
     /// Fluid creation index.
     pub id: Vec<u32>,
+    /// Fluid particle masses (constant), kg/m.
+    pub mass: Vec<f64>,
 }
 
 impl Particles {
@@ -53,7 +55,7 @@ impl Particles {
         let n = self.n_fluid;
         debug_assert_eq!(perm.len(), n);
         scratch.resize(n, 0.0);
-        for a in [&mut self.x, &mut self.y, &mut self.vx, &mut self.vy, &mut self.rho, &mut self.p, &mut self.drho, &mut self.ax, &mut self.ay] {
+        for a in [&mut self.x, &mut self.y, &mut self.vx, &mut self.vy, &mut self.rho, &mut self.p, &mut self.drho, &mut self.ax, &mut self.ay, &mut self.mass] {
             for (k, &i) in perm.iter().enumerate() {
                 scratch[k] = a[i as usize];
             }

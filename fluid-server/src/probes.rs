@@ -5,11 +5,11 @@ use sph::{CellGrid, Kernel, Rect};
 
 /// Kernel-sum fluid fraction c(x, y) = sum_f (m / rho_f) W(|r - r_f|): about 1
 /// inside the fluid, falling to 0 across the free surface.
-fn fluid_fraction(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel, mass: f64) -> f64 {
+fn fluid_fraction(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
     let mut c = 0.0;
     grid.for_each_neighbour(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
         if j < p.n_fluid {
-            c += mass / p.rho[j] * k.w_r2(r2);
+            c += p.mass[j] / p.rho[j] * k.w_r2(r2);
         }
     });
     c
@@ -20,13 +20,13 @@ fn fluid_fraction(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel, 
 /// h/4, the first crossing is located by linear interpolation (so spray above
 /// the surface does not count unless it forms a layer as thick as the kernel).
 /// Returns the domain bottom when there is no fluid at x.
-pub fn surface_elevation(px: f64, p: &Particles, grid: &CellGrid, k: &Kernel, mass: f64, domain: Rect) -> f64 {
+pub fn surface_elevation(px: f64, p: &Particles, grid: &CellGrid, k: &Kernel, domain: Rect) -> f64 {
     let step = 0.25 * k.h;
     let mut y = domain.y1;
-    let mut c_above = fluid_fraction(px, y, p, grid, k, mass);
+    let mut c_above = fluid_fraction(px, y, p, grid, k);
     while y > domain.y0 {
         let y_below = y - step;
-        let c = fluid_fraction(px, y_below, p, grid, k, mass);
+        let c = fluid_fraction(px, y_below, p, grid, k);
         if c >= 0.5 && c_above < 0.5 {
             return y_below + step * (c - 0.5) / (c - c_above);
         }
@@ -37,11 +37,11 @@ pub fn surface_elevation(px: f64, p: &Particles, grid: &CellGrid, k: &Kernel, ma
 }
 
 /// Pressure at a point, Shepard-interpolated from fluid particles (0 in air).
-pub fn pressure_at(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel, mass: f64) -> f64 {
+pub fn pressure_at(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
     let (mut sw, mut spw) = (0.0, 0.0);
     grid.for_each_neighbour(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
         if j < p.n_fluid {
-            let w = mass / p.rho[j] * k.w_r2(r2);
+            let w = p.mass[j] / p.rho[j] * k.w_r2(r2);
             sw += w;
             spw += p.p[j] * w;
         }

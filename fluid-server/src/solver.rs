@@ -51,8 +51,6 @@ pub struct FluidSolver {
     pair: PairParams,
     grid: CellGrid,
     domain: Rect,
-    /// Fluid particle mass, kg/m.
-    pub mass: f64,
     pub c: f64,
     pub h: f64,
     pub t: f64,
@@ -119,7 +117,6 @@ impl FluidSolver {
             Err(_) => return bad(format!("unknown eos_reference {}", cfg.eos_reference)),
         };
         let eos = Tait { rho0: cfg.rho0, p0, gamma: cfg.gamma };
-        let mass = cfg.rho0 * dp * dp;
         if let Some(m) = &cfg.wall_motion {
             if !(m.period > 0.0 && m.amplitude.is_finite() && m.axis <= 1) {
                 return bad("wall_motion needs period > 0, finite amplitude, axis 0 or 1".into());
@@ -127,7 +124,12 @@ impl FluidSolver {
         }
 
         let mut parts = Particles::default();
-        // Fluid, initialised hydrostatically: p = rho0 |g| (surface - y), rho from Eq. 9.
+        // Fluid, initialised hydrostatically: p = rho0 |g| (surface - y), rho from
+        // Eq. 9, and mass rho dp^2 so that every particle's volume m / rho is its
+        // lattice cell. (A uniform mass rho0 dp^2 on the uniform lattice makes the
+        // SPH pressure gradient rho0 / rho too weak at depth: a resting column then
+        // holds a bed pressure 1.7 % above rho g H at c_f = 10 sqrt(gH), at every
+        // resolution; with consistent masses it is the weight of the column.)
         for b in &cfg.fluid_blocks {
             let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
             if !(r.width() > 0.0 && r.height() > 0.0) {
@@ -141,8 +143,10 @@ impl FluidSolver {
                 let ph = cfg.rho0 * gnorm * (surface - y).max(0.0);
                 parts.x.push(x);
                 parts.y.push(y);
-                parts.rho.push(eos.density(ph));
+                let rho = eos.density(ph);
+                parts.rho.push(rho);
                 parts.p.push(ph);
+                parts.mass.push(rho * dp * dp);
             }
         }
         parts.n_fluid = parts.x.len();
@@ -175,7 +179,7 @@ impl FluidSolver {
         // The grid covers the domain plus one cell; a moving tank moves inside it.
         let s = kernel.support();
         let grid = CellGrid::with_span([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s, 2);
-        let pair = PairParams { kernel, mass, c, alpha: cfg.alpha, g, rho0: cfg.rho0, delta: cfg.density_diffusion };
+        let pair = PairParams { kernel, c, alpha: cfg.alpha, g, rho0: cfg.rho0, delta: cfg.density_diffusion };
         let motion = cfg.wall_motion;
         let mut solver = FluidSolver {
             parts,
@@ -184,7 +188,6 @@ impl FluidSolver {
             pair,
             grid,
             domain,
-            mass,
             c,
             h,
             t: 0.0,
@@ -293,7 +296,7 @@ impl FluidSolver {
             });
         }
         // Momentum pass (Eq. 5-7).
-        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: nf };
+        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, n_fluid: nf };
         let (grid, pair) = (&self.grid, &self.pair);
         self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
         p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
@@ -372,7 +375,7 @@ impl FluidSolver {
         }
         {
             let p = &mut self.parts;
-            let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: nf };
+            let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, n_fluid: nf };
             let pair = &self.pair;
             p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
                 for k in 0..dr.len() {
@@ -467,14 +470,14 @@ impl FluidSolver {
 
     pub fn stats(&self) -> StepStats {
         let p = &self.parts;
-        let m = self.mass;
+        let m = &p.mass;
         let n = p.n_fluid;
         StepStats {
             v_max: self.v_max(),
-            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
-            momentum_x: fixed_order_sum(n, |i| m * p.vx[i]),
-            momentum_y: fixed_order_sum(n, |i| m * p.vy[i]),
-            mass: m * n as f64,
+            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
+            momentum_x: fixed_order_sum(n, |i| m[i] * p.vx[i]),
+            momentum_y: fixed_order_sum(n, |i| m[i] * p.vy[i]),
+            mass: fixed_order_sum(n, |i| m[i]),
             ..Default::default()
         }
     }
@@ -483,14 +486,14 @@ impl FluidSolver {
     /// the momentum-conserving interface this equals M g plus the reactions.
     pub fn total_fluid_force(&self) -> [f64; 2] {
         let p = &self.parts;
-        let m = self.mass;
-        [fixed_order_sum(p.n_fluid, |i| m * p.ax[i]), fixed_order_sum(p.n_fluid, |i| m * p.ay[i])]
+        let m = &p.mass;
+        [fixed_order_sum(p.n_fluid, |i| m[i] * p.ax[i]), fixed_order_sum(p.n_fluid, |i| m[i] * p.ay[i])]
     }
 
     /// Reaction of every wall dummy (N/m), the same pairwise form as the solid's.
     pub fn total_wall_reaction(&self) -> [f64; 2] {
         let p = &self.parts;
-        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, n_fluid: p.n_fluid };
+        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, n_fluid: p.n_fluid };
         let f: Vec<[f64; 2]> = (0..p.n_wall).into_par_iter().map(|k| pairwise_reaction_force(p.n_fluid + k, &self.grid, &inp, &self.pair)).collect();
         [f.iter().map(|v| v[0]).sum(), f.iter().map(|v| v[1]).sum()]
     }
@@ -511,8 +514,8 @@ impl FluidSolver {
         // Probe positions are in the tank's frame: they move with the walls.
         let (px, py) = (pr.x + shift[0], pr.y + shift[1]);
         match ProbeKind::try_from(pr.kind) {
-            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, &self.grid_fluid(), &self.kernel, self.mass, self.domain) - shift[1],
-            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, &self.grid_fluid(), &self.kernel, self.mass),
+            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, &self.grid_fluid(), &self.kernel, self.domain) - shift[1],
+            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, &self.grid_fluid(), &self.kernel),
             Ok(ProbeKind::ProbeFrontX) => {
                 let p = &self.parts;
                 (0..p.n_fluid).map(|i| p.x[i]).fold(f64::NEG_INFINITY, f64::max) - shift[0]

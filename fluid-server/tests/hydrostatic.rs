@@ -3,11 +3,9 @@ use common::*;
 use cosim_proto::ProbeKind;
 use wcsph::FluidSolver;
 
-/// A 0.6 m column at rest in a 1 m tank, 2 s: pressure near the bed against
-/// rho g (H - y) after settling, spurious speeds below 1 % of sqrt(gH), no
-/// particle lost. Measured: +1.73 % at dp = 0.02 and at dp = 0.01 alike (so
-/// not a resolution effect); the 1 % is not met and the tolerance
-/// here is 2 % so that a regression beyond today's error fails.
+/// A 0.6 m column at rest in a 1 m tank, 2 s: pressure near the bed within 1 %
+/// of rho g (H - y) after settling (measured +0.54 % at dp = 0.02), spurious
+/// speeds below 1 % of sqrt(gH), no particle lost.
 #[test]
 fn hydrostatic_column_settles_to_rho_g_h() {
     let dp: f64 = std::env::var("DP").map(|v| v.parse().unwrap()).unwrap_or(0.02);
@@ -32,7 +30,7 @@ fn hydrostatic_column_settles_to_rho_g_h() {
     let expect = 1000.0 * 9.8 * (depth - y_probe);
     let err = (pmean - expect).abs() / expect;
     println!("p at y = {y_probe}: {pmean:.1} Pa vs {expect:.1} Pa ({:.3} %), v_max after 1 s {vmax_late:.2e} m/s", err * 100.0);
-    assert!(err < 0.02, "bed pressure error {err}");
+    assert!(err < 0.01, "bed pressure error {err}");
     assert!(vmax_late < 0.01 * (9.8f64 * depth).sqrt(), "spurious speed {vmax_late}");
     assert_eq!(s.parts.n_fluid, n);
 }
