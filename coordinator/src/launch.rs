@@ -33,7 +33,7 @@ pub fn builtin_command(name: &str) -> Vec<String> {
     let exe = std::env::current_exe().ok();
     let dir = exe.as_ref().and_then(|e| e.parent());
     let path = dir.map(|d| d.join(name)).filter(|p| p.exists()).map(|p| p.display().to_string()).unwrap_or_else(|| name.to_string());
-    vec![path, "--port".into(), "0".into()]
+    vec![path, "--port".into(), "0".into(), "--watch-stdin".into()]
 }
 
 /// Launches `cmd`, reads `LISTENING host:port` from its stdout, connects and
@@ -41,7 +41,8 @@ pub fn builtin_command(name: &str) -> Vec<String> {
 pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverProcess, LaunchError> {
     let mut child = Command::new(&cmd[0])
         .args(&cmd[1..])
-        .stdin(Stdio::null())
+        // A pipe the child watches: if we die, it sees EOF and exits.
+        .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .kill_on_drop(true)

@@ -186,7 +186,14 @@ async fn drive(
     let mut n_out = 0;
     let log_every = case.run.log_every.max(1);
     let mut stopped: Option<String> = None;
-    let mut ctrl_c = Box::pin(tokio::signal::ctrl_c());
+    // Ctrl-C and SIGTERM alike stop the run cleanly (log finished, servers shut down).
+    let mut ctrl_c = Box::pin(async {
+        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).expect("SIGTERM handler");
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {},
+            _ = term.recv() => {},
+        }
+    });
     let step_wall0 = Instant::now();
 
     loop {

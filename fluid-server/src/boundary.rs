@@ -10,6 +10,11 @@ use sph::{CellGrid, Kernel};
 /// which gives p_d = p_f + rho g depth for a wall under a resting column.
 /// Returns (p_d, rho_d) with rho_d from Eq. 9; a dummy with no fluid neighbour
 /// gets p = 0, rho = rho0.
+/// `outward`: for the interface force only, count just the fluid on the
+/// outward side of the interface particle ((r_f - r_d) . n > 0). Without it a
+/// body thinner than the kernel support feels, on its dry face, the fluid
+/// seen through it, and the two faces' forces nearly cancel (a plate under
+/// water was pushed up).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn adami_wall_pressure(
@@ -25,11 +30,16 @@ pub fn adami_wall_pressure(
     rho: &[f64],
     n_fluid: usize,
     eos: &Tait,
+    outward: Option<[f64; 2]>,
 ) -> (f64, f64) {
     let r2max = kernel.support() * kernel.support();
     let (mut sw, mut spw, mut srx, mut sry) = (0.0, 0.0, 0.0, 0.0);
     grid.for_each_neighbour(xd, yd, r2max, x, y, |f, dx, dy, r2| {
-        if f < n_fluid {
+        let facing = match outward {
+            Some(n) => -(dx * n[0] + dy * n[1]) > 0.0,
+            None => true,
+        };
+        if f < n_fluid && facing {
             let w = kernel.w_r2(r2);
             sw += w;
             spw += p[f] * w;

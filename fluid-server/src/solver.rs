@@ -63,6 +63,7 @@ pub struct FluidSolver {
     pub loads: FluidLoads,
     scratch: Vec<f64>,
     pairs: Vec<ChunkPairs>,
+    wall_reaction: [f64; 2],
     blow_up: Option<BlowUp>,
 }
 
@@ -198,6 +199,7 @@ impl FluidSolver {
             loads: FluidLoads::default(),
             scratch: Vec::new(),
             pairs: Vec::new(),
+            wall_reaction: [0.0; 2],
             blow_up: None,
             cfg,
         };
@@ -290,7 +292,7 @@ impl FluidSolver {
             let (fp, fr): (&[f64], &[f64]) = (fp, fr);
             let (dax, day) = (&p.dummy_ax, &p.dummy_ay);
             frho[..nd].par_iter_mut().zip(drh[..nd].par_iter_mut()).enumerate().with_min_len(256).for_each(|(k, (pd, rd))| {
-                let (pp, rr) = adami_wall_pressure(x[nf + k], y[nf + k], [dax[k], day[k]], g, kernel, grid, x, y, fp, fr, nf, &eos);
+                let (pp, rr) = adami_wall_pressure(x[nf + k], y[nf + k], [dax[k], day[k]], g, kernel, grid, x, y, fp, fr, nf, &eos, None);
                 *pd = pp;
                 *rd = rr;
             });
@@ -309,6 +311,10 @@ impl FluidSolver {
             }
             cache.start.push(cache.j.len() as u32);
         });
+        if self.cfg.momentum_conserving_interface {
+            let f: Vec<[f64; 2]> = (0..p.n_wall).into_par_iter().map(|k| pairwise_reaction_force(nf + k, grid, &inp, pair)).collect();
+            self.wall_reaction = [f.iter().map(|v| v[0]).sum(), f.iter().map(|v| v[1]).sum()];
+        }
         // Loads for the solid (Eq. 22 or the pairwise reaction).
         let ns = p.n_solid;
         if ns > 0 {
@@ -324,8 +330,12 @@ impl FluidSolver {
             } else {
                 loads.force_x.iter_mut().for_each(|v| *v = 0.0);
                 loads.force_y.iter_mut().for_each(|v| *v = 0.0);
+                let (x, y, kernel, g, eos) = (&p.x, &p.y, &self.kernel, self.g, &self.eos);
+                let (dax, day, nw) = (&p.dummy_ax, &p.dummy_ay, p.n_wall);
                 for &(k, n, ds) in &self.iface {
-                    let f = interface_pressure_force(loads.pressure[k], ds, n);
+                    let d = base + k;
+                    let (pk, _) = adami_wall_pressure(x[d], y[d], [dax[nw + k], day[nw + k]], g, kernel, grid, x, y, &p.p, &p.rho, nf, eos, Some(n));
+                    let f = interface_pressure_force(pk, ds, n);
                     loads.force_x[k] = f[0];
                     loads.force_y[k] = f[1];
                 }
@@ -428,6 +438,33 @@ impl FluidSolver {
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
     }
 
+    /// A fluid particle inside the solid: closer than dp / 2 to a solid
+    /// particle (body particles are dp apart, so a fluid particle that has
+    /// crossed the interface comes that close; one resting on it stays about
+    /// dp away). Only fluid in the solid's bounding box is tested.
+    pub fn fluid_inside_solid(&self) -> Option<BlowUp> {
+        let p = &self.parts;
+        if p.n_solid == 0 {
+            return None;
+        }
+        let base = p.first_solid();
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for k in base..base + p.n_solid {
+            lo = [lo[0].min(p.x[k]), lo[1].min(p.y[k])];
+            hi = [hi[0].max(p.x[k]), hi[1].max(p.y[k])];
+        }
+        let lim = 0.5 * self.cfg.dp;
+        let hit = first_index(p.n_fluid, |i| {
+            if p.x[i] < lo[0] - lim || p.x[i] > hi[0] + lim || p.y[i] < lo[1] - lim || p.y[i] > hi[1] + lim {
+                return false;
+            }
+            let mut inside = false;
+            self.grid.for_each_neighbour(p.x[i], p.y[i], lim * lim, &p.x, &p.y, |j, _, _, _| inside |= j >= base);
+            inside
+        })?;
+        Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6})", p.id[hit], p.x[hit], p.y[hit]) })
+    }
+
     /// Advances from `t` to `t + dt` in substeps no larger than the stable step,
     /// with the solid's coupling particles (step n) as dummies.
     pub fn advance(&mut self, t: f64, dt: f64, solid: Option<&SolidKinematics>) -> Result<(FluidLoads, f64, StepStats), FluidError> {
@@ -457,6 +494,9 @@ impl FluidSolver {
                 break;
             }
         }
+        if self.blow_up.is_none() {
+            self.blow_up = self.fluid_inside_solid();
+        }
         // Land exactly on t_end so coordinator and solver clocks agree.
         if self.blow_up.is_none() {
             self.t = t_end;
@@ -477,9 +517,20 @@ impl FluidSolver {
             kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
             momentum_x: fixed_order_sum(n, |i| m[i] * p.vx[i]),
             momentum_y: fixed_order_sum(n, |i| m[i] * p.vy[i]),
-            mass: fixed_order_sum(n, |i| m[i]),
+            mass: self.total_mass(),
             ..Default::default()
         }
+    }
+
+    /// Total fluid mass, summed in creation order (so the bits do not depend on
+    /// the cell re-sorting of storage): each particle's mass never changes.
+    pub fn total_mass(&self) -> f64 {
+        let p = &self.parts;
+        let mut by_id = vec![0.0; p.n_fluid];
+        for (k, &id) in p.id.iter().enumerate() {
+            by_id[id as usize] = p.mass[k];
+        }
+        by_id.iter().sum()
     }
 
     /// Fluid mass times acceleration summed (N/m): with the force balance of
@@ -490,12 +541,11 @@ impl FluidSolver {
         [fixed_order_sum(p.n_fluid, |i| m[i] * p.ax[i]), fixed_order_sum(p.n_fluid, |i| m[i] * p.ay[i])]
     }
 
-    /// Reaction of every wall dummy (N/m), the same pairwise form as the solid's.
+    /// Reaction of every wall dummy at the last evaluation (N/m), the same
+    /// pairwise form as the solid's; computed only with the momentum-conserving
+    /// interface (otherwise zero).
     pub fn total_wall_reaction(&self) -> [f64; 2] {
-        let p = &self.parts;
-        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, n_fluid: p.n_fluid };
-        let f: Vec<[f64; 2]> = (0..p.n_wall).into_par_iter().map(|k| pairwise_reaction_force(p.n_fluid + k, &self.grid, &inp, &self.pair)).collect();
-        [f.iter().map(|v| v[0]).sum(), f.iter().map(|v| v[1]).sum()]
+        self.wall_reaction
     }
 
     /// Probe values in configured order.

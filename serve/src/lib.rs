@@ -19,6 +19,10 @@ pub struct ServeArgs {
     /// Address to bind.
     #[arg(long, default_value = "127.0.0.1")]
     pub host: std::net::IpAddr,
+    /// Exit when standard input closes: a launching parent keeps a pipe open,
+    /// so the server cannot outlive it even if the parent is killed.
+    #[arg(long)]
+    pub watch_stdin: bool,
 }
 
 /// Serves `svc` until `shutdown` is notified or a termination signal arrives.
@@ -26,6 +30,7 @@ pub struct ServeArgs {
 /// `service_name` its full gRPC name, reported SERVING by the health service.
 pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown: Arc<Notify>) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let addr = SocketAddr::new(args.host, args.port);
+    let watch = args.watch_stdin;
     // nodelay on each accepted stream: without it small unary calls wait ~40 ms
     // for Nagle's algorithm.
     let incoming = TcpIncoming::bind(addr)?.with_nodelay(Some(true));
@@ -48,8 +53,23 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
                 s.recv().await;
             }
         };
+        let orphaned = async {
+            if watch {
+                use tokio::io::AsyncReadExt;
+                let mut stdin = tokio::io::stdin();
+                let mut buf = [0u8; 64];
+                while let Ok(n) = stdin.read(&mut buf).await {
+                    if n == 0 {
+                        break;
+                    }
+                }
+            } else {
+                std::future::pending::<()>().await;
+            }
+        };
         tokio::select! {
             _ = shutdown.notified() => {},
+            _ = orphaned => {},
             _ = tokio::signal::ctrl_c() => {},
             _ = term => {},
         }
