@@ -280,6 +280,14 @@ pub struct ProbeSpec {
     pub time_scale: f64,
     #[serde(default)]
     pub reference: Vec<Reference>,
+    /// Analytical value the probe should settle to (the sweep's error is the
+    /// relative difference of the mean over the last quarter of the run).
+    pub expect: Option<f64>,
+    /// Analytical period of the probe's oscillation, in the probe's time units
+    /// (the sweep measures it from upward zero crossings).
+    pub expect_period: Option<f64>,
+    /// Analytical amplitude (largest |value|).
+    pub expect_amplitude: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -515,7 +523,8 @@ fn stress_model(s: &str) -> Result<pb::StressModel, String> {
     match s {
         "paper" => Ok(pb::StressModel::PaperHookeAlmansi),
         "svk" => Ok(pb::StressModel::StVenantKirchhoff),
-        _ => Err(format!("unknown stress_model {s:?} (paper, svk)")),
+        "neo_hookean" => Ok(pb::StressModel::NeoHookean),
+        _ => Err(format!("unknown stress_model {s:?} (paper, svk, neo_hookean)")),
     }
 }
 pub fn probe_kind(s: &str) -> Result<pb::ProbeKind, String> {

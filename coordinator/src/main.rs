@@ -5,6 +5,7 @@ mod launch;
 mod log;
 mod output;
 mod run;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -31,6 +32,16 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a case over values of keys: --set KEY=V1,V2,... (several --set make a grid).
+    /// Prints a table, writes OUT/sweep.csv and OUT/sweep.png (error against wall time).
+    Sweep {
+        case: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// KEY=V1,V2,... (an axis) or KEY=V (fixed)
+        #[arg(long = "set", value_name = "KEY=V1,V2,...")]
+        set: Vec<String>,
+    },
     /// Parse and validate a case without running it.
     Check {
         case: PathBuf,
@@ -52,6 +63,18 @@ fn main() {
                 2
             }
         },
+        Cmd::Sweep { case, out, set } => {
+            let (axes, fixed): (Vec<String>, Vec<String>) = set.into_iter().partition(|s| sweep::parse_axis(s).map(|(_, v)| v.len() > 1).unwrap_or(false));
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_sweep", case.file_stem().unwrap_or_default().to_string_lossy())));
+            let rt = tokio::runtime::Runtime::new().expect("tokio runtime");
+            match rt.block_on(sweep::sweep(&case, &fixed, &axes, &out)) {
+                Ok(rows) => if rows.iter().all(|r| r.summary.is_ok()) { 0 } else { 1 },
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    2
+                }
+            }
+        }
         Cmd::Run { case, out, set, quiet } => {
             let lc = match case::load(&case, &set) {
                 Ok(lc) => lc,

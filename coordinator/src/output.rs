@@ -145,7 +145,7 @@ pub fn compare(probe: &str, label: &str, ts: &[f64], vs: &[f64], reference: &[(f
 
 /// PNG plot of one probe against its reference curves.
 /// Registers a system TrueType font for plot text once (DejaVu Sans on Debian).
-fn ensure_font() -> Result<(), String> {
+pub fn ensure_font() -> Result<(), String> {
     static FONT: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
     FONT.get_or_init(|| {
         let candidates = ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf", "/usr/share/fonts/dejavu/DejaVuSans.ttf"];

@@ -9,7 +9,7 @@
 
 use crate::forces::{deformation_gradient, internal_acceleration, MomentumInputs, MomentumParams, RefPair, V2};
 use crate::interface::{segment_and_normal, Chain};
-use crate::stress::{paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
+use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
 use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, Probe, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
@@ -102,6 +102,9 @@ impl SolidSolver {
         }
         if cfg.bodies.is_empty() {
             return bad("no solid bodies".into());
+        }
+        if StressModel::try_from(cfg.stress_model).is_err() {
+            return bad(format!("unknown stress_model {}", cfg.stress_model));
         }
         let domain = rect(&cfg.domain).ok_or_else(|| SolidError::Config("domain missing".into()))?;
         let dp = cfg.dp;
@@ -365,7 +368,7 @@ impl SolidSolver {
     /// Returns the first particle whose F is singular, if any.
     fn accelerations(&mut self) -> Option<usize> {
         let n = self.len();
-        let svk = self.cfg.stress_model == StressModel::StVenantKirchhoff as i32;
+        let model = StressModel::try_from(self.cfg.stress_model).unwrap_or(StressModel::PaperHookeAlmansi);
         {
             let (x, x0, u) = (&self.x, &self.x0, &mut self.u);
             u.par_iter_mut().enumerate().for_each(|(i, u)| *u = x[i] - x0[i]);
@@ -374,7 +377,11 @@ impl SolidSolver {
         self.f.par_iter_mut().zip(self.state.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (f, st))| {
             *f = deformation_gradient(i, &pairs[start[i]..start[i + 1]], u, &corr[i]);
             let b = &bodies[body_of[i] as usize];
-            let s = if svk { st_venant_kirchhoff(f, &b.hooke) } else { paper_hooke_almansi(f, &b.hooke) };
+            let s = match model {
+                StressModel::PaperHookeAlmansi => paper_hooke_almansi(f, &b.hooke),
+                StressModel::StVenantKirchhoff => st_venant_kirchhoff(f, &b.hooke),
+                StressModel::NeoHookean => neo_hookean(f, &b.hooke),
+            };
             *st = s.unwrap_or(StressState { p: M2::from_element(f64::NAN), sigma: M2::from_element(f64::NAN), energy: f64::NAN, j_f_inv_t: M2::from_element(f64::NAN) });
         });
         let singular = first_index(n, |i| !self.state[i].p[(0, 0)].is_finite());

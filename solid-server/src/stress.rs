@@ -96,6 +96,25 @@ pub fn st_venant_kirchhoff(f: &M2, hooke: &Hooke2D) -> Option<StressState> {
     Some(StressState { p, sigma, energy: 0.5 * s.component_mul(&e).sum(), j_f_inv_t: f_inv.transpose() * j })
 }
 
+/// Option: compressible neo-Hookean with the same small-strain constants,
+/// S = mu (I - C^-1) + lambda ln(J) C^-1, P = F S. Unlike SVK (whose stress
+/// peaks at a compressive stretch of 1/sqrt(3)) it stiffens under compression.
+pub fn neo_hookean(f: &M2, hooke: &Hooke2D) -> Option<StressState> {
+    let j = f.determinant();
+    if j <= 0.0 {
+        return None;
+    }
+    let f_inv = f.try_inverse()?;
+    let c = f.transpose() * f;
+    let c_inv = c.try_inverse()?;
+    let s = (M2::identity() - c_inv) * hooke.mu + c_inv * (hooke.lambda * j.ln());
+    let p = f * s;
+    let sigma = f * s * f.transpose() / j;
+    // W = mu/2 (tr C - 2) - mu ln J + lambda/2 (ln J)^2 (2-D).
+    let energy = 0.5 * hooke.mu * (c.trace() - 2.0) - hooke.mu * j.ln() + 0.5 * hooke.lambda * j.ln() * j.ln();
+    Some(StressState { p, sigma, energy, j_f_inv_t: f_inv.transpose() * j })
+}
+
 /// Von Mises stress; in plane strain sigma_zz = nu (sigma_xx + sigma_yy).
 pub fn von_mises(sigma: &M2, plane_strain: bool, nu: f64) -> f64 {
     let (sx, sy, txy) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(0, 1)]);
@@ -112,7 +131,7 @@ mod tests {
         let h = Hooke2D::new(1e6, 0.3, true);
         let a = std::f64::consts::FRAC_PI_2;
         let f = M2::new(a.cos(), -a.sin(), a.sin(), a.cos());
-        for s in [paper_hooke_almansi(&f, &h).unwrap(), st_venant_kirchhoff(&f, &h).unwrap()] {
+        for s in [paper_hooke_almansi(&f, &h).unwrap(), st_venant_kirchhoff(&f, &h).unwrap(), neo_hookean(&f, &h).unwrap()] {
             assert!(s.p.norm() < 1e-9, "{:?}", s.p);
         }
     }
