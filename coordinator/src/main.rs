@@ -4,6 +4,7 @@ mod case;
 mod launch;
 mod log;
 mod output;
+mod replay;
 mod run;
 mod sweep;
 
@@ -42,6 +43,14 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=V1,V2,...")]
         set: Vec<String>,
     },
+    /// Re-drive one solver alone from a run log and check it reproduces the
+    /// logged exchanges bit for bit (needs run.log_every = 1).
+    Replay {
+        log: PathBuf,
+        /// fluid or solid
+        #[arg(long)]
+        solver: String,
+    },
     /// Parse and validate a case without running it.
     Check {
         case: PathBuf,
@@ -63,6 +72,19 @@ fn main() {
                 2
             }
         },
+        Cmd::Replay { log, solver } => {
+            let rt = tokio::runtime::Runtime::new().expect("tokio runtime");
+            match rt.block_on(replay::replay(&log, &solver)) {
+                Ok(n) => {
+                    println!("replayed {n} steps of the {solver} solver from {}: identical to the log, bit for bit", log.display());
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    1
+                }
+            }
+        }
         Cmd::Sweep { case, out, set } => {
             let (axes, fixed): (Vec<String>, Vec<String>) = set.into_iter().partition(|s| sweep::parse_axis(s).map(|(_, v)| v.len() > 1).unwrap_or(false));
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_sweep", case.file_stem().unwrap_or_default().to_string_lossy())));

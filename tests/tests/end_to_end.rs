@@ -137,3 +137,16 @@ fn solid_only_case_starts_no_fluid_server() {
     let t = text(&o);
     assert!(t.contains("fluid 0 + wall 0") && t.contains(" 0 fluid substeps"), "{t}");
 }
+
+#[test]
+fn replay_reproduces_each_solver_bit_for_bit() {
+    let out = tmp("replay");
+    let o = small_coupled(&out, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let log = out.join("hydrostatic_elastic_plate.mcap");
+    for solver in ["solid", "fluid"] {
+        let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
+        assert!(o.status.success(), "{solver}: {}", text(&o));
+        assert!(text(&o).contains("bit for bit"), "{}", text(&o));
+    }
+}
