@@ -66,12 +66,12 @@ pub fn errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
             let cross = if ups.len() >= 2 { ups } else { downs };
             if cross.len() >= 2 {
                 let period = (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64;
-                out.push((format!("{} period {period:.4} vs {e}", p.name), (period - e).abs() / e));
+                out.push((format!("{} period err vs {e}", p.name), (period - e).abs() / e));
             }
         }
         if let Some(e) = p.expect_amplitude {
             let a = series.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            out.push((format!("{} amplitude {a:.5} vs {e}", p.name), (a - e).abs() / e.abs()));
+            out.push((format!("{} amplitude err vs {e}", p.name), (a - e).abs() / e.abs()));
         }
         if let Some(e) = p.expect {
             let n = series.len();
