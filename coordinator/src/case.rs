@@ -234,6 +234,9 @@ pub struct Coupling {
     /// Leave the solid's acceleration out of Eq. 8 (option; the paper keeps it).
     #[serde(default)]
     pub ignore_solid_acceleration: bool,
+    /// Eq. 22 with max(p, 0): no suction on the structure (option).
+    #[serde(default)]
+    pub no_suction: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -597,6 +600,7 @@ impl Case {
             momentum_conserving_interface: self.coupling.momentum_conserving,
             still_water_level: f.still_water_level,
             ignore_solid_acceleration: self.coupling.ignore_solid_acceleration,
+            no_interface_suction: self.coupling.no_suction,
         })
     }
 

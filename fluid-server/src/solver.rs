@@ -335,6 +335,7 @@ impl FluidSolver {
                 for &(k, n, ds) in &self.iface {
                     let d = base + k;
                     let (pk, _) = adami_wall_pressure(x[d], y[d], [dax[nw + k], day[nw + k]], g, kernel, grid, x, y, &p.p, &p.rho, nf, eos, Some(n));
+                    let pk = if self.cfg.no_interface_suction { pk.max(0.0) } else { pk };
                     let f = interface_pressure_force(pk, ds, n);
                     loads.force_x[k] = f[0];
                     loads.force_y[k] = f[1];
@@ -438,10 +439,13 @@ impl FluidSolver {
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
     }
 
-    /// A fluid particle inside the solid: closer than dp / 2 to a solid
-    /// particle (body particles are dp apart, so a fluid particle that has
-    /// crossed the interface comes that close; one resting on it stays about
-    /// dp away). Only fluid in the solid's bounding box is tested.
+    /// A fluid particle inside the solid. Its nearest solid particle within dp
+    /// decides: an interface particle, when the fluid lies behind that
+    /// particle's surface (outward normal) by more than dp / 4; any other
+    /// solid particle (interior, corner, clamp), when closer than dp / 4 (body
+    /// particles are dp apart: a fluid particle in the body's lattice comes
+    /// that close; one on the surface, even in an impact, stays further).
+    /// Only fluid in the solid's bounding box is tested.
     pub fn fluid_inside_solid(&self) -> Option<BlowUp> {
         let p = &self.parts;
         if p.n_solid == 0 {
@@ -453,14 +457,28 @@ impl FluidSolver {
             lo = [lo[0].min(p.x[k]), lo[1].min(p.y[k])];
             hi = [hi[0].max(p.x[k]), hi[1].max(p.y[k])];
         }
-        let lim = 0.5 * self.cfg.dp;
+        let dp = self.cfg.dp;
+        let mut normal: Vec<Option<[f64; 2]>> = vec![None; p.n_solid];
+        for &(k, n, _) in &self.iface {
+            normal[k] = Some(n);
+        }
         let hit = first_index(p.n_fluid, |i| {
-            if p.x[i] < lo[0] - lim || p.x[i] > hi[0] + lim || p.y[i] < lo[1] - lim || p.y[i] > hi[1] + lim {
+            if p.x[i] < lo[0] - dp || p.x[i] > hi[0] + dp || p.y[i] < lo[1] - dp || p.y[i] > hi[1] + dp {
                 return false;
             }
-            let mut inside = false;
-            self.grid.for_each_neighbour(p.x[i], p.y[i], lim * lim, &p.x, &p.y, |j, _, _, _| inside |= j >= base);
-            inside
+            let mut nearest: Option<(usize, f64, f64, f64)> = None;
+            self.grid.for_each_neighbour(p.x[i], p.y[i], dp * dp, &p.x, &p.y, |j, dx, dy, r2| {
+                if j >= base && nearest.is_none_or(|n| r2 < n.3) {
+                    nearest = Some((j - base, dx, dy, r2));
+                }
+            });
+            match nearest {
+                None => false,
+                Some((k, dx, dy, r2)) => match normal[k] {
+                    Some(n) => dx * n[0] + dy * n[1] < -0.25 * dp,
+                    None => r2 < 0.0625 * dp * dp,
+                },
+            }
         })?;
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6})", p.id[hit], p.x[hit], p.y[hit]) })
     }

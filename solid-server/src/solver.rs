@@ -385,9 +385,12 @@ impl SolidSolver {
             *st = s.unwrap_or(StressState { p: M2::from_element(f64::NAN), sigma: M2::from_element(f64::NAN), energy: f64::NAN, j_f_inv_t: M2::from_element(f64::NAN) });
         });
         let singular = first_index(n, |i| !self.state[i].p[(0, 0)].is_finite());
-        for i in 0..n {
-            self.pb[i] = self.state[i].p * self.corr[i];
-            self.jfit[i] = self.state[i].j_f_inv_t;
+        {
+            let (state, corr) = (&self.state, &self.corr);
+            self.pb.par_iter_mut().zip(self.jfit.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (pb, jf))| {
+                *pb = state[i].p * corr[i];
+                *jf = state[i].j_f_inv_t;
+            });
         }
         let inp = MomentumInputs { x: &self.x, v: &self.v, u: &self.u, pb: &self.pb, jfit: &self.jfit, f: &self.f };
         let ramp = |t: f64, r: f64| if r > 0.0 { (t / r).min(1.0) } else { 1.0 };
@@ -412,21 +415,22 @@ impl SolidSolver {
 
     fn substep(&mut self, dt: f64) -> Option<usize> {
         let half = 0.5 * dt;
-        let n = self.len();
-        for i in 0..n {
-            if !self.clamped[i] {
-                self.v[i] += self.a[i] * half;
-                self.x[i] += self.v[i] * dt;
+        let (clamped, a) = (&self.clamped, &self.a);
+        self.v.par_iter_mut().zip(self.x.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (v, x))| {
+            if !clamped[i] {
+                *v += a[i] * half;
+                *x += *v * dt;
             }
-        }
+        });
         self.t += dt;
         self.step += 1;
         let bad = self.accelerations();
-        for i in 0..n {
-            if !self.clamped[i] {
-                self.v[i] += self.a[i] * half;
+        let (clamped, a) = (&self.clamped, &self.a);
+        self.v.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, v)| {
+            if !clamped[i] {
+                *v += a[i] * half;
             }
-        }
+        });
         bad
     }
 
