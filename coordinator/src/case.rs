@@ -237,6 +237,9 @@ pub struct Coupling {
     /// Eq. 22 with max(p, 0): no suction on the structure (option).
     #[serde(default)]
     pub no_suction: bool,
+    /// Count fluid particles inside the solid instead of stopping the run.
+    #[serde(default)]
+    pub penetration_warn_only: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -601,6 +604,7 @@ impl Case {
             still_water_level: f.still_water_level,
             ignore_solid_acceleration: self.coupling.ignore_solid_acceleration,
             no_interface_suction: self.coupling.no_suction,
+            penetration_warn_only: self.coupling.penetration_warn_only,
         })
     }
 

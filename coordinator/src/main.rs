@@ -146,6 +146,9 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
             100.0 * c.rms / c.peak_ref.abs().max(1e-300)
         );
     }
+    if s.penetration_steps > 0 {
+        println!("fluid inside the solid at the end of {} of {} coupled steps", s.penetration_steps, s.coupled_steps);
+    }
     println!("outputs in {}", out.display());
     if let Some(b) = &s.blow_up {
         eprintln!("error: run stopped: {b}");

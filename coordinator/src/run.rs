@@ -32,6 +32,8 @@ pub struct RunSummary {
     pub probe_series: Vec<Vec<f64>>,
     pub probe_times: Vec<f64>,
     pub blow_up: Option<String>,
+    /// Coupled steps that ended with a fluid particle inside the solid (warn-only mode).
+    pub penetration_steps: u64,
 }
 
 impl RunSummary {
@@ -277,6 +279,12 @@ async fn drive(
             if let Some(l) = log.as_mut().filter(|_| logging) {
                 l.write(Topic::FluidToSolid, t + dt, &loads);
                 l.write(Topic::FluidStats, t + dt, &fst);
+            }
+            if let Some(b) = &fst.first_penetration {
+                if sum.penetration_steps == 0 {
+                    eprintln!("warning: step {step}, t = {:.6} s: {} (counted, not stopped: coupling.penetration_warn_only)", b.time, b.reason);
+                }
+                sum.penetration_steps += 1;
             }
             if let Some(b) = fst.blow_up {
                 stopped = Some(format!("blow-up in fluid-server at step {}, t = {:.6} s: {}", b.step, b.time, b.reason));

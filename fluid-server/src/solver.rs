@@ -439,13 +439,12 @@ impl FluidSolver {
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
     }
 
-    /// A fluid particle inside the solid. Its nearest solid particle within dp
-    /// decides: an interface particle, when the fluid lies behind that
-    /// particle's surface (outward normal) by more than dp / 4; any other
-    /// solid particle (interior, corner, clamp), when closer than dp / 4 (body
-    /// particles are dp apart: a fluid particle in the body's lattice comes
-    /// that close; one on the surface, even in an impact, stays further).
-    /// Only fluid in the solid's bounding box is tested.
+    /// A fluid particle inside the solid: behind the surface of its nearest
+    /// interface particle (within dp) by more than dp / 4, or, with no
+    /// interface particle within dp, closer than dp / 4 to any solid particle
+    /// (deep in the body's lattice). Corner particles (no normal) do not
+    /// decide: flow squeezing past a sharp corner comes close to it without
+    /// crossing either face. Only fluid in the solid's bounding box is tested.
     pub fn fluid_inside_solid(&self) -> Option<BlowUp> {
         let p = &self.parts;
         if p.n_solid == 0 {
@@ -466,18 +465,20 @@ impl FluidSolver {
             if p.x[i] < lo[0] - dp || p.x[i] > hi[0] + dp || p.y[i] < lo[1] - dp || p.y[i] > hi[1] + dp {
                 return false;
             }
-            let mut nearest: Option<(usize, f64, f64, f64)> = None;
+            let (mut face, mut deep): (Option<(f64, f64, f64, [f64; 2])>, bool) = (None, false);
             self.grid.for_each_neighbour(p.x[i], p.y[i], dp * dp, &p.x, &p.y, |j, dx, dy, r2| {
-                if j >= base && nearest.is_none_or(|n| r2 < n.3) {
-                    nearest = Some((j - base, dx, dy, r2));
+                if j < base {
+                    return;
+                }
+                match normal[j - base] {
+                    Some(n) if face.is_none_or(|f| r2 < f.2) => face = Some((dx, dy, r2, n)),
+                    Some(_) => {}
+                    None => deep |= r2 < 0.0625 * dp * dp,
                 }
             });
-            match nearest {
-                None => false,
-                Some((k, dx, dy, r2)) => match normal[k] {
-                    Some(n) => dx * n[0] + dy * n[1] < -0.25 * dp,
-                    None => r2 < 0.0625 * dp * dp,
-                },
+            match face {
+                Some((dx, dy, _, n)) => dx * n[0] + dy * n[1] < -0.25 * dp,
+                None => deep,
             }
         })?;
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6})", p.id[hit], p.x[hit], p.y[hit]) })
@@ -512,8 +513,12 @@ impl FluidSolver {
                 break;
             }
         }
+        let mut penetration = None;
         if self.blow_up.is_none() {
-            self.blow_up = self.fluid_inside_solid();
+            match self.fluid_inside_solid() {
+                Some(b) if self.cfg.penetration_warn_only => penetration = Some(b),
+                b => self.blow_up = b,
+            }
         }
         // Land exactly on t_end so coordinator and solver clocks agree.
         if self.blow_up.is_none() {
@@ -523,6 +528,8 @@ impl FluidSolver {
         stats.substeps = substeps;
         stats.compute_seconds = start.elapsed().as_secs_f64();
         stats.blow_up = self.blow_up.clone();
+        stats.penetrations = penetration.is_some() as u64;
+        stats.first_penetration = penetration;
         Ok((self.loads.clone(), self.stable_dt(), stats))
     }
 

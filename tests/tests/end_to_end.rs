@@ -150,3 +150,30 @@ fn replay_reproduces_each_solver_bit_for_bit() {
         assert!(text(&o).contains("bit for bit"), "{}", text(&o));
     }
 }
+
+/// The elastic gate (paper 5.4, the experiment's rubber) at the paper's coarsest
+/// spacing through the three processes to t = 0.2 s: the free end moves
+/// downstream and its peak horizontal displacement is within 25 % of the
+/// experiment's (Antoci et al. 2007: 46.0 mm at t = 0.16 s).
+#[test]
+fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
+    let out = tmp("gate");
+    let o = cosim()
+        .arg("run")
+        .arg(case("elastic_gate.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(["--set", "run.end_time=0.2", "--set", "run.log_every=0", "--set", "run.vtk=false"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("elastic_gate_probes.csv")).unwrap();
+    let ux: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    let peak = ux.iter().cloned().fold(f64::MIN, f64::max);
+    let min = ux.iter().cloned().fold(f64::MAX, f64::min);
+    println!("gate peak ux {peak:.5} m (experiment 0.04602), most negative {min:.5}");
+    assert!(min > -0.002, "the gate moved upstream: {min}");
+    assert!((peak - 0.04602).abs() < 0.25 * 0.04602, "peak {peak}");
+    assert!(out.join("elastic_gate_ux.png").exists());
+}
