@@ -80,7 +80,12 @@ pub async fn attach(name: &str, addr: &str, service: &str) -> Result<SolverProce
 async fn connect(name: &str, addr: &str, service: &str) -> Result<Channel, LaunchError> {
     let uri = if addr.starts_with("http") { addr.to_string() } else { format!("http://{addr}") };
     let unhealthy = |e: String| LaunchError::Unhealthy(name.into(), addr.into(), e);
-    let ep = Endpoint::from_shared(uri).map_err(|e| unhealthy(e.to_string()))?.tcp_nodelay(true).connect_timeout(Duration::from_secs(10));
+    let ep = Endpoint::from_shared(uri).map_err(|e| unhealthy(e.to_string()))?.tcp_nodelay(true)
+        .connect_timeout(Duration::from_secs(10))
+        // Large HTTP/2 windows: an exchange of a few hundred kB then needs no
+        // window-update round trips.
+        .initial_stream_window_size(Some(32 << 20))
+        .initial_connection_window_size(Some(64 << 20));
     let channel = ep.connect().await.map_err(|e| unhealthy(e.to_string()))?;
     let mut health = tonic_health::pb::health_client::HealthClient::new(channel.clone());
     let deadline = std::time::Instant::now() + Duration::from_secs(20);

@@ -128,7 +128,15 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
     println!("particles: fluid {} + wall {} + solid {}", s.fluid_particles, s.wall_particles, s.solid_particles);
     println!("steps: {} coupled, {} fluid substeps, {} solid substeps", s.coupled_steps, s.fluid_substeps, s.solid_substeps);
     println!("wall time: {:.3} s ({:.0} steps/s, {:.3e} particle-steps/s)", s.wall_seconds, steps as f64 / s.wall_seconds.max(1e-9), ps);
-    println!("solver compute: fluid {:.3} s, solid {:.3} s; coordination {:.3} s ({:.2} % of wall)", s.fluid_compute, s.solid_compute, s.coordination_seconds(), 100.0 * s.coordination_seconds() / s.wall_seconds.max(1e-9));
+    println!(
+        "solver compute: fluid {:.3} s, solid {:.3} s; coordination {:.3} s ({:.2} % of the {:.3} s stepping loop, {:.0} us per step)",
+        s.fluid_compute,
+        s.solid_compute,
+        s.coordination_seconds(),
+        100.0 * s.coordination_seconds() / s.loop_seconds.max(1e-9),
+        s.loop_seconds,
+        1e6 * s.coordination_seconds() / s.coupled_steps.max(1) as f64
+    );
     if s.coupled_steps > 0 && s.log_bytes > 0 {
         println!("log: {} bytes queued ({:.1} bytes/step)", s.log_bytes, s.log_bytes as f64 / s.coupled_steps as f64);
     }

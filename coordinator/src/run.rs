@@ -23,6 +23,8 @@ pub struct RunSummary {
     pub fluid_substeps: u64,
     pub solid_substeps: u64,
     pub wall_seconds: f64,
+    /// Wall time of the stepping loop alone (no launch, configure, shutdown).
+    pub loop_seconds: f64,
     pub fluid_compute: f64,
     pub solid_compute: f64,
     pub log_bytes: u64,
@@ -37,10 +39,11 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    /// Wall time outside the solvers' compute (RPCs, encoding, logging, outputs), s.
+    /// Time of the stepping loop outside the solvers' own compute (RPCs,
+    /// encoding, logging, probe snapshots and output files), s. The solvers
+    /// run one after the other in the coupled loop, so their compute times add.
     pub fn coordination_seconds(&self) -> f64 {
-        // Fluid and solid run one after the other in the coupled loop.
-        (self.wall_seconds - self.fluid_compute - self.solid_compute).max(0.0)
+        (self.loop_seconds - self.fluid_compute - self.solid_compute).max(0.0)
     }
 }
 
@@ -355,6 +358,7 @@ async fn drive(
         pb_bar.set_message(format!("{t:.4} s, {:.0} steps/s", (sum.fluid_substeps.max(sum.solid_substeps)) as f64 / el));
     }
     pb_bar.finish_and_clear();
+    sum.loop_seconds = step_wall0.elapsed().as_secs_f64();
     sum.coupled_steps = step;
     if let Some(mut l) = log.take() {
         sum.log_bytes = l.bytes_queued;

@@ -49,7 +49,7 @@ impl FluidService for FluidServer {
         let r = req.into_inner();
         let mut guard = self.solver.lock().await;
         let s = guard.as_mut().ok_or_else(not_configured)?;
-        let (loads, stable_dt, stats) = tokio::task::block_in_place(|| s.advance(r.t, r.dt, r.solid.as_ref())).map_err(status)?;
+        let (loads, stable_dt, stats) = s.advance(r.t, r.dt, r.solid.as_ref()).map_err(status)?;
         Ok(Response::new(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats) }))
     }
 

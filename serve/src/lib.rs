@@ -76,6 +76,8 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
     };
     let routes = routes.add_service(health).add_service(reflection);
     tonic::transport::Server::builder()
+        .initial_stream_window_size(Some(32 << 20))
+        .initial_connection_window_size(Some(64 << 20))
         .add_routes(routes)
         .serve_with_incoming_shutdown(incoming, stop)
         .await?;
