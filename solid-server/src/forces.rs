@@ -31,17 +31,11 @@ pub fn deformation_gradient(i: usize, pairs: &[RefPair], u: &[V2], b: &M2) -> M2
     M2::identity() + l
 }
 
-/// Eq. 6-7 for the solid, with c_s and the reference density (Eq. 21 uses it
-/// pulled back to the reference configuration).
+/// Eq. 6-7 for the solid (Eq. 21 pulls it back to the reference
+/// configuration), with c_s and the reference density.
 #[inline]
 pub fn solid_viscosity(dv: V2, dx: V2, h: f64, alpha: f64, c: f64, rho0: f64) -> f64 {
-    let vr = dv.dot(&dx);
-    if vr < 0.0 {
-        let mu = h * vr / (dx.norm_squared() + 0.01 * h * h);
-        -alpha * mu * c / rho0
-    } else {
-        0.0
-    }
+    sph::artificial_viscosity(dv.dot(&dx), dx.norm_squared(), h, alpha, c, rho0)
 }
 
 /// Inputs of the momentum sum that change each step.

@@ -5,7 +5,9 @@ pub mod kernel;
 pub mod lattice;
 pub mod neighbours;
 pub mod reduce;
+pub mod viscosity;
 
 pub use kernel::{Kernel, KernelKind};
 pub use lattice::{fill_rect, tank_walls, wall_layers, Rect};
 pub use neighbours::CellGrid;
+pub use viscosity::artificial_viscosity;
