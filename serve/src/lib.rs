@@ -45,6 +45,9 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
         .register_encoded_file_descriptor_set(cosim_proto::FILE_DESCRIPTOR_SET)
         .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
         .build_v1()?;
+    // Stop signal, then at most 2 s of graceful shutdown: a client that keeps
+    // its connection open must not keep the server alive.
+    let (stopped_tx, stopped_rx) = tokio::sync::oneshot::channel::<()>();
     let stop = async move {
         let term = async {
             #[cfg(unix)]
@@ -73,14 +76,22 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
             _ = tokio::signal::ctrl_c() => {},
             _ = term => {},
         }
+        let _ = stopped_tx.send(());
     };
     let routes = routes.add_service(health).add_service(reflection);
-    tonic::transport::Server::builder()
+    let server = tonic::transport::Server::builder()
         .initial_stream_window_size(Some(32 << 20))
         .initial_connection_window_size(Some(64 << 20))
         .add_routes(routes)
-        .serve_with_incoming_shutdown(incoming, stop)
-        .await?;
+        .serve_with_incoming_shutdown(incoming, stop);
+    tokio::pin!(server);
+    tokio::select! {
+        r = &mut server => r?,
+        _ = async {
+            let _ = stopped_rx.await;
+            tokio::time::sleep(std::time::Duration::from_secs(2)).await;
+        } => {}
+    }
     Ok(())
 }
 

@@ -1,0 +1,90 @@
+//! The solver servers as a stock gRPC client sees them: health, and malformed
+//! requests answered with status codes and messages, never a crash.
+
+use cosim_proto::fluid_solver_client::FluidSolverClient;
+use cosim_proto::solid_solver_client::SolidSolverClient;
+use cosim_proto::*;
+use cosim_tests::bin_dir;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+
+/// Starts a server binary on a free port; returns the child and its address.
+fn start(name: &str) -> (std::process::Child, String) {
+    let mut child = Command::new(bin_dir().join(name)).args(["--port", "0"]).stdout(Stdio::piped()).spawn().unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("LISTENING ").expect("announces its address").to_string();
+    assert!(addr.starts_with("127.0.0.1:"), "binds loopback: {addr}");
+    (child, format!("http://{addr}"))
+}
+
+fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Option<Rect> {
+    Some(Rect { x0, y0, x1, y1 })
+}
+
+#[tokio::test]
+async fn fluid_server_rejects_malformed_requests_with_status_codes() {
+    let (mut child, addr) = start("fluid-server");
+    let mut c = FluidSolverClient::connect(addr.clone()).await.unwrap();
+    // Health, as any stock client asks it.
+    let mut h = tonic_health_client(addr.clone()).await;
+    let st = h.check(tonic_health_req("cosim.v1.FluidSolver")).await.unwrap().into_inner().status;
+    assert_eq!(st, 1, "SERVING");
+    // Advance before Configure.
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::FailedPrecondition, "{e:?}");
+    // Impossible configuration.
+    let mut cfg = FluidConfig { contract_version: CONTRACT_VERSION, dp: -0.01, h_factor: 1.33, rho0: 1000.0, gravity_y: -9.8, depth: 0.2, sound_speed_factor: 10.0, alpha: 0.1, gamma: 7.0, cfl: 0.25, fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..Default::default() };
+    let e = c.configure(cfg.clone()).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument);
+    assert!(e.message().contains("dp"), "{}", e.message());
+    // A valid one, then solid arrays whose lengths disagree, then NaN.
+    cfg.dp = 0.01;
+    c.configure(cfg).await.unwrap();
+    let bad = SolidKinematics { x: vec![0.0, 0.1], y: vec![0.0], ..Default::default() };
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: Some(bad) }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument);
+    assert!(e.message().contains("entries"), "{}", e.message());
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: f64::NAN, solid: None }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument);
+    // Still alive and working after all that.
+    c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: None }).await.unwrap();
+    c.shutdown(ShutdownRequest {}).await.unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success());
+}
+
+#[tokio::test]
+async fn solid_server_rejects_malformed_requests_with_status_codes() {
+    let (mut child, addr) = start("solid-server");
+    let mut c = SolidSolverClient::connect(addr).await.unwrap();
+    let e = c.snapshot(SnapshotRequest { particles: true }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::FailedPrecondition);
+    let body = SolidBody { rect: rect(0.0, 0.0, 0.1, 0.01), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 0.0, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 };
+    let mut cfg = SolidConfig { contract_version: CONTRACT_VERSION, dp: 0.002, h_factor: 1.33, cfl: 0.8, alpha: 0.1, bodies: vec![body], domain: rect(-1.0, -1.0, 1.0, 1.0), coupling_reach: 0.008, ..Default::default() };
+    let e = c.configure(cfg.clone()).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument);
+    assert!(e.message().contains("youngs_modulus"), "{}", e.message());
+    cfg.bodies[0].material.as_mut().unwrap().youngs_modulus = 1e6;
+    let r = c.configure(cfg).await.unwrap().into_inner();
+    let n = r.coupling.unwrap().x.len();
+    assert!(n > 0);
+    let loads = FluidLoads { pressure: vec![0.0; n + 1], force_x: vec![0.0; n], force_y: vec![0.0; n] };
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads) }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument);
+    assert!(e.message().contains("pressure"), "{}", e.message());
+    let loads = FluidLoads { pressure: vec![f64::NAN; n], force_x: vec![0.0; n], force_y: vec![0.0; n] };
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads) }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument);
+    c.shutdown(ShutdownRequest {}).await.unwrap();
+    assert!(child.wait().unwrap().success());
+}
+
+async fn tonic_health_client(addr: String) -> tonic_health::pb::health_client::HealthClient<tonic::transport::Channel> {
+    let ch = tonic::transport::Endpoint::from_shared(addr).unwrap().connect().await.unwrap();
+    tonic_health::pb::health_client::HealthClient::new(ch)
+}
+
+fn tonic_health_req(service: &str) -> tonic_health::pb::HealthCheckRequest {
+    tonic_health::pb::HealthCheckRequest { service: service.into() }
+}
