@@ -203,6 +203,10 @@ pub struct Solid {
     pub cfl: f64,
     #[serde(default)]
     pub kernel_correction: bool,
+    /// Quadratic moving-least-squares reference gradient (option; replaces
+    /// kernel_correction): exact for bending at the free surfaces.
+    #[serde(default)]
+    pub second_order_gradient: bool,
     #[serde(default)]
     pub hourglass: f64,
     /// "paper" (Hooke on Euler-Almansi) or "svk" (St Venant-Kirchhoff).
@@ -633,6 +637,7 @@ impl Case {
             alpha: s.alpha,
             cfl: s.cfl,
             kernel_correction: s.kernel_correction,
+            second_order_gradient: s.second_order_gradient,
             hourglass: s.hourglass,
             stress_model: stress_model(&s.stress_model).unwrap() as i32,
             damping: s.damping,

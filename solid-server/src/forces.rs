@@ -6,29 +6,69 @@ use nalgebra::Vector2;
 pub type V2 = Vector2<f64>;
 
 /// One reference neighbour j of particle i: grad_0 W_ij (gradient with
-/// respect to X_i, uncorrected), W_ij, X_j - X_i, and V_0j.
+/// respect to X_i, uncorrected), W_ij, X_j - X_i, and V_0j; and the gradient
+/// weights of the pair: `gi` = g_ij, the weight of u_j - u_i in F_i, and
+/// `gj` = -g_ji, the weight of the same pair in F_j with the sign turned so
+/// that both enter the momentum sum alike. Paper: gi = gj = grad_0 W_ij;
+/// Bonet-Lok: gi = B_i grad_0 W_ij, gj = B_j grad_0 W_ij; second order: the
+/// quadratic moving-least-squares weights (see [`quadratic_gradient_weights`]).
 #[derive(Clone, Copy, Debug)]
 pub struct RefPair {
     pub j: u32,
     pub grad: V2,
+    pub gi: V2,
+    pub gj: V2,
     pub w: f64,
     pub dx0: V2,
     pub vol_j: f64,
 }
 
-/// Eq. 19 and 14: displacement gradient L_i = sum_j V_j (u_j - u_i) (x) B_i grad_0 W_ij
-/// and F_i = I + L_i. B_i is the Bonet-Lok correction (identity without it);
-/// with it, F from Eq. 14 and I + L from Eq. 19 coincide exactly; without it
-/// they differ where the kernel is truncated, and we take F = I + L so that
-/// an undeformed body has F = I everywhere.
+/// Eq. 19 and 14: displacement gradient L_i = sum_j V_j (u_j - u_i) (x) g_ij
+/// and F_i = I + L_i, with g_ij = B_i grad_0 W_ij (B_i the Bonet-Lok
+/// correction, identity in the paper's scheme) or the second-order weights.
+/// With a correction, F from Eq. 14 and I + L from Eq. 19 coincide exactly;
+/// without it they differ where the kernel is truncated, and we take F = I + L
+/// so that an undeformed body has F = I everywhere.
 #[inline]
-pub fn deformation_gradient(i: usize, pairs: &[RefPair], u: &[V2], b: &M2) -> M2 {
+pub fn deformation_gradient(i: usize, pairs: &[RefPair], u: &[V2]) -> M2 {
     let mut l = M2::zeros();
     for q in pairs {
         let du = u[q.j as usize] - u[i];
-        l += du * (b * q.grad).transpose() * q.vol_j;
+        l += du * q.gi.transpose() * q.vol_j;
     }
     M2::identity() + l
+}
+
+/// Quadratic moving least squares about X_i: the weights g_ij such that
+/// sum_j V_j (u_j - u_i) (x) g_ij is the exact gradient at X_i of every field
+/// of degree two. With basis p(d) = [dx, dy, dx^2, dx dy, dy^2] / h^k and
+/// moment matrix M = sum_j V_j W_ij p_j p_j^T, g_ij = W_ij [M^-1 p_j]_(0..2) / h.
+/// The first-order (Bonet-Lok) correction reproduces linear fields only, so at
+/// a free surface, where the neighbourhood is one-sided, it reads the strain
+/// of a bent beam about a point shifted inwards: the outer fibres, which carry
+/// the bending stress, are under-strained and the beam is too soft.
+/// Returns None where M is singular (fewer than five independent neighbours).
+pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> {
+    use nalgebra::{Matrix5, Vector5};
+    let basis = |d: V2| {
+        let (x, y) = (d.x / h, d.y / h);
+        Vector5::new(x, y, x * x, x * y, y * y)
+    };
+    let mut m = Matrix5::zeros();
+    for q in pairs {
+        let p = basis(q.dx0);
+        m += p * p.transpose() * (q.vol_j * q.w);
+    }
+    let mi = m.try_inverse()?;
+    Some(
+        pairs
+            .iter()
+            .map(|q| {
+                let c = mi * basis(q.dx0);
+                V2::new(c[0], c[1]) * (q.w / h)
+            })
+            .collect(),
+    )
 }
 
 /// Eq. 6-7 for the solid (Eq. 21 pulls it back to the reference
@@ -43,8 +83,8 @@ pub struct MomentumInputs<'a> {
     pub x: &'a [V2],
     pub v: &'a [V2],
     pub u: &'a [V2],
-    /// P_i B_i (PK1 times the gradient correction).
-    pub pb: &'a [M2],
+    /// First Piola-Kirchhoff stress P_i.
+    pub pk1: &'a [M2],
     /// J F^-T per particle.
     pub jfit: &'a [M2],
     pub f: &'a [M2],
@@ -62,9 +102,13 @@ pub struct MomentumParams {
 }
 
 /// Eq. 20 with Eq. 21: internal acceleration of particle i,
-///   dv_i/dt = (1/rho0) sum_j V_j [P_i B_i + P_j B_j - rho0^2 Pi_ij (J F^-T)_ij] grad_0 W_ij,
-/// which for B = I is the paper's sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + P_nu,ij) grad W
-/// (the paper's sign convention writes grad W_ij for grad_j; we use grad_i).
+///   dv_i/dt = (1/rho0) sum_j V_j [P_i g_ij - P_j g_ji - rho0^2 Pi_ij (J F^-T)_ij grad_0 W_ij],
+/// which for g_ij = grad_0 W_ij is the paper's
+/// sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + P_nu,ij) grad W (the paper's sign
+/// convention writes grad W_ij for grad_j; we use grad_i). The elastic part is
+/// minus the derivative of the discrete strain energy sum_k V_k psi(F_k) with
+/// F_k from [`deformation_gradient`], for any weights g: momentum and angular
+/// momentum are conserved and the stiffness is that of the energy.
 /// The viscous term Pi_ij (Eq. 6-7 with c_s) is pulled back with the mean of
 /// J F^-T of the pair (Eq. 21, whose printed F^-1 we read as F^-T, as for Eq. 13).
 /// Hourglass option (Ganzenmueller 2015): a pair force along the current bond
@@ -77,11 +121,11 @@ pub fn internal_acceleration(i: usize, pairs: &[RefPair], inp: &MomentumInputs, 
         let j = q.j as usize;
         let dx = inp.x[i] - inp.x[j];
         let pi = solid_viscosity(inp.v[i] - inp.v[j], dx, prm.h, prm.alpha, prm.c, r0);
-        let mut s = inp.pb[i] + inp.pb[j];
+        let mut f = inp.pk1[i] * q.gi + inp.pk1[j] * q.gj;
         if pi != 0.0 {
-            s -= (inp.jfit[i] + inp.jfit[j]) * (0.5 * r0 * r0 * pi);
+            f -= (inp.jfit[i] + inp.jfit[j]) * q.grad * (0.5 * r0 * r0 * pi);
         }
-        a += s * q.grad * (q.vol_j / r0);
+        a += f * (q.vol_j / r0);
         if prm.hourglass > 0.0 {
             let xij = -dx; // x_j - x_i
             let r = xij.norm();

@@ -57,10 +57,8 @@ pub struct SolidSolver {
     /// CSR reference neighbour list.
     start: Vec<usize>,
     pairs: Vec<RefPair>,
-    /// Bonet-Lok correction matrices (identity when off).
-    corr: Vec<M2>,
     f: Vec<M2>,
-    pb: Vec<M2>,
+    pk1: Vec<M2>,
     jfit: Vec<M2>,
     state: Vec<StressState>,
     /// External acceleration from loads (cases) and from the fluid.
@@ -78,7 +76,14 @@ pub struct SolidSolver {
     pub step: u64,
     domain: Rect,
     blow_up: Option<BlowUp>,
+    /// Step bound from the discrete stiffness (second-order gradient only).
+    dt_eigen: Option<f64>,
 }
+
+/// Fraction of the Verlet stability limit 2 / omega_max used with the
+/// second-order gradient (room for stiffening under large strain and for the
+/// artificial viscosity).
+const EIGEN_SAFETY: f64 = 0.8;
 
 fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
     r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
@@ -224,21 +229,47 @@ impl SolidSolver {
             grid.for_each_neighbour(xs[i], ys[i], s * s, &xs, &ys, |j, dx, dy, r2| {
                 if j != i && body_of[j] == body_of[i] {
                     let (w, gf) = kernel.w_and_grad_factor_r2(r2);
-                    list.push(RefPair { j: j as u32, grad: V2::new(gf * dx, gf * dy), w, dx0: V2::new(-dx, -dy), vol_j: vol0[j] });
+                    let grad = V2::new(gf * dx, gf * dy);
+                    list.push(RefPair { j: j as u32, grad, gi: grad, gj: grad, w, dx0: V2::new(-dx, -dy), vol_j: vol0[j] });
                 }
             });
             list.sort_by_key(|q| q.j);
             pairs.extend(list);
             start[i + 1] = pairs.len();
         }
-        let mut corr = vec![M2::identity(); n];
-        if cfg.kernel_correction {
+        // Gradient weights g_ij of Eq. 14/19 (see RefPair): the paper's
+        // grad W, the Bonet-Lok corrected B_i grad W, or the second-order ones.
+        if cfg.second_order_gradient {
             for i in 0..n {
+                let list = &mut pairs[start[i]..start[i + 1]];
+                let g = crate::forces::quadratic_gradient_weights(list, h).ok_or_else(|| SolidError::Config(format!("second-order gradient singular at particle {i} (too few neighbours)")))?;
+                for (q, g) in list.iter_mut().zip(g) {
+                    q.gi = g;
+                }
+            }
+        } else if cfg.kernel_correction {
+            for i in 0..n {
+                let list = &mut pairs[start[i]..start[i + 1]];
                 let mut m = M2::zeros();
-                for q in &pairs[start[i]..start[i + 1]] {
+                for q in list.iter() {
                     m += q.dx0 * q.grad.transpose() * q.vol_j;
                 }
-                corr[i] = m.try_inverse().map(|mi| mi.transpose()).ok_or_else(|| SolidError::Config(format!("kernel correction singular at particle {i}")))?;
+                let b = m.try_inverse().map(|mi| mi.transpose()).ok_or_else(|| SolidError::Config(format!("kernel correction singular at particle {i}")))?;
+                for q in list.iter_mut() {
+                    q.gi = b * q.grad;
+                }
+            }
+        }
+        // gj = -g_ji: look up the reverse pair (lists are sorted by j).
+        if cfg.second_order_gradient || cfg.kernel_correction {
+            let gij: Vec<V2> = pairs.iter().map(|q| q.gi).collect();
+            for i in 0..n {
+                for k in start[i]..start[i + 1] {
+                    let j = pairs[k].j as usize;
+                    let r = &pairs[start[j]..start[j + 1]];
+                    let kk = r.binary_search_by_key(&(i as u32), |q| q.j).map_err(|_| SolidError::Config(format!("neighbour list not symmetric at particles {i}, {j}")))?;
+                    pairs[k].gj = -gij[start[j] + kk];
+                }
             }
         }
         let mut v = vec![V2::zeros(); n];
@@ -309,9 +340,8 @@ impl SolidSolver {
             clamped,
             start,
             pairs,
-            corr,
             f: vec![M2::identity(); n],
-            pb: vec![M2::zeros(); n],
+            pk1: vec![M2::zeros(); n],
             jfit: vec![M2::identity(); n],
             state: vec![StressState::default(); n],
             load_particles,
@@ -326,10 +356,15 @@ impl SolidSolver {
             step: 0,
             domain,
             blow_up: None,
+            dt_eigen: None,
             cfg,
         };
         if let Some(i) = solver.accelerations() {
             return bad(format!("deformation gradient singular at particle {i} in the reference state"));
+        }
+        if solver.cfg.second_order_gradient {
+            let w2 = solver.largest_stiffness_eigenvalue(200);
+            solver.dt_eigen = Some(EIGEN_SAFETY * 2.0 / w2.sqrt());
         }
         Ok(solver)
     }
@@ -348,15 +383,64 @@ impl SolidSolver {
         self.bodies.iter().map(|b| b.c).fold(0.0, f64::max)
     }
 
-    /// Eq. 24, solid term: cfl h / c_s (paper: 0.8 h / c_s).
+    /// Eq. 24, solid term: cfl h / c_s (paper: 0.8 h / c_s). With the
+    /// second-order gradient the weights at the free end's corners are larger
+    /// than grad W and 0.8 h / c_s is not stable (measured: the linear
+    /// cantilever diverges above cfl 0.5), so the step is also bounded by
+    /// 0.8 x 2 / omega_max of the discrete stiffness (power iteration at set-up).
     pub fn stable_dt(&self) -> f64 {
-        self.cfg.cfl * self.h / self.sound_speed()
+        let dt = self.cfg.cfl * self.h / self.sound_speed();
+        self.dt_eigen.map_or(dt, |d| d.min(dt))
+    }
+
+    /// omega_max^2: the largest eigenvalue of the stiffness about the
+    /// reference state (acceleration per displacement, 1/s^2), by power
+    /// iteration on finite differences of the internal acceleration with the
+    /// velocities zero (no viscosity, no damping). Deterministic start vector.
+    fn largest_stiffness_eigenvalue(&mut self, iterations: usize) -> f64 {
+        let n = self.len();
+        let (x_save, v_save) = (self.x.clone(), std::mem::replace(&mut self.v, vec![V2::zeros(); n]));
+        self.accelerations();
+        let a0 = self.a.clone();
+        let eps = 1e-6 * self.cfg.dp;
+        // A start vector with every wavelength in it: a fixed pseudo-random field.
+        let mut d: Vec<V2> = (0..n)
+            .map(|i| {
+                let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+                let s = (h as f64 / (1u64 << 53) as f64) * std::f64::consts::TAU;
+                if self.clamped[i] { V2::zeros() } else { V2::new(s.cos(), s.sin()) }
+            })
+            .collect();
+        let mut lambda = 0.0;
+        for _ in 0..iterations {
+            let norm = fixed_order_sum(n, |i| d[i].norm_squared()).sqrt();
+            if !(norm > 0.0) {
+                break;
+            }
+            for i in 0..n {
+                d[i] /= norm;
+                self.x[i] = x_save[i] + d[i] * eps;
+            }
+            self.accelerations();
+            let kd: Vec<V2> = (0..n).map(|i| -(self.a[i] - a0[i]) / eps).collect();
+            lambda = fixed_order_sum(n, |i| d[i].dot(&kd[i]));
+            d = kd;
+        }
+        self.x = x_save;
+        self.v = v_save;
+        self.accelerations();
+        lambda.abs()
     }
 
     /// Recomputes deformation gradients, stresses and accelerations from the
     /// current positions (after positions were set by hand, as tests do).
     pub fn update_stress(&mut self) -> Option<usize> {
         self.accelerations()
+    }
+
+    /// Deformation gradient F of particle i at the last update.
+    pub fn deformation_gradient(&self, i: usize) -> M2 {
+        self.f[i]
     }
 
     /// Cauchy stress of particle i at the last update.
@@ -373,9 +457,9 @@ impl SolidSolver {
             let (x, x0, u) = (&self.x, &self.x0, &mut self.u);
             u.par_iter_mut().enumerate().for_each(|(i, u)| *u = x[i] - x0[i]);
         }
-        let (start, pairs, u, corr, bodies, body_of) = (&self.start, &self.pairs, &self.u, &self.corr, &self.bodies, &self.body_of);
+        let (start, pairs, u, bodies, body_of) = (&self.start, &self.pairs, &self.u, &self.bodies, &self.body_of);
         self.f.par_iter_mut().zip(self.state.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (f, st))| {
-            *f = deformation_gradient(i, &pairs[start[i]..start[i + 1]], u, &corr[i]);
+            *f = deformation_gradient(i, &pairs[start[i]..start[i + 1]], u);
             let b = &bodies[body_of[i] as usize];
             let s = match model {
                 StressModel::PaperHookeAlmansi => paper_hooke_almansi(f, &b.hooke),
@@ -386,13 +470,13 @@ impl SolidSolver {
         });
         let singular = first_index(n, |i| !self.state[i].p[(0, 0)].is_finite());
         {
-            let (state, corr) = (&self.state, &self.corr);
-            self.pb.par_iter_mut().zip(self.jfit.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (pb, jf))| {
-                *pb = state[i].p * corr[i];
+            let state = &self.state;
+            self.pk1.par_iter_mut().zip(self.jfit.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (pk1, jf))| {
+                *pk1 = state[i].p;
                 *jf = state[i].j_f_inv_t;
             });
         }
-        let inp = MomentumInputs { x: &self.x, v: &self.v, u: &self.u, pb: &self.pb, jfit: &self.jfit, f: &self.f };
+        let inp = MomentumInputs { x: &self.x, v: &self.v, u: &self.u, pk1: &self.pk1, jfit: &self.jfit, f: &self.f };
         let ramp = |t: f64, r: f64| if r > 0.0 { (t / r).min(1.0) } else { 1.0 };
         let (clamped, fluid, g, damping) = (&self.clamped, &self.fluid_acc, self.g, self.cfg.damping);
         let (cfg, h, v) = (&self.cfg, self.h, &self.v);

@@ -53,7 +53,7 @@ fn elastica_reference_values() {
 /// Runs a clamped beam (L = 0.1, H = 0.01, plane stress) to its static state
 /// under a tip load ramped over `ramp` s with damping, returns the tip
 /// displacement (u_x, u_y) over L.
-fn static_tip(alpha: f64, dp: f64, correction: bool) -> (f64, f64) {
+fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool) -> (f64, f64) {
     let (l, hh, b) = (0.1, 0.01, 0.001);
     let e = 1.0e6;
     let i = b * hh * hh * hh / 12.0;
@@ -61,6 +61,10 @@ fn static_tip(alpha: f64, dp: f64, correction: bool) -> (f64, f64) {
     let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: e, poisson_ratio: 0.3 };
     let mut c = paper_solid(dp);
     c.kernel_correction = correction;
+    c.second_order_gradient = second_order;
+    if let Ok(m) = std::env::var("STRESS") {
+        c.stress_model = match m.as_str() { "svk" => cosim_proto::StressModel::StVenantKirchhoff, "neo" => cosim_proto::StressModel::NeoHookean, _ => cosim_proto::StressModel::PaperHookeAlmansi } as i32;
+    }
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);
     let mut c = beam(c, l, hh, layers, mat, false, b);
     // first bending period of this beam: 2 pi / (3.516 sqrt(E H^2 / (12 rho L^4)))
@@ -78,19 +82,19 @@ fn static_tip(alpha: f64, dp: f64, correction: bool) -> (f64, f64) {
 }
 
 /// Linear cantilever: static tip deflection against P L^3 / (3 E I).
-/// The goal is 3 %; measured here +17.9 % at H/dp = 10 with the
-/// correction (the beam is too soft, as the plate's too-long period shows:
-/// the symmetric TLSPH force is not consistent at the free surfaces that carry
-/// the bending stress). This test holds today's error so a regression fails;
-/// the goal is not met.
+/// Measured at H/dp = 10: Bonet-Lok correction +17.9 % (the first-order
+/// gradient under-reads the strain of the outer fibres, see
+/// `tlsph::forces::quadratic_gradient_weights`), second-order gradient +4.5 %
+/// (of which shear, +0.8 % by Timoshenko, is beam theory's and not ours).
 #[test]
 fn linear_cantilever_static_deflection() {
     let alpha = 0.01;
-    let (_, uy) = static_tip(alpha, 0.001, true);
+    let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
+    let (_, uy) = static_tip(alpha, dp, false, true);
     let expect = -alpha / 3.0;
     let err = (uy - expect) / expect;
-    println!("linear cantilever H/dp = 10, corrected: u_y/L = {uy:.6e} vs {expect:.6e} ({:+.2} %)", err * 100.0);
-    assert!(err > 0.0 && err < 0.19, "error {err}");
+    println!("linear cantilever H/dp = {}, second-order gradient: u_y/L = {uy:.6e} vs {expect:.6e} ({:+.2} %)", 0.01 / dp, err * 100.0);
+    assert!(err > 0.0 && err < 0.05, "error {err}");
 }
 
 /// Large deflection F L^2 / (E I) = 10 (paper 5.3): the static tip
@@ -100,7 +104,8 @@ fn linear_cantilever_static_deflection() {
 #[ignore]
 fn large_deflection_cantilever_against_elastica() {
     let (ex, ey) = elastica_tip(10.0);
-    let (ux, uy) = static_tip(10.0, 0.001, true);
+    let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
+    let (ux, uy) = static_tip(10.0, dp, false, true);
     println!("large deflection: u_x/L = {ux:.4} vs {ex:.4}, u_y/L = {uy:.4} vs {ey:.4}");
     assert!(((ux - ex) / ex).abs() < 0.03 && ((uy - ey) / ey).abs() < 0.03);
 }

@@ -4,8 +4,13 @@ use cosim_proto::SolidMaterial;
 use tlsph::SolidSolver;
 
 fn block(correction: bool) -> SolidSolver {
+    block_with(correction, false)
+}
+
+fn block_with(correction: bool, second_order: bool) -> SolidSolver {
     let mut c = paper_solid(0.01);
     c.kernel_correction = correction;
+    c.second_order_gradient = second_order;
     c.bodies.push(cosim_proto::SolidBody { rect: Some(prect(0.0, 0.0, 0.2, 0.1)), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 });
     c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
     SolidSolver::new(c).unwrap()
@@ -34,6 +39,35 @@ fn uniform_stretch_gives_exact_uniform_stress() {
         assert!((sg[(0, 0)] - sxx).abs() < 1e-9 * sxx, "particle {i}: {} vs {sxx}", sg[(0, 0)]);
         assert!((sg[(1, 1)] - syy).abs() < 1e-9 * sxx && sg[(0, 1)].abs() < 1e-9 * sxx);
     }
+}
+
+/// The second-order gradient is exact for every quadratic displacement field
+/// at every particle, free surfaces and corners included (the first-order
+/// correction is exact for linear fields only: at a surface it errs by O(h)).
+#[test]
+fn second_order_gradient_is_exact_for_quadratic_fields() {
+    let mut s = block_with(false, true);
+    let mut lin = block_with(true, false);
+    let u = |x: f64, y: f64| (1e-3 * (0.3 * x * x - 2.0 * x * y + 0.7 * y * y + 0.1 * x), 1e-3 * (1.5 * x * x + 0.4 * x * y - y * y - 0.2 * y));
+    let grad = |x: f64, y: f64| nalgebra::Matrix2::new(1e-3 * (0.6 * x - 2.0 * y + 0.1), 1e-3 * (-2.0 * x + 1.4 * y), 1e-3 * (3.0 * x + 0.4 * y), 1e-3 * (0.4 * x - 2.0 * y - 0.2));
+    for b in [&mut s, &mut lin] {
+        for i in 0..b.len() {
+            let p = b.x0[i];
+            let (ux, uy) = u(p.x, p.y);
+            b.x[i] = p + tlsph::forces::V2::new(ux, uy);
+        }
+        b.update_stress();
+    }
+    let (mut worst2, mut worst1) = (0.0f64, 0.0f64);
+    for i in 0..s.len() {
+        let p = s.x0[i];
+        let exact = nalgebra::Matrix2::identity() + grad(p.x, p.y);
+        worst2 = worst2.max((s.deformation_gradient(i) - exact).abs().max());
+        worst1 = worst1.max((lin.deformation_gradient(i) - exact).abs().max());
+    }
+    println!("largest |F - F_exact|: second order {worst2:.2e}, Bonet-Lok {worst1:.2e}");
+    assert!(worst2 < 1e-12, "second order: {worst2}");
+    assert!(worst1 > 1e-6, "the first-order correction should not be exact here: {worst1}");
 }
 
 /// A rigid rotation by 90 degrees gives zero stress (objectivity): everywhere
@@ -67,11 +101,12 @@ fn rigid_rotation_gives_zero_stress() {
 /// 10 periods (the plate of 5.2 at H/dp = 8, a small amplitude).
 #[test]
 fn free_vibration_keeps_its_energy() {
-    for hg in [0.0, 0.05] {
+    for (hg, second) in [(0.0, false), (0.05, false), (0.0, true)] {
         let mut plate = oscillating_plate(8.0, |dp| {
             let mut c = paper_solid(dp);
             c.alpha = 0.0;
-            c.kernel_correction = true;
+            c.kernel_correction = !second;
+            c.second_order_gradient = second;
             c.hourglass = hg;
             c
         });
@@ -86,7 +121,7 @@ fn free_vibration_keeps_its_energy() {
             let e = st.kinetic_energy + st.strain_energy;
             worst = worst.max((e - e0).abs() / e0);
         }
-        println!("hourglass {hg}: worst energy error over 10 periods {:.3} %", worst * 100.0);
-        assert!(worst < 0.01, "hourglass {hg}: energy error {worst}");
+        println!("hourglass {hg}, second order {second}: worst energy error over 10 periods {:.3} %", worst * 100.0);
+        assert!(worst < 0.01, "hourglass {hg}, second order {second}: energy error {worst}");
     }
 }

@@ -18,11 +18,15 @@ fn run(plate: Plate, periods: f64) -> (f64, f64, u64) {
     (p * plate.c0 / plate.l, a / plate.l, s.step)
 }
 
-/// Paper 5.2 at H/dp = 10: the paper's scheme and the Bonet-Lok option.
-/// Measured here: paper's scheme t c/L = 86.2 (+19 %), A/L = 0.136 (+18 %);
-/// corrected 79.6 (+10 %), 0.124 (+8 %); at H/dp = 20 (HDP=20) 79.6 / 74.9.
-/// The goal (1 % in period at H/dp = 20) is not met; this test holds
-/// today's errors so a regression fails, and checks that the option helps.
+/// Paper 5.2 at H/dp = 10: the paper's scheme, the Bonet-Lok option and the
+/// second-order gradient. Measured here (t c/L against 72.39, A/L against 0.115):
+///   H/dp = 10: paper 86.21 (+19.1 %), 0.1356 | Bonet-Lok 79.59 (+9.9 %), 0.1240
+///              | second order 75.20 (+3.9 %), 0.1171 (+1.8 %)
+///   H/dp = 20 (HDP=20): paper 79.58 (+9.9 %) | Bonet-Lok 74.94 (+3.5 %)
+///              | second order 73.93 (+2.1 %), 0.1158 (+0.7 %)
+/// 72.39 is Euler-Bernoulli; shear and rotary inertia of this L/H = 10 plate
+/// lengthen the period by about 0.7 %, so part of the remaining error is the
+/// beam theory's. This test holds today's errors so a regression fails.
 #[test]
 fn plate_period_and_amplitude() {
     let hdp: f64 = std::env::var("HDP").map(|v| v.parse().unwrap()).unwrap_or(10.0);
@@ -37,8 +41,16 @@ fn plate_period_and_amplitude() {
     let ec = (pc / 72.39 - 1.0).abs();
     println!("corrected H/dp = {hdp}: t c/L = {pc:.2} ({:+.2} %), A/L = {ac:.4} ({:+.2} %)", (pc / 72.39 - 1.0) * 100.0, (ac / 0.115 - 1.0) * 100.0);
     assert!(ec < ep, "correction should reduce the period error: {ec} vs {ep}");
+    let (p2, a2, steps2) = run(oscillating_plate(hdp, |dp| {
+        let mut c = paper_solid(dp);
+        c.second_order_gradient = true;
+        c
+    }), 2.2);
+    let e2 = (p2 / 72.39 - 1.0).abs();
+    println!("second order H/dp = {hdp}: t c/L = {p2:.2} ({:+.2} %), A/L = {a2:.4} ({:+.2} %), {steps2} steps", (p2 / 72.39 - 1.0) * 100.0, (a2 / 0.115 - 1.0) * 100.0);
+    assert!(e2 < ec, "the second-order gradient should reduce the period error: {e2} vs {ec}");
     if hdp == 10.0 {
-        assert!(ep < 0.20 && ec < 0.105, "period errors {ep} {ec}");
-        assert!((ac / 0.115 - 1.0).abs() < 0.09, "amplitude {ac}");
+        assert!(ep < 0.20 && ec < 0.105 && e2 < 0.045, "period errors {ep} {ec} {e2}");
+        assert!((ac / 0.115 - 1.0).abs() < 0.09 && (a2 / 0.115 - 1.0).abs() < 0.03, "amplitude {ac} {a2}");
     }
 }

@@ -12,10 +12,10 @@ fn r(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
 /// Water 0.1 m deep on an elastic floor plate, as cases/hydrostatic_elastic_plate.toml
 /// at spacing dp: returns (fluid, solid) configs.
 fn plate_scene(dp: f64, thickness: f64, e: f64, momentum_conserving: bool) -> (FluidConfig, SolidConfig) {
-    plate_scene_with(dp, thickness, e, momentum_conserving, 0, 1.33)
+    plate_scene_with(dp, thickness, e, momentum_conserving, false)
 }
 
-fn plate_scene_with(dp: f64, thickness: f64, e: f64, momentum_conserving: bool, solid_kernel: i32, solid_h: f64) -> (FluidConfig, SolidConfig) {
+fn plate_scene_with(dp: f64, thickness: f64, e: f64, momentum_conserving: bool, second_order: bool) -> (FluidConfig, SolidConfig) {
     let support = 3.0 * 1.33 * dp;
     let layers = sph::wall_layers(support, dp) as f64 * dp;
     let fluid = FluidConfig {
@@ -39,12 +39,12 @@ fn plate_scene_with(dp: f64, thickness: f64, e: f64, momentum_conserving: bool, 
     let solid = SolidConfig {
         contract_version: CONTRACT_VERSION,
         dp,
-        h_factor: solid_h,
-        kernel: solid_kernel,
+        h_factor: 1.33,
         gravity_y: -9.8,
         alpha: 0.1,
         cfl: 0.8,
-        kernel_correction: true,
+        kernel_correction: !second_order,
+        second_order_gradient: second_order,
         damping: 30.0,
         bodies: vec![SolidBody { rect: Some(r(-layers, -thickness, 0.2 + layers, 0.0)), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: e, poisson_ratio: 0.0 }), plane_strain: true, thickness: 1.0 }],
         clamps: vec![Clamp { region: Some(r(-1.0, -1.0, 0.0, 1.0)) }, Clamp { region: Some(r(0.2, -1.0, 1.0, 1.0)) }],
@@ -77,9 +77,10 @@ fn beam_theory(thickness: f64, e: f64) -> f64 {
 #[test]
 fn hydrostatic_plate_deflection_against_beam_theory() {
     let (dp, t, e) = (0.0025, 0.015, 3.3e6);
-    // Six particle rows through the plate, Wendland C2 with h = dp for the solid
-    // (the option that bends most accurately; see the solid tests).
-    let (fc, sc) = plate_scene_with(dp, t, e, false, 1, 1.0);
+    // Six particle rows through the plate; the paper's Gaussian with the
+    // second-order gradient (the option that bends accurately; see the solid tests).
+    let mode = std::env::var("PLATE_GRADIENT").unwrap_or_default();
+    let (fc, sc) = plate_scene_with(dp, t, e, false, mode != "first");
     let mut s = SolidSolver::new(sc).unwrap();
     let mut kin = s.kinematics();
     let mut fc = fc;
@@ -100,9 +101,9 @@ fn hydrostatic_plate_deflection_against_beam_theory() {
     let err = (w - expect) / expect;
     println!("plate mid deflection {w:.5} m vs beam theory {expect:.5} m ({:+.1} %)", err * 100.0);
     assert_eq!(f.stats().mass, m0, "fluid mass is exact");
-    // Measured +13.6 % (the goal of 5 % is not met: the solid bends too softly
-    // at six particles through the thickness, see the solid tests).
-    assert!(err > 0.0 && err < 0.16, "deflection error {err}");
+    // Measured +10.2 % with the second-order gradient (+13.6 % with Wendland
+    // and Bonet-Lok): the goal of 5 % is not met.
+    assert!(err > 0.0 && err < 0.12, "deflection error {err}");
 }
 
 /// With the momentum-conserving interface, the fluid's total force balances
