@@ -103,9 +103,10 @@ fn linear_cantilever_static_deflection() {
 #[test]
 #[ignore]
 fn large_deflection_cantilever_against_elastica() {
-    let (ex, ey) = elastica_tip(10.0);
+    let alpha = std::env::var("ALPHA").map(|v| v.parse().unwrap()).unwrap_or(10.0);
+    let (ex, ey) = elastica_tip(alpha);
     let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
-    let (ux, uy) = static_tip(10.0, dp, false, true);
-    println!("large deflection: u_x/L = {ux:.4} vs {ex:.4}, u_y/L = {uy:.4} vs {ey:.4}");
+    let (ux, uy) = static_tip(alpha, dp, false, true);
+    println!("large deflection alpha = {alpha}: u_x/L = {ux:.4} vs {ex:.4}, u_y/L = {uy:.4} vs {ey:.4}");
     assert!(((ux - ex) / ex).abs() < 0.03 && ((uy - ey) / ey).abs() < 0.03);
 }

@@ -24,9 +24,14 @@ impl Rect {
     }
 }
 
-/// Number of lattice cells of size `dp` across `len` (rounded, so 0.6 / 0.01 is 60).
+/// Number of lattice cells of size `dp` across `len`: rounded (so 0.6 / 0.01
+/// is 60 despite round-off), but never overhanging `len` by more than dp / 4,
+/// so that a block as wide as its tank (1.73 m at dp = 0.02: 86.5 cells) does
+/// not put its last column on the wall face, half a spacing from the dummies.
 pub fn cells_across(len: f64, dp: f64) -> usize {
-    (len / dp).round().max(0.0) as usize
+    let n = (len / dp).round().max(0.0);
+    let n = if n * dp > len + 0.25 * dp { n - 1.0 } else { n };
+    n as usize
 }
 
 /// Points at cell centres of a lattice of spacing `dp` filling `r`:
@@ -45,6 +50,14 @@ pub fn fill_rect(r: &Rect, dp: f64) -> Vec<[f64; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn never_overhangs_by_more_than_a_quarter_spacing() {
+        assert_eq!(cells_across(1.73, 0.02), 86);
+        assert_eq!(cells_across(0.146, 0.0024), 61);
+        assert_eq!(cells_across(0.6, 0.01), 60);
+        assert_eq!(cells_across(0.083, 0.001), 83);
+    }
+
     #[test]
     fn fills_with_rounded_counts() {
         let p = fill_rect(&Rect::new(0.0, 0.0, 0.6, 0.3), 0.01);
