@@ -110,6 +110,9 @@ pub struct Fluid {
     pub kernel: String,
     #[serde(default)]
     pub density_diffusion: f64,
+    /// Dummy pressures clamped at >= 0 (option, Hughes and Graham 2010).
+    #[serde(default)]
+    pub wall_pressure_floor: bool,
     #[serde(default = "cfl_f")]
     pub cfl: f64,
     /// Rectangles of fluid [x0, y0, x1, y1].
@@ -597,6 +600,7 @@ impl Case {
             eos_reference: eos(&f.eos).unwrap() as i32,
             kernel: kernel(&f.kernel).unwrap() as i32,
             density_diffusion: f.density_diffusion,
+            wall_pressure_floor: f.wall_pressure_floor,
             cfl: f.cfl,
             fluid_blocks: f.blocks.iter().map(prect).collect(),
             wall_blocks: walls,

@@ -291,10 +291,14 @@ impl FluidSolver {
             let (fr, drh) = p.rho.split_at_mut(nf);
             let (fp, fr): (&[f64], &[f64]) = (fp, fr);
             let (dax, day) = (&p.dummy_ax, &p.dummy_ay);
+            let floor = self.cfg.wall_pressure_floor;
             frho[..nd].par_iter_mut().zip(drh[..nd].par_iter_mut()).enumerate().with_min_len(256).for_each(|(k, (pd, rd))| {
                 let (pp, rr) = adami_wall_pressure(x[nf + k], y[nf + k], [dax[k], day[k]], g, kernel, grid, x, y, fp, fr, nf, &eos, None);
-                *pd = pp;
-                *rd = rr;
+                if floor && pp < 0.0 {
+                    (*pd, *rd) = (0.0, eos.density(0.0));
+                } else {
+                    (*pd, *rd) = (pp, rr);
+                }
             });
         }
         // Momentum pass (Eq. 5-7).
