@@ -64,3 +64,53 @@ pub fn period_and_amplitude(t: &[f64], y: &[f64]) -> (f64, f64) {
     let amp = y.iter().take_while(|_| true).fold(0.0f64, |m, v| m.max(v.abs()));
     (period, amp)
 }
+
+/// First bending frequency (rad/s) of a clamped-free Timoshenko beam (shear
+/// and rotary inertia, which Euler-Bernoulli's Eq. 27 leaves out), per unit
+/// width: E' (E/(1-nu^2) in plane strain), shear modulus g, shear factor kappa,
+/// by shooting on the linear system
+///   E'I psi'' + kappa g A (w' - psi) + rho I w^2 psi = 0,
+///   kappa g A (w'' - psi') + rho A w^2 w = 0,
+/// w(0) = psi(0) = 0, psi'(L) = 0, w'(L) = psi(L); bisection on the sign of the
+/// 2x2 end determinant from `omega_lo`, `omega_hi` that bracket the root.
+pub fn timoshenko_cantilever_omega(l: f64, hh: f64, e_bend: f64, g: f64, kappa: f64, rho: f64, omega_lo: f64, omega_hi: f64) -> f64 {
+    let (a, i) = (hh, hh.powi(3) / 12.0);
+    let det = |om: f64| {
+        // state: w, w', psi, psi'
+        let rhs = |s: [f64; 4]| {
+            let (w, dw, psi, dpsi) = (s[0], s[1], s[2], s[3]);
+            let ddpsi = -(kappa * g * a * (dw - psi) + rho * i * om * om * psi) / (e_bend * i);
+            let ddw = dpsi - rho * a * om * om * w / (kappa * g * a);
+            [dw, ddw, dpsi, ddpsi]
+        };
+        let shoot = |s0: [f64; 4]| {
+            let n = 4000;
+            let h = l / n as f64;
+            let mut s = s0;
+            for _ in 0..n {
+                let k1 = rhs(s);
+                let k2 = rhs(std::array::from_fn(|m| s[m] + 0.5 * h * k1[m]));
+                let k3 = rhs(std::array::from_fn(|m| s[m] + 0.5 * h * k2[m]));
+                let k4 = rhs(std::array::from_fn(|m| s[m] + h * k3[m]));
+                for m in 0..4 {
+                    s[m] += h / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m]);
+                }
+            }
+            [s[3], s[1] - s[2]]
+        };
+        let (p, q) = (shoot([0.0, 1.0, 0.0, 0.0]), shoot([0.0, 0.0, 0.0, 1.0 / l]));
+        p[0] * q[1] - p[1] * q[0]
+    };
+    let (mut lo, mut hi) = (omega_lo, omega_hi);
+    let dlo = det(lo);
+    assert!(dlo * det(hi) < 0.0, "omega not bracketed");
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if det(mid) * dlo > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

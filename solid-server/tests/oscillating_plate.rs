@@ -18,6 +18,27 @@ fn run(plate: Plate, periods: f64) -> (f64, f64, u64) {
     (p * plate.c0 / plate.l, a / plate.l, s.step)
 }
 
+/// The analytical period of Eq. 27 is Euler-Bernoulli's; the same plate as a
+/// Timoshenko beam (plane strain, kappa = 5/6) has t c/L = 73.14, +0.95 % over
+/// Eq. 27 evaluated with these constants (72.45): that much of any period error
+/// is beam theory's, not the solver's.
+#[test]
+fn timoshenko_period_of_the_plate() {
+    let (l, hh, e, nu, rho) = (0.2f64, 0.02f64, 1.998e6f64, 0.3975f64, 1000.0f64);
+    let c0 = (3.25e6f64 / rho).sqrt();
+    let e_bend = e / (1.0 - nu * nu);
+    let omega_eb = (1.875f64 / l).powi(2) * (e_bend * hh * hh / (12.0 * rho)).sqrt();
+    let t_eb = std::f64::consts::TAU / omega_eb * c0 / l;
+    // In the Euler-Bernoulli limit (shear rigid, no rotary inertia) the
+    // shooting reproduces Eq. 27.
+    let stiff = timoshenko_cantilever_omega(l, hh, e_bend, 1e6 * e, 5.0 / 6.0, rho, 0.8 * omega_eb, 1.2 * omega_eb);
+    assert!((stiff / omega_eb - 1.0).abs() < 2e-3, "{stiff} vs {omega_eb}");
+    let om = timoshenko_cantilever_omega(l, hh, e_bend, e / (2.0 * (1.0 + nu)), 5.0 / 6.0, rho, 0.8 * omega_eb, 1.05 * omega_eb);
+    let t = std::f64::consts::TAU / om * c0 / l;
+    println!("plate period t c/L: Euler-Bernoulli {t_eb:.2}, Timoshenko {t:.2} ({:+.2} %)", (t / t_eb - 1.0) * 100.0);
+    assert!((t_eb - 72.39).abs() < 0.1 && t > t_eb && t < 1.02 * t_eb);
+}
+
 /// Paper 5.2 at H/dp = 10: the paper's scheme, the Bonet-Lok option and the
 /// second-order gradient. Measured here (t c/L against 72.39, A/L against 0.115):
 ///   H/dp = 10: paper 86.21 (+19.1 %), 0.1356 | Bonet-Lok 79.59 (+9.9 %), 0.1240
@@ -25,8 +46,9 @@ fn run(plate: Plate, periods: f64) -> (f64, f64, u64) {
 ///   H/dp = 20 (HDP=20): paper 79.58 (+9.9 %) | Bonet-Lok 74.94 (+3.5 %)
 ///              | second order 73.93 (+2.1 %), 0.1158 (+0.7 %)
 /// 72.39 is Euler-Bernoulli; shear and rotary inertia of this L/H = 10 plate
-/// lengthen the period by about 0.7 %, so part of the remaining error is the
-/// beam theory's. This test holds today's errors so a regression fails.
+/// lengthen the period by 0.95 % (Timoshenko 73.14, test below): against it
+/// the second order's error is +2.8 % at H/dp = 10 and +1.1 % at H/dp = 20.
+/// This test holds today's errors so a regression fails.
 #[test]
 fn plate_period_and_amplitude() {
     let hdp: f64 = std::env::var("HDP").map(|v| v.parse().unwrap()).unwrap_or(10.0);
