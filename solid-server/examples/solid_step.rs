@@ -25,7 +25,13 @@ fn main() {
     let mut s = tlsph::SolidSolver::new(cfg).unwrap();
     let dt = s.stable_dt();
     let t0 = std::time::Instant::now();
-    let (_, _, st) = s.advance(0.0, dt * steps, None).unwrap();
+    // POOL=1: inside a pool's install, as the server runs it.
+    let (_, _, st) = if std::env::var("POOL").is_ok() {
+        let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
+        pool.install(|| s.advance(0.0, dt * steps, None)).unwrap()
+    } else {
+        s.advance(0.0, dt * steps, None).unwrap()
+    };
     let wall = t0.elapsed().as_secs_f64();
     println!("particles {}, steps {}, wall {wall:.3} s, {:.3e} particle-steps/s", s.len(), st.substeps, s.len() as f64 * st.substeps as f64 / wall);
 }

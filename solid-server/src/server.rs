@@ -9,12 +9,15 @@ use tonic::{Request, Response, Status};
 
 pub struct SolidServer {
     solver: Mutex<Option<SolidSolver>>,
+    /// The solver's parallel loops run inside this pool (see the fluid server).
+    pool: rayon::ThreadPool,
     pub shutdown: Arc<Notify>,
 }
 
 impl SolidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
-        SolidServer { solver: Mutex::new(None), shutdown }
+        let pool = rayon::ThreadPoolBuilder::new().thread_name(|i| format!("solid-{i}")).build().expect("rayon thread pool");
+        SolidServer { solver: Mutex::new(None), pool, shutdown }
     }
 }
 
@@ -49,7 +52,7 @@ impl SolidService for SolidServer {
         let r = req.into_inner();
         let mut guard = self.solver.lock().await;
         let s = guard.as_mut().ok_or_else(not_configured)?;
-        let (kinematics, stable_dt, stats) = s.advance(r.t, r.dt, r.loads.as_ref()).map_err(status)?;
+        let (kinematics, stable_dt, stats) = tokio::task::block_in_place(|| self.pool.install(|| s.advance(r.t, r.dt, r.loads.as_ref()))).map_err(status)?;
         Ok(Response::new(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats) }))
     }
 
