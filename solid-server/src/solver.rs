@@ -364,7 +364,8 @@ impl SolidSolver {
         }
         if solver.cfg.second_order_gradient {
             let w2 = solver.largest_stiffness_eigenvalue(200);
-            solver.dt_eigen = Some(EIGEN_SAFETY * 2.0 / w2.sqrt());
+            // No free particle (or no stiffness): the cfl bound stands alone.
+            solver.dt_eigen = (w2.is_finite() && w2 > 0.0).then(|| EIGEN_SAFETY * 2.0 / w2.sqrt());
         }
         Ok(solver)
     }
