@@ -59,6 +59,13 @@ pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> 
         let p = basis(q.dx0);
         m += p * p.transpose() * (q.vol_j * q.w);
     }
+    // Near-singular moments (e.g. two rows, where y^2 = a + b y on the
+    // lattice) would give huge weights and a vanishing stable step.
+    let ev = m.symmetric_eigenvalues();
+    let (lo, hi) = (ev.min(), ev.max());
+    if !(lo > 1e-8 * hi) {
+        return None;
+    }
     let mi = m.try_inverse()?;
     Some(
         pairs

@@ -147,6 +147,9 @@ impl SolidSolver {
             }
             let nx = sph::lattice::cells_across(r.width(), dp);
             let ny = sph::lattice::cells_across(r.height(), dp);
+            if cfg.second_order_gradient && nx.min(ny) < 3 {
+                return bad(format!("bodies[{b}] is {} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or kernel_correction instead)", nx.min(ny)));
+            }
             for p in pts {
                 x0.push(V2::new(p[0], p[1]));
                 body_of.push(b as u16);

@@ -4,11 +4,15 @@ use cosim_tests::*;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
+/// The shipped plate at dp = 0.005 is two rows thick: too thin for the
+/// second-order gradient, so the small runs use the Bonet-Lok correction.
+const TWO_ROWS: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
+
 /// A small coupled case: water on an elastic floor, a few steps.
 fn small_coupled(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
     let mut c = cosim();
     c.arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(out).arg("--quiet");
-    for s in ["fluid.dp=0.005", "solid.dp=0.005", "run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"] {
+    for s in TWO_ROWS.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]) {
         c.arg("--set").arg(s);
     }
     for s in extra {
@@ -71,6 +75,11 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     let o = cosim().arg("check").arg(&bad).output().unwrap();
     assert!(!o.status.success());
     assert!(text(&o).contains("viscosity"), "{}", text(&o));
+    // A body too thin for the second-order gradient: the solid server's
+    // Configure refuses it, naming the body and the reason.
+    let o = cosim().arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(text(&o).contains("bodies[0]") && text(&o).contains("rows thick"), "{}", text(&o));
     // E <= 0 and a body outside the domain, through --set.
     let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("solid.bodies.0.youngs_modulus=0").output().unwrap();
     assert!(!o.status.success() && text(&o).contains("youngs_modulus"), "{}", text(&o));
@@ -87,7 +96,8 @@ fn killed_server_is_named_and_the_log_stays_readable() {
         .arg("--out")
         .arg(&out)
         .arg("--quiet")
-        .args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005", "--set", "run.end_time=100"])
+        .args(TWO_ROWS.iter().flat_map(|s| ["--set", *s]))
+        .args(["--set", "run.end_time=100"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
