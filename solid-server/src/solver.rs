@@ -58,6 +58,8 @@ pub struct SolidSolver {
     start: Vec<usize>,
     pairs: Vec<RefPair>,
     f: Vec<M2>,
+    /// Packed copies of P and J F^-T from `state` for the momentum loop,
+    /// which reads them for every neighbour (a StressState is 104 bytes).
     pk1: Vec<M2>,
     jfit: Vec<M2>,
     state: Vec<StressState>,
