@@ -137,6 +137,15 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
         s.loop_seconds,
         1e6 * s.coordination_seconds() / s.coupled_steps.max(1) as f64
     );
+    if s.fluid_advance_rpc > 0.0 && s.solid_advance_rpc > 0.0 {
+        let n = s.coupled_steps as f64;
+        println!(
+            "advance round trips beyond compute: fluid {:.0} us, solid {:.0} us per step; the rest of the loop (kinematics copies, logging, probes, outputs) {:.0} us",
+            1e6 * (s.fluid_advance_rpc - s.fluid_compute).max(0.0) / n,
+            1e6 * (s.solid_advance_rpc - s.solid_compute).max(0.0) / n,
+            1e6 * (s.loop_seconds - s.fluid_advance_rpc - s.solid_advance_rpc).max(0.0) / n
+        );
+    }
     if s.coupled_steps > 0 && s.log_bytes > 0 {
         println!("log: {} bytes queued ({:.1} bytes/step)", s.log_bytes, s.log_bytes as f64 / s.coupled_steps as f64);
     }

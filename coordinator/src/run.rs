@@ -27,6 +27,11 @@ pub struct RunSummary {
     pub loop_seconds: f64,
     pub fluid_compute: f64,
     pub solid_compute: f64,
+    /// Wall time of the coupled loop's Advance round trips, as the
+    /// coordinator sees them (compute plus transport, encoding and the
+    /// server's hand-over to its thread pool), s.
+    pub fluid_advance_rpc: f64,
+    pub solid_advance_rpc: f64,
     pub log_bytes: u64,
     pub comparisons: Vec<Comparison>,
     pub probe_csv: Option<PathBuf>,
@@ -270,10 +275,12 @@ async fn drive(
             }
             let (fp, fc) = s.fluid.as_mut().unwrap();
             let req = pb::FluidAdvanceRequest { t, dt, solid: Some(kin.clone()) };
+            let rpc0 = Instant::now();
             let adv = tokio::select! {
                 r = async { rpc!(fp, "Advance", deadline, fc.advance(req)) } => r?,
                 _ = &mut ctrl_c => { stopped = Some("interrupted (Ctrl-C)".into()); break; }
             };
+            sum.fluid_advance_rpc += rpc0.elapsed().as_secs_f64();
             let loads = adv.loads.unwrap_or_default();
             fluid_dt = adv.stable_dt;
             let fst = adv.stats.unwrap_or_default();
@@ -295,7 +302,9 @@ async fn drive(
             }
             let (sp, sc) = s.solid.as_mut().unwrap();
             let req = pb::SolidAdvanceRequest { t, dt, loads: Some(loads.clone()) };
+            let rpc0 = Instant::now();
             let adv = rpc!(sp, "Advance", deadline, sc.advance(req))?;
+            sum.solid_advance_rpc += rpc0.elapsed().as_secs_f64();
             kin = adv.kinematics.unwrap_or_default();
             solid_dt = adv.stable_dt;
             let sst = adv.stats.unwrap_or_default();

@@ -27,7 +27,7 @@ use crate::particles::Particles;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
 use rayon::prelude::*;
-use sph::{fill_rect, tile_rect, CellGrid, Kernel, KernelKind, Rect};
+use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -154,15 +154,18 @@ impl FluidSolver {
         if parts.n_fluid == 0 {
             return bad("no fluid particles".into());
         }
-        for b in &cfg.wall_blocks {
-            let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
+        let blocks: Vec<Rect> = cfg.wall_blocks.iter().map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
+        let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
+        for &r in &blocks {
             if !(r.width() > 0.0 && r.height() > 0.0 && r.width().is_finite() && r.height().is_finite()) {
                 return bad(format!("wall block {r:?} is empty"));
             }
             // Tiled exactly (spacing stretched to fit), so that wall blocks
-            // meeting at a corner leave no seam.
+            // meeting at a corner leave no seam; then trimmed to the layers
+            // within the kernel's reach of where the fluid can be.
             let (pts, area) = tile_rect(&r, dp);
-            for [x, y] in pts {
+            let keep = walls_within_reach(&fluid_at, &blocks, &pts, kernel.support(), dp);
+            for [x, y] in pts.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p) {
                 parts.x.push(x);
                 parts.y.push(y);
                 parts.wall_x0.push(x);

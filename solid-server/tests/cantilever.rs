@@ -53,7 +53,7 @@ fn elastica_reference_values() {
 /// Runs a clamped beam (L = 0.1, H = 0.01, plane stress) to its static state
 /// under a tip load ramped over `ramp` s with damping, returns the tip
 /// displacement (u_x, u_y) over L.
-fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool) -> (f64, f64) {
+fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool, hourglass: f64) -> (f64, f64) {
     let (l, hh, b) = (0.1, 0.01, 0.001);
     let e = 1.0e6;
     let i = b * hh * hh * hh / 12.0;
@@ -67,6 +67,7 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool) -> (f64
     if let Ok(m) = std::env::var("STRESS") {
         c.stress_model = match m.as_str() { "svk" => cosim_proto::StressModel::StVenantKirchhoff, "neo" => cosim_proto::StressModel::NeoHookean, _ => cosim_proto::StressModel::PaperHookeAlmansi } as i32;
     }
+    c.hourglass = std::env::var("HOURGLASS").map_or(hourglass, |v| v.parse().unwrap());
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);
     let mut c = beam(c, l, hh, layers, mat, false, b);
     // first bending period of this beam: 2 pi / (3.516 sqrt(E H^2 / (12 rho L^4)))
@@ -95,7 +96,7 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool) -> (f64
 fn linear_cantilever_static_deflection() {
     let alpha = 0.01;
     let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
-    let (_, uy) = static_tip(alpha, dp, false, true);
+    let (_, uy) = static_tip(alpha, dp, false, true, 0.0);
     let expect = -alpha / 3.0;
     let err = (uy - expect) / expect;
     println!("linear cantilever H/dp = {}, second-order gradient: u_y/L = {uy:.6e} vs {expect:.6e} ({:+.2} %)", 0.01 / dp, err * 100.0);
@@ -103,15 +104,22 @@ fn linear_cantilever_static_deflection() {
 }
 
 /// Large deflection F L^2 / (E I) = 10 (paper 5.3): the static tip
-/// displacement against the elastica within 3 %. Run with `--ignored` (a
-/// benchmark-sized run).
+/// displacement against the elastica within 3 %, with the second-order
+/// gradient, the mirror clamp and hourglass control 0.1 (the shipped case's
+/// options). Measured at H/dp = 10 (u_x/L, u_y/L against -0.5550, -0.8106):
+/// paper's law -0.5668 (+2.1 %), -0.8260 (+1.9 %); neo-Hookean (STRESS=neo)
+/// -0.5632 (+1.5 %), -0.8209 (+1.3 %). Without hourglass control
+/// (HOURGLASS=0) the beam settles 24 % too soft: -0.612 (+10.3 %), -0.853
+/// (+5.2 %): under this load a zero-energy mode of the particle
+/// integration opens, which the hourglass term (insensitive to its
+/// coefficient from 0.05 to 0.2) holds down. The continuum (Q9 finite
+/// elements, `python3 tools/fe_reference.py large-paper`) has -0.5632, -0.8313.
 #[test]
-#[ignore]
 fn large_deflection_cantilever_against_elastica() {
     let alpha = std::env::var("ALPHA").map(|v| v.parse().unwrap()).unwrap_or(10.0);
     let (ex, ey) = elastica_tip(alpha);
     let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
-    let (ux, uy) = static_tip(alpha, dp, false, true);
-    println!("large deflection alpha = {alpha}: u_x/L = {ux:.4} vs {ex:.4}, u_y/L = {uy:.4} vs {ey:.4}");
-    assert!(((ux - ex) / ex).abs() < 0.03 && ((uy - ey) / ey).abs() < 0.03);
+    let (ux, uy) = static_tip(alpha, dp, false, true, 0.1);
+    println!("large deflection alpha = {alpha}, H/dp = {}: u_x/L = {ux:.4} vs {ex:.4} ({:+.2} %), u_y/L = {uy:.4} vs {ey:.4} ({:+.2} %)", 0.01 / dp, (ux / ex - 1.0) * 100.0, (uy / ey - 1.0) * 100.0);
+    assert!(((ux - ex) / ex).abs() < 0.03 && ((uy - ey) / ey).abs() < 0.03, "goal 3 %");
 }

@@ -86,6 +86,19 @@ fn plate_period_and_amplitude() {
     let em = (pm / 72.39 - 1.0).abs();
     println!("second order + mirror clamp H/dp = {hdp}: t c/L = {pm:.2} ({:+.2} %), A/L = {am:.4} ({:+.2} %), {stepsm} steps", (pm / 72.39 - 1.0) * 100.0, (am / 0.115 - 1.0) * 100.0);
     assert!(em < e2, "the mirror clamp should reduce the period error: {em} vs {e2}");
+    // Hourglass control (option) on top: it holds the large-deflection
+    // cantilever's zero-energy modes down and must leave this small-amplitude
+    // bending alone (its pair term vanishes for every quadratic field).
+    let (ph, ah, _) = run(oscillating_plate(hdp, |dp| {
+        let mut c = paper_solid(dp);
+        c.second_order_gradient = true;
+        c.mirror_clamp = true;
+        c.hourglass = 0.1;
+        c
+    }), 2.2);
+    let eh = (ph / 72.39 - 1.0).abs();
+    println!("second order + mirror clamp + hourglass 0.1 H/dp = {hdp}: t c/L = {ph:.2} ({:+.2} %), A/L = {ah:.4} ({:+.2} %)", (ph / 72.39 - 1.0) * 100.0, (ah / 0.115 - 1.0) * 100.0);
+    assert!((ph / pm - 1.0).abs() < 0.005 && (ah / am - 1.0).abs() < 0.005, "hourglass control changed the plate: {ph} {ah} vs {pm} {am}");
     if hdp == 10.0 {
         assert!(ep < 0.20 && ec < 0.105 && e2 < 0.045 && em < 0.02, "period errors {ep} {ec} {e2} {em}");
         assert!((ac / 0.115 - 1.0).abs() < 0.09 && (a2 / 0.115 - 1.0).abs() < 0.03 && (am / 0.115 - 1.0).abs() < 0.01, "amplitude {ac} {a2} {am}");

@@ -65,8 +65,122 @@ pub fn tile_rect(r: &Rect, dp: f64) -> (Vec<[f64; 2]>, f64) {
     (out, dx * dy)
 }
 
+/// Which wall particles the fluid can ever reach: the fluid lives in the
+/// part of the walls' bounding box (the tank) that no wall block covers and
+/// that is connected to where the fluid starts; a wall particle farther than
+/// `reach` (the kernel support) from all of that region never enters a fluid
+/// particle's sum, so it need not be made. Walls drawn thicker than the
+/// support (a case's fixed 0.0096 m at a finer dp) are trimmed to it this way,
+/// exactly: the region is found by a flood fill on cells of dp / 2 and the
+/// reach widened by dp / 2 to cover the cells' size.
+pub fn walls_within_reach(fluid: &[[f64; 2]], blocks: &[Rect], wall: &[[f64; 2]], reach: f64, dp: f64) -> Vec<bool> {
+    if blocks.is_empty() {
+        return vec![true; wall.len()];
+    }
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for b in blocks {
+        (x0, y0, x1, y1) = (x0.min(b.x0), y0.min(b.y0), x1.max(b.x1), y1.max(b.y1));
+    }
+    let cs = 0.5 * dp;
+    let nx = ((x1 - x0) / cs).ceil().max(1.0) as usize;
+    let ny = ((y1 - y0) / cs).ceil().max(1.0) as usize;
+    let centre = |i: usize, j: usize| (x0 + (i as f64 + 0.5) * cs, y0 + (j as f64 + 0.5) * cs);
+    let blocked: Vec<bool> = (0..nx * ny)
+        .map(|c| {
+            let (x, y) = centre(c % nx, c / nx);
+            // outside the box (the last row and column may overhang it) counts as wall
+            x > x1 || y > y1 || blocks.iter().any(|b| b.contains(x, y))
+        })
+        .collect();
+    // Flood fill (4-connected) from the cells the fluid starts in.
+    let mut reached = vec![false; nx * ny];
+    let mut stack = Vec::new();
+    for p in fluid {
+        let (fi, fj) = ((p[0] - x0) / cs, (p[1] - y0) / cs);
+        if fi >= 0.0 && fj >= 0.0 && (fi as usize) < nx && (fj as usize) < ny {
+            let c = fj as usize * nx + fi as usize;
+            if !blocked[c] && !reached[c] {
+                reached[c] = true;
+                stack.push(c);
+            }
+        }
+    }
+    while let Some(c) = stack.pop() {
+        let (i, j) = (c % nx, c / nx);
+        let mut visit = |n: usize| {
+            if !blocked[n] && !reached[n] {
+                reached[n] = true;
+                stack.push(n);
+            }
+        };
+        if i > 0 {
+            visit(c - 1);
+        }
+        if i + 1 < nx {
+            visit(c + 1);
+        }
+        if j > 0 {
+            visit(c - nx);
+        }
+        if j + 1 < ny {
+            visit(c + nx);
+        }
+    }
+    let r = reach + 0.5 * dp;
+    let k = (r / cs).ceil() as i64 + 1;
+    wall.iter()
+        .map(|p| {
+            let (ci, cj) = (((p[0] - x0) / cs).floor() as i64, ((p[1] - y0) / cs).floor() as i64);
+            for j in (cj - k).max(0)..=(cj + k).min(ny as i64 - 1) {
+                for i in (ci - k).max(0)..=(ci + k).min(nx as i64 - 1) {
+                    let c = j as usize * nx + i as usize;
+                    if reached[c] {
+                        let (x, y) = centre(i as usize, j as usize);
+                        if (x - p[0]).powi(2) + (y - p[1]).powi(2) <= r * r {
+                            return true;
+                        }
+                    }
+                }
+            }
+            false
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn only_wall_beyond_the_fluids_reach_is_trimmed() {
+        // The obstacle tank (walls 8 layers thick at dp 0.0012, a gap in the
+        // floor where the obstacle is clamped): with a support of 3.99 dp the
+        // rows at 0.5 .. 3.5 dp from a face the fluid can reach stay, the rows
+        // from 4.5 dp on go, the outer faces included.
+        let dp = 0.0012;
+        let blocks = [
+            Rect::new(-0.0096, -0.0096, 0.0, 0.584),
+            Rect::new(0.584, -0.0096, 0.5936, 0.584),
+            Rect::new(0.0, -0.0096, 0.292, 0.0),
+            Rect::new(0.304, -0.0096, 0.584, 0.0),
+        ];
+        let fluid = fill_rect(&Rect::new(0.0, 0.0, 0.146, 0.292), dp);
+        let wall: Vec<[f64; 2]> = blocks.iter().flat_map(|b| tile_rect(b, dp).0).collect();
+        let keep = walls_within_reach(&fluid, &blocks, &wall, 3.0 * 1.33 * dp, dp);
+        let depth = |p: &[f64; 2]| {
+            // distance to the tank's inside (x in [0, 0.584], y >= 0) or to the gap
+            let dx = (-p[0]).max(p[0] - 0.584).max(0.0);
+            let dy = (-p[1]).max(0.0);
+            let d_in = (dx * dx + dy * dy).sqrt();
+            let d_gap = if p[1] < 0.0 { (0.292 - p[0]).max(p[0] - 0.304).max(0.0) } else { f64::MAX };
+            d_in.min(d_gap)
+        };
+        for (p, &k) in wall.iter().zip(&keep) {
+            let d = depth(p);
+            assert_eq!(k, d < 4.0 * dp, "wall particle at {p:?}, depth {} dp", d / dp);
+        }
+        let kept = keep.iter().filter(|&&k| k).count();
+        assert!(kept < wall.len() * 6 / 10, "{kept} of {}", wall.len());
+    }
+
     #[test]
     fn tiles_leave_no_seam() {
         let (p, area) = tile_rect(&Rect::new(0.304, -0.0096, 0.584, 0.0), 0.0024);
