@@ -110,6 +110,10 @@ fn main() {
             match rt.block_on(run::run_case(&lc, &out, quiet)) {
                 Ok(sum) => {
                     report(&sum, &out);
+                    // The probes' own targets (expect, expect_period, expect_amplitude).
+                    for (what, err) in sweep::errors(&lc, &sum).into_iter().filter(|(w, _)| !w.contains(" rms/peak vs ") && !w.contains(" peak err vs ")) {
+                        println!("probe {what}: error {:.2} %", 100.0 * err);
+                    }
                     if sum.blow_up.is_some() { 3 } else { 0 }
                 }
                 Err(e) => {
