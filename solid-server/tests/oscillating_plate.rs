@@ -47,6 +47,7 @@ fn timoshenko_period_of_the_plate() {
 ///   H/dp = 10: paper 86.21 (+19.1 %), 0.1356 | Bonet-Lok 79.59 (+9.9 %), 0.1240
 ///              | second order 75.20 (+3.9 %), 0.1171 (+1.8 %)
 ///              | + mirror clamp 73.43 (+1.4 %), 0.1150 (-0.0 %)
+///              | + hourglass 0.1 73.39 (+1.4 %), 0.1149 (-0.1 %)
 ///   H/dp = 20 (HDP=20): paper 79.58 (+9.9 %) | Bonet-Lok 74.94 (+3.5 %)
 ///              | second order 73.93 (+2.1 %), 0.1158 (+0.7 %)
 ///              | + mirror clamp 73.02 (+0.9 %), 0.1147 (-0.2 %)
