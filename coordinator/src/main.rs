@@ -111,7 +111,7 @@ fn main() {
                 Ok(sum) => {
                     report(&sum, &out);
                     // The probes' own targets (expect, expect_period, expect_amplitude).
-                    for (what, err) in sweep::errors(&lc, &sum).into_iter().filter(|(w, _)| !w.contains(" rms/peak vs ") && !w.contains(" peak err vs ")) {
+                    for (what, err) in sweep::target_errors(&lc, &sum) {
                         println!("probe {what}: error {:.2} %", 100.0 * err);
                     }
                     if sum.blow_up.is_some() { 3 } else { 0 }

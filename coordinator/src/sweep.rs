@@ -40,13 +40,22 @@ pub struct SweepRow {
 }
 
 /// Error measures of a run: per probe with references, the RMS difference over
-/// the reference peak; per probe with `expect`, |late mean - expect| / |expect|.
+/// the reference peak; then the probes' own targets ([`target_errors`]).
 pub fn errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
     let mut out = Vec::new();
     for c in &s.comparisons {
         out.push((format!("{} rms/peak vs {}", c.probe, c.reference), c.rms / c.peak_ref.abs().max(1e-300)));
         out.push((format!("{} peak err vs {}", c.probe, c.reference), (c.peak - c.peak_ref).abs() / c.peak_ref.abs().max(1e-300)));
     }
+    out.extend(target_errors(lc, s));
+    out
+}
+
+/// Per probe with `expect_period`, `expect_amplitude` or `expect`: the
+/// relative error of the period (from upward zero crossings), of the largest
+/// |value|, and of the mean over the last quarter of the run.
+pub fn target_errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
     for (k, p) in lc.case.probes.iter().enumerate() {
         let Some(series) = s.probe_series.get(k) else { continue };
         let ts: Vec<f64> = s.probe_times.iter().map(|t| t * p.time_scale).collect();

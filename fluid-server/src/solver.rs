@@ -155,23 +155,26 @@ impl FluidSolver {
             return bad("no fluid particles".into());
         }
         let blocks: Vec<Rect> = cfg.wall_blocks.iter().map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
-        let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
+        // Each block tiled exactly (spacing stretched to fit), so that blocks
+        // meeting at a corner leave no seam; then all of them trimmed at once
+        // to the layers within the kernel's reach of where the fluid can be.
+        let (mut wall_at, mut wall_area) = (Vec::new(), Vec::new());
         for &r in &blocks {
             if !(r.width() > 0.0 && r.height() > 0.0 && r.width().is_finite() && r.height().is_finite()) {
                 return bad(format!("wall block {r:?} is empty"));
             }
-            // Tiled exactly (spacing stretched to fit), so that wall blocks
-            // meeting at a corner leave no seam; then trimmed to the layers
-            // within the kernel's reach of where the fluid can be.
             let (pts, area) = tile_rect(&r, dp);
-            let keep = walls_within_reach(&fluid_at, &blocks, &pts, kernel.support(), dp);
-            for [x, y] in pts.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p) {
-                parts.x.push(x);
-                parts.y.push(y);
-                parts.wall_x0.push(x);
-                parts.wall_y0.push(y);
-                parts.dummy_volume.push(area);
-            }
+            wall_area.extend(std::iter::repeat(area).take(pts.len()));
+            wall_at.extend(pts);
+        }
+        let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
+        let keep = walls_within_reach(&fluid_at, &blocks, &wall_at, kernel.support(), dp);
+        for (([x, y], area), _) in wall_at.into_iter().zip(wall_area).zip(keep).filter(|(_, k)| *k) {
+            parts.x.push(x);
+            parts.y.push(y);
+            parts.wall_x0.push(x);
+            parts.wall_y0.push(y);
+            parts.dummy_volume.push(area);
         }
         parts.n_wall = parts.x.len() - parts.n_fluid;
         let n = parts.x.len();
