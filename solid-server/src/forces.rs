@@ -23,6 +23,66 @@ pub struct RefPair {
     pub vol_j: f64,
 }
 
+/// The reference neighbour list in the form the per-step loops read it
+/// (compressed rows, structure of arrays), with the neighbour's volume V_j
+/// folded into each weight: per pair the paper's scheme reads 20 bytes (j and
+/// V_j grad_0 W_ij) instead of a whole [`RefPair`], and the loops are bound by
+/// memory traffic. Where two weights coincide for every pair (the paper's
+/// scheme: g_ij = -g_ji = grad_0 W_ij) one array serves both.
+#[derive(Clone, Debug, Default)]
+pub struct Bonds {
+    /// Row i is `start[i]..start[i + 1]`.
+    pub start: Vec<usize>,
+    pub j: Vec<u32>,
+    /// V_j g_ij.
+    pub gi: Vec<V2>,
+    /// V_j (-g_ji); empty when equal to `gi`.
+    gj: Vec<V2>,
+    /// V_j grad_0 W_ij; empty when equal to `gi`.
+    grad: Vec<V2>,
+    /// Hourglass option: X_j - X_i and V_j W_ij / |X_j - X_i|^2; empty when off.
+    hg: Vec<(V2, f64)>,
+}
+
+/// One particle's row of [`Bonds`].
+#[derive(Clone, Copy)]
+pub struct BondRow<'a> {
+    pub j: &'a [u32],
+    pub gi: &'a [V2],
+    pub gj: &'a [V2],
+    pub grad: &'a [V2],
+    pub hg: &'a [(V2, f64)],
+}
+
+impl Bonds {
+    pub fn new(start: Vec<usize>, pairs: &[RefPair], hourglass: bool) -> Self {
+        let same = |f: fn(&RefPair) -> V2| pairs.iter().all(|q| f(q) == q.gi);
+        let scaled = |f: fn(&RefPair) -> V2| pairs.iter().map(|q| f(q) * q.vol_j).collect::<Vec<V2>>();
+        Bonds {
+            start,
+            j: pairs.iter().map(|q| q.j).collect(),
+            gi: scaled(|q| q.gi),
+            gj: if same(|q| q.gj) { Vec::new() } else { scaled(|q| q.gj) },
+            grad: if same(|q| q.grad) { Vec::new() } else { scaled(|q| q.grad) },
+            hg: if hourglass { pairs.iter().map(|q| (q.dx0, q.vol_j * q.w / q.dx0.norm_squared())).collect() } else { Vec::new() },
+        }
+    }
+
+    #[inline]
+    pub fn row<'a>(&'a self, i: usize) -> BondRow<'a> {
+        let r = self.start[i]..self.start[i + 1];
+        let gi = &self.gi[r.clone()];
+        let or_gi = |v: &'a [V2]| if v.is_empty() { gi } else { &v[r.clone()] };
+        BondRow {
+            j: &self.j[r.clone()],
+            gi,
+            gj: or_gi(&self.gj),
+            grad: or_gi(&self.grad),
+            hg: if self.hg.is_empty() { &[] } else { &self.hg[r] },
+        }
+    }
+}
+
 /// Eq. 19 and 14: displacement gradient L_i = sum_j V_j (u_j - u_i) (x) g_ij
 /// and F_i = I + L_i, with g_ij = B_i grad_0 W_ij (B_i the Bonet-Lok
 /// correction, identity in the paper's scheme) or the second-order weights.
@@ -30,11 +90,12 @@ pub struct RefPair {
 /// without it they differ where the kernel is truncated, and we take F = I + L
 /// so that an undeformed body has F = I everywhere.
 #[inline]
-pub fn deformation_gradient(i: usize, pairs: &[RefPair], u: &[V2]) -> M2 {
+pub fn deformation_gradient(i: usize, row: BondRow, u: &[V2]) -> M2 {
+    let ui = u[i];
     let mut l = M2::zeros();
-    for q in pairs {
-        let du = u[q.j as usize] - u[i];
-        l += du * q.gi.transpose() * q.vol_j;
+    for (&j, g) in row.j.iter().zip(row.gi) {
+        let du = u[j as usize] - ui;
+        l += du * g.transpose();
     }
     M2::identity() + l
 }
@@ -78,13 +139,6 @@ pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> 
     )
 }
 
-/// Eq. 6-7 for the solid (Eq. 21 pulls it back to the reference
-/// configuration), with c_s and the reference density.
-#[inline]
-pub fn solid_viscosity(dv: V2, dx: V2, h: f64, alpha: f64, c: f64, rho0: f64) -> f64 {
-    sph::artificial_viscosity(dv.dot(&dx), dx.norm_squared(), h, alpha, c, rho0)
-}
-
 /// Inputs of the momentum sum that change each step.
 pub struct MomentumInputs<'a> {
     pub x: &'a [V2],
@@ -121,29 +175,38 @@ pub struct MomentumParams {
 /// Hourglass option (Ganzenmueller 2015): a pair force along the current bond
 /// opposing the part of the bond stretch the linear map F does not explain.
 #[inline]
-pub fn internal_acceleration(i: usize, pairs: &[RefPair], inp: &MomentumInputs, prm: &MomentumParams) -> V2 {
+pub fn internal_acceleration(i: usize, row: BondRow, inp: &MomentumInputs, prm: &MomentumParams) -> V2 {
     let mut a = V2::zeros();
     let r0 = prm.rho0;
-    for q in pairs {
-        let j = q.j as usize;
-        let dx = inp.x[i] - inp.x[j];
-        let pi = solid_viscosity(inp.v[i] - inp.v[j], dx, prm.h, prm.alpha, prm.c, r0);
-        let mut f = inp.pk1[i] * q.gi + inp.pk1[j] * q.gj;
-        if pi != 0.0 {
-            f -= (inp.jfit[i] + inp.jfit[j]) * q.grad * (0.5 * r0 * r0 * pi);
+    let (xi, vi, pi_k, jfi) = (inp.x[i], inp.v[i], inp.pk1[i], inp.jfit[i]);
+    // Eq. 6-7 with c_s and the reference density (Eq. 21 pulls it back).
+    let visc = sph::ConstantDensityViscosity::new(prm.h, prm.alpha, prm.c, r0);
+    for k in 0..row.j.len() {
+        let j = row.j[k] as usize;
+        let mut f = pi_k * row.gi[k] + inp.pk1[j] * row.gj[k];
+        if prm.alpha > 0.0 {
+            let dx = xi - inp.x[j];
+            let pi = visc.pi((vi - inp.v[j]).dot(&dx), dx.norm_squared());
+            f -= (jfi + inp.jfit[j]) * row.grad[k] * (0.5 * r0 * r0 * pi);
         }
-        a += f * (q.vol_j / r0);
-        if prm.hourglass > 0.0 {
-            let xij = -dx; // x_j - x_i
+        a += f;
+    }
+    a /= r0;
+    if prm.hourglass > 0.0 {
+        let fi = inp.f[i];
+        let mut b = V2::zeros();
+        for (&j, &(dx0, wv)) in row.j.iter().zip(row.hg) {
+            let j = j as usize;
+            let xij = inp.x[j] - xi;
             let r = xij.norm();
             if r > 0.0 {
                 let e = xij / r;
-                let di = (inp.f[i] * q.dx0 - xij).dot(&e);
-                let dj = (inp.f[j] * q.dx0 - xij).dot(&e);
-                let x2 = q.dx0.norm_squared();
-                a -= e * (0.5 * prm.hourglass * q.vol_j * q.w * prm.youngs / r0 * (di + dj) / x2);
+                let di = (fi * dx0 - xij).dot(&e);
+                let dj = (inp.f[j] * dx0 - xij).dot(&e);
+                b += e * (wv * (di + dj));
             }
         }
+        a -= b * (0.5 * prm.hourglass * prm.youngs / r0);
     }
     a
 }

@@ -7,7 +7,7 @@
 //! with `accelerations` the pipeline: deformation gradient (Eq. 14/19) ->
 //! stress (Eq. 13, 15-18) -> momentum (Eq. 20-21) + loads + gravity.
 
-use crate::forces::{deformation_gradient, internal_acceleration, MomentumInputs, MomentumParams, RefPair, V2};
+use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, RefPair, V2};
 use crate::interface::{segment_and_normal, Chain};
 use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
 use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, Probe, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
@@ -54,9 +54,8 @@ pub struct SolidSolver {
     u: Vec<V2>,
     pub vol0: Vec<f64>,
     pub clamped: Vec<bool>,
-    /// CSR reference neighbour list.
-    start: Vec<usize>,
-    pairs: Vec<RefPair>,
+    /// Reference neighbour list with its gradient weights.
+    bonds: Bonds,
     f: Vec<M2>,
     /// Packed copies of P and J F^-T from `state` for the momentum loop,
     /// which reads them for every neighbour (a StressState is 104 bytes).
@@ -355,8 +354,7 @@ impl SolidSolver {
             x0,
             vol0,
             clamped,
-            start,
-            pairs,
+            bonds: Bonds::new(start, &pairs, cfg.hourglass > 0.0),
             f: vec![M2::identity(); n],
             pk1: vec![M2::zeros(); n],
             jfit: vec![M2::identity(); n],
@@ -482,10 +480,10 @@ impl SolidSolver {
                 u[g] = -u[m];
             }
         }
-        let (start, pairs, u, bodies, body_of) = (&self.start, &self.pairs, &self.u, &self.bodies, &self.body_of);
+        let (bonds, u, bodies, body_of) = (&self.bonds, &self.u, &self.bodies, &self.body_of);
         let ghost_wall = |i: usize| self.cfg.mirror_clamp && self.clamped[i];
         self.f.par_iter_mut().zip(self.state.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (f, st))| {
-            *f = deformation_gradient(i, &pairs[start[i]..start[i + 1]], u);
+            *f = deformation_gradient(i, bonds.row(i), u);
             if ghost_wall(i) {
                 // Mirror clamp: the wall stores no strain energy (P = 0); the
                 // ghost's F (which may invert: it mirrors the root's rotation)
@@ -521,7 +519,7 @@ impl SolidSolver {
             }
             let b = &bodies[body_of[i] as usize];
             let prm = MomentumParams { rho0: b.rho0, h, alpha: cfg.alpha, c: b.c, hourglass: cfg.hourglass, youngs: b.youngs };
-            *a = internal_acceleration(i, &pairs[start[i]..start[i + 1]], &inp, &prm) + g + fluid[i] - v[i] * damping;
+            *a = internal_acceleration(i, bonds.row(i), &inp, &prm) + g + fluid[i] - v[i] * damping;
         });
         if !self.ghosts.is_empty() {
             // Chain rule of the constraint u_ghost = -u_image: the elastic
@@ -533,7 +531,7 @@ impl SolidSolver {
                 let g = ghosts[k].0;
                 let b = &bodies[body_of[g] as usize];
                 let prm = MomentumParams { rho0: b.rho0, h, alpha: 0.0, c: b.c, hourglass: 0.0, youngs: b.youngs };
-                *ag = internal_acceleration(g, &pairs[start[g]..start[g + 1]], &inp, &prm);
+                *ag = internal_acceleration(g, bonds.row(g), &inp, &prm);
             });
             for (k, &(g, m)) in ghosts.iter().enumerate() {
                 let ratio = bodies[body_of[g] as usize].rho0 * vol0[g] / (bodies[body_of[m] as usize].rho0 * vol0[m]);

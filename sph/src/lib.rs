@@ -10,4 +10,4 @@ pub mod viscosity;
 pub use kernel::{Kernel, KernelKind};
 pub use lattice::{walls_within_reach, fill_rect, tank_walls, tile_rect, wall_layers, Rect};
 pub use neighbours::CellGrid;
-pub use viscosity::artificial_viscosity;
+pub use viscosity::{artificial_viscosity, ConstantDensityViscosity};

@@ -13,3 +13,39 @@ pub fn artificial_viscosity(vr: f64, r2: f64, h: f64, alpha: f64, c: f64, rho_me
         0.0
     }
 }
+
+/// Eq. 6-7 for pairs of one constant density (the solid's rho0): the constant
+/// factors folded once, and no branch (a pair moving apart gets
+/// min(vr, 0) = 0), for a loop where approach and separation alternate at random.
+#[derive(Clone, Copy, Debug)]
+pub struct ConstantDensityViscosity {
+    /// -alpha h c / rho.
+    factor: f64,
+    /// 0.01 h^2 (Eq. 7).
+    eps2: f64,
+}
+
+impl ConstantDensityViscosity {
+    pub fn new(h: f64, alpha: f64, c: f64, rho: f64) -> Self {
+        ConstantDensityViscosity { factor: -alpha * h * c / rho, eps2: 0.01 * h * h }
+    }
+    /// Pi_ij, equal to [`artificial_viscosity`] up to round-off.
+    #[inline]
+    pub fn pi(&self, vr: f64, r2: f64) -> f64 {
+        self.factor * vr.min(0.0) / (r2 + self.eps2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn folded_form_matches_eq_6_7() {
+        let v = ConstantDensityViscosity::new(0.002, 1.5, 57.0, 1000.0);
+        for &(vr, r2) in &[(-3e-4, 4e-6), (-1e-9, 1e-6), (2e-4, 4e-6), (0.0, 1e-6)] {
+            let a = artificial_viscosity(vr, r2, 0.002, 1.5, 57.0, 1000.0);
+            let b = v.pi(vr, r2);
+            assert!((a - b).abs() <= 1e-14 * a.abs().max(1e-300), "{a} vs {b}");
+        }
+    }
+}
