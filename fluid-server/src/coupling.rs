@@ -19,9 +19,8 @@ pub fn interface_pressure_force(p: f64, segment_length: f64, n_out: [f64; 2]) ->
 pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams) -> [f64; 2] {
     let h = prm.kernel.h;
     let r2max = prm.kernel.support() * prm.kernel.support();
-    let (xd, yd, vxd, vyd, rhod, pd) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d], inp.p[d]);
-    let md = rhod * inp.dummy_volume[d - inp.n_fluid];
-    let pd_r2 = pd / (rhod * rhod);
+    let (xd, yd, vxd, vyd, rhod) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d]);
+    let (md, pd_r2) = (inp.pair_mass[d], inp.p_rho2[d]);
     let (mut fx, mut fy) = (0.0, 0.0);
     grid.for_each_neighbour(xd, yd, r2max, inp.x, inp.y, |f, dx, dy, r2| {
         if f >= inp.n_fluid {
@@ -35,7 +34,7 @@ pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm:
         let (dvx, dvy) = (inp.vx[f] - vxd, inp.vy[f] - vyd);
         let vr = dvx * rdx + dvy * rdy;
         let pij = artificial_viscosity(vr, rdx * rdx + rdy * rdy, h, prm.alpha, prm.c, 0.5 * (rhof + rhod));
-        let s = md * (inp.p[f] / (rhof * rhof) + pd_r2 + pij);
+        let s = md * (inp.p_rho2[f] + pd_r2 + pij);
         // The fluid particle gets m_f * (-s grad_f W); the dummy the opposite.
         fx += inp.mass[f] * (s * gx);
         fy += inp.mass[f] * (s * gy);

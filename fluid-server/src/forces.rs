@@ -32,8 +32,14 @@ pub struct PairInputs<'a> {
     pub dummy_volume: &'a [f64],
     /// Fluid masses.
     pub mass: &'a [f64],
+    /// Every particle's m, p / rho^2 and V (see `Particles::update_pair_factors`).
+    pub pair_mass: &'a [f64],
+    pub p_rho2: &'a [f64],
+    pub volume: &'a [f64],
     pub n_fluid: usize,
 }
+
+
 
 /// Neighbours of a chunk of fluid particles as the momentum pass found them:
 /// for each particle its neighbour indices and (1/r) dW/dr. The continuity pass
@@ -74,7 +80,7 @@ pub fn continuity_rate(i: usize, js: &[u32], gfs: &[f64], inp: &PairInputs, prm:
         let dx = xi - inp.x[j];
         let dy = yi - inp.y[j];
         let rhoj = inp.rho[j];
-        let vol_j = if j < inp.n_fluid { inp.mass[j] / rhoj } else { inp.dummy_volume[j - inp.n_fluid] };
+        let vol_j = inp.volume[j];
         div += vol_j * gf * ((vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy);
         if prm.delta > 0.0 && j < inp.n_fluid {
             // psi_ij . grad_i W = 2 (rho_j - rho_i - hydrostatic part) (r_j - r_i) . grad_i W / r^2
@@ -93,8 +99,7 @@ pub fn continuity_rate(i: usize, js: &[u32], gfs: &[f64], inp: &PairInputs, prm:
 pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, cache: &mut ChunkPairs) -> (f64, f64) {
     let h = prm.kernel.h;
     let r2max = prm.kernel.support() * prm.kernel.support();
-    let (xi, yi, vxi, vyi, rhoi, pi) = (inp.x[i], inp.y[i], inp.vx[i], inp.vy[i], inp.rho[i], inp.p[i]);
-    let pi_r2 = pi / (rhoi * rhoi);
+    let (xi, yi, vxi, vyi, rhoi, pi_r2) = (inp.x[i], inp.y[i], inp.vx[i], inp.vy[i], inp.rho[i], inp.p_rho2[i]);
     let (mut ax, mut ay) = (0.0, 0.0);
     grid.for_each_neighbour(xi, yi, r2max, inp.x, inp.y, |j, dx, dy, r2| {
         if j == i {
@@ -106,10 +111,9 @@ pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
         // grad_i W_ij = gf (r_i - r_j) = gf (dx, dy)
         let (gx, gy) = (gf * dx, gf * dy);
         let rhoj = inp.rho[j];
-        let m_j = if j < inp.n_fluid { inp.mass[j] } else { rhoj * inp.dummy_volume[j - inp.n_fluid] };
         let vr = (vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy;
         let pij = artificial_viscosity(vr, r2, h, prm.alpha, prm.c, 0.5 * (rhoi + rhoj));
-        let s = m_j * (pi_r2 + inp.p[j] / (rhoj * rhoj) + pij);
+        let s = inp.pair_mass[j] * (pi_r2 + inp.p_rho2[j] + pij);
         ax -= s * gx;
         ay -= s * gy;
     });

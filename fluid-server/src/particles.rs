@@ -33,6 +33,13 @@ pub struct Particles {
     pub id: Vec<u32>,
     /// Fluid particle masses (constant), kg/m.
     pub mass: Vec<f64>,
+    /// Per-particle factors of the pair sums, for every particle (fluid and
+    /// dummy), refreshed by each evaluation so the pair loops divide less:
+    /// m (a dummy's rho V, Eq. 5), p / rho^2 (Eq. 5) and V = m / rho (a dummy's
+    /// own volume, Eq. 4).
+    pub pair_mass: Vec<f64>,
+    pub p_rho2: Vec<f64>,
+    pub volume: Vec<f64>,
 }
 
 impl Particles {
@@ -47,6 +54,29 @@ impl Particles {
     }
     pub fn first_solid(&self) -> usize {
         self.n_fluid + self.n_wall
+    }
+
+    /// Refreshes `pair_mass`, `p_rho2` and `volume` from the current
+    /// densities and pressures.
+    pub fn update_pair_factors(&mut self) {
+        use rayon::prelude::*;
+        let n = self.len();
+        let nf = self.n_fluid;
+        self.pair_mass.resize(n, 0.0);
+        self.p_rho2.resize(n, 0.0);
+        self.volume.resize(n, 0.0);
+        let (rho, p, mass, dv) = (&self.rho, &self.p, &self.mass, &self.dummy_volume);
+        self.pair_mass.par_iter_mut().zip(self.p_rho2.par_iter_mut()).zip(self.volume.par_iter_mut()).enumerate().with_min_len(2048).for_each(|(j, ((m, pr), v))| {
+            let r = rho[j];
+            *pr = p[j] / (r * r);
+            if j < nf {
+                *m = mass[j];
+                *v = mass[j] / r;
+            } else {
+                *m = r * dv[j - nf];
+                *v = dv[j - nf];
+            }
+        });
     }
 
     /// Puts the fluid particles in the order `perm` (a permutation of 0..n_fluid),
