@@ -239,6 +239,13 @@ pub struct Coupling {
     /// minimum of both stable steps (Eq. 24) for everyone.
     #[serde(default)]
     pub subcycle: bool,
+    /// Multi-rate option: the fluid takes this many of its stable steps per
+    /// exchange (1: the paper's, one exchange per fluid step). Between
+    /// exchanges the solid's coupling particles move as extrapolated from the
+    /// exchange (x + v tau + a tau^2 / 2) and the loads are those of the
+    /// fluid's last step; the solid takes the whole interval at its own step.
+    #[serde(default = "one_u32")]
+    pub fluid_substeps: u32,
     /// Momentum-conserving interface force instead of Eq. 22.
     #[serde(default)]
     pub momentum_conserving: bool,
@@ -270,6 +277,9 @@ pub struct Reference {
     pub label: Option<String>,
 }
 fn one_usize() -> usize {
+    1
+}
+fn one_u32() -> u32 {
     1
 }
 fn onef() -> f64 {
@@ -414,6 +424,9 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         pos("run.probe_interval", p)?;
     }
     pos("run.rpc_timeout", c.run.rpc_timeout)?;
+    if !(1..=1000).contains(&c.coupling.fluid_substeps) {
+        return Err(err(f, "coupling.fluid_substeps", format!("must be 1 to 1000, got {}", c.coupling.fluid_substeps)));
+    }
     if c.fluid.is_none() && c.solid.is_none() {
         return Err(err(f, "fluid/solid", "a case needs a [fluid] or a [solid] section"));
     }

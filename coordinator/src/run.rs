@@ -261,8 +261,19 @@ async fn drive(
         let target = next_probe.min(next_out).min(end);
 
         if coupled {
-            // Eq. 24: dt = min of the stable steps (or the fluid's, when the solid sub-cycles).
-            let mut dt = if case.coupling.subcycle { fluid_dt } else { fluid_dt.min(solid_dt) };
+            // Eq. 24: dt = min of the stable steps (or the fluid's, when the solid
+            // sub-cycles). Multi-rate option: k fluid steps per exchange (fewer
+            // if the solid does not sub-cycle and its step is shorter), taken
+            // 0.5 % short so that the fluid's step, shrinking a little as it
+            // speeds up, still fits k times.
+            let k = case.coupling.fluid_substeps;
+            let mut dt = if k == 1 {
+                if case.coupling.subcycle { fluid_dt } else { fluid_dt.min(solid_dt) }
+            } else {
+                let m = if case.coupling.subcycle { k } else { ((solid_dt / fluid_dt).floor() as u32).clamp(1, k) };
+                let span = 0.995 * fluid_dt * m as f64;
+                if case.coupling.subcycle { span } else { span.min(solid_dt) }
+            };
             if t + dt > target - 1e-12 * target.max(1.0) {
                 dt = target - t;
             } else if t + 2.0 * dt > target {

@@ -65,6 +65,9 @@ pub struct FluidSolver {
     pairs: Vec<ChunkPairs>,
     wall_reaction: [f64; 2],
     blow_up: Option<BlowUp>,
+    /// The solid's coupling particles as last exchanged: time, and per
+    /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
+    solid_exchange: (f64, Vec<[f64; 6]>),
 }
 
 fn kernel_kind(k: i32) -> Result<KernelKind, FluidError> {
@@ -213,6 +216,7 @@ impl FluidSolver {
             pairs: Vec::new(),
             wall_reaction: [0.0; 2],
             blow_up: None,
+            solid_exchange: (0.0, Vec::new()),
             cfg,
         };
         let solid = solver.cfg.solid.clone().unwrap_or_default();
@@ -260,11 +264,34 @@ impl FluidSolver {
             p.dummy_ay[p.n_wall + k] = if use_a { s.ay[k] } else { 0.0 };
             p.dummy_volume[p.n_wall + k] = s.volume[k];
         }
+        self.solid_exchange.0 = self.t;
+        self.solid_exchange.1.clear();
+        // The acceleration only where Eq. 8 uses it (`ignore_solid_acceleration`:
+        // the particle-scale accelerations of a light structure are noise).
+        let use_a = if self.cfg.ignore_solid_acceleration { 0.0 } else { 1.0 };
+        self.solid_exchange.1.extend((0..s.len()).map(|k| [s.x[k], s.y[k], s.vx[k], s.vy[k], use_a * s.ax[k], use_a * s.ay[k]]));
         self.iface.clear();
         for (k, &i) in s.interface_index.iter().enumerate() {
             self.iface.push((i as usize, [s.normal_x[k], s.normal_y[k]], s.segment_length[k]));
         }
         Ok(())
+    }
+
+    /// Multi-rate option (several fluid substeps per exchange): the solid's
+    /// coupling particles at the current time, extrapolated from the exchange
+    /// with its velocity and acceleration (the latter left out with
+    /// `ignore_solid_acceleration`). Unused in the paper's scheme (one
+    /// substep per exchange, the solid held at step n).
+    fn extrapolate_solid(&mut self) {
+        let p = &mut self.parts;
+        let base = p.first_solid();
+        let tau = self.t - self.solid_exchange.0;
+        for (k, e) in self.solid_exchange.1.iter().enumerate() {
+            p.x[base + k] = e[0] + tau * (e[2] + 0.5 * tau * e[4]);
+            p.y[base + k] = e[1] + tau * (e[3] + 0.5 * tau * e[5]);
+            p.vx[base + k] = e[2] + tau * e[4];
+            p.vy[base + k] = e[3] + tau * e[5];
+        }
     }
 
     /// Moves the wall dummies to their prescribed position at time t.
@@ -522,7 +549,14 @@ impl FluidSolver {
         let t_end = t + dt;
         let mut substeps = 0;
         while self.t < t_end - 1e-12 * dt {
-            let h = self.stable_dt().min(t_end - self.t);
+            // Equal substeps over what is left, none above the stable step
+            // (one substep of t_end - t when dt is within it, the paper's).
+            let left = t_end - self.t;
+            let n = (left / self.stable_dt() * (1.0 - 1e-12)).ceil().max(1.0);
+            let h = if n == 1.0 { left } else { left / n };
+            if substeps > 0 {
+                self.extrapolate_solid();
+            }
             self.substep(h);
             substeps += 1;
             if let Some(b) = self.check_blow_up() {
