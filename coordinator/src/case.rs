@@ -113,6 +113,9 @@ pub struct Fluid {
     /// Dummy pressures clamped at >= 0 (option, Hughes and Graham 2010).
     #[serde(default)]
     pub wall_pressure_floor: bool,
+    /// Remove fluid particles that leave the domain instead of stopping (option).
+    #[serde(default)]
+    pub remove_escaped: bool,
     #[serde(default = "cfl_f")]
     pub cfl: f64,
     /// Rectangles of fluid [x0, y0, x1, y1].
@@ -618,6 +621,7 @@ impl Case {
             kernel: kernel(&f.kernel).unwrap() as i32,
             density_diffusion: f.density_diffusion,
             wall_pressure_floor: f.wall_pressure_floor,
+            remove_escaped: f.remove_escaped,
             cfl: f.cfl,
             fluid_blocks: f.blocks.iter().map(prect).collect(),
             wall_blocks: walls,

@@ -167,6 +167,9 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
             100.0 * c.rms / c.peak_ref.abs().max(1e-300)
         );
     }
+    if s.escaped > 0 {
+        println!("fluid particles removed for leaving the domain: {} ({:.6e} kg/m)", s.escaped, s.escaped_mass);
+    }
     if s.penetration_steps > 0 {
         println!("fluid inside the solid at the end of {} of {} coupled steps", s.penetration_steps, s.coupled_steps);
     }

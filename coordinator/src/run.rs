@@ -41,6 +41,22 @@ pub struct RunSummary {
     pub blow_up: Option<String>,
     /// Coupled steps that ended with a fluid particle inside the solid (warn-only mode).
     pub penetration_steps: u64,
+    /// Fluid particles removed for leaving the domain (`fluid.remove_escaped`), and their mass, kg/m.
+    pub escaped: u64,
+    pub escaped_mass: f64,
+}
+
+impl RunSummary {
+    /// Counts the particles a fluid step removed; warns on the first.
+    fn note_escapes(&mut self, st: &pb::StepStats) {
+        if let Some(b) = &st.first_escape {
+            if self.escaped == 0 {
+                eprintln!("warning: step {}, t = {:.6} s: {} (further removals counted)", b.step, b.time, b.reason);
+            }
+        }
+        self.escaped += st.escaped;
+        self.escaped_mass = st.escaped_mass;
+    }
 }
 
 impl RunSummary {
@@ -297,6 +313,7 @@ async fn drive(
             let fst = adv.stats.unwrap_or_default();
             sum.fluid_substeps += fst.substeps;
             sum.fluid_compute += fst.compute_seconds;
+            sum.note_escapes(&fst);
             if let Some(l) = log.as_mut().filter(|_| logging) {
                 l.write(Topic::FluidToSolid, t + dt, &loads);
                 l.write(Topic::FluidStats, t + dt, &fst);
@@ -347,6 +364,7 @@ async fn drive(
                 let st = adv.stats.unwrap_or_default();
                 sum.fluid_substeps += st.substeps;
                 sum.fluid_compute += st.compute_seconds;
+                sum.note_escapes(&st);
                 if let Some(l) = log.as_mut() {
                     l.write(Topic::FluidStats, t + dt, &st);
                 }

@@ -79,6 +79,20 @@ impl Particles {
         });
     }
 
+    /// Removes the last `m` fluid particles (the dummies move down).
+    pub fn truncate_fluid(&mut self, m: usize) {
+        let nf = self.n_fluid;
+        let cut = nf - m..nf;
+        for a in [&mut self.x, &mut self.y, &mut self.vx, &mut self.vy, &mut self.rho, &mut self.p] {
+            a.drain(cut.clone());
+        }
+        for a in [&mut self.drho, &mut self.ax, &mut self.ay, &mut self.mass] {
+            a.truncate(nf - m);
+        }
+        self.id.truncate(nf - m);
+        self.n_fluid = nf - m;
+    }
+
     /// Puts the fluid particles in the order `perm` (a permutation of 0..n_fluid),
     /// using `scratch` (no allocation once it has grown).
     pub fn permute_fluid(&mut self, perm: &[u32], scratch: &mut Vec<f64>) {

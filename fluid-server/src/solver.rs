@@ -68,6 +68,10 @@ pub struct FluidSolver {
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
     solid_exchange: (f64, Vec<[f64; 6]>),
+    /// Fluid particles made at set-up (ids run 0..n_created), and the mass
+    /// removed since with `remove_escaped`.
+    n_created: usize,
+    escaped_mass: f64,
 }
 
 fn kernel_kind(k: i32) -> Result<KernelKind, FluidError> {
@@ -191,6 +195,7 @@ impl FluidSolver {
         parts.ax = vec![0.0; parts.n_fluid];
         parts.ay = vec![0.0; parts.n_fluid];
         parts.id = (0..parts.n_fluid as u32).collect();
+        let n_fluid_created = parts.n_fluid;
 
         // The grid covers the domain plus one cell; a moving tank moves inside it.
         let s = kernel.support();
@@ -217,6 +222,8 @@ impl FluidSolver {
             wall_reaction: [0.0; 2],
             blow_up: None,
             solid_exchange: (0.0, Vec::new()),
+            n_created: n_fluid_created,
+            escaped_mass: 0.0,
             cfg,
         };
         let solid = solver.cfg.solid.clone().unwrap_or_default();
@@ -462,6 +469,30 @@ impl FluidSolver {
         });
     }
 
+    /// Option `remove_escaped`: removes the fluid particles outside the domain
+    /// (with a finite state: NaN stays a blow-up) and re-evaluates the rates
+    /// without them. Returns how many, and the first (lowest id) as a record.
+    fn remove_escaped(&mut self) -> Option<(u64, BlowUp)> {
+        let (p, d) = (&self.parts, &self.domain);
+        let out = |i: usize| p.x[i].is_finite() && p.y[i].is_finite() && !d.contains(p.x[i], p.y[i]);
+        first_index(p.n_fluid, out)?;
+        let nf = p.n_fluid;
+        let (gone, kept): (Vec<u32>, Vec<u32>) = (0..nf as u32).partition(|&i| out(i as usize));
+        let k = *gone.iter().min_by_key(|&&i| p.id[i as usize]).unwrap() as usize;
+        let first = BlowUp {
+            step: self.step,
+            time: self.t,
+            particle: p.id[k] as u64,
+            reason: format!("fluid particle {} left the domain at ({:.6}, {:.6}): removed (fluid.remove_escaped)", p.id[k], p.x[k], p.y[k]),
+        };
+        self.escaped_mass += gone.iter().map(|&i| p.mass[i as usize]).sum::<f64>();
+        let perm: Vec<u32> = kept.into_iter().chain(gone.iter().copied()).collect();
+        self.parts.permute_fluid(&perm, &mut self.scratch);
+        self.parts.truncate_fluid(gone.len());
+        self.evaluate();
+        Some((gone.len() as u64, first))
+    }
+
     /// NaN, a particle out of the domain, or a speed above c_f.
     fn check_blow_up(&self) -> Option<BlowUp> {
         let p = &self.parts;
@@ -548,6 +579,7 @@ impl FluidSolver {
         let start = Instant::now();
         let t_end = t + dt;
         let mut substeps = 0;
+        let (mut escaped, mut first_escape) = (0u64, None);
         while self.t < t_end - 1e-12 * dt {
             // Equal substeps over what is left, none above the stable step
             // (one substep of t_end - t when dt is within it, the paper's).
@@ -559,6 +591,12 @@ impl FluidSolver {
             }
             self.substep(h);
             substeps += 1;
+            if self.cfg.remove_escaped {
+                if let Some((m, b)) = self.remove_escaped() {
+                    escaped += m;
+                    first_escape = first_escape.or(Some(b));
+                }
+            }
             if let Some(b) = self.check_blow_up() {
                 self.blow_up = Some(b);
                 break;
@@ -581,6 +619,9 @@ impl FluidSolver {
         stats.blow_up = self.blow_up.clone();
         stats.penetrations = penetration.is_some() as u64;
         stats.first_penetration = penetration;
+        stats.escaped = escaped;
+        stats.first_escape = first_escape;
+        stats.escaped_mass = self.escaped_mass;
         Ok((self.loads.clone(), self.stable_dt(), stats))
     }
 
@@ -600,13 +641,19 @@ impl FluidSolver {
 
     /// Total fluid mass, summed in creation order (so the bits do not depend on
     /// the cell re-sorting of storage): each particle's mass never changes.
+    /// Removed particles (`remove_escaped`) count zero.
     pub fn total_mass(&self) -> f64 {
         let p = &self.parts;
-        let mut by_id = vec![0.0; p.n_fluid];
+        let mut by_id = vec![0.0; self.n_created];
         for (k, &id) in p.id.iter().enumerate() {
             by_id[id as usize] = p.mass[k];
         }
         by_id.iter().sum()
+    }
+
+    /// Mass removed with `remove_escaped` since the start, kg/m.
+    pub fn escaped_mass(&self) -> f64 {
+        self.escaped_mass
     }
 
     /// Fluid mass times acceleration summed (N/m): with the force balance of
@@ -662,10 +709,8 @@ impl FluidSolver {
             let nf = p.n_fluid;
             let n = nf + p.n_wall;
             // Fluid in creation order, then walls.
-            let mut order: Vec<usize> = vec![0; nf];
-            for (k, &id) in p.id.iter().enumerate() {
-                order[id as usize] = k;
-            }
+            let mut order: Vec<usize> = (0..nf).collect();
+            order.sort_unstable_by_key(|&k| p.id[k]);
             order.extend(nf..n);
             s.x = order.iter().map(|&i| p.x[i]).collect();
             s.y = order.iter().map(|&i| p.y[i]).collect();

@@ -81,3 +81,42 @@ fn dam_break_front_within_ten_percent_of_experiment() {
     }
     assert!(worst < 0.10, "worst front error {worst}");
 }
+
+/// A blob falling through the bottom of the domain: by default the first
+/// particle out stops the run as a blow-up; with `remove_escaped` the particles
+/// that leave are removed, the rest go on, and the mass left plus the mass
+/// removed is the initial mass.
+#[test]
+fn escaped_particles_stop_the_run_or_are_removed() {
+    let mut cfg = paper_fluid(0.02, 0.2);
+    cfg.domain = Some(prect(-1.0, -0.25, 1.0, 1.0));
+    cfg.fluid_blocks.push(prect(-0.1, -0.1, 0.1, 0.1));
+    let mut stop = FluidSolver::new(cfg.clone()).unwrap();
+    let (_, _, st) = stop.advance(0.0, 0.22, None).unwrap();
+    let b = st.blow_up.expect("the first particle out stops the run");
+    assert!(b.reason.contains("left the domain"), "{}", b.reason);
+    assert!(b.time > 0.15 && b.time < 0.2, "first out at {} s (free fall: 0.175 s)", b.time);
+
+    cfg.remove_escaped = true;
+    let mut s = FluidSolver::new(cfg).unwrap();
+    let (n0, m0) = (s.parts.n_fluid, s.total_mass());
+    let mut removed = 0;
+    let mut t = 0.0;
+    while t < 0.22 - 1e-12 {
+        let (_, _, st) = s.advance(t, 0.01, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+        removed += st.escaped;
+        if st.escaped > 0 {
+            assert!(st.first_escape.as_ref().unwrap().reason.contains("removed"));
+        }
+        t += 0.01;
+    }
+    let n = s.parts.n_fluid;
+    println!("removed {removed} of {n0}; mass left {:.12e} + removed {:.12e} vs {m0:.12e}", s.total_mass(), s.escaped_mass());
+    assert!(removed > 0 && n > 0, "some but not all removed: {removed} of {n0}");
+    assert_eq!(n as u64 + removed, n0 as u64);
+    assert!((s.total_mass() + s.escaped_mass() - m0).abs() <= 1e-12 * m0, "mass balance");
+    assert!((0..n).all(|i| s.parts.y[i] >= -0.25), "no particle left outside");
+    let snap = s.snapshot(true);
+    assert_eq!(snap.fluid_count as usize, n);
+}
