@@ -235,7 +235,7 @@ fn paper() -> String {
     "paper".into()
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Coupling {
     /// Let the solid sub-cycle inside the fluid's step instead of taking the
@@ -284,6 +284,13 @@ fn one_usize() -> usize {
 }
 fn one_u32() -> u32 {
     1
+}
+
+/// A case without a `[coupling]` section: the paper's coupling.
+impl Default for Coupling {
+    fn default() -> Self {
+        Coupling { subcycle: false, fluid_substeps: 1, momentum_conserving: false, ignore_solid_acceleration: false, no_suction: false, penetration_warn_only: false }
+    }
 }
 fn onef() -> f64 {
     1.0
@@ -698,4 +705,35 @@ pub fn read_reference(dir: &Path, r: &Reference) -> Result<Vec<(f64, f64)>, Stri
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cases_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
+    }
+
+    #[test]
+    fn every_shipped_case_loads_and_validates() {
+        let mut n = 0;
+        for e in std::fs::read_dir(cases_dir()).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                load(&p, &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                n += 1;
+            }
+        }
+        assert!(n >= 10, "found {n} cases");
+    }
+
+    #[test]
+    fn a_case_without_coupling_gets_the_papers_coupling() {
+        let lc = load(&cases_dir().join("sloshing_tank.toml"), &[]).unwrap();
+        assert_eq!(lc.case.coupling.fluid_substeps, 1);
+        assert!(!lc.case.coupling.subcycle && !lc.case.coupling.momentum_conserving);
+        let e = load(&cases_dir().join("elastic_gate.toml"), &["coupling.fluid_substeps=0".into()]).unwrap_err().to_string();
+        assert!(e.contains("coupling.fluid_substeps") && e.contains("elastic_gate.toml"), "{e}");
+    }
 }

@@ -580,11 +580,16 @@ impl FluidSolver {
         let t_end = t + dt;
         let mut substeps = 0;
         let (mut escaped, mut first_escape) = (0u64, None);
-        while self.t < t_end - 1e-12 * dt {
+        // What is left after the last substep is rounding of t (an ulp of t can
+        // exceed 1e-12 dt late in a fine run, and a sliver substep then cost a
+        // whole evaluation: 12 % more fluid steps on the gate at dp 0.0005).
+        while t_end - self.t > 1e-6 * dt {
             // Equal substeps over what is left, none above the stable step
             // (one substep of t_end - t when dt is within it, the paper's).
             let left = t_end - self.t;
-            let n = (left / self.stable_dt() * (1.0 - 1e-12)).ceil().max(1.0);
+            // (1e-6: t_end - t carries the rounding of t + dt, which late in
+            // a run exceeds 1e-12 of the step.)
+            let n = (left / self.stable_dt() * (1.0 - 1e-6)).ceil().max(1.0);
             let h = if n == 1.0 { left } else { left / n };
             if substeps > 0 {
                 self.extrapolate_solid();

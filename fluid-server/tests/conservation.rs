@@ -120,3 +120,21 @@ fn escaped_particles_stop_the_run_or_are_removed() {
     let snap = s.snapshot(true);
     assert_eq!(snap.fluid_count as usize, n);
 }
+
+/// An interval within the stable step is one substep, also late in a run,
+/// where an ulp of t is larger than 1e-12 of the step (the loop once took a
+/// second, sliver substep for the rounding of t + dt).
+#[test]
+fn one_substep_per_stable_interval_at_large_t() {
+    let mut cfg = paper_fluid(0.02, 0.5);
+    cfg.gravity_y = 0.0;
+    cfg.domain = Some(prect(-2.0, -2.0, 2.0, 2.0));
+    cfg.fluid_blocks.push(prect(-0.2, -0.2, 0.2, 0.2));
+    let mut s = FluidSolver::new(cfg).unwrap();
+    s.t = 1000.0;
+    for _ in 0..50 {
+        let dt = s.stable_dt();
+        let (_, _, st) = s.advance(s.t, dt, None).unwrap();
+        assert_eq!(st.substeps, 1, "at t = {}", s.t);
+    }
+}

@@ -189,3 +189,40 @@ fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
     assert!((peak - 0.04602).abs() < 0.25 * 0.04602, "peak {peak}");
     assert!(out.join("elastic_gate_ux.png").exists());
 }
+
+/// The multi-rate option against the paper's one exchange per fluid step, on
+/// the shipped obstacle (dp 0.0024) to t = 0.2 s, where the wave has bent it
+/// about 30 mm: with k = 3 fluid steps per exchange the top corner's
+/// displacement stays within 3 % of the peak of k = 1 at every probe time
+/// (measured: 0.5 %), with a third of the exchanges.
+#[test]
+fn multi_rate_exchange_matches_one_exchange_per_step() {
+    let run = |k: u32| {
+        let out = tmp(&format!("multirate{k}"));
+        let o = cosim()
+            .arg("run")
+            .arg(case("dam_break_elastic_obstacle.toml"))
+            .arg("--out")
+            .arg(&out)
+            .args(["--set", "run.end_time=0.2", "--set", "run.log_every=0", "--set", "run.vtk=false"])
+            .arg("--set")
+            .arg(format!("coupling.fluid_substeps={k}"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
+        let ux: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        let exchanges: u64 = stdout.lines().find_map(|l| l.strip_prefix("steps: ")).and_then(|l| l.split(' ').next()).unwrap().parse().unwrap();
+        (ux, exchanges)
+    };
+    let (u1, n1) = run(1);
+    let (u3, n3) = run(3);
+    assert_eq!(u1.len(), u3.len());
+    let peak = u1.iter().cloned().fold(0.0, f64::max);
+    let worst = u1.iter().zip(&u3).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    println!("k = 1: {n1} exchanges, peak {peak:.5} m; k = 3: {n3} exchanges; largest difference {worst:.2e} m ({:.2} % of peak)", 100.0 * worst / peak);
+    assert!(peak > 0.02, "the obstacle bent {peak} m by t = 0.2 s");
+    assert!(worst < 0.03 * peak, "k = 3 departs from k = 1 by {worst} m");
+    assert!(n3 * 5 < n1 * 2, "exchanges {n3} vs {n1}");
+}
