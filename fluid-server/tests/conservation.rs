@@ -2,15 +2,20 @@ mod common;
 use common::*;
 use wcsph::FluidSolver;
 
-/// A free blob with no walls and no gravity, set moving with a shear and a
-/// translation: mass is exact and linear momentum conserved to round-off.
-#[test]
-fn free_blob_conserves_mass_and_momentum() {
+/// A 0.4 x 0.4 m blob in a 4 x 4 m domain, no walls, no gravity.
+fn free_blob() -> cosim_proto::FluidConfig {
     let mut cfg = paper_fluid(0.02, 0.5);
     cfg.gravity_y = 0.0;
     cfg.domain = Some(prect(-2.0, -2.0, 2.0, 2.0));
     cfg.fluid_blocks.push(prect(-0.2, -0.2, 0.2, 0.2));
-    let mut s = FluidSolver::new(cfg).unwrap();
+    cfg
+}
+
+/// A free blob with no walls and no gravity, set moving with a shear and a
+/// translation: mass is exact and linear momentum conserved to round-off.
+#[test]
+fn free_blob_conserves_mass_and_momentum() {
+    let mut s = FluidSolver::new(free_blob()).unwrap();
     // Give it a velocity field: uniform drift plus a vortex.
     let n = s.parts.n_fluid;
     for i in 0..n {
@@ -126,11 +131,7 @@ fn escaped_particles_stop_the_run_or_are_removed() {
 /// second, sliver substep for the rounding of t + dt).
 #[test]
 fn one_substep_per_stable_interval_at_large_t() {
-    let mut cfg = paper_fluid(0.02, 0.5);
-    cfg.gravity_y = 0.0;
-    cfg.domain = Some(prect(-2.0, -2.0, 2.0, 2.0));
-    cfg.fluid_blocks.push(prect(-0.2, -0.2, 0.2, 0.2));
-    let mut s = FluidSolver::new(cfg).unwrap();
+    let mut s = FluidSolver::new(free_blob()).unwrap();
     s.t = 1000.0;
     for _ in 0..50 {
         let dt = s.stable_dt();
