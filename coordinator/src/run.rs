@@ -57,9 +57,7 @@ impl RunSummary {
         self.escaped += st.escaped;
         self.escaped_mass = st.escaped_mass;
     }
-}
 
-impl RunSummary {
     /// Time of the stepping loop outside the solvers' own compute (RPCs,
     /// encoding, logging, probe snapshots and output files), s. The solvers
     /// run one after the other in the coupled loop, so their compute times add.
