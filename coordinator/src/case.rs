@@ -55,6 +55,10 @@ pub struct Run {
     /// Deadline of each RPC, s.
     #[serde(default = "default_timeout")]
     pub rpc_timeout: f64,
+    /// The coupled loop's Advance calls over one stream per solver
+    /// (`AdvanceStream`); false: one unary call each.
+    #[serde(default = "yes")]
+    pub advance_stream: bool,
 }
 
 fn yes() -> bool {

@@ -7,6 +7,7 @@ mod output;
 mod replay;
 mod run;
 mod sweep;
+mod lockstep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -144,9 +145,11 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
     if s.fluid_advance_rpc > 0.0 && s.solid_advance_rpc > 0.0 {
         let n = s.coupled_steps as f64;
         println!(
-            "advance round trips beyond compute: fluid {:.0} us, solid {:.0} us per step; the rest of the loop (kinematics copies, logging, probes, outputs) {:.0} us",
+            "advance round trips beyond compute: fluid {:.0} us ({}), solid {:.0} us ({}) per step; the rest of the loop (kinematics copies, logging, probes, outputs) {:.0} us",
             1e6 * (s.fluid_advance_rpc - s.fluid_compute).max(0.0) / n,
+            if s.fluid_streamed { "stream" } else { "unary" },
             1e6 * (s.solid_advance_rpc - s.solid_compute).max(0.0) / n,
+            if s.solid_streamed { "stream" } else { "unary" },
             1e6 * (s.loop_seconds - s.fluid_advance_rpc - s.solid_advance_rpc).max(0.0) / n
         );
     }

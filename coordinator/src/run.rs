@@ -3,6 +3,7 @@
 
 use crate::case::{read_reference, LoadedCase};
 use crate::launch::{attach, builtin_command, launch, SolverProcess};
+use crate::lockstep::Lockstep;
 use crate::log::{RunLog, Topic};
 use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd};
 use cosim_proto as pb;
@@ -44,6 +45,9 @@ pub struct RunSummary {
     /// Fluid particles removed for leaving the domain (`fluid.remove_escaped`), and their mass, kg/m.
     pub escaped: u64,
     pub escaped_mass: f64,
+    /// Advance went over the solver's stream (`AdvanceStream`), not unary calls.
+    pub fluid_streamed: bool,
+    pub solid_streamed: bool,
 }
 
 impl RunSummary {
@@ -108,6 +112,17 @@ macro_rules! rpc {
             Ok(Ok(r)) => Ok(r.into_inner()),
             Ok(Err(status)) => Err($proc.explain($what, &status)),
             Err(_) => Err(format!("{}: {} exceeded its deadline of {:?}", $proc.name, $what, $timeout)),
+        }
+    }};
+}
+
+/// Opens a solver's Advance stream within the deadline (`None`: not served).
+macro_rules! rpc_open {
+    ($proc:expr, $timeout:expr, $open:expr) => {{
+        match tokio::time::timeout($timeout, $open).await {
+            Ok(Ok(l)) => Ok(l),
+            Ok(Err(status)) => Err($proc.explain("AdvanceStream", &status)),
+            Err(_) => Err(format!("{}: AdvanceStream exceeded its deadline of {:?}", $proc.name, $timeout)),
         }
     }};
 }
@@ -218,6 +233,16 @@ async fn drive(
             _ = term.recv() => {},
         }
     });
+    // The coupled loop's Advance calls go over one stream per solver
+    // (`AdvanceStream`), unary for a solver that does not serve it.
+    let (mut fluid_stream, mut solid_stream) = (None, None);
+    if coupled && case.run.advance_stream {
+        let (p, c) = s.fluid.as_mut().unwrap();
+        fluid_stream = rpc_open!(p, deadline, Lockstep::open(|rx| c.advance_stream(rx)))?;
+        let (p, c) = s.solid.as_mut().unwrap();
+        solid_stream = rpc_open!(p, deadline, Lockstep::open(|rx| c.advance_stream(rx)))?;
+    }
+    (sum.fluid_streamed, sum.solid_streamed) = (fluid_stream.is_some(), solid_stream.is_some());
     let step_wall0 = Instant::now();
 
     loop {
@@ -302,7 +327,10 @@ async fn drive(
             let req = pb::FluidAdvanceRequest { t, dt, solid: Some(kin.clone()) };
             let rpc0 = Instant::now();
             let adv = tokio::select! {
-                r = async { rpc!(fp, "Advance", deadline, fc.advance(req)) } => r?,
+                r = async { match fluid_stream.as_mut() {
+                    Some(l) => rpc!(fp, "Advance", deadline, l.call(req)),
+                    None => rpc!(fp, "Advance", deadline, fc.advance(req)),
+                } } => r?,
                 _ = &mut ctrl_c => { stopped = Some("interrupted (Ctrl-C)".into()); break; }
             };
             sum.fluid_advance_rpc += rpc0.elapsed().as_secs_f64();
@@ -329,7 +357,10 @@ async fn drive(
             let (sp, sc) = s.solid.as_mut().unwrap();
             let req = pb::SolidAdvanceRequest { t, dt, loads: Some(loads.clone()) };
             let rpc0 = Instant::now();
-            let adv = rpc!(sp, "Advance", deadline, sc.advance(req))?;
+            let adv = match solid_stream.as_mut() {
+                Some(l) => rpc!(sp, "Advance", deadline, l.call(req)),
+                None => rpc!(sp, "Advance", deadline, sc.advance(req)),
+            }?;
             sum.solid_advance_rpc += rpc0.elapsed().as_secs_f64();
             kin = adv.kinematics.unwrap_or_default();
             solid_dt = adv.stable_dt;

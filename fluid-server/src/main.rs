@@ -19,7 +19,9 @@ struct Args {
 async fn main() {
     let args = Args::parse();
     let shutdown = Arc::new(tokio::sync::Notify::new());
-    let svc = FluidSolverServer::new(wcsph::server::FluidServer::new(shutdown.clone()))
+    let mut server = wcsph::server::FluidServer::new(shutdown.clone());
+    server.advance_stream = !args.serve.no_advance_stream;
+    let svc = FluidSolverServer::new(server)
         .max_decoding_message_size(cosim_proto::MAX_MESSAGE_BYTES)
         .max_encoding_message_size(cosim_proto::MAX_MESSAGE_BYTES);
     let name = <FluidSolverServer<wcsph::server::FluidServer> as NamedService>::NAME;

@@ -4,24 +4,28 @@ use crate::solver::{FluidError, FluidSolver};
 use cosim_proto::fluid_solver_server::FluidSolver as FluidService;
 use cosim_proto::*;
 use std::sync::Arc;
-use tokio::sync::{Mutex, Notify};
-use tonic::{Request, Response, Status};
+use std::sync::Mutex;
+use tokio::sync::Notify;
+use tonic::{Request, Response, Status, Streaming};
 
 pub struct FluidServer {
-    solver: Mutex<Option<FluidSolver>>,
+    /// Shared with the lockstep stream's step (no lock is held across an await).
+    solver: Arc<Mutex<Option<FluidSolver>>>,
     /// The solver's parallel loops run inside this pool (`install`), so each
     /// loop starts on a pool worker instead of being handed over from the
     /// async runtime's thread and waited for (measured 6-20 % per step); see
     /// [`cosim_serve::solver_pool`].
-    pool: rayon::ThreadPool,
+    pool: Arc<rayon::ThreadPool>,
     /// Notified by Shutdown so the binary can stop serving.
     pub shutdown: Arc<Notify>,
+    /// Serve AdvanceStream (the optional lockstep stream).
+    pub advance_stream: bool,
 }
 
 impl FluidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
         let pool = cosim_serve::solver_pool("fluid");
-        FluidServer { solver: Mutex::new(None), pool, shutdown }
+        FluidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true }
     }
 }
 
@@ -33,6 +37,18 @@ fn status(e: FluidError) -> Status {
 
 fn not_configured() -> Status {
     Status::failed_precondition("Configure must be called first")
+}
+
+fn lock(solver: &Mutex<Option<FluidSolver>>) -> Result<std::sync::MutexGuard<'_, Option<FluidSolver>>, Status> {
+    solver.lock().map_err(|_| Status::internal("the solver panicked in an earlier call"))
+}
+
+/// One Advance, unary or streamed: the step inside the solver's pool.
+fn advance(solver: &Mutex<Option<FluidSolver>>, pool: &rayon::ThreadPool, r: FluidAdvanceRequest) -> Result<FluidAdvanceResponse, Status> {
+    let mut guard = lock(solver)?;
+    let s = guard.as_mut().ok_or_else(not_configured)?;
+    let (loads, stable_dt, stats) = pool.install(|| s.advance(r.t, r.dt, r.solid.as_ref())).map_err(status)?;
+    Ok(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats) })
 }
 
 #[tonic::async_trait]
@@ -47,20 +63,26 @@ impl FluidService for FluidServer {
             sound_speed: s.c,
             kernel_support: s.kernel().support(),
         };
-        *self.solver.lock().await = Some(s);
+        *lock(&self.solver)? = Some(s);
         Ok(Response::new(resp))
     }
 
     async fn advance(&self, req: Request<FluidAdvanceRequest>) -> Result<Response<FluidAdvanceResponse>, Status> {
-        let r = req.into_inner();
-        let mut guard = self.solver.lock().await;
-        let s = guard.as_mut().ok_or_else(not_configured)?;
-        let (loads, stable_dt, stats) = self.pool.install(|| s.advance(r.t, r.dt, r.solid.as_ref())).map_err(status)?;
-        Ok(Response::new(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats) }))
+        advance(&self.solver, &self.pool, req.into_inner()).map(Response::new)
+    }
+
+    type AdvanceStreamStream = cosim_serve::LockstepStream<FluidAdvanceResponse>;
+
+    async fn advance_stream(&self, req: Request<Streaming<FluidAdvanceRequest>>) -> Result<Response<Self::AdvanceStreamStream>, Status> {
+        if !self.advance_stream {
+            return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
+        }
+        let (solver, pool) = (self.solver.clone(), self.pool.clone());
+        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r))))
     }
 
     async fn snapshot(&self, req: Request<SnapshotRequest>) -> Result<Response<FluidSnapshot>, Status> {
-        let guard = self.solver.lock().await;
+        let guard = lock(&self.solver)?;
         let s = guard.as_ref().ok_or_else(not_configured)?;
         Ok(Response::new(s.snapshot(req.into_inner().particles)))
     }

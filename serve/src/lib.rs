@@ -27,6 +27,34 @@ pub fn solver_pool(prefix: &'static str) -> rayon::ThreadPool {
         .expect("rayon thread pool")
 }
 
+/// The answers of a lockstep stream (`AdvanceStream`).
+pub type LockstepStream<Resp> = std::pin::Pin<Box<dyn futures_util::Stream<Item = Result<Resp, tonic::Status>> + Send>>;
+
+/// Serves a lockstep stream: each request in turn through `step`, its answer
+/// sent before the next request is read; the first error (a malformed
+/// message, a rejected step) is sent as the stream's status and ends it. The
+/// step runs while the response is polled, on the serving thread, as a unary
+/// handler's does.
+pub fn lockstep<Req, Resp, F>(inbound: tonic::Streaming<Req>, step: F) -> LockstepStream<Resp>
+where
+    Req: Send + 'static,
+    Resp: Send + 'static,
+    F: FnMut(Req) -> Result<Resp, tonic::Status> + Send + 'static,
+{
+    let answers = futures_util::stream::unfold(Some((inbound, step)), |state| async move {
+        let (mut inbound, mut step) = state?;
+        match inbound.message().await {
+            Ok(Some(req)) => match step(req) {
+                Ok(resp) => Some((Ok(resp), Some((inbound, step)))),
+                Err(e) => Some((Err(e), None)),
+            },
+            Ok(None) => None,
+            Err(e) => Some((Err(e), None)),
+        }
+    });
+    Box::pin(answers)
+}
+
 /// Command line every solver server takes.
 #[derive(clap::Parser, Debug, Clone)]
 pub struct ServeArgs {
@@ -40,6 +68,10 @@ pub struct ServeArgs {
     /// so the server cannot outlive it even if the parent is killed.
     #[arg(long)]
     pub watch_stdin: bool,
+    /// Answer AdvanceStream with UNIMPLEMENTED, as a solver without that
+    /// optional RPC does (to exercise a coordinator's unary fallback).
+    #[arg(long)]
+    pub no_advance_stream: bool,
 }
 
 /// Serves `svc` until `shutdown` is notified or a termination signal arrives.

@@ -4,20 +4,24 @@ use crate::solver::{SolidError, SolidSolver};
 use cosim_proto::solid_solver_server::SolidSolver as SolidService;
 use cosim_proto::*;
 use std::sync::Arc;
-use tokio::sync::{Mutex, Notify};
-use tonic::{Request, Response, Status};
+use std::sync::Mutex;
+use tokio::sync::Notify;
+use tonic::{Request, Response, Status, Streaming};
 
 pub struct SolidServer {
-    solver: Mutex<Option<SolidSolver>>,
+    /// Shared with the lockstep stream's step (no lock is held across an await).
+    solver: Arc<Mutex<Option<SolidSolver>>>,
     /// The solver's parallel loops run inside this pool (see the fluid server).
-    pool: rayon::ThreadPool,
+    pool: Arc<rayon::ThreadPool>,
     pub shutdown: Arc<Notify>,
+    /// Serve AdvanceStream (the optional lockstep stream).
+    pub advance_stream: bool,
 }
 
 impl SolidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
         let pool = cosim_serve::solver_pool("solid");
-        SolidServer { solver: Mutex::new(None), pool, shutdown }
+        SolidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true }
     }
 }
 
@@ -29,6 +33,18 @@ fn status(e: SolidError) -> Status {
 
 fn not_configured() -> Status {
     Status::failed_precondition("Configure must be called first")
+}
+
+fn lock(solver: &Mutex<Option<SolidSolver>>) -> Result<std::sync::MutexGuard<'_, Option<SolidSolver>>, Status> {
+    solver.lock().map_err(|_| Status::internal("the solver panicked in an earlier call"))
+}
+
+/// One Advance, unary or streamed: the step inside the solver's pool.
+fn advance(solver: &Mutex<Option<SolidSolver>>, pool: &rayon::ThreadPool, r: SolidAdvanceRequest) -> Result<SolidAdvanceResponse, Status> {
+    let mut guard = lock(solver)?;
+    let s = guard.as_mut().ok_or_else(not_configured)?;
+    let (kinematics, stable_dt, stats) = pool.install(|| s.advance(r.t, r.dt, r.loads.as_ref())).map_err(status)?;
+    Ok(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats) })
 }
 
 #[tonic::async_trait]
@@ -44,20 +60,26 @@ impl SolidService for SolidServer {
             coupling: Some(s.kinematics()),
             coupling_particle_index: s.coupling.iter().map(|&i| i as u32).collect(),
         };
-        *self.solver.lock().await = Some(s);
+        *lock(&self.solver)? = Some(s);
         Ok(Response::new(resp))
     }
 
     async fn advance(&self, req: Request<SolidAdvanceRequest>) -> Result<Response<SolidAdvanceResponse>, Status> {
-        let r = req.into_inner();
-        let mut guard = self.solver.lock().await;
-        let s = guard.as_mut().ok_or_else(not_configured)?;
-        let (kinematics, stable_dt, stats) = self.pool.install(|| s.advance(r.t, r.dt, r.loads.as_ref())).map_err(status)?;
-        Ok(Response::new(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats) }))
+        advance(&self.solver, &self.pool, req.into_inner()).map(Response::new)
+    }
+
+    type AdvanceStreamStream = cosim_serve::LockstepStream<SolidAdvanceResponse>;
+
+    async fn advance_stream(&self, req: Request<Streaming<SolidAdvanceRequest>>) -> Result<Response<Self::AdvanceStreamStream>, Status> {
+        if !self.advance_stream {
+            return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
+        }
+        let (solver, pool) = (self.solver.clone(), self.pool.clone());
+        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r))))
     }
 
     async fn snapshot(&self, req: Request<SnapshotRequest>) -> Result<Response<SolidSnapshot>, Status> {
-        let guard = self.solver.lock().await;
+        let guard = lock(&self.solver)?;
         let s = guard.as_ref().ok_or_else(not_configured)?;
         Ok(Response::new(s.snapshot(req.into_inner().particles)))
     }

@@ -148,6 +148,30 @@ fn solid_only_case_starts_no_fluid_server() {
     assert!(t.contains("fluid 0 + wall 0") && t.contains(" 0 fluid substeps"), "{t}");
 }
 
+/// The run drives both solvers over their Advance streams; a solid solver that
+/// does not serve one (`--no-advance-stream`, UNIMPLEMENTED) is driven with
+/// unary calls, and so are both with `run.advance_stream = false`: the same
+/// probes to the last bit either way.
+#[test]
+fn a_solver_without_the_advance_stream_is_driven_unary_to_the_same_result() {
+    let probes = |name: &str, extra: &[&str], how: [&str; 2]| {
+        let out = tmp(name);
+        let o = small_coupled(&out, extra);
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let (fluid, solid) = (format!("us ({}), solid", how[0]), format!("us ({}) per step", how[1]));
+        assert!(text(&o).contains(&fluid) && text(&o).contains(&solid), "{name}: {}", text(&o));
+        std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap()
+    };
+    let streamed = probes("stream_both", &[], ["stream", "stream"]);
+    let solid = bin_dir().join("solid-server").display().to_string();
+    let external = format!("external.solid.command=[{solid:?}, \"--port\", \"0\", \"--watch-stdin\", \"--no-advance-stream\"]");
+    assert!(streamed.len() > 100);
+    assert!(streamed == probes("stream_fluid_only", &[&external], ["stream", "unary"]), "unary solid differs");
+    assert!(streamed == probes("stream_off", &["run.advance_stream=false"], ["unary", "unary"]), "unary both differs");
+}
+
+/// The run's Advance calls go over the lockstep streams, the replay's are
+/// unary: this also checks that the two give the same steps.
 #[test]
 fn replay_reproduces_each_solver_bit_for_bit() {
     let out = tmp("replay");

@@ -7,10 +7,15 @@ use cosim_proto::*;
 use cosim_tests::bin_dir;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
+use tokio_stream::StreamExt;
 
 /// Starts a server binary on a free port; returns the child and its address.
 fn start(name: &str) -> (std::process::Child, String) {
-    let mut child = Command::new(bin_dir().join(name)).args(["--port", "0"]).stdout(Stdio::piped()).spawn().unwrap();
+    start_with(name, &[])
+}
+
+fn start_with(name: &str, flags: &[&str]) -> (std::process::Child, String) {
+    let mut child = Command::new(bin_dir().join(name)).args(["--port", "0"]).args(flags).stdout(Stdio::piped()).spawn().unwrap();
     let mut line = String::new();
     BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
     let addr = line.trim().strip_prefix("LISTENING ").expect("announces its address").to_string();
@@ -87,4 +92,50 @@ async fn tonic_health_client(addr: String) -> tonic_health::pb::health_client::H
 
 fn tonic_health_req(service: &str) -> tonic_health::pb::HealthCheckRequest {
     tonic_health::pb::HealthCheckRequest { service: service.into() }
+}
+
+/// AdvanceStream: each message is one Advance, answered in order with what
+/// the unary Advance answers (bit for bit, but for the compute time); a
+/// malformed message ends the stream with INVALID_ARGUMENT; a server started
+/// with `--no-advance-stream` answers UNIMPLEMENTED (the coordinator's cue to
+/// fall back to unary calls).
+#[tokio::test]
+async fn advance_stream_answers_each_step_as_unary_advance_does() {
+    let cfg = FluidConfig { contract_version: CONTRACT_VERSION, dp: 0.01, h_factor: 1.33, rho0: 1000.0, gravity_y: -9.8, depth: 0.1, sound_speed_factor: 10.0, alpha: 0.1, gamma: 7.0, cfl: 0.25, fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..Default::default() };
+    let (mut ca, aa) = start("fluid-server");
+    let (mut cb, ab) = start("fluid-server");
+    let mut a = FluidSolverClient::connect(aa).await.unwrap();
+    let mut b = FluidSolverClient::connect(ab).await.unwrap();
+    let dt = a.configure(cfg.clone()).await.unwrap().into_inner().stable_dt;
+    b.configure(cfg.clone()).await.unwrap();
+    let (tx, rx) = tokio::sync::mpsc::channel(1);
+    let mut answers = b.advance_stream(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+    let steps = 5;
+    for k in 0..steps {
+        let req = FluidAdvanceRequest { t: k as f64 * dt, dt, solid: None };
+        let mut unary = a.advance(req.clone()).await.unwrap().into_inner();
+        tx.send(req).await.unwrap();
+        let mut streamed = answers.next().await.expect("one answer per request").unwrap();
+        for r in [&mut unary, &mut streamed] {
+            r.stats.as_mut().unwrap().compute_seconds = 0.0;
+        }
+        assert_eq!(unary, streamed, "step {k}");
+    }
+    // A Snapshot on the same connection while the stream is open.
+    assert!(b.snapshot(SnapshotRequest { particles: true }).await.unwrap().into_inner().x.len() >= 100);
+    tx.send(FluidAdvanceRequest { t: steps as f64 * dt, dt: f64::NAN, solid: None }).await.unwrap();
+    let e = answers.next().await.expect("the error is the stream's status").unwrap_err();
+    assert_eq!(e.code(), tonic::Code::InvalidArgument, "{e:?}");
+    assert!(answers.next().await.is_none(), "the stream ends after its error");
+    // The solver itself is unharmed: unary Advance goes on from where it was.
+    b.advance(FluidAdvanceRequest { t: steps as f64 * dt, dt, solid: None }).await.unwrap();
+
+    let (mut cc, ac) = start_with("fluid-server", &["--no-advance-stream"]);
+    let mut c = FluidSolverClient::connect(ac).await.unwrap();
+    let e = c.advance_stream(tokio_stream::iter(Vec::<FluidAdvanceRequest>::new())).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::Unimplemented, "{e:?}");
+    for (cl, ch) in [(&mut a, &mut ca), (&mut b, &mut cb), (&mut c, &mut cc)] {
+        cl.shutdown(ShutdownRequest {}).await.unwrap();
+        assert!(ch.wait().unwrap().success());
+    }
 }
