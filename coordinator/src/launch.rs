@@ -85,7 +85,9 @@ async fn connect(name: &str, addr: &str, service: &str) -> Result<Channel, Launc
         // Large HTTP/2 windows: an exchange of a few hundred kB then needs no
         // window-update round trips.
         .initial_stream_window_size(Some(32 << 20))
-        .initial_connection_window_size(Some(64 << 20));
+        .initial_connection_window_size(Some(64 << 20))
+        // One DATA frame per message (as the servers take them, cosim_serve).
+        .max_frame_size(Some((1 << 24) - 1));
     let channel = ep.connect().await.map_err(|e| unhealthy(e.to_string()))?;
     let mut health = tonic_health::pb::health_client::HealthClient::new(channel.clone());
     let deadline = std::time::Instant::now() + Duration::from_secs(20);

@@ -55,6 +55,9 @@ where
     Box::pin(answers)
 }
 
+/// The largest HTTP/2 frame the protocol allows, bytes.
+pub const MAX_FRAME: u32 = (1 << 24) - 1;
+
 /// Command line every solver server takes.
 #[derive(clap::Parser, Debug, Clone)]
 pub struct ServeArgs {
@@ -131,6 +134,10 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
     let server = tonic::transport::Server::builder()
         .initial_stream_window_size(Some(32 << 20))
         .initial_connection_window_size(Some(64 << 20))
+        // HTTP/2's largest frame (2^24 - 1 bytes) instead of its 16 kB default:
+        // an exchange of tens of kB is then one DATA frame and one socket
+        // write, not one per 16 kB.
+        .max_frame_size(Some(MAX_FRAME))
         .add_routes(routes)
         .serve_with_incoming_shutdown(incoming, stop);
     tokio::pin!(server);
