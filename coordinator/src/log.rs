@@ -4,6 +4,7 @@
 //! zstd-compressed and closed every `FLUSH_EVERY` messages, so a crash loses
 //! at most those; `finish` writes the index.
 
+use bytes::Bytes;
 use prost::Message;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -47,7 +48,7 @@ impl Topic {
 }
 
 enum Cmd {
-    Msg { topic: Topic, time_ns: u64, data: Vec<u8> },
+    Msg { topic: Topic, time_ns: u64, data: Bytes },
     Metadata(String, BTreeMap<String, String>),
     Attachment(String, String, Vec<u8>),
     Finish,
@@ -110,7 +111,11 @@ impl RunLog {
 
     /// Queues a message; `t` is simulated time (log_time in ns).
     pub fn write<M: Message>(&mut self, topic: Topic, t: f64, msg: &M) {
-        let data = msg.encode_to_vec();
+        self.write_encoded(topic, t, Bytes::from(msg.encode_to_vec()));
+    }
+
+    /// Queues a message already encoded (as a solver sent it).
+    pub fn write_encoded(&mut self, topic: Topic, t: f64, data: Bytes) {
         self.bytes_queued += data.len() as u64;
         if let Some(tx) = &self.tx {
             let _ = tx.send(Cmd::Msg { topic, time_ns: (t * 1e9).round().max(0.0) as u64, data });

@@ -7,6 +7,7 @@ mod output;
 mod replay;
 mod run;
 mod sweep;
+mod wire;
 mod lockstep;
 
 use clap::{Parser, Subcommand};

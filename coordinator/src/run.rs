@@ -4,6 +4,9 @@
 use crate::case::{read_reference, LoadedCase};
 use crate::launch::{attach, builtin_command, launch, SolverProcess};
 use crate::lockstep::Lockstep;
+use crate::wire::{self, AdvanceClient};
+use bytes::Bytes;
+use prost::Message;
 use crate::log::{RunLog, Topic};
 use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd};
 use cosim_proto as pb;
@@ -173,19 +176,19 @@ async fn drive(
     let mut sum = RunSummary::default();
 
     // Configure: solid first (its coupling set goes to the fluid).
-    let mut kin = pb::SolidKinematics::default();
+    let mut kin_configured = pb::SolidKinematics::default();
     let mut solid_conf_resp = None;
     let (mut solid_dt, mut fluid_dt) = (f64::INFINITY, f64::INFINITY);
     if let (Some((p, c)), Some(cfg)) = (s.solid.as_mut(), solid_cfg.clone()) {
         let r = rpc!(p, "Configure", deadline, c.configure(cfg))?;
         sum.solid_particles = r.solid_particles;
         solid_dt = r.stable_dt;
-        kin = r.coupling.clone().unwrap_or_default();
+        kin_configured = r.coupling.clone().unwrap_or_default();
         solid_conf_resp = Some(r);
     }
     let mut fluid_cfg = fluid_cfg;
     if let (Some((p, c)), Some(cfg)) = (s.fluid.as_mut(), fluid_cfg.as_mut()) {
-        cfg.solid = Some(kin.clone());
+        cfg.solid = Some(kin_configured.clone());
         let r = rpc!(p, "Configure", deadline, c.configure(cfg.clone()))?;
         sum.fluid_particles = r.fluid_particles;
         sum.wall_particles = r.wall_particles;
@@ -235,12 +238,24 @@ async fn drive(
     });
     // The coupled loop's Advance calls go over one stream per solver
     // (`AdvanceStream`), unary for a solver that does not serve it.
+    // What each solver answers is forwarded as the bytes it came in (`wire`):
+    // the solid's coupling kinematics, encoded.
+    let mut kin = Bytes::from(kin_configured.encode_to_vec());
     let (mut fluid_stream, mut solid_stream) = (None, None);
-    if coupled && case.run.advance_stream {
-        let (p, c) = s.fluid.as_mut().unwrap();
-        fluid_stream = rpc_open!(p, deadline, Lockstep::open(|rx| c.advance_stream(rx)))?;
-        let (p, c) = s.solid.as_mut().unwrap();
-        solid_stream = rpc_open!(p, deadline, Lockstep::open(|rx| c.advance_stream(rx)))?;
+    let (mut fluid_adv, mut solid_adv) = (None, None);
+    if coupled {
+        let (p, _) = s.fluid.as_mut().unwrap();
+        let mut c = AdvanceClient::fluid(p.channel.clone());
+        if case.run.advance_stream {
+            fluid_stream = rpc_open!(p, deadline, Lockstep::open(|rx| c.advance_stream(rx)))?;
+        }
+        fluid_adv = Some(c);
+        let (p, _) = s.solid.as_mut().unwrap();
+        let mut c = AdvanceClient::solid(p.channel.clone());
+        if case.run.advance_stream {
+            solid_stream = rpc_open!(p, deadline, Lockstep::open(|rx| c.advance_stream(rx)))?;
+        }
+        solid_adv = Some(c);
     }
     (sum.fluid_streamed, sum.solid_streamed) = (fluid_stream.is_some(), solid_stream.is_some());
     let step_wall0 = Instant::now();
@@ -321,12 +336,13 @@ async fn drive(
             let logging = step % log_every == 0;
             if let Some(l) = log.as_mut().filter(|_| logging) {
                 l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
-                l.write(Topic::SolidToFluid, t, &kin);
+                l.write_encoded(Topic::SolidToFluid, t, kin.clone());
             }
-            let (fp, fc) = s.fluid.as_mut().unwrap();
-            let req = pb::FluidAdvanceRequest { t, dt, solid: Some(kin.clone()) };
+            let (fp, _) = s.fluid.as_mut().unwrap();
+            let fc = fluid_adv.as_mut().unwrap();
+            let req = wire::FluidAdvanceRequest { t, dt, solid: Some(kin.clone()) };
             let rpc0 = Instant::now();
-            let adv = tokio::select! {
+            let adv: wire::FluidAdvanceResponse = tokio::select! {
                 r = async { match fluid_stream.as_mut() {
                     Some(l) => rpc!(fp, "Advance", deadline, l.call(req)),
                     None => rpc!(fp, "Advance", deadline, fc.advance(req)),
@@ -341,7 +357,7 @@ async fn drive(
             sum.fluid_compute += fst.compute_seconds;
             sum.note_escapes(&fst);
             if let Some(l) = log.as_mut().filter(|_| logging) {
-                l.write(Topic::FluidToSolid, t + dt, &loads);
+                l.write_encoded(Topic::FluidToSolid, t + dt, loads.clone());
                 l.write(Topic::FluidStats, t + dt, &fst);
             }
             if let Some(b) = &fst.first_penetration {
@@ -354,10 +370,11 @@ async fn drive(
                 stopped = Some(format!("blow-up in fluid-server at step {}, t = {:.6} s: {}", b.step, b.time, b.reason));
                 continue;
             }
-            let (sp, sc) = s.solid.as_mut().unwrap();
-            let req = pb::SolidAdvanceRequest { t, dt, loads: Some(loads.clone()) };
+            let (sp, _) = s.solid.as_mut().unwrap();
+            let sc = solid_adv.as_mut().unwrap();
+            let req = wire::SolidAdvanceRequest { t, dt, loads: Some(loads) };
             let rpc0 = Instant::now();
-            let adv = match solid_stream.as_mut() {
+            let adv: wire::SolidAdvanceResponse = match solid_stream.as_mut() {
                 Some(l) => rpc!(sp, "Advance", deadline, l.call(req)),
                 None => rpc!(sp, "Advance", deadline, sc.advance(req)),
             }?;
