@@ -4,11 +4,11 @@
 use crate::case::{read_reference, LoadedCase};
 use crate::launch::{attach, builtin_command, launch, SolverProcess};
 use crate::lockstep::Lockstep;
+use crate::log::{RunLog, Topic};
+use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd};
 use crate::wire::{self, AdvanceClient};
 use bytes::Bytes;
 use prost::Message;
-use crate::log::{RunLog, Topic};
-use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd};
 use cosim_proto as pb;
 use cosim_proto::fluid_solver_client::FluidSolverClient;
 use cosim_proto::solid_solver_client::SolidSolverClient;
