@@ -59,6 +59,9 @@ pub struct FluidSolver {
     motion: Option<WallMotion>,
     /// Interface of the solid: coupling index, outward normal, segment length.
     iface: Vec<(usize, [f64; 2], f64)>,
+    /// The outward normal of each coupling particle that has one (interface
+    /// particles but corners), for the penetration check.
+    iface_normal: Vec<Option<[f64; 2]>>,
     /// Loads of the last evaluation (length n_solid).
     pub loads: FluidLoads,
     scratch: Vec<f64>,
@@ -216,6 +219,7 @@ impl FluidSolver {
             g,
             motion,
             iface: Vec::new(),
+            iface_normal: Vec::new(),
             loads: FluidLoads::default(),
             scratch: Vec::new(),
             pairs: Vec::new(),
@@ -278,8 +282,11 @@ impl FluidSolver {
         let use_a = if self.cfg.ignore_solid_acceleration { 0.0 } else { 1.0 };
         self.solid_exchange.1.extend((0..s.len()).map(|k| [s.x[k], s.y[k], s.vx[k], s.vy[k], use_a * s.ax[k], use_a * s.ay[k]]));
         self.iface.clear();
+        self.iface_normal.clear();
+        self.iface_normal.resize(s.len(), None);
         for (k, &i) in s.interface_index.iter().enumerate() {
             self.iface.push((i as usize, [s.normal_x[k], s.normal_y[k]], s.segment_length[k]));
+            self.iface_normal[i as usize] = Some([s.normal_x[k], s.normal_y[k]]);
         }
         Ok(())
     }
@@ -532,31 +539,49 @@ impl FluidSolver {
             hi = [hi[0].max(p.x[k]), hi[1].max(p.y[k])];
         }
         let dp = self.cfg.dp;
-        let mut normal: Vec<Option<[f64; 2]>> = vec![None; p.n_solid];
-        for &(k, n, _) in &self.iface {
-            normal[k] = Some(n);
-        }
-        let hit = first_index(p.n_fluid, |i| {
+        let normal = &self.iface_normal;
+        // What decides for fluid particle i: the nearest interface particle
+        // within dp (index, offset, normal) or, with none, a solid particle
+        // within dp / 4 (deep).
+        let verdict = |i: usize| -> Option<(usize, [f64; 2], Option<[f64; 2]>)> {
             if p.x[i] < lo[0] - dp || p.x[i] > hi[0] + dp || p.y[i] < lo[1] - dp || p.y[i] > hi[1] + dp {
-                return false;
+                return None;
             }
-            let (mut face, mut deep): (Option<(f64, f64, f64, [f64; 2])>, bool) = (None, false);
+            let (mut face, mut deep): (Option<(usize, f64, f64, f64, [f64; 2])>, Option<(usize, f64, f64)>) = (None, None);
             self.grid.for_each_neighbour(p.x[i], p.y[i], dp * dp, &p.x, &p.y, |j, dx, dy, r2| {
                 if j < base {
                     return;
                 }
                 match normal[j - base] {
-                    Some(n) if face.is_none_or(|f| r2 < f.2) => face = Some((dx, dy, r2, n)),
+                    Some(n) if face.is_none_or(|f| r2 < f.3) => face = Some((j - base, dx, dy, r2, n)),
                     Some(_) => {}
-                    None => deep |= r2 < 0.0625 * dp * dp,
+                    None if r2 < 0.0625 * dp * dp && deep.is_none() => deep = Some((j - base, dx, dy)),
+                    None => {}
                 }
             });
             match face {
-                Some((dx, dy, _, n)) => dx * n[0] + dy * n[1] < -0.25 * dp,
-                None => deep,
+                Some((k, dx, dy, _, n)) => (dx * n[0] + dy * n[1] < -0.25 * dp).then_some((k, [dx, dy], Some(n))),
+                None => deep.map(|(k, dx, dy)| (k, [dx, dy], None)),
             }
-        })?;
-        Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6})", p.id[hit], p.x[hit], p.y[hit]) })
+        };
+        let hit = first_index(p.n_fluid, |i| verdict(i).is_some())?;
+        let (k, d, n) = verdict(hit)?;
+        let (sx, sy) = (p.x[base + k], p.y[base + k]);
+        let why = match n {
+            Some(n) => format!(
+                "{:.3} dp behind the face of coupling particle {k} at ({sx:.6}, {sy:.6}), normal ({:.3}, {:.3})",
+                -(d[0] * n[0] + d[1] * n[1]) / dp,
+                n[0],
+                n[1]
+            ),
+            None => format!("{:.3} dp from coupling particle {k} at ({sx:.6}, {sy:.6}), no interface particle within dp", d[0].hypot(d[1]) / dp),
+        };
+        Some(BlowUp {
+            step: self.step,
+            time: self.t,
+            particle: p.id[hit] as u64,
+            reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6}): {why}", p.id[hit], p.x[hit], p.y[hit]),
+        })
     }
 
     /// Advances from `t` to `t + dt` in substeps no larger than the stable step,

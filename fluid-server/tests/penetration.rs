@@ -1,0 +1,75 @@
+//! The check that no fluid particle enters the solid (`fluid_inside_solid`):
+//! which particle it names, and what decided.
+mod common;
+use common::*;
+use cosim_proto::SolidKinematics;
+use wcsph::FluidSolver;
+
+const DP: f64 = 0.01;
+
+/// A 5 x 5 lattice of coupling particles on [0, 5 dp]^2, its outer layer but
+/// the corners as interface particles with outward normals, and one fluid
+/// particle centred at `at`.
+fn slab_and_one_particle(at: [f64; 2]) -> FluidSolver {
+    let mut k = SolidKinematics::default();
+    for j in 0..5 {
+        for i in 0..5 {
+            let idx = k.x.len() as u32;
+            k.x.push((i as f64 + 0.5) * DP);
+            k.y.push((j as f64 + 0.5) * DP);
+            k.vx.push(0.0);
+            k.vy.push(0.0);
+            k.ax.push(0.0);
+            k.ay.push(0.0);
+            k.volume.push(DP * DP);
+            let n = match (i, j) {
+                (0, 1..=3) => Some((-1.0, 0.0)),
+                (4, 1..=3) => Some((1.0, 0.0)),
+                (1..=3, 0) => Some((0.0, -1.0)),
+                (1..=3, 4) => Some((0.0, 1.0)),
+                _ => None,
+            };
+            if let Some((nx, ny)) = n {
+                k.interface_index.push(idx);
+                k.normal_x.push(nx);
+                k.normal_y.push(ny);
+                k.segment_length.push(DP);
+            }
+        }
+    }
+    let mut cfg = paper_fluid(DP, 0.5);
+    cfg.gravity_y = 0.0;
+    cfg.domain = Some(prect(-0.5, -0.5, 0.5, 0.5));
+    cfg.fluid_blocks.push(prect(at[0] - 0.5 * DP, at[1] - 0.5 * DP, at[0] + 0.5 * DP, at[1] + 0.5 * DP));
+    cfg.solid = Some(k);
+    let s = FluidSolver::new(cfg).unwrap();
+    assert_eq!(s.parts.n_fluid, 1);
+    s
+}
+
+#[test]
+fn a_fluid_particle_behind_a_face_is_named_with_the_face_that_decided() {
+    // 0.4 dp behind the centre of the left face's middle particle (index 10).
+    let s = slab_and_one_particle([0.9 * DP, 2.5 * DP]);
+    let b = s.fluid_inside_solid().expect("inside by 0.9 dp from the surface");
+    assert_eq!(b.particle, 0);
+    assert!(b.reason.contains("0.400 dp behind the face of coupling particle 10") && b.reason.contains("normal (-1.000, 0.000)"), "{}", b.reason);
+}
+
+#[test]
+fn a_fluid_particle_deep_in_the_lattice_is_named_with_the_nearest_solid_particle() {
+    // 0.1 dp from the centre particle (index 12), 2 dp from every face.
+    let s = slab_and_one_particle([2.6 * DP, 2.5 * DP]);
+    let b = s.fluid_inside_solid().expect("deep inside");
+    assert!(b.reason.contains("0.100 dp from coupling particle 12") && b.reason.contains("no interface particle within dp"), "{}", b.reason);
+}
+
+#[test]
+fn a_fluid_particle_at_the_surface_or_outside_is_not_inside() {
+    // 0.2 dp behind the face's particle centre (0.3 dp inside the body's
+    // surface: within what the particles' spacing blurs), and 0.3 dp outside it.
+    for at in [[0.7 * DP, 2.5 * DP], [-0.3 * DP, 2.5 * DP], [2.5 * DP, 5.3 * DP]] {
+        let s = slab_and_one_particle(at);
+        assert!(s.fluid_inside_solid().is_none(), "{at:?}: {:?}", s.fluid_inside_solid());
+    }
+}
