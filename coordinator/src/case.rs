@@ -120,6 +120,9 @@ pub struct Fluid {
     /// Remove fluid particles that leave the domain instead of stopping (option).
     #[serde(default)]
     pub remove_escaped: bool,
+    /// Fluid-dummy pressure terms floored at 0: no attraction to walls (option).
+    #[serde(default)]
+    pub no_wall_attraction: bool,
     #[serde(default = "cfl_f")]
     pub cfl: f64,
     /// Rectangles of fluid [x0, y0, x1, y1].
@@ -636,6 +639,7 @@ impl Case {
             density_diffusion: f.density_diffusion,
             wall_pressure_floor: f.wall_pressure_floor,
             remove_escaped: f.remove_escaped,
+            no_wall_attraction: f.no_wall_attraction,
             cfl: f.cfl,
             fluid_blocks: f.blocks.iter().map(prect).collect(),
             wall_blocks: walls,

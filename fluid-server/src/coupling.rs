@@ -1,6 +1,6 @@
 //! Loads the fluid returns to the solid (paper section 4).
 
-use crate::forces::{artificial_viscosity, PairInputs, PairParams};
+use crate::forces::{artificial_viscosity, pair_pressure_term, PairInputs, PairParams};
 use sph::CellGrid;
 
 /// Eq. 22: f_k = p_k dS_k n_k on interface particle k. The paper's n is the
@@ -34,7 +34,7 @@ pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm:
         let (dvx, dvy) = (inp.vx[f] - vxd, inp.vy[f] - vyd);
         let vr = dvx * rdx + dvy * rdy;
         let pij = artificial_viscosity(vr, rdx * rdx + rdy * rdy, h, prm.alpha, prm.c, 0.5 * (rhof + rhod));
-        let s = md * (inp.p_rho2[f] + pd_r2 + pij);
+        let s = md * (pair_pressure_term(inp.p_rho2[f], pd_r2, d >= inp.no_attraction_from) + pij);
         // The fluid particle gets m_f * (-s grad_f W); the dummy the opposite.
         fx += inp.mass[f] * (s * gx);
         fy += inp.mass[f] * (s * gy);

@@ -18,6 +18,19 @@ pub struct PairParams {
     pub delta: f64,
 }
 
+/// The pressure term p_i / rho_i^2 + p_j / rho_j^2 of Eq. 5 for a pair;
+/// `floored` (option `no_wall_attraction`, for fluid-dummy pairs): at least 0,
+/// so the pair pushes apart or not at all, never pulls together.
+#[inline]
+pub fn pair_pressure_term(p_rho2_i: f64, p_rho2_j: f64, floored: bool) -> f64 {
+    let t = p_rho2_i + p_rho2_j;
+    if floored {
+        t.max(0.0)
+    } else {
+        t
+    }
+}
+
 pub use sph::artificial_viscosity;
 
 /// Read-only view of the particle arrays the pair loop needs.
@@ -37,6 +50,9 @@ pub struct PairInputs<'a> {
     pub p_rho2: &'a [f64],
     pub volume: &'a [f64],
     pub n_fluid: usize,
+    /// Pairs with a j at or past this index never attract (option
+    /// `no_wall_attraction`: n_fluid, the first dummy; usize::MAX: off).
+    pub no_attraction_from: usize,
 }
 
 
@@ -113,7 +129,7 @@ pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
         let rhoj = inp.rho[j];
         let vr = (vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy;
         let pij = artificial_viscosity(vr, r2, h, prm.alpha, prm.c, 0.5 * (rhoi + rhoj));
-        let s = inp.pair_mass[j] * (pi_r2 + inp.p_rho2[j] + pij);
+        let s = inp.pair_mass[j] * (pair_pressure_term(pi_r2, inp.p_rho2[j], j >= inp.no_attraction_from) + pij);
         ax -= s * gx;
         ay -= s * gy;
     });

@@ -356,7 +356,8 @@ impl FluidSolver {
         }
         // Momentum pass (Eq. 5-7).
         p.update_pair_factors();
-        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, pair_mass: &p.pair_mass, p_rho2: &p.p_rho2, volume: &p.volume, n_fluid: nf };
+        let naf = if self.cfg.no_wall_attraction { nf } else { usize::MAX };
+        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, pair_mass: &p.pair_mass, p_rho2: &p.p_rho2, volume: &p.volume, n_fluid: nf, no_attraction_from: naf };
         let (grid, pair) = (&self.grid, &self.pair);
         self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
         p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
@@ -444,7 +445,8 @@ impl FluidSolver {
         }
         {
             let p = &mut self.parts;
-            let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, pair_mass: &p.pair_mass, p_rho2: &p.p_rho2, volume: &p.volume, n_fluid: nf };
+            let naf = if self.cfg.no_wall_attraction { nf } else { usize::MAX };
+            let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, pair_mass: &p.pair_mass, p_rho2: &p.p_rho2, volume: &p.volume, n_fluid: nf, no_attraction_from: naf };
             let pair = &self.pair;
             p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
                 for k in 0..dr.len() {

@@ -11,6 +11,10 @@ const DP: f64 = 0.01;
 /// the corners as interface particles with outward normals, and one fluid
 /// particle centred at `at`.
 fn slab_and_one_particle(at: [f64; 2]) -> FluidSolver {
+    slab_and_one_particle_with(at, false)
+}
+
+fn slab_and_one_particle_with(at: [f64; 2], no_wall_attraction: bool) -> FluidSolver {
     let mut k = SolidKinematics::default();
     for j in 0..5 {
         for i in 0..5 {
@@ -42,6 +46,7 @@ fn slab_and_one_particle(at: [f64; 2]) -> FluidSolver {
     cfg.domain = Some(prect(-0.5, -0.5, 0.5, 0.5));
     cfg.fluid_blocks.push(prect(at[0] - 0.5 * DP, at[1] - 0.5 * DP, at[0] + 0.5 * DP, at[1] + 0.5 * DP));
     cfg.solid = Some(k);
+    cfg.no_wall_attraction = no_wall_attraction;
     let s = FluidSolver::new(cfg).unwrap();
     assert_eq!(s.parts.n_fluid, 1);
     s
@@ -72,4 +77,26 @@ fn a_fluid_particle_at_the_surface_or_outside_is_not_inside() {
         let s = slab_and_one_particle(at);
         assert!(s.fluid_inside_solid().is_none(), "{at:?}: {:?}", s.fluid_inside_solid());
     }
+}
+
+/// A fluid particle in tension (rho = 0.98 rho0: p = -0.13 p0) at rest one dp
+/// outside the slab's left face. With Eq. 5 as printed the dummies' pressure
+/// (Eq. 8: that particle's own, negative) pulls it into the face; with
+/// `no_wall_attraction` the fluid-dummy pressure term is floored at 0, so it
+/// is not pulled at all, while a particle under pressure is still pushed off.
+#[test]
+fn with_no_wall_attraction_a_fluid_particle_in_tension_is_not_drawn_into_the_solid() {
+    let at = [-0.5 * DP, 2.5 * DP];
+    let mut speeds = vec![];
+    for (option, rho) in [(false, 0.98), (true, 0.98), (true, 1.02)] {
+        let mut s = slab_and_one_particle_with(at, option);
+        s.parts.rho[0] = rho * 1000.0;
+        let dt = 0.2 * s.stable_dt();
+        s.advance(0.0, dt, None).unwrap();
+        assert!(s.parts.vy[0].abs() < 1e-15, "symmetric about the face's middle row but for round-off: {}", s.parts.vy[0]);
+        speeds.push(s.parts.vx[0]);
+    }
+    assert!(speeds[0] > 1e-6, "without the option the particle in tension is drawn towards the face (+x): {speeds:?}");
+    assert_eq!(speeds[1], 0.0, "with it, no pull at all: {speeds:?}");
+    assert!(speeds[2] < -1e-6, "and a particle under pressure is still pushed off (-x): {speeds:?}");
 }
