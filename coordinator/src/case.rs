@@ -537,6 +537,13 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         }
     }
     for (k, p) in c.probes.iter().enumerate() {
+        // A probe's name heads its CSV column and names its PNG.
+        if p.name.trim().is_empty() {
+            return Err(err(f, &format!("probes[{k}].name"), "must not be empty"));
+        }
+        if let Some(first) = c.probes[..k].iter().position(|q| q.name == p.name) {
+            return Err(err(f, &format!("probes[{k}].name"), format!("{:?} is already the name of probes[{first}] (names head the CSV columns and name the plots)", p.name)));
+        }
         let kind = probe_kind(&p.kind).map_err(|r| err(f, &format!("probes[{k}].kind"), r))?;
         let fluid_kind = matches!(kind, pb::ProbeKind::ProbeSurfaceElevation | pb::ProbeKind::ProbePressure | pb::ProbeKind::ProbeFrontX);
         if fluid_kind && c.fluid.is_none() {
@@ -758,5 +765,13 @@ mod tests {
         assert_eq!(e.key, "fluid.dp", "{e}");
         let e = load(&f, &["probes.0.x=\"left\"".into()]).unwrap_err();
         assert_eq!(e.key, "probes[0].x", "{e}");
+    }
+
+    #[test]
+    fn two_probes_with_one_name_are_refused() {
+        let f = cases_dir().join("dam_break_elastic_obstacle.toml");
+        let e = load(&f, &["probes.1.name=\"ux_top_right\"".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[1].name", "{e}");
+        assert!(e.reason.contains("probes[0]"), "{e}");
     }
 }
