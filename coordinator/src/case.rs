@@ -224,6 +224,9 @@ pub struct Solid {
     /// displacement of their image across the clamp face.
     #[serde(default)]
     pub mirror_clamp: bool,
+    /// Interface force at the body's corners (option; Eq. 23 leaves them out).
+    #[serde(default)]
+    pub interface_corners: bool,
     #[serde(default)]
     pub hourglass: f64,
     /// "paper" (Hooke on Euler-Almansi) or "svk" (St Venant-Kirchhoff).
@@ -307,7 +310,8 @@ fn onef() -> f64 {
 #[serde(deny_unknown_fields)]
 pub struct ProbeSpec {
     pub name: String,
-    /// surface_elevation, pressure, front_x, displacement_x, displacement_y, stress_yy, von_mises
+    /// surface_elevation, pressure, front_x, displacement_x, displacement_y, stress_yy, von_mises,
+    /// fluid_force_x, fluid_force_y
     pub kind: String,
     #[serde(default)]
     pub x: f64,
@@ -594,6 +598,8 @@ pub fn probe_kind(s: &str) -> Result<pb::ProbeKind, String> {
         "displacement_y" => ProbeDisplacementY,
         "stress_yy" => ProbeStressYy,
         "von_mises" => ProbeVonMises,
+        "fluid_force_x" => ProbeFluidForceX,
+        "fluid_force_y" => ProbeFluidForceY,
         _ => return Err(format!("unknown probe kind {s:?}")),
     })
 }
@@ -689,6 +695,7 @@ impl Case {
             kernel_correction: s.kernel_correction,
             second_order_gradient: s.second_order_gradient,
             mirror_clamp: s.mirror_clamp,
+            interface_corners: s.interface_corners,
             hourglass: s.hourglass,
             stress_model: stress_model(&s.stress_model).unwrap() as i32,
             damping: s.damping,

@@ -486,6 +486,7 @@ async fn drive(
 fn unit(kind: &str) -> &'static str {
     match kind {
         "pressure" | "stress_yy" | "von_mises" => "Pa",
+        "fluid_force_x" | "fluid_force_y" => "N/m",
         _ => "m",
     }
 }

@@ -288,6 +288,10 @@ impl FluidSolver {
             self.iface.push((i as usize, [s.normal_x[k], s.normal_y[k]], s.segment_length[k]));
             self.iface_normal[i as usize] = Some([s.normal_x[k], s.normal_y[k]]);
         }
+        // Corners (option `interface_corners`) carry a force, not a face.
+        for &i in &s.corner_index {
+            self.iface_normal[i as usize] = None;
+        }
         Ok(())
     }
 
@@ -526,8 +530,8 @@ impl FluidSolver {
     /// A fluid particle inside the solid: behind the surface of its nearest
     /// interface particle (within dp) by more than dp / 4, or, with no
     /// interface particle within dp, closer than dp / 4 to any solid particle
-    /// (deep in the body's lattice). Corner particles (no normal) do not
-    /// decide: flow squeezing past a sharp corner comes close to it without
+    /// (deep in the body's lattice). Corner particles (no normal, or the
+    /// chord's with `interface_corners`) do not decide: flow squeezing past a sharp corner comes close to it without
     /// crossing either face. Only fluid in the solid's bounding box is tested.
     pub fn fluid_inside_solid(&self) -> Option<BlowUp> {
         let p = &self.parts;

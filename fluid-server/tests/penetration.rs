@@ -15,6 +15,13 @@ fn slab_and_one_particle(at: [f64; 2]) -> FluidSolver {
 }
 
 fn slab_and_one_particle_with(at: [f64; 2], no_wall_attraction: bool) -> FluidSolver {
+    slab_and_one_particle_corners(at, no_wall_attraction, None)
+}
+
+/// With `corners` = Some(marked): the corners too as interface particles with
+/// the chord normal (the solid's `interface_corners` option), listed in
+/// corner_index if `marked`.
+fn slab_and_one_particle_corners(at: [f64; 2], no_wall_attraction: bool, corners: Option<bool>) -> FluidSolver {
     let mut k = SolidKinematics::default();
     for j in 0..5 {
         for i in 0..5 {
@@ -31,8 +38,12 @@ fn slab_and_one_particle_with(at: [f64; 2], no_wall_attraction: bool) -> FluidSo
                 (4, 1..=3) => Some((1.0, 0.0)),
                 (1..=3, 0) => Some((0.0, -1.0)),
                 (1..=3, 4) => Some((0.0, 1.0)),
+                _ if corners.is_some() => Some(((i as f64 - 2.0) / 2f64.sqrt() / 2.0, (j as f64 - 2.0) / 2f64.sqrt() / 2.0)),
                 _ => None,
             };
+            if n.is_some() && (i % 4, j % 4) == (0, 0) && corners == Some(true) {
+                k.corner_index.push(idx);
+            }
             if let Some((nx, ny)) = n {
                 k.interface_index.push(idx);
                 k.normal_x.push(nx);
@@ -67,6 +78,18 @@ fn a_fluid_particle_deep_in_the_lattice_is_named_with_the_nearest_solid_particle
     let s = slab_and_one_particle([2.6 * DP, 2.5 * DP]);
     let b = s.fluid_inside_solid().expect("deep inside");
     assert!(b.reason.contains("0.100 dp from coupling particle 12") && b.reason.contains("no interface particle within dp"), "{}", b.reason);
+}
+
+#[test]
+fn a_corner_sent_with_a_force_is_still_judged_by_distance() {
+    // 0.071 dp from the bottom left corner particle (index 0), on its outer
+    // side: in front of the chord normal, but closer than dp / 4.
+    let at = [0.45 * DP, 0.45 * DP];
+    let b = slab_and_one_particle_corners(at, false, Some(true)).fluid_inside_solid().expect("on the corner particle");
+    assert!(b.reason.contains("0.071 dp from coupling particle 0"), "{}", b.reason);
+    assert!(slab_and_one_particle_corners(at, false, None).fluid_inside_solid().is_some(), "the paper's corners (no normal): the same");
+    // Had the fluid taken the corner's chord normal for a face, it would pass.
+    assert!(slab_and_one_particle_corners(at, false, Some(false)).fluid_inside_solid().is_none());
 }
 
 #[test]

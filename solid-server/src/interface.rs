@@ -10,28 +10,67 @@ pub struct Chain {
     pub nodes: Vec<usize>,
     /// Whether the chain closes on itself.
     pub closed: bool,
-    /// Per node: whether it is a body corner (no force: normal undefined).
+    /// Per node: whether it is a body corner (Eq. 23: no force, normal
+    /// undefined; option `interface_corners`: its two faces' share).
     pub corner: Vec<bool>,
 }
 
-/// Eq. 23: dS_k = |x_k - x_{k-1}| / 2 + |x_{k+1} - x_k| / 2, and the outward
-/// normal from the chord x_{k+1} - x_{k-1} (right-hand normal of a
-/// counter-clockwise chain). At an open end the one segment there counts twice.
-pub fn segment_and_normal(chain: &Chain, k: usize, x: &[V2]) -> (f64, V2) {
+/// The chain's neighbours of node k: (x_{k-1}, x_k, x_{k+1}); at an open end
+/// the one segment there is mirrored.
+fn around(chain: &Chain, k: usize, x: &[V2]) -> (V2, V2, V2) {
     let n = chain.nodes.len();
     let at = |m: usize| x[chain.nodes[m]];
     let prev = if k > 0 { Some(k - 1) } else if chain.closed { Some(n - 1) } else { None };
     let next = if k + 1 < n { Some(k + 1) } else if chain.closed { Some(0) } else { None };
     let xk = at(k);
-    let (xp, xn) = match (prev, next) {
-        (Some(p), Some(q)) => (at(p), at(q)),
-        (Some(p), None) => (at(p), xk + (xk - at(p))),
-        (None, Some(q)) => (xk - (at(q) - xk), at(q)),
-        (None, None) => (xk, xk),
-    };
-    let ds = 0.5 * (xk - xp).norm() + 0.5 * (xn - xk).norm();
+    match (prev, next) {
+        (Some(p), Some(q)) => (at(p), xk, at(q)),
+        (Some(p), None) => (at(p), xk, xk + (xk - at(p))),
+        (None, Some(q)) => (xk - (at(q) - xk), xk, at(q)),
+        (None, None) => (xk, xk, xk),
+    }
+}
+
+/// Outward unit normal from the chord x_{k+1} - x_{k-1} (right-hand normal of
+/// a counter-clockwise chain).
+fn chord_normal(xp: V2, xn: V2) -> V2 {
     let t = xn - xp;
     let len = t.norm();
-    let normal = if len > 0.0 { V2::new(t.y, -t.x) / len } else { V2::zeros() };
-    (ds, normal)
+    if len > 0.0 {
+        V2::new(t.y, -t.x) / len
+    } else {
+        V2::zeros()
+    }
+}
+
+/// Eq. 23: dS_k = |x_k - x_{k-1}| / 2 + |x_{k+1} - x_k| / 2, and the outward
+/// normal from the chord x_{k+1} - x_{k-1}. At an open end the one segment
+/// there counts twice.
+pub fn segment_and_normal(chain: &Chain, k: usize, x: &[V2]) -> (f64, V2) {
+    let (xp, xk, xn) = around(chain, k, x);
+    let ds = 0.5 * (xk - xp).norm() + 0.5 * (xn - xk).norm();
+    (ds, chord_normal(xp, xn))
+}
+
+/// Option `interface_corners`, at a body corner (which Eq. 23 leaves out): the
+/// corner particle stands for a full segment on each of its two faces, so
+/// dS n = |x_k - x_{k-1}| n_1 + |x_{k+1} - x_k| n_2 = R(x_{k+1} - x_{k-1}):
+/// dS = |x_{k+1} - x_{k-1}| along the chord normal. With it the closed chain's
+/// sum of dS n is zero and a hydrostatic load integrates over the body's
+/// whole faces.
+pub fn corner_segment_and_normal(chain: &Chain, k: usize, x: &[V2]) -> (f64, V2) {
+    let (xp, _, xn) = around(chain, k, x);
+    ((xn - xp).norm(), chord_normal(xp, xn))
+}
+
+/// What the body's interface particle `k` of `chain` carries: Eq. 23, or at
+/// a corner (with `interface_corners`) its two faces' share. A corner at an
+/// open end (the other face clamped) keeps Eq. 23: the one free face's share.
+pub fn interface_segment(chain: &Chain, k: usize, x: &[V2]) -> (f64, V2) {
+    let inner = chain.closed || (k > 0 && k + 1 < chain.nodes.len());
+    if chain.corner[k] && inner {
+        corner_segment_and_normal(chain, k, x)
+    } else {
+        segment_and_normal(chain, k, x)
+    }
 }

@@ -8,7 +8,7 @@
 //! stress (Eq. 13, 15-18) -> momentum (Eq. 20-21) + loads + gravity.
 
 use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, RefPair, V2};
-use crate::interface::{segment_and_normal, Chain};
+use crate::interface::{interface_segment, Chain};
 use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
 use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, Probe, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
 use rayon::prelude::*;
@@ -337,7 +337,8 @@ impl SolidSolver {
         if !coupling.is_empty() {
             for (c, ch) in out_chains.iter().enumerate() {
                 for (k, &i) in ch.nodes.iter().enumerate() {
-                    if !ch.corner[k] && cidx[i] != u32::MAX {
+                    // Eq. 23 leaves the corners out (option: their faces' share).
+                    if (cfg.interface_corners || !ch.corner[k]) && cidx[i] != u32::MAX {
                         iface.push((c, k, cidx[i]));
                     }
                 }
@@ -672,7 +673,10 @@ impl SolidSolver {
             k.volume.push(self.vol0[i] * self.f[i].determinant());
         }
         for &(c, node, ci) in &self.iface {
-            let (ds, n) = segment_and_normal(&self.chains[c], node, &self.x);
+            let (ds, n) = interface_segment(&self.chains[c], node, &self.x);
+            if self.chains[c].corner[node] {
+                k.corner_index.push(ci);
+            }
             k.interface_index.push(ci);
             k.normal_x.push(n.x);
             k.normal_y.push(n.y);
@@ -690,6 +694,14 @@ impl SolidSolver {
         (0..self.len()).min_by(|&a, &b| (self.x0[a] - p).norm_squared().total_cmp(&(self.x0[b] - p).norm_squared())).unwrap_or(0)
     }
 
+    /// Total fluid load on body `b` (N/m), summed in particle order.
+    pub fn fluid_force_on_body(&self, b: u16) -> V2 {
+        let on = |i: usize| self.body_of[i] == b;
+        let fx = fixed_order_sum(self.len(), |i| if on(i) { self.mass(i) * self.fluid_acc[i].x } else { 0.0 });
+        let fy = fixed_order_sum(self.len(), |i| if on(i) { self.mass(i) * self.fluid_acc[i].y } else { 0.0 });
+        V2::new(fx, fy)
+    }
+
     pub fn probe(&self, pr: &Probe) -> f64 {
         let i = self.nearest(pr.x, pr.y);
         let b = &self.bodies[self.body_of[i] as usize];
@@ -698,6 +710,8 @@ impl SolidSolver {
             Ok(ProbeKind::ProbeDisplacementY) => self.x[i].y - self.x0[i].y,
             Ok(ProbeKind::ProbeStressYy) => self.state[i].sigma[(1, 1)],
             Ok(ProbeKind::ProbeVonMises) => von_mises(&self.state[i].sigma, b.plane_strain, b.nu),
+            Ok(ProbeKind::ProbeFluidForceX) => self.fluid_force_on_body(self.body_of[i]).x,
+            Ok(ProbeKind::ProbeFluidForceY) => self.fluid_force_on_body(self.body_of[i]).y,
             _ => f64::NAN,
         }
     }

@@ -100,6 +100,12 @@ fn hydrostatic_plate_deflection_against_beam_theory() {
         }
     }
     let w = -sum.0 / sum.1 as f64;
+    // The load the plate took at the end against the water's weight over its
+    // free span (0.1 m deep, 0.2 m long), N/m, with the pressure read at the
+    // interface particles, dp/2 below the plate's face (Eq. 22): 1 + dp/(2 h).
+    let load = s.fluid_force_on_body(0).y;
+    let weight = -1000.0 * 9.8 * (0.1 + dp / 2.0) * 0.2;
+    println!("fluid load on the plate {load:.2} N/m vs rho g (h + dp/2) L = {weight:.2} N/m ({:+.2} %)", 100.0 * (load / weight - 1.0));
     let expect = beam_theory(t, e);
     let err = (w - expect) / expect;
     println!("plate mid deflection {w:.5} m vs beam theory {expect:.5} m ({:+.1} %)", err * 100.0);
@@ -108,6 +114,8 @@ fn hydrostatic_plate_deflection_against_beam_theory() {
     // +10.2 % with the paper's fixed-particle clamp (PLATE_CLAMP=fixed), +13.6 %
     // with Wendland and Bonet-Lok. Goal 5 %.
     assert!(err.abs() < 0.05, "deflection error {err} (goal 5 %)");
+    // Measured +1.5 %.
+    assert!((load / weight - 1.0).abs() < 0.03, "fluid load {load} N/m vs rho g (h + dp/2) L = {weight} N/m");
 }
 
 /// With the momentum-conserving interface, the fluid's total force balances
