@@ -80,7 +80,9 @@ pub async fn attach(name: &str, addr: &str, service: &str) -> Result<SolverProce
 async fn connect(name: &str, addr: &str, service: &str) -> Result<Channel, LaunchError> {
     let uri = if addr.starts_with("http") { addr.to_string() } else { format!("http://{addr}") };
     let unhealthy = |e: String| LaunchError::Unhealthy(name.into(), addr.into(), e);
-    let ep = Endpoint::from_shared(uri).map_err(|e| unhealthy(e.to_string()))?.tcp_nodelay(true)
+    let ep = Endpoint::from_shared(uri)
+        .map_err(|e| unhealthy(e.to_string()))?
+        .tcp_nodelay(true)
         .connect_timeout(Duration::from_secs(10))
         // Large HTTP/2 windows: an exchange of a few hundred kB then needs no
         // window-update round trips.

@@ -71,12 +71,7 @@ impl RunLog {
             .name("mcap-writer".into())
             .spawn(move || -> Result<u64, String> {
                 let e = |x: mcap::McapError| format!("{path_s}: {x}");
-                let mut w = mcap::WriteOptions::new()
-                    .compression(Some(mcap::Compression::Zstd))
-                    .chunk_size(Some(4 << 20))
-                    .profile("cosim")
-                    .create(BufWriter::new(file))
-                    .map_err(e)?;
+                let mut w = mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd)).chunk_size(Some(4 << 20)).profile("cosim").create(BufWriter::new(file)).map_err(e)?;
                 let mut ids = BTreeMap::new();
                 for t in Topic::ALL {
                     let sid = w.add_schema(t.schema(), "protobuf", cosim_proto::FILE_DESCRIPTOR_SET).map_err(e)?;
@@ -96,9 +91,7 @@ impl RunLog {
                             }
                         }
                         Cmd::Metadata(name, metadata) => w.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(e)?,
-                        Cmd::Attachment(name, media_type, data) => w
-                            .attach(&mcap::Attachment { log_time: 0, create_time: 0, name, media_type, data: std::borrow::Cow::Owned(data) })
-                            .map_err(e)?,
+                        Cmd::Attachment(name, media_type, data) => w.attach(&mcap::Attachment { log_time: 0, create_time: 0, name, media_type, data: std::borrow::Cow::Owned(data) }).map_err(e)?,
                         Cmd::Finish => break,
                     }
                 }

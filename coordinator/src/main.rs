@@ -2,13 +2,13 @@
 
 mod case;
 mod launch;
+mod lockstep;
 mod log;
 mod output;
 mod replay;
 mod run;
 mod sweep;
 mod wire;
-mod lockstep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -92,7 +92,13 @@ fn main() {
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_sweep", case.file_stem().unwrap_or_default().to_string_lossy())));
             let rt = runtime();
             match rt.block_on(sweep::sweep(&case, &fixed, &axes, &out)) {
-                Ok(rows) => if rows.iter().all(|r| r.summary.is_ok()) { 0 } else { 1 },
+                Ok(rows) => {
+                    if rows.iter().all(|r| r.summary.is_ok()) {
+                        0
+                    } else {
+                        1
+                    }
+                }
                 Err(e) => {
                     eprintln!("error: {e}");
                     2
@@ -116,7 +122,11 @@ fn main() {
                     for (what, err) in sweep::target_errors(&lc, &sum) {
                         println!("probe {what}: error {:.2} %", 100.0 * err);
                     }
-                    if sum.blow_up.is_some() { 3 } else { 0 }
+                    if sum.blow_up.is_some() {
+                        3
+                    } else {
+                        0
+                    }
                 }
                 Err(e) => {
                     eprintln!("error: {e}");

@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 pub fn write_vtu(path: &Path, x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> std::io::Result<()> {
     let n = x.len();
     let mut s = String::with_capacity(n * 64);
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
+    let _ = writeln!(
+        s,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
+    );
     s.push_str("<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for i in 0..n {
         let _ = writeln!(s, "{} {} 0", x[i], y[i]);
@@ -186,11 +189,7 @@ pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs
     let colors = [RED, BLACK, GREEN, MAGENTA];
     for (k, (label, pts)) in refs.iter().enumerate() {
         let c = colors[k % colors.len()];
-        chart
-            .draw_series(pts.iter().map(|&(t, v)| Circle::new((t, v), 3, c.filled())))
-            .map_err(|e| e.to_string())?
-            .label(label.as_str())
-            .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+        chart.draw_series(pts.iter().map(|&(t, v)| Circle::new((t, v), 3, c.filled()))).map_err(|e| e.to_string())?.label(label.as_str()).legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
     }
     chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;

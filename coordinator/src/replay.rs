@@ -23,7 +23,14 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 }
 
 fn kin_equal(a: &pb::SolidKinematics, b: &pb::SolidKinematics) -> bool {
-    same_bits(&a.x, &b.x) && same_bits(&a.y, &b.y) && same_bits(&a.vx, &b.vx) && same_bits(&a.vy, &b.vy) && same_bits(&a.ax, &b.ax) && same_bits(&a.ay, &b.ay) && same_bits(&a.volume, &b.volume) && same_bits(&a.segment_length, &b.segment_length)
+    same_bits(&a.x, &b.x)
+        && same_bits(&a.y, &b.y)
+        && same_bits(&a.vx, &b.vx)
+        && same_bits(&a.vy, &b.vy)
+        && same_bits(&a.ax, &b.ax)
+        && same_bits(&a.ay, &b.ay)
+        && same_bits(&a.volume, &b.volume)
+        && same_bits(&a.segment_length, &b.segment_length)
 }
 
 fn loads_equal(a: &pb::FluidLoads, b: &pb::FluidLoads) -> bool {

@@ -8,10 +8,10 @@ use crate::log::{RunLog, Topic};
 use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd};
 use crate::wire::{self, AdvanceClient};
 use bytes::Bytes;
-use prost::Message;
 use cosim_proto as pb;
 use cosim_proto::fluid_solver_client::FluidSolverClient;
 use cosim_proto::solid_solver_client::SolidSolverClient;
+use prost::Message;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -161,15 +161,7 @@ fn stem(lc: &LoadedCase) -> String {
     lc.case.name.clone().unwrap_or_else(|| lc.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into()))
 }
 
-async fn drive(
-    lc: &LoadedCase,
-    out: &Path,
-    quiet: bool,
-    s: &mut Solvers,
-    fluid_cfg: Option<pb::FluidConfig>,
-    solid_cfg: Option<pb::SolidConfig>,
-    deadline: Duration,
-) -> Result<RunSummary, String> {
+async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_cfg: Option<pb::FluidConfig>, solid_cfg: Option<pb::SolidConfig>, deadline: Duration) -> Result<RunSummary, String> {
     let case = &lc.case;
     let name = stem(lc);
     let wall0 = Instant::now();
@@ -274,7 +266,8 @@ async fn drive(
                     let f = format!("{name}_fluid_{n_out:05}.vtu");
                     let nf = snap.fluid_count as usize;
                     let kind: Vec<f64> = (0..snap.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
-                    write_vtu(&out.join(&f), &snap.x, &snap.y, &[("pressure", &snap.pressure), ("density", &snap.density), ("wall", &kind)], &[("velocity", &snap.vx, &snap.vy)]).map_err(|e| e.to_string())?;
+                    write_vtu(&out.join(&f), &snap.x, &snap.y, &[("pressure", &snap.pressure), ("density", &snap.density), ("wall", &kind)], &[("velocity", &snap.vx, &snap.vy)])
+                        .map_err(|e| e.to_string())?;
                     pvd_f.push(t, &f);
                 }
             }
@@ -286,7 +279,14 @@ async fn drive(
                 if write_vtk {
                     let f = format!("{name}_solid_{n_out:05}.vtu");
                     let cl: Vec<f64> = snap.clamped.iter().map(|&c| c as f64).collect();
-                    write_vtu(&out.join(&f), &snap.x, &snap.y, &[("sigma_yy", &snap.sigma_yy), ("von_mises", &snap.von_mises), ("clamped", &cl)], &[("displacement", &snap.ux, &snap.uy), ("velocity", &snap.vx, &snap.vy)]).map_err(|e| e.to_string())?;
+                    write_vtu(
+                        &out.join(&f),
+                        &snap.x,
+                        &snap.y,
+                        &[("sigma_yy", &snap.sigma_yy), ("von_mises", &snap.von_mises), ("clamped", &cl)],
+                        &[("displacement", &snap.ux, &snap.uy), ("velocity", &snap.vx, &snap.vy)],
+                    )
+                    .map_err(|e| e.to_string())?;
                     pvd_s.push(t, &f);
                 }
             }
@@ -322,11 +322,19 @@ async fn drive(
             // speeds up, still fits k times.
             let k = case.coupling.fluid_substeps;
             let mut dt = if k == 1 {
-                if case.coupling.subcycle { fluid_dt } else { fluid_dt.min(solid_dt) }
+                if case.coupling.subcycle {
+                    fluid_dt
+                } else {
+                    fluid_dt.min(solid_dt)
+                }
             } else {
                 let m = if case.coupling.subcycle { k } else { ((solid_dt / fluid_dt).floor() as u32).clamp(1, k) };
                 let span = 0.995 * fluid_dt * m as f64;
-                if case.coupling.subcycle { span } else { span.min(solid_dt) }
+                if case.coupling.subcycle {
+                    span
+                } else {
+                    span.min(solid_dt)
+                }
             };
             if t + dt > target - 1e-12 * target.max(1.0) {
                 dt = target - t;

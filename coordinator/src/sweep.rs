@@ -163,7 +163,13 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                     }
                 }
                 csv.push('\n');
-                println!("{set:<50} {:>9} {:>9} {steps:>9} {:>10.2} {ps:>12.3e} {line}{}", s.fluid_particles, s.solid_particles, s.wall_seconds, if status == "ok" { String::new() } else { format!(" [{status}]") });
+                println!(
+                    "{set:<50} {:>9} {:>9} {steps:>9} {:>10.2} {ps:>12.3e} {line}{}",
+                    s.fluid_particles,
+                    s.solid_particles,
+                    s.wall_seconds,
+                    if status == "ok" { String::new() } else { format!(" [{status}]") }
+                );
                 if let Some((_, v)) = e.first() {
                     points.push((k, s.wall_seconds, *v, set.clone()));
                 }
@@ -201,9 +207,7 @@ fn plot_error_vs_time(path: &Path, label: &str, pts: &[(usize, f64, f64, String)
         .map_err(|e| e.to_string())?;
     chart.configure_mesh().x_desc("wall time [s]").y_desc("relative error").draw().map_err(|e| e.to_string())?;
     chart.draw_series(pts.iter().map(|p| Circle::new((p.1, p.2.max(1e-6)), 5, BLUE.filled()))).map_err(|e| e.to_string())?;
-    chart
-        .draw_series(pts.iter().map(|p| Text::new(p.3.clone(), (p.1, p.2.max(1e-6)), ("sans-serif", 12))))
-        .map_err(|e| e.to_string())?;
+    chart.draw_series(pts.iter().map(|p| Text::new(p.3.clone(), (p.1, p.2.max(1e-6)), ("sans-serif", 12)))).map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
     Ok(())
 }

@@ -35,5 +35,11 @@ fn main() {
     let (_, _, st) = s.advance(0.0, dt * steps as f64, None).unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let n = s.parts.n_fluid;
-    println!("particles {n} (+{} wall), steps {}, wall {wall:.3} s, {:.3e} fluid particle-steps/s, {:.1} us/step", s.parts.n_wall, st.substeps, n as f64 * st.substeps as f64 / wall, wall / st.substeps as f64 * 1e6);
+    println!(
+        "particles {n} (+{} wall), steps {}, wall {wall:.3} s, {:.3e} fluid particle-steps/s, {:.1} us/step",
+        s.parts.n_wall,
+        st.substeps,
+        n as f64 * st.substeps as f64 / wall,
+        wall / st.substeps as f64 * 1e6
+    );
 }

@@ -55,8 +55,6 @@ pub struct PairInputs<'a> {
     pub no_attraction_from: usize,
 }
 
-
-
 /// Neighbours of a chunk of fluid particles as the momentum pass found them:
 /// for each particle its neighbour indices and (1/r) dW/dr. The continuity pass
 /// of the next step reuses them (same positions), so it needs no neighbour

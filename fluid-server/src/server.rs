@@ -56,13 +56,8 @@ impl FluidService for FluidServer {
     async fn configure(&self, req: Request<FluidConfig>) -> Result<Response<FluidConfigureResponse>, Status> {
         let cfg = req.into_inner();
         let s = tokio::task::spawn_blocking(move || FluidSolver::new(cfg)).await.map_err(|e| Status::internal(e.to_string()))?.map_err(status)?;
-        let resp = FluidConfigureResponse {
-            fluid_particles: s.parts.n_fluid as u64,
-            wall_particles: s.parts.n_wall as u64,
-            stable_dt: s.stable_dt(),
-            sound_speed: s.c,
-            kernel_support: s.kernel().support(),
-        };
+        let resp =
+            FluidConfigureResponse { fluid_particles: s.parts.n_fluid as u64, wall_particles: s.parts.n_wall as u64, stable_dt: s.stable_dt(), sound_speed: s.c, kernel_support: s.kernel().support() };
         *lock(&self.solver)? = Some(s);
         Ok(Response::new(resp))
     }

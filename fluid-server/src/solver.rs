@@ -24,9 +24,9 @@ use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
 use crate::eos::Tait;
 use crate::forces::{continuity_rate, momentum_rate, ChunkPairs, PairInputs, PairParams};
 use crate::particles::Particles;
-use sph::reduce::{first_index, fixed_order_sum, max_of};
 use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
 use rayon::prelude::*;
+use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
@@ -103,7 +103,8 @@ impl FluidSolver {
         if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
             return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
         }
-        for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("rho0", cfg.rho0), ("depth", cfg.depth), ("sound_speed_factor", cfg.sound_speed_factor), ("gamma", cfg.gamma), ("cfl", cfg.cfl)] {
+        for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("rho0", cfg.rho0), ("depth", cfg.depth), ("sound_speed_factor", cfg.sound_speed_factor), ("gamma", cfg.gamma), ("cfl", cfg.cfl)]
+        {
             if !(v.is_finite() && v > 0.0) {
                 return bad(format!("{name} must be positive and finite, got {v}"));
             }
@@ -361,7 +362,21 @@ impl FluidSolver {
         // Momentum pass (Eq. 5-7).
         p.update_pair_factors();
         let naf = if self.cfg.no_wall_attraction { nf } else { usize::MAX };
-        let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, pair_mass: &p.pair_mass, p_rho2: &p.p_rho2, volume: &p.volume, n_fluid: nf, no_attraction_from: naf };
+        let inp = PairInputs {
+            x: &p.x,
+            y: &p.y,
+            vx: &p.vx,
+            vy: &p.vy,
+            rho: &p.rho,
+            p: &p.p,
+            dummy_volume: &p.dummy_volume,
+            mass: &p.mass,
+            pair_mass: &p.pair_mass,
+            p_rho2: &p.p_rho2,
+            volume: &p.volume,
+            n_fluid: nf,
+            no_attraction_from: naf,
+        };
         let (grid, pair) = (&self.grid, &self.pair);
         self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
         p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
@@ -444,13 +459,31 @@ impl FluidSolver {
             let (_, v, _) = wall_motion(&m, self.t + half);
             let p = &mut self.parts;
             for k in 0..p.n_wall {
-                if m.axis == 0 { p.vx[nf + k] = v } else { p.vy[nf + k] = v }
+                if m.axis == 0 {
+                    p.vx[nf + k] = v
+                } else {
+                    p.vy[nf + k] = v
+                }
             }
         }
         {
             let p = &mut self.parts;
             let naf = if self.cfg.no_wall_attraction { nf } else { usize::MAX };
-            let inp = PairInputs { x: &p.x, y: &p.y, vx: &p.vx, vy: &p.vy, rho: &p.rho, p: &p.p, dummy_volume: &p.dummy_volume, mass: &p.mass, pair_mass: &p.pair_mass, p_rho2: &p.p_rho2, volume: &p.volume, n_fluid: nf, no_attraction_from: naf };
+            let inp = PairInputs {
+                x: &p.x,
+                y: &p.y,
+                vx: &p.vx,
+                vy: &p.vy,
+                rho: &p.rho,
+                p: &p.p,
+                dummy_volume: &p.dummy_volume,
+                mass: &p.mass,
+                pair_mass: &p.pair_mass,
+                p_rho2: &p.p_rho2,
+                volume: &p.volume,
+                n_fluid: nf,
+                no_attraction_from: naf,
+            };
             let pair = &self.pair;
             p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
                 for k in 0..dr.len() {
@@ -574,20 +607,10 @@ impl FluidSolver {
         let (k, d, n) = verdict(hit)?;
         let (sx, sy) = (p.x[base + k], p.y[base + k]);
         let why = match n {
-            Some(n) => format!(
-                "{:.3} dp behind the face of coupling particle {k} at ({sx:.6}, {sy:.6}), normal ({:.3}, {:.3})",
-                -(d[0] * n[0] + d[1] * n[1]) / dp,
-                n[0],
-                n[1]
-            ),
+            Some(n) => format!("{:.3} dp behind the face of coupling particle {k} at ({sx:.6}, {sy:.6}), normal ({:.3}, {:.3})", -(d[0] * n[0] + d[1] * n[1]) / dp, n[0], n[1]),
             None => format!("{:.3} dp from coupling particle {k} at ({sx:.6}, {sy:.6}), no interface particle within dp", d[0].hypot(d[1]) / dp),
         };
-        Some(BlowUp {
-            step: self.step,
-            time: self.t,
-            particle: p.id[hit] as u64,
-            reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6}): {why}", p.id[hit], p.x[hit], p.y[hit]),
-        })
+        Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6}): {why}", p.id[hit], p.x[hit], p.y[hit]) })
     }
 
     /// Advances from `t` to `t + dt` in substeps no larger than the stable step,
@@ -716,7 +739,11 @@ impl FluidSolver {
         let shift = match &self.motion {
             Some(m) => {
                 let s = wall_motion(m, self.t).0;
-                if m.axis == 0 { [s, 0.0] } else { [0.0, s] }
+                if m.axis == 0 {
+                    [s, 0.0]
+                } else {
+                    [0.0, s]
+                }
             }
             None => [0.0, 0.0],
         };

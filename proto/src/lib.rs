@@ -44,7 +44,18 @@ impl SolidKinematics {
         if let Some(&i) = self.corner_index.iter().find(|&&i| i as usize >= n) {
             return Err(format!("SolidKinematics.corner_index {i} out of range (n = {n})"));
         }
-        for (name, a) in [("x", &self.x), ("y", &self.y), ("vx", &self.vx), ("vy", &self.vy), ("ax", &self.ax), ("ay", &self.ay), ("volume", &self.volume), ("normal_x", &self.normal_x), ("normal_y", &self.normal_y), ("segment_length", &self.segment_length)] {
+        for (name, a) in [
+            ("x", &self.x),
+            ("y", &self.y),
+            ("vx", &self.vx),
+            ("vy", &self.vy),
+            ("ax", &self.ax),
+            ("ay", &self.ay),
+            ("volume", &self.volume),
+            ("normal_x", &self.normal_x),
+            ("normal_y", &self.normal_y),
+            ("segment_length", &self.segment_length),
+        ] {
             if let Some(i) = a.iter().position(|v| !v.is_finite()) {
                 return Err(format!("SolidKinematics.{name}[{i}] is not finite"));
             }

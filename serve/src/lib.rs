@@ -19,12 +19,7 @@ use tonic::transport::server::TcpIncoming;
 /// ordinary pool of its own threads.
 pub fn solver_pool(prefix: &'static str) -> rayon::ThreadPool {
     let name = move |i: usize| format!("{prefix}-{i}");
-    rayon::ThreadPoolBuilder::new()
-        .thread_name(name)
-        .use_current_thread()
-        .build()
-        .or_else(|_| rayon::ThreadPoolBuilder::new().thread_name(name).build())
-        .expect("rayon thread pool")
+    rayon::ThreadPoolBuilder::new().thread_name(name).use_current_thread().build().or_else(|_| rayon::ThreadPoolBuilder::new().thread_name(name).build()).expect("rayon thread pool")
 }
 
 /// The answers of a lockstep stream (`AdvanceStream`).
@@ -150,4 +145,3 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
     }
     Ok(())
 }
-

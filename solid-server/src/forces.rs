@@ -73,13 +73,7 @@ impl Bonds {
         let r = self.start[i]..self.start[i + 1];
         let gi = &self.gi[r.clone()];
         let or_gi = |v: &'a [V2]| if v.is_empty() { gi } else { &v[r.clone()] };
-        BondRow {
-            j: &self.j[r.clone()],
-            gi,
-            gj: or_gi(&self.gj),
-            grad: or_gi(&self.grad),
-            hg: if self.hg.is_empty() { &[] } else { &self.hg[r] },
-        }
+        BondRow { j: &self.j[r.clone()], gi, gj: or_gi(&self.gj), grad: or_gi(&self.grad), hg: if self.hg.is_empty() { &[] } else { &self.hg[r] } }
     }
 }
 

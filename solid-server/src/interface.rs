@@ -20,8 +20,20 @@ pub struct Chain {
 fn around(chain: &Chain, k: usize, x: &[V2]) -> (V2, V2, V2) {
     let n = chain.nodes.len();
     let at = |m: usize| x[chain.nodes[m]];
-    let prev = if k > 0 { Some(k - 1) } else if chain.closed { Some(n - 1) } else { None };
-    let next = if k + 1 < n { Some(k + 1) } else if chain.closed { Some(0) } else { None };
+    let prev = if k > 0 {
+        Some(k - 1)
+    } else if chain.closed {
+        Some(n - 1)
+    } else {
+        None
+    };
+    let next = if k + 1 < n {
+        Some(k + 1)
+    } else if chain.closed {
+        Some(0)
+    } else {
+        None
+    };
     let xk = at(k);
     match (prev, next) {
         (Some(p), Some(q)) => (at(p), xk, at(q)),

@@ -427,7 +427,11 @@ impl SolidSolver {
             .map(|i| {
                 let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
                 let s = (h as f64 / (1u64 << 53) as f64) * std::f64::consts::TAU;
-                if self.clamped[i] { V2::zeros() } else { V2::new(s.cos(), s.sin()) }
+                if self.clamped[i] {
+                    V2::zeros()
+                } else {
+                    V2::new(s.cos(), s.sin())
+                }
             })
             .collect();
         let mut lambda = 0.0;
@@ -767,10 +771,8 @@ fn mirror_ghosts(clamps: &[Rect], x0: &[V2], body_of: &[u16], clamped: &[bool], 
             if !clamped[j] || taken[j] || !r.contains(x0[j].x, x0[j].y) {
                 continue;
             }
-            let Some(&(axis, e, _)) = faces
-                .iter()
-                .filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support)
-                .min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
+            let Some(&(axis, e, _)) =
+                faces.iter().filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support).min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
             else {
                 continue;
             };

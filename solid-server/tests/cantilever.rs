@@ -65,7 +65,11 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool, hourgla
     // The mirror clamp unless CLAMP=fixed (the paper's fixed particles).
     c.mirror_clamp = std::env::var("CLAMP").map_or(true, |v| v != "fixed");
     if let Ok(m) = std::env::var("STRESS") {
-        c.stress_model = match m.as_str() { "svk" => cosim_proto::StressModel::StVenantKirchhoff, "neo" => cosim_proto::StressModel::NeoHookean, _ => cosim_proto::StressModel::PaperHookeAlmansi } as i32;
+        c.stress_model = match m.as_str() {
+            "svk" => cosim_proto::StressModel::StVenantKirchhoff,
+            "neo" => cosim_proto::StressModel::NeoHookean,
+            _ => cosim_proto::StressModel::PaperHookeAlmansi,
+        } as i32;
     }
     c.hourglass = std::env::var("HOURGLASS").map_or(hourglass, |v| v.parse().unwrap());
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);

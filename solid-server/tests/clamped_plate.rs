@@ -15,7 +15,12 @@ fn sag(dp: f64, second_order: bool, mirror: bool) -> (f64, f64) {
     c.second_order_gradient = second_order;
     c.mirror_clamp = mirror;
     c.gravity_y = -9.8;
-    c.bodies.push(SolidBody { rect: Some(prect(-layers, -t, l + layers, 0.0)), material: Some(SolidMaterial { rho0: rho, youngs_modulus: e, poisson_ratio: 0.0 }), plane_strain: true, thickness: 1.0 });
+    c.bodies.push(SolidBody {
+        rect: Some(prect(-layers, -t, l + layers, 0.0)),
+        material: Some(SolidMaterial { rho0: rho, youngs_modulus: e, poisson_ratio: 0.0 }),
+        plane_strain: true,
+        thickness: 1.0,
+    });
     c.clamps.push(Clamp { region: Some(prect(-1.0, -1.0, 0.0, 1.0)) });
     c.clamps.push(Clamp { region: Some(prect(l, -1.0, 1.0, 1.0)) });
     c.domain = Some(prect(-0.1, -0.2, 0.3, 0.2));

@@ -60,7 +60,13 @@ pub fn period_and_amplitude(t: &[f64], y: &[f64]) -> (f64, f64) {
             downs.push(t[k - 1] + (t[k] - t[k - 1]) * (y[k - 1]) / (y[k - 1] - y[k]));
         }
     }
-    let period = if ups.len() >= 2 { (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64 } else if downs.len() >= 2 { (downs[downs.len() - 1] - downs[0]) / (downs.len() - 1) as f64 } else { f64::NAN };
+    let period = if ups.len() >= 2 {
+        (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64
+    } else if downs.len() >= 2 {
+        (downs[downs.len() - 1] - downs[0]) / (downs.len() - 1) as f64
+    } else {
+        f64::NAN
+    };
     let amp = y.iter().take_while(|_| true).fold(0.0f64, |m, v| m.max(v.abs()));
     (period, amp)
 }

@@ -11,7 +11,12 @@ fn block_with(correction: bool, second_order: bool) -> SolidSolver {
     let mut c = paper_solid(0.01);
     c.kernel_correction = correction;
     c.second_order_gradient = second_order;
-    c.bodies.push(cosim_proto::SolidBody { rect: Some(prect(0.0, 0.0, 0.2, 0.1)), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 });
+    c.bodies.push(cosim_proto::SolidBody {
+        rect: Some(prect(0.0, 0.0, 0.2, 0.1)),
+        material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }),
+        plane_strain: true,
+        thickness: 1.0,
+    });
     c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
     SolidSolver::new(c).unwrap()
 }

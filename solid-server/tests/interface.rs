@@ -68,11 +68,7 @@ fn corners_complete_the_buoyancy_of_a_block() {
 fn fluid_force_probes_read_the_total_load_on_the_body() {
     let mut s = block(false);
     let n = s.kinematics().len();
-    let loads = FluidLoads {
-        pressure: vec![0.0; n],
-        force_x: (0..n).map(|i| 0.25 * i as f64).collect(),
-        force_y: (0..n).map(|i| -1.0 - (i % 3) as f64).collect(),
-    };
+    let loads = FluidLoads { pressure: vec![0.0; n], force_x: (0..n).map(|i| 0.25 * i as f64).collect(), force_y: (0..n).map(|i| -1.0 - (i % 3) as f64).collect() };
     s.set_loads(&loads).unwrap();
     let want = (loads.force_x.iter().sum::<f64>(), loads.force_y.iter().sum::<f64>());
     let got = s.probe_values();

@@ -62,41 +62,53 @@ fn plate_period_and_amplitude() {
     let (p, a, steps) = run(oscillating_plate(hdp, paper_solid), 2.2);
     let ep = (p / 72.39 - 1.0).abs();
     println!("paper H/dp = {hdp}: t c/L = {p:.2} ({:+.2} %), A/L = {a:.4} ({:+.2} %), {steps} steps", (p / 72.39 - 1.0) * 100.0, (a / 0.115 - 1.0) * 100.0);
-    let (pc, ac, _) = run(oscillating_plate(hdp, |dp| {
-        let mut c = paper_solid(dp);
-        c.kernel_correction = true;
-        c
-    }), 2.2);
+    let (pc, ac, _) = run(
+        oscillating_plate(hdp, |dp| {
+            let mut c = paper_solid(dp);
+            c.kernel_correction = true;
+            c
+        }),
+        2.2,
+    );
     let ec = (pc / 72.39 - 1.0).abs();
     println!("corrected H/dp = {hdp}: t c/L = {pc:.2} ({:+.2} %), A/L = {ac:.4} ({:+.2} %)", (pc / 72.39 - 1.0) * 100.0, (ac / 0.115 - 1.0) * 100.0);
     assert!(ec < ep, "correction should reduce the period error: {ec} vs {ep}");
-    let (p2, a2, steps2) = run(oscillating_plate(hdp, |dp| {
-        let mut c = paper_solid(dp);
-        c.second_order_gradient = true;
-        c
-    }), 2.2);
+    let (p2, a2, steps2) = run(
+        oscillating_plate(hdp, |dp| {
+            let mut c = paper_solid(dp);
+            c.second_order_gradient = true;
+            c
+        }),
+        2.2,
+    );
     let e2 = (p2 / 72.39 - 1.0).abs();
     println!("second order H/dp = {hdp}: t c/L = {p2:.2} ({:+.2} %), A/L = {a2:.4} ({:+.2} %), {steps2} steps", (p2 / 72.39 - 1.0) * 100.0, (a2 / 0.115 - 1.0) * 100.0);
     assert!(e2 < ec, "the second-order gradient should reduce the period error: {e2} vs {ec}");
-    let (pm, am, stepsm) = run(oscillating_plate(hdp, |dp| {
-        let mut c = paper_solid(dp);
-        c.second_order_gradient = true;
-        c.mirror_clamp = true;
-        c
-    }), 2.2);
+    let (pm, am, stepsm) = run(
+        oscillating_plate(hdp, |dp| {
+            let mut c = paper_solid(dp);
+            c.second_order_gradient = true;
+            c.mirror_clamp = true;
+            c
+        }),
+        2.2,
+    );
     let em = (pm / 72.39 - 1.0).abs();
     println!("second order + mirror clamp H/dp = {hdp}: t c/L = {pm:.2} ({:+.2} %), A/L = {am:.4} ({:+.2} %), {stepsm} steps", (pm / 72.39 - 1.0) * 100.0, (am / 0.115 - 1.0) * 100.0);
     assert!(em < e2, "the mirror clamp should reduce the period error: {em} vs {e2}");
     // Hourglass control (option) on top: it holds the large-deflection
     // cantilever's zero-energy modes down and must leave this small-amplitude
     // bending alone (its pair term vanishes for every quadratic field).
-    let (ph, ah, _) = run(oscillating_plate(hdp, |dp| {
-        let mut c = paper_solid(dp);
-        c.second_order_gradient = true;
-        c.mirror_clamp = true;
-        c.hourglass = 0.1;
-        c
-    }), 2.2);
+    let (ph, ah, _) = run(
+        oscillating_plate(hdp, |dp| {
+            let mut c = paper_solid(dp);
+            c.second_order_gradient = true;
+            c.mirror_clamp = true;
+            c.hourglass = 0.1;
+            c
+        }),
+        2.2,
+    );
     println!("second order + mirror clamp + hourglass 0.1 H/dp = {hdp}: t c/L = {ph:.2} ({:+.2} %), A/L = {ah:.4} ({:+.2} %)", (ph / 72.39 - 1.0) * 100.0, (ah / 0.115 - 1.0) * 100.0);
     assert!((ph / pm - 1.0).abs() < 0.005 && (ah / am - 1.0).abs() < 0.005, "hourglass control changed the plate: {ph} {ah} vs {pm} {am}");
     if hdp == 10.0 {

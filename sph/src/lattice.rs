@@ -156,12 +156,7 @@ mod tests {
         // rows at 0.5 .. 3.5 dp from a face the fluid can reach stay, the rows
         // from 4.5 dp on go, the outer faces included.
         let dp = 0.0012;
-        let blocks = [
-            Rect::new(-0.0096, -0.0096, 0.0, 0.584),
-            Rect::new(0.584, -0.0096, 0.5936, 0.584),
-            Rect::new(0.0, -0.0096, 0.292, 0.0),
-            Rect::new(0.304, -0.0096, 0.584, 0.0),
-        ];
+        let blocks = [Rect::new(-0.0096, -0.0096, 0.0, 0.584), Rect::new(0.584, -0.0096, 0.5936, 0.584), Rect::new(0.0, -0.0096, 0.292, 0.0), Rect::new(0.304, -0.0096, 0.584, 0.0)];
         let fluid = fill_rect(&Rect::new(0.0, 0.0, 0.146, 0.292), dp);
         let wall: Vec<[f64; 2]> = blocks.iter().flat_map(|b| tile_rect(b, dp).0).collect();
         let keep = walls_within_reach(&fluid, &blocks, &wall, 3.0 * 1.33 * dp, dp);
@@ -215,11 +210,7 @@ mod tests {
 pub fn tank_walls(origin: [f64; 2], width: f64, height: f64, dp: f64, layers: usize) -> Vec<Rect> {
     let t = layers as f64 * dp;
     let (x0, y0) = (origin[0], origin[1]);
-    vec![
-        Rect::new(x0 - t, y0 - t, x0, y0 + height),
-        Rect::new(x0 + width, y0 - t, x0 + width + t, y0 + height),
-        Rect::new(x0, y0 - t, x0 + width, y0),
-    ]
+    vec![Rect::new(x0 - t, y0 - t, x0, y0 + height), Rect::new(x0 + width, y0 - t, x0 + width + t, y0 + height), Rect::new(x0, y0 - t, x0 + width, y0)]
 }
 
 /// Layers of dummy particles needed to fill a kernel support: ceil(support / dp), at least 3.

@@ -8,6 +8,6 @@ pub mod reduce;
 pub mod viscosity;
 
 pub use kernel::{Kernel, KernelKind};
-pub use lattice::{walls_within_reach, fill_rect, tank_walls, tile_rect, wall_layers, Rect};
+pub use lattice::{fill_rect, tank_walls, tile_rect, wall_layers, walls_within_reach, Rect};
 pub use neighbours::CellGrid;
 pub use viscosity::{artificial_viscosity, ConstantDensityViscosity};

@@ -7,10 +7,7 @@ const CHUNK: usize = 4096;
 
 /// Sum of f(i) for i in 0..n, bit-for-bit repeatable.
 pub fn fixed_order_sum<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
-    let chunks: Vec<f64> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
-        .collect();
+    let chunks: Vec<f64> = (0..n.div_ceil(CHUNK)).into_par_iter().map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>()).collect();
     chunks.iter().sum()
 }
 

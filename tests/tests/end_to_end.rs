@@ -142,7 +142,15 @@ fn fluid_only_case_starts_no_solid_server() {
 #[test]
 fn solid_only_case_starts_no_fluid_server() {
     let out = tmp("solid-only");
-    let o = cosim().arg("run").arg(case("oscillating_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "run.end_time=0.01", "--set", "solid.dp=0.002", "--set", "run.probe_interval=0.002"]).output().unwrap();
+    let o = cosim()
+        .arg("run")
+        .arg(case("oscillating_plate.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(["--set", "run.end_time=0.01", "--set", "solid.dp=0.002", "--set", "run.probe_interval=0.002"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("fluid 0 + wall 0") && t.contains(" 0 fluid substeps"), "{t}");

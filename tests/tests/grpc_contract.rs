@@ -39,7 +39,21 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition, "{e:?}");
     // Impossible configuration.
-    let mut cfg = FluidConfig { contract_version: CONTRACT_VERSION, dp: -0.01, h_factor: 1.33, rho0: 1000.0, gravity_y: -9.8, depth: 0.2, sound_speed_factor: 10.0, alpha: 0.1, gamma: 7.0, cfl: 0.25, fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..Default::default() };
+    let mut cfg = FluidConfig {
+        contract_version: CONTRACT_VERSION,
+        dp: -0.01,
+        h_factor: 1.33,
+        rho0: 1000.0,
+        gravity_y: -9.8,
+        depth: 0.2,
+        sound_speed_factor: 10.0,
+        alpha: 0.1,
+        gamma: 7.0,
+        cfl: 0.25,
+        fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }],
+        domain: rect(-0.1, -0.1, 0.3, 0.3),
+        ..Default::default()
+    };
     let e = c.configure(cfg.clone()).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("dp"), "{}", e.message());
@@ -66,7 +80,17 @@ async fn solid_server_rejects_malformed_requests_with_status_codes() {
     let e = c.snapshot(SnapshotRequest { particles: true }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition);
     let body = SolidBody { rect: rect(0.0, 0.0, 0.1, 0.01), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 0.0, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 };
-    let mut cfg = SolidConfig { contract_version: CONTRACT_VERSION, dp: 0.002, h_factor: 1.33, cfl: 0.8, alpha: 0.1, bodies: vec![body], domain: rect(-1.0, -1.0, 1.0, 1.0), coupling_reach: 0.008, ..Default::default() };
+    let mut cfg = SolidConfig {
+        contract_version: CONTRACT_VERSION,
+        dp: 0.002,
+        h_factor: 1.33,
+        cfl: 0.8,
+        alpha: 0.1,
+        bodies: vec![body],
+        domain: rect(-1.0, -1.0, 1.0, 1.0),
+        coupling_reach: 0.008,
+        ..Default::default()
+    };
     let e = c.configure(cfg.clone()).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("youngs_modulus"), "{}", e.message());
@@ -101,7 +125,21 @@ fn tonic_health_req(service: &str) -> tonic_health::pb::HealthCheckRequest {
 /// fall back to unary calls).
 #[tokio::test]
 async fn advance_stream_answers_each_step_as_unary_advance_does() {
-    let cfg = FluidConfig { contract_version: CONTRACT_VERSION, dp: 0.01, h_factor: 1.33, rho0: 1000.0, gravity_y: -9.8, depth: 0.1, sound_speed_factor: 10.0, alpha: 0.1, gamma: 7.0, cfl: 0.25, fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..Default::default() };
+    let cfg = FluidConfig {
+        contract_version: CONTRACT_VERSION,
+        dp: 0.01,
+        h_factor: 1.33,
+        rho0: 1000.0,
+        gravity_y: -9.8,
+        depth: 0.1,
+        sound_speed_factor: 10.0,
+        alpha: 0.1,
+        gamma: 7.0,
+        cfl: 0.25,
+        fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }],
+        domain: rect(-0.1, -0.1, 0.3, 0.3),
+        ..Default::default()
+    };
     let (mut ca, aa) = start("fluid-server");
     let (mut cb, ab) = start("fluid-server");
     let mut a = FluidSolverClient::connect(aa).await.unwrap();
