@@ -311,7 +311,7 @@ fn onef() -> f64 {
 pub struct ProbeSpec {
     pub name: String,
     /// surface_elevation, pressure, front_x, displacement_x, displacement_y, stress_yy, von_mises,
-    /// fluid_force_x, fluid_force_y
+    /// fluid_force_x, fluid_force_y, fluid_moment
     pub kind: String,
     #[serde(default)]
     pub x: f64,
@@ -600,6 +600,7 @@ pub fn probe_kind(s: &str) -> Result<pb::ProbeKind, String> {
         "von_mises" => ProbeVonMises,
         "fluid_force_x" => ProbeFluidForceX,
         "fluid_force_y" => ProbeFluidForceY,
+        "fluid_moment" => ProbeFluidMoment,
         _ => return Err(format!("unknown probe kind {s:?}")),
     })
 }

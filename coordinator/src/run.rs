@@ -495,6 +495,7 @@ fn unit(kind: &str) -> &'static str {
     match kind {
         "pressure" | "stress_yy" | "von_mises" => "Pa",
         "fluid_force_x" | "fluid_force_y" => "N/m",
+        "fluid_moment" => "N m/m",
         _ => "m",
     }
 }

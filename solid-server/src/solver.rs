@@ -706,6 +706,18 @@ impl SolidSolver {
         V2::new(fx, fy)
     }
 
+    /// Moment of the fluid load on body `b` about `o` (N m/m, counter-clockwise
+    /// positive), at the particles' current positions.
+    pub fn fluid_moment_on_body(&self, b: u16, o: V2) -> f64 {
+        fixed_order_sum(self.len(), |i| {
+            if self.body_of[i] != b {
+                return 0.0;
+            }
+            let (r, f) = (self.x[i] - o, self.mass(i) * self.fluid_acc[i]);
+            r.x * f.y - r.y * f.x
+        })
+    }
+
     pub fn probe(&self, pr: &Probe) -> f64 {
         let i = self.nearest(pr.x, pr.y);
         let b = &self.bodies[self.body_of[i] as usize];
@@ -716,6 +728,7 @@ impl SolidSolver {
             Ok(ProbeKind::ProbeVonMises) => von_mises(&self.state[i].sigma, b.plane_strain, b.nu),
             Ok(ProbeKind::ProbeFluidForceX) => self.fluid_force_on_body(self.body_of[i]).x,
             Ok(ProbeKind::ProbeFluidForceY) => self.fluid_force_on_body(self.body_of[i]).y,
+            Ok(ProbeKind::ProbeFluidMoment) => self.fluid_moment_on_body(self.body_of[i], V2::new(pr.x, pr.y)),
             _ => f64::NAN,
         }
     }

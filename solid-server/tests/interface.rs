@@ -1,7 +1,7 @@
 //! The interface the solid sends the fluid (Eq. 22-23): what a hydrostatic
 //! pressure integrates to over a body's interface particles, with the paper's
 //! corners left out and with the `interface_corners` option; and the total
-//! fluid load a `fluid_force_x/_y` probe reads back.
+//! fluid load `fluid_force_x/_y` and `fluid_moment` probes read back.
 mod common;
 use common::*;
 use cosim_proto::{FluidLoads, ProbeKind, SolidBody, SolidMaterial};
@@ -25,6 +25,7 @@ fn block(interface_corners: bool) -> SolidSolver {
     c.interface_corners = interface_corners;
     c.probes.push(probe("fx", ProbeKind::ProbeFluidForceX, 0.0, 0.0));
     c.probes.push(probe("fy", ProbeKind::ProbeFluidForceY, 0.0, 0.0));
+    c.probes.push(probe("m", ProbeKind::ProbeFluidMoment, 0.0, 0.0));
     SolidSolver::new(c).unwrap()
 }
 
@@ -71,6 +72,9 @@ fn fluid_force_probes_read_the_total_load_on_the_body() {
     let loads = FluidLoads { pressure: vec![0.0; n], force_x: (0..n).map(|i| 0.25 * i as f64).collect(), force_y: (0..n).map(|i| -1.0 - (i % 3) as f64).collect() };
     s.set_loads(&loads).unwrap();
     let want = (loads.force_x.iter().sum::<f64>(), loads.force_y.iter().sum::<f64>());
+    let k = s.kinematics();
+    let moment: f64 = (0..n).map(|i| k.x[i] * loads.force_y[i] - k.y[i] * loads.force_x[i]).sum();
     let got = s.probe_values();
     assert!((got[0] - want.0).abs() < 1e-12 * want.0.abs() && (got[1] - want.1).abs() < 1e-12 * want.1.abs(), "{got:?} vs {want:?}");
+    assert!((got[2] - moment).abs() < 1e-12 * moment.abs(), "moment about the origin {} vs {moment}", got[2]);
 }
