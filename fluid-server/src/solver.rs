@@ -30,6 +30,29 @@ use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
+/// The pair loop's view of the particle arrays (`no_wall_attraction`: no
+/// fluid-dummy pair attracts). A macro, not a function: it borrows the fields
+/// one by one, so the loop can write the others (drho, ax, ay).
+macro_rules! pair_inputs {
+    ($p:expr, $no_wall_attraction:expr) => {
+        PairInputs {
+            x: &$p.x,
+            y: &$p.y,
+            vx: &$p.vx,
+            vy: &$p.vy,
+            rho: &$p.rho,
+            p: &$p.p,
+            dummy_volume: &$p.dummy_volume,
+            mass: &$p.mass,
+            pair_mass: &$p.pair_mass,
+            p_rho2: &$p.p_rho2,
+            volume: &$p.volume,
+            n_fluid: $p.n_fluid,
+            no_attraction_from: if $no_wall_attraction { $p.n_fluid } else { usize::MAX },
+        }
+    };
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum FluidError {
     #[error("invalid configuration: {0}")]
@@ -361,22 +384,7 @@ impl FluidSolver {
         }
         // Momentum pass (Eq. 5-7).
         p.update_pair_factors();
-        let naf = if self.cfg.no_wall_attraction { nf } else { usize::MAX };
-        let inp = PairInputs {
-            x: &p.x,
-            y: &p.y,
-            vx: &p.vx,
-            vy: &p.vy,
-            rho: &p.rho,
-            p: &p.p,
-            dummy_volume: &p.dummy_volume,
-            mass: &p.mass,
-            pair_mass: &p.pair_mass,
-            p_rho2: &p.p_rho2,
-            volume: &p.volume,
-            n_fluid: nf,
-            no_attraction_from: naf,
-        };
+        let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
         let (grid, pair) = (&self.grid, &self.pair);
         self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
         p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
@@ -468,22 +476,7 @@ impl FluidSolver {
         }
         {
             let p = &mut self.parts;
-            let naf = if self.cfg.no_wall_attraction { nf } else { usize::MAX };
-            let inp = PairInputs {
-                x: &p.x,
-                y: &p.y,
-                vx: &p.vx,
-                vy: &p.vy,
-                rho: &p.rho,
-                p: &p.p,
-                dummy_volume: &p.dummy_volume,
-                mass: &p.mass,
-                pair_mass: &p.pair_mass,
-                p_rho2: &p.p_rho2,
-                volume: &p.volume,
-                n_fluid: nf,
-                no_attraction_from: naf,
-            };
+            let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
             let pair = &self.pair;
             p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
                 for k in 0..dr.len() {
