@@ -557,8 +557,9 @@ impl FluidSolver {
     /// interface particle (within dp) by more than dp / 4, or, with no
     /// interface particle within dp, closer than dp / 4 to any solid particle
     /// (deep in the body's lattice). Corner particles (no normal, or the
-    /// chord's with `interface_corners`) do not decide: flow squeezing past a sharp corner comes close to it without
-    /// crossing either face. Only fluid in the solid's bounding box is tested.
+    /// chord's with `interface_corners`) do not decide: flow squeezing past a
+    /// sharp corner comes close to it without crossing either face. Only
+    /// fluid in the solid's bounding box is tested.
     pub fn fluid_inside_solid(&self) -> Option<BlowUp> {
         let p = &self.parts;
         if p.n_solid == 0 {
