@@ -1,6 +1,7 @@
 //! Helpers for the end-to-end tests: where the built binaries are, and how to
 //! run the coordinator on a case.
 
+use cosim_proto::{FluidConfig, CONTRACT_VERSION};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -37,4 +38,11 @@ pub fn tmp(name: &str) -> PathBuf {
 
 pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// The paper's fluid scheme at spacing dp for water `depth` deep (Gaussian,
+/// h = 1.33 dp, c_f = 10 sqrt(g H), alpha = 0.1, gamma = 7, dt = 0.25 h / c_f);
+/// the caller adds blocks, walls and the domain.
+pub fn paper_fluid(dp: f64, depth: f64) -> FluidConfig {
+    FluidConfig { contract_version: CONTRACT_VERSION, dp, h_factor: 1.33, rho0: 1000.0, gravity_y: -9.8, depth, sound_speed_factor: 10.0, alpha: 0.1, gamma: 7.0, cfl: 0.25, ..Default::default() }
 }

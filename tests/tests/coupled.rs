@@ -2,6 +2,7 @@
 //! loop of the paper's section 4, driven the way the coordinator drives it.
 
 use cosim_proto::*;
+use cosim_tests::paper_fluid;
 use tlsph::SolidSolver;
 use wcsph::FluidSolver;
 
@@ -19,22 +20,12 @@ fn plate_scene_with(dp: f64, thickness: f64, e: f64, momentum_conserving: bool, 
     let support = 3.0 * 1.33 * dp;
     let layers = sph::wall_layers(support, dp) as f64 * dp;
     let fluid = FluidConfig {
-        contract_version: CONTRACT_VERSION,
-        dp,
-        h_factor: 1.33,
-        rho0: 1000.0,
-        gravity_y: -9.8,
-        depth: 0.1,
-        sound_speed_factor: 10.0,
-        alpha: 0.1,
-        gamma: 7.0,
-        cfl: 0.25,
         fluid_blocks: vec![r(0.0, 0.0, 0.2, 0.1)],
         wall_blocks: vec![r(-layers, 0.0, 0.0, 0.15), r(0.2, 0.0, 0.2 + layers, 0.15)],
         domain: Some(r(-0.05, -0.1, 0.25, 0.3)),
         momentum_conserving_interface: momentum_conserving,
         ignore_solid_acceleration: true,
-        ..Default::default()
+        ..paper_fluid(dp, 0.1)
     };
     let solid = SolidConfig {
         contract_version: CONTRACT_VERSION,

@@ -4,7 +4,7 @@
 use cosim_proto::fluid_solver_client::FluidSolverClient;
 use cosim_proto::solid_solver_client::SolidSolverClient;
 use cosim_proto::*;
-use cosim_tests::bin_dir;
+use cosim_tests::{bin_dir, paper_fluid};
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use tokio_stream::StreamExt;
@@ -39,21 +39,7 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition, "{e:?}");
     // Impossible configuration.
-    let mut cfg = FluidConfig {
-        contract_version: CONTRACT_VERSION,
-        dp: -0.01,
-        h_factor: 1.33,
-        rho0: 1000.0,
-        gravity_y: -9.8,
-        depth: 0.2,
-        sound_speed_factor: 10.0,
-        alpha: 0.1,
-        gamma: 7.0,
-        cfl: 0.25,
-        fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }],
-        domain: rect(-0.1, -0.1, 0.3, 0.3),
-        ..Default::default()
-    };
+    let mut cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(-0.01, 0.2) };
     let e = c.configure(cfg.clone()).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("dp"), "{}", e.message());
@@ -125,21 +111,7 @@ fn tonic_health_req(service: &str) -> tonic_health::pb::HealthCheckRequest {
 /// fall back to unary calls).
 #[tokio::test]
 async fn advance_stream_answers_each_step_as_unary_advance_does() {
-    let cfg = FluidConfig {
-        contract_version: CONTRACT_VERSION,
-        dp: 0.01,
-        h_factor: 1.33,
-        rho0: 1000.0,
-        gravity_y: -9.8,
-        depth: 0.1,
-        sound_speed_factor: 10.0,
-        alpha: 0.1,
-        gamma: 7.0,
-        cfl: 0.25,
-        fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }],
-        domain: rect(-0.1, -0.1, 0.3, 0.3),
-        ..Default::default()
-    };
+    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
     let (mut ca, aa) = start("fluid-server");
     let (mut cb, ab) = start("fluid-server");
     let mut a = FluidSolverClient::connect(aa).await.unwrap();
