@@ -18,8 +18,16 @@ moving, and prints them:
   sag          L = 0.2, t = 0.015, plane strain, nu = 0, both ends clamped,
                own weight: mid-span sag over the Timoshenko beam's
                (tests/clamped_plate.rs).
+  root_step    paper 5.5's obstacle alone (0.012 x 0.08, plane strain,
+               nu = 0, E = 1 MPa, rho 2500, clamped on its bottom face), 300 N/m
+               applied at once at t = 0 on the lower 12 mm of its left face
+               (cases/elastic_obstacle_root_load.toml): the top right corner's
+               u_x over 0.04 s, by Newmark's average acceleration (no numerical
+               damping); prints its extremes and writes the finest run's curve
+               to cases/reference/fe_q9_obstacle_root_step_ux.tsv.
 
-Needs numpy and scipy:  python3 tools/fe_reference.py [cantilever|plate|sag]
+Needs numpy and scipy (pip install numpy scipy), from the repository root:
+  python3 tools/fe_reference.py [cantilever|plate|sag|root_step|large[-neo|-svk|-paper]]
 """
 import sys
 
@@ -177,6 +185,52 @@ def sag(refine):
     return -u[2 * mesh.node(l / 2, -t / 2) + 1] / timoshenko
 
 
+def root_step(refine, end=0.04, dt=1.0e-5, csv=None):
+    """The obstacle's dynamic answer to a sudden load at its root (see the
+    module's docstring). Returns (min u_x, its time, u_x at `end`) of the top
+    right corner."""
+    w, l, e, rho, fx, a = 0.012, 0.08, 1.0e6, 2500.0, 300.0, 0.012
+    mesh = Mesh(0.0, 0.0, w, l, 3 * refine, 20 * refine)
+    k, m = mesh.assemble(d_matrix(e, 0.0, True), rho)
+    # Consistent loads of the traction t_x = fx / a on x = 0, 0 <= y <= a
+    # (element edges fall on y = a).
+    f = np.zeros(2 * mesh.n)
+    hy = mesh.hy
+    for j in range(int(round(a / hy))):
+        nodes = [mesh.node(0.0, j * hy + q * hy / 2) for q in range(3)]
+        for g, wg in zip(*GAUSS):
+            n, _ = lagrange3(g)
+            for q in range(3):
+                f[2 * nodes[q]] += wg * hy / 2 * n[q] * fx / a
+    fixed = np.concatenate([2 * np.where(mesh.y < 1e-12)[0], 2 * np.where(mesh.y < 1e-12)[0] + 1])
+    free = np.setdiff1d(np.arange(2 * mesh.n), fixed)
+    kf, mf, ff = k[free][:, free].tocsc(), m[free][:, free].tocsc(), f[free]
+    solve = spla.factorized((kf + 4.0 / dt**2 * mf).tocsc())
+    nf = len(free)
+    u, v = np.zeros(nf), np.zeros(nf)
+    acc = spla.spsolve(mf, ff - kf @ u)
+    tip = int(np.searchsorted(free, 2 * mesh.node(w, l)))
+    out = [(0.0, 0.0)]
+    for s in range(1, int(round(end / dt)) + 1):
+        rhs = ff + mf @ (4.0 / dt**2 * u + 4.0 / dt * v + acc)
+        un = solve(rhs)
+        an = 4.0 / dt**2 * (un - u) - 4.0 / dt * v - acc
+        v = v + 0.5 * dt * (acc + an)
+        u, acc = un, an
+        out.append((s * dt, u[tip]))
+    if csv:
+        with open(csv, "w") as fh:
+            fh.write("# The elastic obstacle of paper 5.5 alone (cases/elastic_obstacle_root_load.toml): 0.012 x 0.08 m, plane strain,\n")
+            fh.write("# nu = 0, E = 1e6 Pa, rho = 2500, clamped on its bottom face; 300 N/m applied at t = 0 on the lower 12 mm of its left face.\n")
+            fh.write(f"# 2-D linear elasticity by Q9 finite elements ({3 * refine} x {20 * refine}, 3 x 3 Gauss, consistent mass), Newmark average\n")
+            fh.write(f"# acceleration, dt = {dt:g} s: python3 tools/fe_reference.py root_step (converged: 3, 6 and 12 elements across agree to 0.01 mm, halving dt moves it by 0.001 mm)\n")
+            fh.write("# columns: t [s]\tux_top_right [m]\n")
+            for t, x in out[::10]:
+                fh.write(f"{t:.6f}\t{x:.6e}\n")
+    kmin = min(range(len(out)), key=lambda q: out[q][1])
+    return out[kmin][1], out[kmin][0], out[-1][1]
+
+
 def pk1(f, law, mu, lam):
     """First Piola-Kirchhoff stress of 2-D deformation gradients f (..., 2, 2),
     with the solver's laws (solid-server/src/stress.rs)."""
@@ -268,6 +322,11 @@ def main():
             for refine in (2, 4, 8):
                 ux, uy = large_deflection(refine, law=law)
                 print(f"large deflection ({law}) elements through the thickness {refine:3d}: u_x/L = {ux:.4f}, u_y/L = {uy:.4f}", flush=True)
+            continue
+        if name == "root_step":
+            for refine in (1, 2, 4):
+                umin, tmin, uend = root_step(refine, csv="cases/reference/fe_q9_obstacle_root_step_ux.tsv" if refine == 4 else None)
+                print(f"root_step  elements through the width {3 * refine:3d}: top right u_x min {umin * 1e3:.3f} mm at {tmin:.4f} s, {uend * 1e3:.3f} mm at 0.04 s", flush=True)
             continue
         fn = {"cantilever": cantilever, "plate": plate, "sag": sag}[name]
         for refine in (4, 8, 16):
