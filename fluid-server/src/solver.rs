@@ -90,6 +90,9 @@ pub struct FluidSolver {
     scratch: Vec<f64>,
     pairs: Vec<ChunkPairs>,
     wall_reaction: [f64; 2],
+    /// Momentum-conserving option: the pairwise reaction on each wall or
+    /// solid dummy of the last evaluation (kept to spare an allocation per step).
+    reaction: Vec<[f64; 2]>,
     blow_up: Option<BlowUp>,
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
@@ -248,6 +251,7 @@ impl FluidSolver {
             scratch: Vec::new(),
             pairs: Vec::new(),
             wall_reaction: [0.0; 2],
+            reaction: Vec::new(),
             blow_up: None,
             solid_exchange: (0.0, Vec::new()),
             n_created: n_fluid_created,
@@ -398,8 +402,11 @@ impl FluidSolver {
             cache.start.push(cache.j.len() as u32);
         });
         if self.cfg.momentum_conserving_interface {
-            let f: Vec<[f64; 2]> = (0..p.n_wall).into_par_iter().map(|k| pairwise_reaction_force(nf + k, grid, &inp, pair)).collect();
-            self.wall_reaction = [f.iter().map(|v| v[0]).sum(), f.iter().map(|v| v[1]).sum()];
+            // Walls and solid dummies in one pass; the walls' total in index order.
+            let f = &mut self.reaction;
+            f.resize(nd, [0.0; 2]);
+            f.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, f)| *f = pairwise_reaction_force(nf + k, grid, &inp, pair));
+            self.wall_reaction = [f[..p.n_wall].iter().map(|v| v[0]).sum(), f[..p.n_wall].iter().map(|v| v[1]).sum()];
         }
         // Loads for the solid (Eq. 22 or the pairwise reaction).
         let ns = p.n_solid;
@@ -408,7 +415,7 @@ impl FluidSolver {
             let loads = &mut self.loads;
             loads.pressure.copy_from_slice(&p.p[base..base + ns]);
             if self.cfg.momentum_conserving_interface {
-                let f: Vec<[f64; 2]> = (0..ns).into_par_iter().map(|k| pairwise_reaction_force(base + k, grid, &inp, pair)).collect();
+                let f = &self.reaction[base - nf..];
                 for k in 0..ns {
                     loads.force_x[k] = f[k][0];
                     loads.force_y[k] = f[k][1];
