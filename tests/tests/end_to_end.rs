@@ -194,7 +194,8 @@ fn replay_reproduces_each_solver_bit_for_bit() {
 }
 
 /// The elastic gate (paper 5.4, the experiment's rubber) at the paper's coarsest
-/// spacing through the three processes to t = 0.2 s: the free end moves
+/// spacing through the three processes to t = 0.14 s, past its first peak
+/// (at t = 0.116 s): the free end moves
 /// downstream and its peak horizontal displacement is within 25 % of the
 /// experiment's (Antoci et al. 2007: 46.0 mm at t = 0.16 s), and no fluid
 /// particle enters the gate (the run would stop on it). Measured: 36.4 mm at
@@ -209,7 +210,7 @@ fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
         .arg("--out")
         .arg(&out)
         .arg("--quiet")
-        .args(["--set", "run.end_time=0.2", "--set", "run.log_every=0", "--set", "run.vtk=false"])
+        .args(["--set", "run.end_time=0.14", "--set", "run.log_every=0", "--set", "run.vtk=false"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", text(&o));
