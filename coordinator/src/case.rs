@@ -434,6 +434,32 @@ fn inside(r: &R4, d: &R4) -> bool {
     r[0] >= d[0] && r[1] >= d[1] && r[2] <= d[2] && r[3] <= d[3]
 }
 
+/// What is allowed but likely not meant, one line each (printed by `cosim run`
+/// and `cosim check`): a wall rectangle thinner than the fluid kernel's
+/// support, so that fluid beside it sums over a truncated dummy layer (the
+/// wall pushes back less than a full one; a `tank` gets its layers from the
+/// support itself).
+pub fn warnings(lc: &LoadedCase) -> Vec<String> {
+    let Some(fl) = &lc.case.fluid else { return Vec::new() };
+    let support = lc.case.fluid_support();
+    fl.walls
+        .iter()
+        .enumerate()
+        .filter_map(|(k, w)| {
+            let thick = (w[2] - w[0]).min(w[3] - w[1]);
+            (thick < support * (1.0 - 1e-6)).then(|| {
+                format!(
+                    "{}: fluid.walls[{k}] is {thick:.4} m thick, under the fluid kernel's support {support:.4} m ({:.1} of the {:.1} layers it reaches at dp {}): fluid beside it feels a truncated wall",
+                    lc.path.display(),
+                    thick / fl.dp,
+                    support / fl.dp,
+                    fl.dp
+                )
+            })
+        })
+        .collect()
+}
+
 pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     let f = &lc.path;
     let c = &lc.case;
@@ -773,6 +799,23 @@ mod tests {
         assert_eq!(e.key, "fluid.dp", "{e}");
         let e = load(&f, &["probes.0.x=\"left\"".into()]).unwrap_err();
         assert_eq!(e.key, "probes[0].x", "{e}");
+    }
+
+    #[test]
+    fn a_wall_thinner_than_the_kernel_support_is_warned_of() {
+        for e in std::fs::read_dir(cases_dir()).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                let w = warnings(&load(&p, &[]).unwrap());
+                assert!(w.is_empty(), "{}: {w:?}", p.display());
+            }
+        }
+        // The gate's walls are 4 mm: 4 layers at its dp 0.001, 2 of the 4 the
+        // support reaches at dp 0.002.
+        let f = cases_dir().join("elastic_gate.toml");
+        let w = warnings(&load(&f, &["fluid.dp=0.002".into()]).unwrap());
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert!(w[0].contains("elastic_gate.toml") && w[0].contains("fluid.walls[0]") && w[0].contains("2.0 of the 4.0 layers"), "{w:?}");
     }
 
     #[test]

@@ -65,7 +65,10 @@ fn main() {
     let cli = Cli::parse();
     let code = match cli.cmd {
         Cmd::Check { case, set } => match case::load(&case, &set) {
-            Ok(_) => {
+            Ok(lc) => {
+                for w in case::warnings(&lc) {
+                    eprintln!("warning: {w}");
+                }
                 println!("{}: ok", case.display());
                 0
             }
@@ -113,6 +116,9 @@ fn main() {
                     std::process::exit(2);
                 }
             };
+            for w in case::warnings(&lc) {
+                eprintln!("warning: {w}");
+            }
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(lc.path.file_stem().unwrap_or_default()));
             let rt = runtime();
             match rt.block_on(run::run_case(&lc, &out, quiet)) {
