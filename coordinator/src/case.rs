@@ -768,12 +768,14 @@ mod tests {
     }
 
     #[test]
-    fn every_shipped_case_loads_and_validates() {
+    fn every_shipped_case_loads_and_validates_without_warnings() {
         let mut n = 0;
         for e in std::fs::read_dir(cases_dir()).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "toml") {
-                load(&p, &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                let lc = load(&p, &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                let w = warnings(&lc);
+                assert!(w.is_empty(), "{}: {w:?}", p.display());
                 n += 1;
             }
         }
@@ -803,14 +805,7 @@ mod tests {
 
     #[test]
     fn a_wall_thinner_than_the_kernel_support_is_warned_of() {
-        for e in std::fs::read_dir(cases_dir()).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "toml") {
-                let w = warnings(&load(&p, &[]).unwrap());
-                assert!(w.is_empty(), "{}: {w:?}", p.display());
-            }
-        }
-        // The gate's walls are 4 mm: 4 layers at its dp 0.001, 2 of the 4 the
+        // (No shipped case at its own dp warns: the test above.) The gate's walls are 4 mm: 4 layers at its dp 0.001, 2 of the 4 the
         // support reaches at dp 0.002.
         let f = cases_dir().join("elastic_gate.toml");
         let w = warnings(&load(&f, &["fluid.dp=0.002".into()]).unwrap());
