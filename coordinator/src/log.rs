@@ -86,7 +86,7 @@ impl RunLog {
                             seq += 1;
                             w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, &data).map_err(e)?;
                             count += 1;
-                            if count % FLUSH_EVERY == 0 {
+                            if count.is_multiple_of(FLUSH_EVERY) {
                                 w.flush().map_err(e)?;
                             }
                         }

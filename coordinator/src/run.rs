@@ -341,7 +341,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             } else if t + 2.0 * dt > target {
                 dt = 0.5 * (target - t);
             }
-            let logging = step % log_every == 0;
+            let logging = step.is_multiple_of(log_every);
             if let Some(l) = log.as_mut().filter(|_| logging) {
                 l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
                 l.write_encoded(Topic::SolidToFluid, t, kin.clone());

@@ -201,7 +201,7 @@ impl FluidSolver {
                 return bad(format!("wall block {r:?} is empty"));
             }
             let (pts, area) = tile_rect(&r, dp);
-            wall_area.extend(std::iter::repeat(area).take(pts.len()));
+            wall_area.extend(std::iter::repeat_n(area, pts.len()));
             wall_at.extend(pts);
         }
         let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
@@ -360,7 +360,7 @@ impl FluidSolver {
     /// The evaluation pipeline at the current state (see the module docs).
     fn evaluate(&mut self) {
         self.move_walls(self.t);
-        if self.step % RESORT_EVERY == 0 {
+        if self.step.is_multiple_of(RESORT_EVERY) {
             self.resort();
         }
         let p = &mut self.parts;
@@ -751,8 +751,8 @@ impl FluidSolver {
         // Probe positions are in the tank's frame: they move with the walls.
         let (px, py) = (pr.x + shift[0], pr.y + shift[1]);
         match ProbeKind::try_from(pr.kind) {
-            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, &self.grid_fluid(), &self.kernel, self.domain) - shift[1],
-            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, &self.grid_fluid(), &self.kernel),
+            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, self.grid_fluid(), &self.kernel, self.domain) - shift[1],
+            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, self.grid_fluid(), &self.kernel),
             Ok(ProbeKind::ProbeFrontX) => {
                 let p = &self.parts;
                 (0..p.n_fluid).map(|i| p.x[i]).fold(f64::NEG_INFINITY, f64::max) - shift[0]

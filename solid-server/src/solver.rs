@@ -131,7 +131,7 @@ impl SolidSolver {
         let (mut x0, mut body_of, mut vol0) = (Vec::new(), Vec::new(), Vec::new());
         let mut chains = Vec::new();
         for (b, sb) in cfg.bodies.iter().enumerate() {
-            let m = sb.material.clone().unwrap_or_default();
+            let m = sb.material.unwrap_or_default();
             if !(m.youngs_modulus > 0.0 && m.youngs_modulus.is_finite()) {
                 return bad(format!("bodies[{b}].youngs_modulus must be > 0, got {}", m.youngs_modulus));
             }

@@ -11,6 +11,7 @@ const GAUSS_TAIL: f64 = 1.2340980408667956e-4;
 /// exponent bits. Within 1e-15 relative of libm's exp (tested); the Gaussian
 /// kernel spends most of a fluid step in exp.
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's split of ln 2, as printed there
 pub fn fast_exp(x: f64) -> f64 {
     const N_LN2_INV: f64 = 128.0 * std::f64::consts::LOG2_E;
     const LN2_N_HI: f64 = 6.93147180369123816490e-01 / 128.0;
@@ -93,7 +94,7 @@ const EXP2_TABLE: [f64; 128] = [
     1.3914243757719262,
     1.3989796725383112,
     1.4065759938190154,
-    1.4142135623730951,
+    std::f64::consts::SQRT_2,
     1.4218926021691656,
     1.42961333839197,
     1.4373759974489824,

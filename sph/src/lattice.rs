@@ -147,6 +147,21 @@ pub fn walls_within_reach(fluid: &[[f64; 2]], blocks: &[Rect], wall: &[[f64; 2]]
         .collect()
 }
 
+
+/// Wall blocks of an open-topped tank with interior [0, width] x [0, height]
+/// translated by `origin`: `layers` rows of particles on the left, right and
+/// bottom (corners filled), as dummy particles for the fluid.
+pub fn tank_walls(origin: [f64; 2], width: f64, height: f64, dp: f64, layers: usize) -> Vec<Rect> {
+    let t = layers as f64 * dp;
+    let (x0, y0) = (origin[0], origin[1]);
+    vec![Rect::new(x0 - t, y0 - t, x0, y0 + height), Rect::new(x0 + width, y0 - t, x0 + width + t, y0 + height), Rect::new(x0, y0 - t, x0 + width, y0)]
+}
+
+/// Layers of dummy particles needed to fill a kernel support: ceil(support / dp), at least 3.
+pub fn wall_layers(support: f64, dp: f64) -> usize {
+    ((support / dp - 1e-9).ceil() as usize).max(3)
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -202,18 +217,4 @@ mod tests {
         assert!((p[0][0] - 0.005).abs() < 1e-15);
         assert!((p.last().unwrap()[1] - 0.295).abs() < 1e-12);
     }
-}
-
-/// Wall blocks of an open-topped tank with interior [0, width] x [0, height]
-/// translated by `origin`: `layers` rows of particles on the left, right and
-/// bottom (corners filled), as dummy particles for the fluid.
-pub fn tank_walls(origin: [f64; 2], width: f64, height: f64, dp: f64, layers: usize) -> Vec<Rect> {
-    let t = layers as f64 * dp;
-    let (x0, y0) = (origin[0], origin[1]);
-    vec![Rect::new(x0 - t, y0 - t, x0, y0 + height), Rect::new(x0 + width, y0 - t, x0 + width + t, y0 + height), Rect::new(x0, y0 - t, x0 + width, y0)]
-}
-
-/// Layers of dummy particles needed to fill a kernel support: ceil(support / dp), at least 3.
-pub fn wall_layers(support: f64, dp: f64) -> usize {
-    ((support / dp - 1e-9).ceil() as usize).max(3)
 }

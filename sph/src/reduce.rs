@@ -18,5 +18,5 @@ pub fn max_of<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
 
 /// The smallest index i with pred(i), if any.
 pub fn first_index<F: Fn(usize) -> bool + Sync>(n: usize, pred: F) -> Option<usize> {
-    (0..n).into_par_iter().with_min_len(CHUNK).position_first(|i| pred(i))
+    (0..n).into_par_iter().with_min_len(CHUNK).position_first(&pred)
 }

@@ -45,7 +45,7 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
         let msg = prost_reflect::DynamicMessage::decode(desc, m.data.as_ref()).unwrap();
         if m.channel.topic == "/solid_to_fluid/kinematics" {
             let x = msg.get_field_by_name("x").unwrap();
-            assert!(x.as_list().unwrap().len() > 0);
+            assert!(!x.as_list().unwrap().is_empty());
             decoded += 1;
         }
     }
