@@ -34,7 +34,7 @@ pub fn adami_wall_pressure(
 ) -> (f64, f64) {
     let r2max = kernel.support() * kernel.support();
     let (mut sw, mut spw, mut srx, mut sry) = (0.0, 0.0, 0.0, 0.0);
-    grid.for_each_neighbour(xd, yd, r2max, x, y, |f, dx, dy, r2| {
+    grid.for_each_neighbour_below(xd, yd, r2max, x, y, |f, dx, dy, r2| {
         let facing = match outward {
             Some(n) => -(dx * n[0] + dy * n[1]) > 0.0,
             None => true,

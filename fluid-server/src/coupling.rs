@@ -22,7 +22,7 @@ pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm:
     let (xd, yd, vxd, vyd, rhod) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d]);
     let (md, pd_r2) = (inp.pair_mass[d], inp.p_rho2[d]);
     let (mut fx, mut fy) = (0.0, 0.0);
-    grid.for_each_neighbour(xd, yd, r2max, inp.x, inp.y, |f, dx, dy, r2| {
+    grid.for_each_neighbour_below(xd, yd, r2max, inp.x, inp.y, |f, dx, dy, r2| {
         if f >= inp.n_fluid {
             return;
         }

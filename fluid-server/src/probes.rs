@@ -7,7 +7,7 @@ use sph::{CellGrid, Kernel, Rect};
 /// inside the fluid, falling to 0 across the free surface.
 fn fluid_fraction(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
     let mut c = 0.0;
-    grid.for_each_neighbour(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
+    grid.for_each_neighbour_below(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
         if j < p.n_fluid {
             c += p.mass[j] / p.rho[j] * k.w_r2(r2);
         }
@@ -39,7 +39,7 @@ pub fn surface_elevation(px: f64, p: &Particles, grid: &CellGrid, k: &Kernel, do
 /// Pressure at a point, Shepard-interpolated from fluid particles (0 in air).
 pub fn pressure_at(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
     let (mut sw, mut spw) = (0.0, 0.0);
-    grid.for_each_neighbour(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
+    grid.for_each_neighbour_below(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
         if j < p.n_fluid {
             let w = p.mass[j] / p.rho[j] * k.w_r2(r2);
             sw += w;

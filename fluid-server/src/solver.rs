@@ -364,8 +364,9 @@ impl FluidSolver {
             self.resort();
         }
         let p = &mut self.parts;
-        self.grid.rebuild(&p.x, &p.y);
         let (nf, nd) = (p.n_fluid, p.n_dummy());
+        // Fluid first in each cell: the dummies' sums walk the fluid alone.
+        self.grid.rebuild_split(&p.x, &p.y, nf);
         let eos = self.eos;
         // Equation of state (Eq. 3).
         p.p[..nf].par_iter_mut().zip(p.rho[..nf].par_iter()).with_min_len(1024).for_each(|(pp, &r)| *pp = eos.pressure(r));

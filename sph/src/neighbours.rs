@@ -22,6 +22,10 @@ pub struct CellGrid {
     sorted: Vec<u32>,
     cell_of: Vec<u32>,
     cursor: Vec<u32>,
+    /// End of each cell's leading group in `sorted`: the particles with index
+    /// below the `n_first` of the last rebuild (the sort is stable, so they
+    /// come first in their cell). Length nx * ny.
+    first_end: Vec<u32>,
 }
 
 impl CellGrid {
@@ -39,7 +43,7 @@ impl CellGrid {
         assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
         let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
         let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
-        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), cursor: vec![0; nx * ny] }
+        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), cursor: vec![0; nx * ny], first_end: vec![0; nx * ny] }
     }
 
     pub fn cell_size(&self) -> f64 {
@@ -59,7 +63,16 @@ impl CellGrid {
 
     /// Re-sorts the particles at positions (x, y) into cells.
     pub fn rebuild(&mut self, x: &[f64], y: &[f64]) {
+        self.rebuild_split(x, y, x.len());
+    }
+
+    /// Re-sorts into cells as `rebuild`, and records in each cell where the
+    /// particles with index below `n_first` end, for
+    /// `for_each_neighbour_below` (fluid first, then walls and solid dummies:
+    /// a dummy's sums run over the fluid only).
+    pub fn rebuild_split(&mut self, x: &[f64], y: &[f64], n_first: usize) {
         let n = x.len();
+        let n_first = n_first.min(n);
         assert_eq!(n, y.len());
         self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
@@ -79,7 +92,13 @@ impl CellGrid {
             self.cell_start[k + 1] += self.cell_start[k];
         }
         self.cursor.copy_from_slice(&self.cell_start[..self.nx * self.ny]);
-        for (i, &c) in self.cell_of.iter().enumerate() {
+        for (i, &c) in self.cell_of[..n_first].iter().enumerate() {
+            let slot = &mut self.cursor[c as usize];
+            self.sorted[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        self.first_end.copy_from_slice(&self.cursor);
+        for (i, &c) in self.cell_of.iter().enumerate().skip(n_first) {
             let slot = &mut self.cursor[c as usize];
             self.sorted[*slot as usize] = i as u32;
             *slot += 1;
@@ -115,6 +134,36 @@ impl CellGrid {
                 let r2 = dx * dx + dy * dy;
                 if r2 < r2max {
                     f(j, dx, dy, r2);
+                }
+            }
+        }
+    }
+
+    /// As `for_each_neighbour`, over the particles with index below the
+    /// `n_first` of the last `rebuild_split` only, in the same order (so a sum
+    /// over them is bit for bit the one `for_each_neighbour` with a filter
+    /// gives), without testing the others: cell by cell, each cell's leading
+    /// group.
+    #[inline]
+    pub fn for_each_neighbour_below<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
+        let (cx, cy) = self.cell_coords(px, py);
+        let sp = self.span;
+        let x_lo = cx.saturating_sub(sp);
+        let x_hi = (cx + sp).min(self.nx - 1);
+        let y_lo = cy.saturating_sub(sp);
+        let y_hi = (cy + sp).min(self.ny - 1);
+        for row in y_lo..=y_hi {
+            for c in row * self.nx + x_lo..=row * self.nx + x_hi {
+                let a = self.cell_start[c] as usize;
+                let b = self.first_end[c] as usize;
+                for &j in &self.sorted[a..b] {
+                    let j = j as usize;
+                    let dx = px - x[j];
+                    let dy = py - y[j];
+                    let r2 = dx * dx + dy * dy;
+                    if r2 < r2max {
+                        f(j, dx, dy, r2);
+                    }
                 }
             }
         }
@@ -156,6 +205,9 @@ mod tests {
             for span in [1, 2, 3] {
             let mut g = CellGrid::with_span([-0.2, -0.1], [1.2, 0.9], radius, span);
             g.rebuild(&x, &y);
+            let n_first = x.len() / 3;
+            let mut gs = g.clone();
+            gs.rebuild_split(&x, &y, n_first);
             let r2 = radius * radius;
             for i in 0..x.len() {
                 let mut found = Vec::new();
@@ -166,6 +218,12 @@ mod tests {
                     dx * dx + dy * dy < r2
                 }).collect();
                 prop_assert_eq!(found, brute);
+                // The leading group alone, in the order the full walk visits it.
+                let mut all = Vec::new();
+                gs.for_each_neighbour(x[i], y[i], r2, &x, &y, |j, _, _, _| if j < n_first { all.push(j) });
+                let mut below = Vec::new();
+                gs.for_each_neighbour_below(x[i], y[i], r2, &x, &y, |j, _, _, _| below.push(j));
+                prop_assert_eq!(below, all);
             }
             }
         }
