@@ -26,6 +26,34 @@ pub struct CellGrid {
     /// below the `n_first` of the last rebuild (the sort is stable, so they
     /// come first in their cell). Length nx * ny.
     first_end: Vec<u32>,
+    /// Per-chunk totals of the parallel prefix sum.
+    chunk_sums: Vec<u32>,
+}
+
+/// Cells per task of the rebuild's parallel passes over the grid.
+const SCAN_CHUNK: usize = 16 * 1024;
+
+/// Replaces each entry of c by the sum of the entries up to and including it
+/// (with the counts of cell k in c[k + 1] and c[0] = 0, c[k] becomes the start
+/// of cell k): chunk totals in parallel, their scan, then each
+/// chunk offset in parallel. Integer sums, so the result is exact whatever
+/// the thread count.
+fn running_totals_in_place(c: &mut [u32], sums: &mut Vec<u32>) {
+    sums.clear();
+    sums.par_extend(c.par_chunks(SCAN_CHUNK).map(|ch| ch.iter().sum::<u32>()));
+    let mut run = 0u32;
+    for s in sums.iter_mut() {
+        let total = *s;
+        *s = run;
+        run += total;
+    }
+    c.par_chunks_mut(SCAN_CHUNK).zip(sums.par_iter()).for_each(|(ch, &offset)| {
+        let mut run = offset;
+        for v in ch.iter_mut() {
+            run += *v;
+            *v = run;
+        }
+    });
 }
 
 impl CellGrid {
@@ -43,7 +71,7 @@ impl CellGrid {
         assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
         let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
         let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
-        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), cursor: vec![0; nx * ny], first_end: vec![0; nx * ny] }
+        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), cursor: vec![0; nx * ny], first_end: vec![0; nx * ny], chunk_sums: Vec::new() }
     }
 
     pub fn cell_size(&self) -> f64 {
@@ -83,21 +111,21 @@ impl CellGrid {
             let (cx, cy) = g.cell_coords(x[i], y[i]);
             *c = (cy * nx + cx) as u32;
         });
-        // Stable counting sort.
-        self.cell_start.iter_mut().for_each(|c| *c = 0);
+        // Stable counting sort: counts, their prefix sum (in parallel: a grid
+        // has many more cells than particles), then the scatter in index order.
+        self.cell_start.par_chunks_mut(SCAN_CHUNK).for_each(|c| c.fill(0));
         for &c in self.cell_of.iter() {
             self.cell_start[c as usize + 1] += 1;
         }
-        for k in 0..self.nx * self.ny {
-            self.cell_start[k + 1] += self.cell_start[k];
-        }
-        self.cursor.copy_from_slice(&self.cell_start[..self.nx * self.ny]);
+        running_totals_in_place(&mut self.cell_start, &mut self.chunk_sums);
+        let nc = self.nx * self.ny;
+        self.cursor.par_chunks_mut(SCAN_CHUNK).zip(self.cell_start[..nc].par_chunks(SCAN_CHUNK)).for_each(|(d, s)| d.copy_from_slice(s));
         for (i, &c) in self.cell_of[..n_first].iter().enumerate() {
             let slot = &mut self.cursor[c as usize];
             self.sorted[*slot as usize] = i as u32;
             *slot += 1;
         }
-        self.first_end.copy_from_slice(&self.cursor);
+        self.first_end.par_chunks_mut(SCAN_CHUNK).zip(self.cursor.par_chunks(SCAN_CHUNK)).for_each(|(d, s)| d.copy_from_slice(s));
         for (i, &c) in self.cell_of.iter().enumerate().skip(n_first) {
             let slot = &mut self.cursor[c as usize];
             self.sorted[*slot as usize] = i as u32;
@@ -181,11 +209,13 @@ struct GridShape {
 impl GridShape {
     #[inline]
     fn cell_coords(&self, x: f64, y: f64) -> (usize, usize) {
-        let cx = ((x - self.origin[0]) * self.inv_cell).floor();
-        let cy = ((y - self.origin[1]) * self.inv_cell).floor();
-        let cx = if cx.is_nan() { 0.0 } else { cx.clamp(0.0, (self.nx - 1) as f64) };
-        let cy = if cy.is_nan() { 0.0 } else { cy.clamp(0.0, (self.ny - 1) as f64) };
-        (cx as usize, cy as usize)
+        // floor, then clamp to the grid, without a call to libm's floor (the
+        // baseline x86-64 target has no rounding instruction): `as` truncates
+        // towards zero and saturates, sending negatives and NaN to 0, and
+        // truncation is floor for the non-negative rest.
+        let cx = (((x - self.origin[0]) * self.inv_cell) as usize).min(self.nx - 1);
+        let cy = (((y - self.origin[1]) * self.inv_cell) as usize).min(self.ny - 1);
+        (cx, cy)
     }
 }
 
