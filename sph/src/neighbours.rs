@@ -226,9 +226,10 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
-        /// The cell list finds exactly the pairs brute force finds.
+        /// The cell list finds exactly the pairs brute force finds, also for points
+        /// outside the grid (clamped into its edge cells).
         #[test]
-        fn matches_brute_force(pts in proptest::collection::vec((-0.2f64..1.2, -0.1f64..0.9), 1..400),
+        fn matches_brute_force(pts in proptest::collection::vec((-0.4f64..1.4, -0.3f64..1.1), 1..400),
                                radius in 0.01f64..0.3) {
             let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
             let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
