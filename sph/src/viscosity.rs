@@ -7,8 +7,9 @@
 #[inline]
 pub fn artificial_viscosity(vr: f64, r2: f64, h: f64, alpha: f64, c: f64, rho_mean: f64) -> f64 {
     if vr < 0.0 {
-        let mu = h * vr / (r2 + 0.01 * h * h); // Eq. 7
-        -alpha * mu * c / rho_mean // Eq. 6
+        // Eq. 6, -alpha mu c / rho_mean, with Eq. 7's mu = h vr / (r2 + 0.01 h^2):
+        // one division for the two (the pair loop's costliest operation).
+        -alpha * c * h * vr / ((r2 + 0.01 * h * h) * rho_mean)
     } else {
         0.0
     }
