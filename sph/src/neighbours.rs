@@ -142,28 +142,28 @@ impl CellGrid {
         &self.sorted
     }
 
-    /// Calls `f(j, dx, dy, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
-    /// where (dx, dy) = p - x_j. `r2max` must not exceed (span * cell size)^2.
+    /// The cells a search from (px, py) scans: columns x_lo..=x_hi and rows
+    /// y_lo..=y_hi, `span` on each side of its own, within the grid.
     #[inline]
-    pub fn for_each_neighbour<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
+    fn window(&self, px: f64, py: f64) -> (usize, usize, usize, usize) {
         let (cx, cy) = self.cell_coords(px, py);
         let sp = self.span;
         let x_lo = cx.saturating_sub(sp);
         let x_hi = (cx + sp).min(self.nx - 1);
         let y_lo = cy.saturating_sub(sp);
         let y_hi = (cy + sp).min(self.ny - 1);
+        (x_lo, x_hi, y_lo, y_hi)
+    }
+
+    /// Calls `f(j, dx, dy, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
+    /// where (dx, dy) = p - x_j. `r2max` must not exceed (span * cell size)^2.
+    #[inline]
+    pub fn for_each_neighbour<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
+        let (x_lo, x_hi, y_lo, y_hi) = self.window(px, py);
         for row in y_lo..=y_hi {
             let a = self.cell_start[row * self.nx + x_lo] as usize;
             let b = self.cell_start[row * self.nx + x_hi + 1] as usize;
-            for &j in &self.sorted[a..b] {
-                let j = j as usize;
-                let dx = px - x[j];
-                let dy = py - y[j];
-                let r2 = dx * dx + dy * dy;
-                if r2 < r2max {
-                    f(j, dx, dy, r2);
-                }
-            }
+            scan(&self.sorted[a..b], px, py, r2max, x, y, &mut f);
         }
     }
 
@@ -174,26 +174,27 @@ impl CellGrid {
     /// group.
     #[inline]
     pub fn for_each_neighbour_below<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
-        let (cx, cy) = self.cell_coords(px, py);
-        let sp = self.span;
-        let x_lo = cx.saturating_sub(sp);
-        let x_hi = (cx + sp).min(self.nx - 1);
-        let y_lo = cy.saturating_sub(sp);
-        let y_hi = (cy + sp).min(self.ny - 1);
+        let (x_lo, x_hi, y_lo, y_hi) = self.window(px, py);
         for row in y_lo..=y_hi {
             for c in row * self.nx + x_lo..=row * self.nx + x_hi {
                 let a = self.cell_start[c] as usize;
                 let b = self.first_end[c] as usize;
-                for &j in &self.sorted[a..b] {
-                    let j = j as usize;
-                    let dx = px - x[j];
-                    let dy = py - y[j];
-                    let r2 = dx * dx + dy * dy;
-                    if r2 < r2max {
-                        f(j, dx, dy, r2);
-                    }
-                }
+                scan(&self.sorted[a..b], px, py, r2max, x, y, &mut f);
             }
+        }
+    }
+}
+
+/// Calls `f(j, dx, dy, r2)` for each j of `js` within sqrt(r2max) of (px, py).
+#[inline(always)]
+fn scan<F: FnMut(usize, f64, f64, f64)>(js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], f: &mut F) {
+    for &j in js {
+        let j = j as usize;
+        let dx = px - x[j];
+        let dy = py - y[j];
+        let r2 = dx * dx + dy * dy;
+        if r2 < r2max {
+            f(j, dx, dy, r2);
         }
     }
 }
