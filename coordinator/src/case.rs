@@ -112,6 +112,10 @@ pub struct Fluid {
     pub eos: String,
     #[serde(default = "gauss")]
     pub kernel: String,
+    /// "symmetric" (each pair once; default) or "gather" (each particle over
+    /// all its neighbours): the same terms, sums equal to round-off.
+    #[serde(default = "symmetric")]
+    pub pair_sweep: String,
     #[serde(default)]
     pub density_diffusion: f64,
     /// Dummy pressures clamped at >= 0 (option, Hughes and Graham 2010).
@@ -153,6 +157,9 @@ fn seven() -> f64 {
 }
 fn eos_default() -> String {
     "sound_speed".into()
+}
+fn symmetric() -> String {
+    "symmetric".into()
 }
 fn gauss() -> String {
     "gaussian".into()
@@ -491,6 +498,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         nonneg("fluid.alpha", fl.alpha)?;
         nonneg("fluid.density_diffusion", fl.density_diffusion)?;
         kernel(&fl.kernel).map_err(|r| err(f, "fluid.kernel", r))?;
+        pair_sweep(&fl.pair_sweep).map_err(|r| err(f, "fluid.pair_sweep", r))?;
         eos(&fl.eos).map_err(|r| err(f, "fluid.eos", r))?;
         if fl.blocks.is_empty() {
             return Err(err(f, "fluid.blocks", "needs at least one fluid rectangle"));
@@ -599,6 +607,14 @@ fn kernel(s: &str) -> Result<pb::Kernel, String> {
         _ => Err(format!("unknown kernel {s:?} (gaussian, wendland_c2)")),
     }
 }
+fn pair_sweep(s: &str) -> Result<pb::PairSweep, String> {
+    match s {
+        "symmetric" => Ok(pb::PairSweep::Symmetric),
+        "gather" => Ok(pb::PairSweep::Gather),
+        _ => Err(format!("unknown pair sweep {s:?} (symmetric, gather)")),
+    }
+}
+
 fn eos(s: &str) -> Result<pb::EosReference, String> {
     match s {
         "sound_speed" => Ok(pb::EosReference::SoundSpeed),
@@ -680,6 +696,7 @@ impl Case {
             wall_pressure_floor: f.wall_pressure_floor,
             remove_escaped: f.remove_escaped,
             no_wall_attraction: f.no_wall_attraction,
+            pair_sweep: pair_sweep(&f.pair_sweep).unwrap() as i32,
             cfl: f.cfl,
             fluid_blocks: f.blocks.iter().map(prect).collect(),
             wall_blocks: walls,

@@ -1,5 +1,5 @@
 //! Cost of a full fluid step on the peers' dam break (a 1 x 2 m column in a
-//! 4 m tank): `cargo run --release -p fluid-server --example fluid_step -- DP STEPS [wendland]`.
+//! 4 m tank): `cargo run --release -p fluid-server --example fluid_step -- DP STEPS [wendland] [gather]`.
 //! Prints particles, steps, wall time and particle-steps per second.
 use cosim_proto::{FluidConfig, Rect};
 
@@ -7,7 +7,9 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dp: f64 = args.get(1).map(|v| v.parse().unwrap()).unwrap_or(0.01);
     let steps: usize = args.get(2).map(|v| v.parse().unwrap()).unwrap_or(200);
-    let wendland = args.get(3).map(|v| v == "wendland").unwrap_or(false);
+    let wendland = args.iter().skip(3).any(|v| v == "wendland");
+    // "gather": each particle over all its neighbours (default: the symmetric sweep).
+    let gather = args.iter().skip(3).any(|v| v == "gather");
     let h = 1.33 * dp;
     let support = if wendland { 2.0 * h } else { 3.0 * h };
     let layers = sph::wall_layers(support, dp);
@@ -24,6 +26,7 @@ fn main() {
         gamma: 7.0,
         cfl: 0.25,
         kernel: wendland as i32,
+        pair_sweep: gather as i32,
         fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 1.0, y1: 2.0 }],
         wall_blocks: walls,
         domain: Some(Rect { x0: -0.2, y0: -0.2, x1: 4.2, y1: 4.0 }),

@@ -2,7 +2,7 @@
 //! viscosity (Eq. 5-7) for one fluid particle, gathered over its neighbours
 //! (fluid and dummy alike), plus the optional delta-SPH density diffusion.
 
-use sph::{CellGrid, Kernel};
+use sph::{CellGrid, Kernel, PairVisitor};
 
 /// Constants of the pair loop.
 #[derive(Clone, Copy, Debug)]
@@ -132,4 +132,162 @@ pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
         ay -= s * gy;
     });
     (ax + prm.g[0], ay + prm.g[1])
+}
+
+/// The pairs of one band of the symmetric sweep (`CellGrid::sweep_band`) and
+/// its accumulators. Each pair is evaluated once and its terms added to both
+/// particles; the accumulators cover the positions of bands k and k + 1
+/// (offset `base`), the only ones the band's pairs reach, so bands run in
+/// parallel without sharing a write, and each particle's total is its own
+/// band's sum plus the band below's, in that fixed order. The continuity pass
+/// of the next step reuses the pairs and their (1/r) dW/dr. Buffers keep their
+/// capacity between steps.
+#[derive(Clone, Debug, Default)]
+pub struct BandPairs {
+    /// Per particle a with pairs: its index, its position less `base`, and
+    /// the end of its pairs in `idx` and `gf`.
+    pub heads: Vec<[u32; 3]>,
+    /// Per pair: b's index and position less `base`.
+    pub idx: Vec<[u32; 2]>,
+    pub gf: Vec<f64>,
+    pub base: usize,
+    pub acc: Vec<[f64; 2]>,
+}
+
+/// Particle a's values, held over its pairs, and its own sums.
+pub struct MomentumOwn {
+    a: usize,
+    la: usize,
+    vx: f64,
+    vy: f64,
+    rho: f64,
+    p_rho2: f64,
+    m: f64,
+    fluid: bool,
+    sum: [f64; 2],
+}
+
+struct MomentumSweep<'a, 'b> {
+    inp: &'b PairInputs<'a>,
+    prm: &'b PairParams,
+    band: &'b mut BandPairs,
+}
+
+impl PairVisitor for MomentumSweep<'_, '_> {
+    type Own = MomentumOwn;
+    #[inline(always)]
+    fn open(&mut self, pa: usize, a: usize) -> MomentumOwn {
+        let inp = self.inp;
+        MomentumOwn { a, la: pa - self.band.base, vx: inp.vx[a], vy: inp.vy[a], rho: inp.rho[a], p_rho2: inp.p_rho2[a], m: inp.pair_mass[a], fluid: a < inp.n_fluid, sum: [0.0; 2] }
+    }
+    #[inline(always)]
+    fn pair(&mut self, o: &mut MomentumOwn, pb: usize, b: usize, dx: f64, dy: f64, r2: f64) {
+        let (inp, prm) = (self.inp, self.prm);
+        let gf = prm.kernel.grad_factor_r2(r2);
+        let lb = pb - self.band.base;
+        self.band.idx.push([b as u32, lb as u32]);
+        self.band.gf.push(gf);
+        // grad_a W_ab = gf (r_a - r_b) = gf (dx, dy)
+        let (gx, gy) = (gf * dx, gf * dy);
+        let vr = (o.vx - inp.vx[b]) * dx + (o.vy - inp.vy[b]) * dy;
+        let pij = artificial_viscosity(vr, r2, prm.kernel.h, prm.alpha, prm.c, 0.5 * (o.rho + inp.rho[b]));
+        let u = pair_pressure_term(o.p_rho2, inp.p_rho2[b], o.a.max(b) >= inp.no_attraction_from) + pij;
+        let s = inp.pair_mass[b] * u;
+        o.sum[0] -= s * gx;
+        o.sum[1] -= s * gy;
+        if b < inp.n_fluid {
+            let s = o.m * u;
+            let acc = &mut self.band.acc[lb];
+            acc[0] += s * gx;
+            acc[1] += s * gy;
+        }
+    }
+    #[inline(always)]
+    fn close(&mut self, _pa: usize, a: usize, o: MomentumOwn) {
+        let band = &mut *self.band;
+        let end = band.idx.len() as u32;
+        let start = band.heads.last().map_or(0, |h| h[2]);
+        if end > start {
+            band.heads.push([a as u32, o.la as u32, end]);
+        }
+        if o.fluid {
+            let acc = &mut band.acc[o.la];
+            acc[0] += o.sum[0];
+            acc[1] += o.sum[1];
+        }
+    }
+}
+
+/// The momentum pass (Eq. 5-7) over band k as a sweep over pairs: the same
+/// pair terms as `momentum_rate`, bit for bit (m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij)
+/// times gf (r_i - r_j), antisymmetric in i, j), each pair evaluated once; a
+/// dummy takes no acceleration. Without gravity: `gather_band_sums` adds it.
+pub fn momentum_band(k: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, band: &mut BandPairs) {
+    let (base, _) = grid.band_positions(k);
+    let (_, end) = grid.band_positions(k + 2);
+    band.heads.clear();
+    band.idx.clear();
+    band.gf.clear();
+    band.base = base;
+    band.acc.clear();
+    band.acc.resize(end - base, [0.0; 2]);
+    let r2max = prm.kernel.support() * prm.kernel.support();
+    let mut v = MomentumSweep { inp, prm, band };
+    grid.sweep_band(k, r2max, inp.x, inp.y, &mut v);
+}
+
+/// The continuity pass (Eq. 4, with delta-SPH) over band k's pairs of the
+/// last momentum pass: the terms of `continuity_rate`, each pair once.
+/// Accumulates sum_j V_j (v_i - v_j) . grad_i W_ij and the diffusion sum;
+/// `gather_band_sums` then forms rho_i div + delta h c diff.
+pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs) {
+    let h = prm.kernel.h;
+    let nf = inp.n_fluid;
+    let dcoef = prm.rho0 / (prm.c * prm.c);
+    let BandPairs { heads, idx, gf: gfs, acc, .. } = band;
+    acc.iter_mut().for_each(|v| *v = [0.0; 2]);
+    let mut start = 0;
+    for &[a, la, end] in heads.iter() {
+        let (a, la, end) = (a as usize, la as usize, end as usize);
+        let (xa, ya, vxa, vya, rhoa, vola) = (inp.x[a], inp.y[a], inp.vx[a], inp.vy[a], inp.rho[a], inp.volume[a]);
+        let a_fluid = a < nf;
+        let (mut div, mut diff) = (0.0, 0.0);
+        for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
+            let (b, lb) = (b as usize, lb as usize);
+            let dx = xa - inp.x[b];
+            let dy = ya - inp.y[b];
+            let vr = (vxa - inp.vx[b]) * dx + (vya - inp.vy[b]) * dy;
+            div += inp.volume[b] * gf * vr;
+            if b < nf {
+                acc[lb][0] += vola * gf * vr;
+                if prm.delta > 0.0 && a_fluid {
+                    // psi_ab . grad_a W, antisymmetric in a, b (see `continuity_rate`).
+                    let r2 = dx * dx + dy * dy;
+                    let hydro = dcoef * (prm.g[0] * (-dx) + prm.g[1] * (-dy));
+                    let d = 2.0 * (inp.rho[b] - rhoa - hydro) * (-gf * r2) / (r2 + 0.01 * h * h);
+                    diff += inp.volume[b] * d;
+                    acc[lb][1] -= vola * d;
+                }
+            }
+        }
+        if a_fluid {
+            acc[la][0] += div;
+            acc[la][1] += diff;
+        }
+        start = end;
+    }
+}
+
+/// Particle i's total over the bands' accumulators: its own band's, then the
+/// band below's (a fixed order, whatever the thread count).
+#[inline]
+pub fn gather_band_sums(i: usize, grid: &CellGrid, bands: &[BandPairs]) -> [f64; 2] {
+    let (k, p) = grid.band_and_position(i);
+    let own = bands[k].acc[p - bands[k].base];
+    if k > 0 {
+        let below = bands[k - 1].acc[p - bands[k - 1].base];
+        [own[0] + below[0], own[1] + below[1]]
+    } else {
+        own
+    }
 }

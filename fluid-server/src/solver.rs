@@ -22,9 +22,9 @@
 use crate::boundary::adami_wall_pressure;
 use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
 use crate::eos::Tait;
-use crate::forces::{continuity_rate, momentum_rate, ChunkPairs, PairInputs, PairParams};
+use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams};
 use crate::particles::Particles;
-use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
+use cosim_proto::{BlowUp, EosReference, FluidConfig, PairSweep, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
@@ -89,6 +89,9 @@ pub struct FluidSolver {
     pub loads: FluidLoads,
     scratch: Vec<f64>,
     pairs: Vec<ChunkPairs>,
+    /// The symmetric sweep's bands (option `pair_sweep`).
+    bands: Vec<BandPairs>,
+    symmetric: bool,
     wall_reaction: [f64; 2],
     /// Momentum-conserving option: the pairwise reaction on each wall or
     /// solid dummy of the last evaluation (kept to spare an allocation per step).
@@ -147,6 +150,11 @@ impl FluidSolver {
         let dp = cfg.dp;
         let h = cfg.h_factor * dp;
         let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h);
+        let pair_sweep = match PairSweep::try_from(cfg.pair_sweep) {
+            Ok(PairSweep::Symmetric) => true,
+            Ok(PairSweep::Gather) => false,
+            Err(_) => return bad(format!("unknown pair_sweep {}", cfg.pair_sweep)),
+        };
         // c_f = 10 sqrt(g H) (section 2.2); with no gravity, H is a velocity scale^2/g with g = 9.8.
         let c = cfg.sound_speed_factor * (gnorm.max(9.8) * cfg.depth).sqrt();
         let p0 = match EosReference::try_from(cfg.eos_reference) {
@@ -250,6 +258,8 @@ impl FluidSolver {
             loads: FluidLoads::default(),
             scratch: Vec::new(),
             pairs: Vec::new(),
+            bands: Vec::new(),
+            symmetric: pair_sweep,
             wall_reaction: [0.0; 2],
             reaction: Vec::new(),
             blow_up: None,
@@ -391,6 +401,16 @@ impl FluidSolver {
         p.update_pair_factors();
         let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
         let (grid, pair) = (&self.grid, &self.pair);
+        if self.symmetric {
+            self.bands.resize_with(grid.n_bands(), BandPairs::default);
+            self.bands.par_iter_mut().enumerate().with_max_len(1).for_each(|(k, band)| momentum_band(k, grid, &inp, pair, band));
+            let (bands, g) = (&self.bands, self.g);
+            p.ax[..nf].par_iter_mut().zip(p.ay[..nf].par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (ax, ay))| {
+                let [a, b] = gather_band_sums(i, grid, bands);
+                *ax = a + g[0];
+                *ay = b + g[1];
+            });
+        } else {
         self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
         p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
             cache.clear();
@@ -402,6 +422,7 @@ impl FluidSolver {
             }
             cache.start.push(cache.j.len() as u32);
         });
+        }
         if self.cfg.momentum_conserving_interface {
             // Walls and solid dummies in one pass; the walls' total in index order.
             let f = &mut self.reaction;
@@ -486,12 +507,22 @@ impl FluidSolver {
             let p = &mut self.parts;
             let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
             let pair = &self.pair;
+            if self.symmetric {
+                self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, band));
+                let (bands, grid, rho) = (&self.bands, &self.grid, &p.rho);
+                let coef = pair.delta * pair.kernel.h * pair.c;
+                p.drho[..nf].par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, dr)| {
+                    let [div, diff] = gather_band_sums(i, grid, bands);
+                    *dr = rho[i] * div + coef * diff;
+                });
+            } else {
             p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
                 for k in 0..dr.len() {
                     let (a, b) = (cache.start[k] as usize, cache.start[k + 1] as usize);
                     dr[k] = continuity_rate(c * CHUNK + k, &cache.j[a..b], &cache.gf[a..b], &inp, pair);
                 }
             });
+            }
             let (x, y, rho) = (&mut p.x[..nf], &mut p.y[..nf], &mut p.rho[..nf]);
             let (vx, vy, dr) = (&p.vx, &p.vy, &p.drho);
             x.par_iter_mut().zip(y.par_iter_mut()).zip(rho.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, ((x, y), r))| {

@@ -1,5 +1,6 @@
 mod common;
 use common::*;
+use cosim_proto::PairSweep;
 use wcsph::FluidSolver;
 
 /// A 0.4 x 0.4 m blob in a 4 x 4 m domain, no walls, no gravity.
@@ -36,23 +37,64 @@ fn free_blob_conserves_mass_and_momentum() {
     assert!(dx < 1e-10 * scale && dy < 1e-10 * scale, "momentum drift {dx} {dy}");
 }
 
-/// Thread count does not change the bits.
+/// Thread count does not change the bits, with either pair sweep.
 #[test]
 fn results_do_not_depend_on_thread_count() {
-    let run = |threads: usize| {
+    let run = |threads: usize, sweep: PairSweep| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut cfg = with_tank(paper_fluid(0.04, 0.4), 0.8, 0.6);
             cfg.fluid_blocks.push(prect(0.0, 0.0, 0.3, 0.4));
+            cfg.pair_sweep = sweep as i32;
             let mut s = FluidSolver::new(cfg).unwrap();
             s.advance(0.0, 0.05, None).unwrap();
             let snap = s.snapshot(true);
             (snap.x, snap.y, snap.pressure, s.stats().kinetic_energy)
         })
     };
-    let a = run(1);
-    let b = run(2);
-    assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3.to_bits() == b.3.to_bits());
+    for sweep in [PairSweep::Symmetric, PairSweep::Gather] {
+        let a = run(1, sweep);
+        for threads in [2, 3] {
+            let b = run(threads, sweep);
+            assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3.to_bits() == b.3.to_bits(), "{sweep:?}, {threads} threads");
+        }
+    }
+}
+
+/// The symmetric sweep (each pair once) and the gather (each particle over
+/// all its neighbours) give the same rates to round-off: accelerations and
+/// density rates of a dam break in a tank, with delta-SPH and the no-attraction
+/// floor on so that every pair term is exercised, after one step (the state
+/// then differs by round-off only).
+#[test]
+fn symmetric_sweep_matches_the_gather() {
+    let run = |sweep: PairSweep| {
+        let mut cfg = with_tank(paper_fluid(0.02, 0.4), 0.8, 0.6);
+        cfg.fluid_blocks.push(prect(0.0, 0.0, 0.3, 0.4));
+        cfg.density_diffusion = 0.1;
+        cfg.no_wall_attraction = true;
+        cfg.pair_sweep = sweep as i32;
+        let mut s = FluidSolver::new(cfg).unwrap();
+        // A velocity field, so that the viscosity and continuity terms are not zero.
+        for i in 0..s.parts.n_fluid {
+            let (x, y) = (s.parts.x[i], s.parts.y[i]);
+            s.parts.vx[i] = 0.5 * y - 0.2 * x;
+            s.parts.vy[i] = 0.3 * x;
+        }
+        let dt = s.stable_dt();
+        s.advance(0.0, dt, None).unwrap();
+        let nf = s.parts.n_fluid;
+        (s.parts.ax[..nf].to_vec(), s.parts.ay[..nf].to_vec(), s.parts.drho[..nf].to_vec())
+    };
+    let (a, b) = (run(PairSweep::Symmetric), run(PairSweep::Gather));
+    let worst = |u: &[f64], v: &[f64]| {
+        let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        u.iter().zip(v).fold(0.0f64, |m, (p, q)| m.max((p - q).abs())) / scale
+    };
+    let (ex, ey, ed) = (worst(&a.0, &b.0), worst(&a.1, &b.1), worst(&a.2, &b.2));
+    println!("largest difference over the largest value: ax {ex:.2e}, ay {ey:.2e}, drho {ed:.2e}");
+    assert!(a.0 != b.0, "the two sweeps should sum in different orders");
+    assert!(ex < 1e-10 && ey < 1e-10 && ed < 1e-10, "{ex} {ey} {ed}");
 }
 
 /// Dam break (a column a wide, 2a high) at spacing 0.04 a with the given CFL

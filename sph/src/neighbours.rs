@@ -21,6 +21,8 @@ pub struct CellGrid {
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Position of each particle in `sorted` (its inverse).
+    position: Vec<u32>,
     cursor: Vec<u32>,
     /// End of each cell's leading group in `sorted`: the particles with index
     /// below the `n_first` of the last rebuild (the sort is stable, so they
@@ -71,7 +73,7 @@ impl CellGrid {
         assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
         let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
         let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
-        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), cursor: vec![0; nx * ny], first_end: vec![0; nx * ny], chunk_sums: Vec::new() }
+        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), position: Vec::new(), cursor: vec![0; nx * ny], first_end: vec![0; nx * ny], chunk_sums: Vec::new() }
     }
 
     pub fn cell_size(&self) -> f64 {
@@ -104,6 +106,7 @@ impl CellGrid {
         assert_eq!(n, y.len());
         self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
+        self.position.resize(n, 0);
         let nx = self.nx;
         let g = self.clone_shape();
         let cells: &mut [u32] = &mut self.cell_of;
@@ -123,12 +126,14 @@ impl CellGrid {
         for (i, &c) in self.cell_of[..n_first].iter().enumerate() {
             let slot = &mut self.cursor[c as usize];
             self.sorted[*slot as usize] = i as u32;
+            self.position[i] = *slot;
             *slot += 1;
         }
         self.first_end.par_chunks_mut(SCAN_CHUNK).zip(self.cursor.par_chunks(SCAN_CHUNK)).for_each(|(d, s)| d.copy_from_slice(s));
         for (i, &c) in self.cell_of.iter().enumerate().skip(n_first) {
             let slot = &mut self.cursor[c as usize];
             self.sorted[*slot as usize] = i as u32;
+            self.position[i] = *slot;
             *slot += 1;
         }
     }
@@ -183,6 +188,98 @@ impl CellGrid {
             }
         }
     }
+
+    /// Bands of the pair sweep: rows of cells `span` tall, bottom to top.
+    pub fn n_bands(&self) -> usize {
+        self.ny.div_ceil(self.span)
+    }
+
+    /// The positions in `sorted_indices` of band k's particles: a contiguous
+    /// range, as cells are numbered row by row (k may be n_bands: empty).
+    #[inline]
+    pub fn band_positions(&self, k: usize) -> (usize, usize) {
+        let row = |r: usize| self.cell_start[r.min(self.ny) * self.nx] as usize;
+        (row(k * self.span), row((k + 1) * self.span))
+    }
+
+    /// The band of particle i and its position in `sorted_indices`.
+    #[inline]
+    pub fn band_and_position(&self, i: usize) -> (usize, usize) {
+        ((self.cell_of[i] as usize / self.nx) / self.span, self.position[i] as usize)
+    }
+
+    /// Visits once each unordered pair {a, b} with r2 = |x_a - x_b|^2 < r2max
+    /// whose first cell in the half stencil lies in band k, but pairs of two
+    /// particles at or past the `n_first` of the last `rebuild_split` (two
+    /// dummies): for each particle a of the band, `v.open(pa, a)`, then
+    /// `v.pair(.., pb, b, dx, dy, r2)` for its pairs, then `v.close`
+    /// (pa, pb: positions in `sorted_indices`; (dx, dy) = x_a - x_b). The
+    /// half stencil of a cell: the particles after a in a's own cell, the
+    /// next `span` cells of its row, and the 2 span + 1 cells around its
+    /// column in each of the `span` rows above. So b lies in band k or k + 1:
+    /// a sweep of band k reaches only the positions of bands k and k + 1,
+    /// whatever the other bands do, and every pair is visited once over all
+    /// bands, in a fixed order. `r2max` must not exceed (span * cell size)^2.
+    pub fn sweep_band<V: PairVisitor>(&self, k: usize, r2max: f64, x: &[f64], y: &[f64], v: &mut V) {
+        let (nx, ny, sp) = (self.nx, self.ny, self.span);
+        let r1 = ((k + 1) * sp).min(ny);
+        for row in k * sp..r1 {
+            let up = (row + sp).min(ny - 1);
+            for cx in 0..nx {
+                let c = row * nx + cx;
+                let (s, fe, e) = (self.cell_start[c] as usize, self.first_end[c] as usize, self.cell_start[c + 1] as usize);
+                if s == e {
+                    continue;
+                }
+                let (x_lo, x_hi) = (cx.saturating_sub(sp), (cx + sp).min(nx - 1));
+                for pa in s..e {
+                    let a = self.sorted[pa] as usize;
+                    let (xa, ya) = (x[a], y[a]);
+                    let mut own = v.open(pa, a);
+                    let mut visit = |lo: usize, hi: usize, own: &mut V::Own| {
+                        for (pb, &b) in (lo..hi).zip(&self.sorted[lo..hi]) {
+                            let b = b as usize;
+                            let dx = xa - x[b];
+                            let dy = ya - y[b];
+                            let r2 = dx * dx + dy * dy;
+                            if r2 < r2max {
+                                v.pair(own, pb, b, dx, dy, r2);
+                            }
+                        }
+                    };
+                    if pa < fe {
+                        // A leading (fluid) particle meets everything.
+                        visit(pa + 1, self.cell_start[row * nx + x_hi + 1] as usize, &mut own);
+                        for r in row + 1..=up {
+                            visit(self.cell_start[r * nx + x_lo] as usize, self.cell_start[r * nx + x_hi + 1] as usize, &mut own);
+                        }
+                    } else {
+                        // A dummy meets the leading group of each cell only
+                        // (in its own cell, those come before it).
+                        for cc in c + 1..=row * nx + x_hi {
+                            visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, &mut own);
+                        }
+                        for r in row + 1..=up {
+                            for cc in r * nx + x_lo..=r * nx + x_hi {
+                                visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, &mut own);
+                            }
+                        }
+                    }
+                    v.close(pa, a, own);
+                }
+            }
+        }
+    }
+}
+
+/// What `CellGrid::sweep_band` calls: per particle a, `open` (its own state:
+/// values held for its pairs, its own sums), `pair` for each of its pairs,
+/// then `close`.
+pub trait PairVisitor {
+    type Own;
+    fn open(&mut self, pa: usize, a: usize) -> Self::Own;
+    fn pair(&mut self, own: &mut Self::Own, pb: usize, b: usize, dx: f64, dy: f64, r2: f64);
+    fn close(&mut self, pa: usize, a: usize, own: Self::Own);
 }
 
 /// Calls `f(j, dx, dy, r2)` for each j of `js` within sqrt(r2max) of (px, py).
@@ -257,7 +354,59 @@ mod tests {
                 gs.for_each_neighbour_below(x[i], y[i], r2, &x, &y, |j, _, _, _| below.push(j));
                 prop_assert_eq!(below, all);
             }
+            // The band sweep: every pair once (but two past n_first), b in
+            // band k or k + 1, positions consistent with the indices.
+            let mut pairs = Vec::new();
+            for k in 0..gs.n_bands() {
+                let (lo, _) = gs.band_positions(k);
+                let (_, hi) = gs.band_positions(k + 1);
+                let mut v = Collect { g: &gs, k, lo, hi, x: &x, y: &y, pairs: &mut pairs };
+                gs.sweep_band(k, r2, &x, &y, &mut v);
             }
+            let n = pairs.len();
+            pairs.sort();
+            pairs.dedup();
+            prop_assert_eq!(n, pairs.len());
+            let mut brute = Vec::new();
+            for a in 0..x.len() {
+                for b in a + 1..x.len() {
+                    let (dx, dy) = (x[a] - x[b], y[a] - y[b]);
+                    if dx * dx + dy * dy < r2 && (a < n_first || b < n_first) {
+                        brute.push((a, b));
+                    }
+                }
+            }
+            prop_assert_eq!(pairs, brute);
+            }
+        }
+    }
+
+    struct Collect<'a> {
+        g: &'a CellGrid,
+        k: usize,
+        lo: usize,
+        hi: usize,
+        x: &'a [f64],
+        y: &'a [f64],
+        pairs: &'a mut Vec<(usize, usize)>,
+    }
+
+    impl PairVisitor for Collect<'_> {
+        type Own = (usize, usize);
+        fn open(&mut self, pa: usize, a: usize) -> (usize, usize) {
+            assert_eq!(self.g.sorted_indices()[pa] as usize, a);
+            assert_eq!(self.g.band_and_position(a), (self.k, pa));
+            (pa, a)
+        }
+        fn pair(&mut self, own: &mut (usize, usize), pb: usize, b: usize, dx: f64, dy: f64, _: f64) {
+            let a = own.1;
+            assert_eq!(self.g.sorted_indices()[pb] as usize, b);
+            assert!(pb >= self.lo && pb < self.hi && self.g.band_and_position(b).0 <= self.k + 1);
+            assert_eq!((dx, dy), (self.x[a] - self.x[b], self.y[a] - self.y[b]));
+            self.pairs.push((a.min(b), a.max(b)));
+        }
+        fn close(&mut self, pa: usize, a: usize, own: (usize, usize)) {
+            assert_eq!(own, (pa, a));
         }
     }
 
