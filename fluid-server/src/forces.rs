@@ -1,6 +1,8 @@
 //! The fluid pair loop: continuity (Eq. 4) and momentum with artificial
 //! viscosity (Eq. 5-7) for one fluid particle, gathered over its neighbours
-//! (fluid and dummy alike), plus the optional delta-SPH density diffusion.
+//! (fluid and dummy alike), plus the optional delta-SPH density diffusion;
+//! and the same terms as a sweep that visits each pair once (`momentum_band`,
+//! `continuity_band`, the default).
 
 use sph::{CellGrid, Kernel, PairVisitor};
 

@@ -18,6 +18,9 @@
 //! since then keep their cached kernel gradient (they move by v dt << dp).
 //! `evaluate` is the pipeline: move walls -> sort into cells -> equation of
 //! state -> dummy pressures (Eq. 8-9) -> momentum pass (Eq. 5-7) -> loads.
+//! The two pair passes visit each pair once by default (bands of cell rows,
+//! `forces::momentum_band`), or, with `pair_sweep = GATHER`, each particle
+//! gathers over all its neighbours (`forces::momentum_rate`).
 
 use crate::boundary::adami_wall_pressure;
 use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
