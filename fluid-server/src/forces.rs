@@ -35,6 +35,27 @@ pub fn pair_pressure_term(p_rho2_i: f64, p_rho2_j: f64, floored: bool) -> f64 {
 
 pub use sph::artificial_viscosity;
 
+/// The bracket of Eq. 5 for a pair, p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij (Eq. 6-7),
+/// with vr = (v_i - v_j) . (r_i - r_j) and `floored` as in `pair_pressure_term`;
+/// symmetric in i and j.
+#[inline(always)]
+fn momentum_pair_term(prm: &PairParams, vr: f64, r2: f64, rho_i: f64, rho_j: f64, p_rho2_i: f64, p_rho2_j: f64, floored: bool) -> f64 {
+    let pij = artificial_viscosity(vr, r2, prm.kernel.h, prm.alpha, prm.c, 0.5 * (rho_i + rho_j));
+    pair_pressure_term(p_rho2_i, p_rho2_j, floored) + pij
+}
+
+/// delta-SPH's psi_ij . grad_i W_ij (Molteni and Colagrossi 2009, with the
+/// hydrostatic part of the density difference removed, Fourtakas et al. 2019):
+///   2 (rho_j - rho_i - rho0 g . (r_j - r_i) / c^2) (r_j - r_i) . grad_i W / (r^2 + 0.01 h^2),
+/// with (dx, dy) = r_i - r_j and dcoef = rho0 / c^2; antisymmetric in i and j.
+#[inline(always)]
+fn density_diffusion_term(prm: &PairParams, dcoef: f64, rho_i: f64, rho_j: f64, dx: f64, dy: f64, gf: f64) -> f64 {
+    let h = prm.kernel.h;
+    let r2 = dx * dx + dy * dy;
+    let hydro = dcoef * (prm.g[0] * (-dx) + prm.g[1] * (-dy));
+    2.0 * (rho_j - rho_i - hydro) * (-gf * r2) / (r2 + 0.01 * h * h)
+}
+
 /// Read-only view of the particle arrays the pair loop needs.
 pub struct PairInputs<'a> {
     pub x: &'a [f64],
@@ -95,14 +116,10 @@ pub fn continuity_rate(i: usize, js: &[u32], gfs: &[f64], inp: &PairInputs, prm:
         let j = j as usize;
         let dx = xi - inp.x[j];
         let dy = yi - inp.y[j];
-        let rhoj = inp.rho[j];
         let vol_j = inp.volume[j];
         div += vol_j * gf * ((vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy);
         if prm.delta > 0.0 && j < inp.n_fluid {
-            // psi_ij . grad_i W = 2 (rho_j - rho_i - hydrostatic part) (r_j - r_i) . grad_i W / r^2
-            let r2 = dx * dx + dy * dy;
-            let hydro = dcoef * (prm.g[0] * (-dx) + prm.g[1] * (-dy));
-            diff += vol_j * 2.0 * (rhoj - rhoi - hydro) * (-gf * r2) / (r2 + 0.01 * h * h);
+            diff += vol_j * density_diffusion_term(prm, dcoef, rhoi, inp.rho[j], dx, dy, gf);
         }
     }
     rhoi * div + prm.delta * h * prm.c * diff
@@ -113,7 +130,6 @@ pub fn continuity_rate(i: usize, js: &[u32], gfs: &[f64], inp: &PairInputs, prm:
 /// where a dummy j has m_j = rho_j V_j (its Eq. 9 density and its own volume).
 #[inline]
 pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, cache: &mut ChunkPairs) -> (f64, f64) {
-    let h = prm.kernel.h;
     let r2max = prm.kernel.support() * prm.kernel.support();
     let (xi, yi, vxi, vyi, rhoi, pi_r2) = (inp.x[i], inp.y[i], inp.vx[i], inp.vy[i], inp.rho[i], inp.p_rho2[i]);
     let (mut ax, mut ay) = (0.0, 0.0);
@@ -126,10 +142,8 @@ pub fn momentum_rate(i: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
         cache.gf.push(gf);
         // grad_i W_ij = gf (r_i - r_j) = gf (dx, dy)
         let (gx, gy) = (gf * dx, gf * dy);
-        let rhoj = inp.rho[j];
         let vr = (vxi - inp.vx[j]) * dx + (vyi - inp.vy[j]) * dy;
-        let pij = artificial_viscosity(vr, r2, h, prm.alpha, prm.c, 0.5 * (rhoi + rhoj));
-        let s = inp.pair_mass[j] * (pair_pressure_term(pi_r2, inp.p_rho2[j], j >= inp.no_attraction_from) + pij);
+        let s = inp.pair_mass[j] * momentum_pair_term(prm, vr, r2, rhoi, inp.rho[j], pi_r2, inp.p_rho2[j], j >= inp.no_attraction_from);
         ax -= s * gx;
         ay -= s * gy;
     });
@@ -157,7 +171,7 @@ pub struct BandPairs {
 }
 
 /// Particle a's values, held over its pairs, and its own sums.
-pub struct MomentumOwn {
+struct MomentumOwn {
     a: usize,
     la: usize,
     vx: f64,
@@ -192,8 +206,7 @@ impl PairVisitor for MomentumSweep<'_, '_> {
         // grad_a W_ab = gf (r_a - r_b) = gf (dx, dy)
         let (gx, gy) = (gf * dx, gf * dy);
         let vr = (o.vx - inp.vx[b]) * dx + (o.vy - inp.vy[b]) * dy;
-        let pij = artificial_viscosity(vr, r2, prm.kernel.h, prm.alpha, prm.c, 0.5 * (o.rho + inp.rho[b]));
-        let u = pair_pressure_term(o.p_rho2, inp.p_rho2[b], o.a.max(b) >= inp.no_attraction_from) + pij;
+        let u = momentum_pair_term(prm, vr, r2, o.rho, inp.rho[b], o.p_rho2, inp.p_rho2[b], o.a.max(b) >= inp.no_attraction_from);
         let s = inp.pair_mass[b] * u;
         o.sum[0] -= s * gx;
         o.sum[1] -= s * gy;
@@ -243,7 +256,6 @@ pub fn momentum_band(k: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairPara
 /// Accumulates sum_j V_j (v_i - v_j) . grad_i W_ij and the diffusion sum;
 /// `gather_band_sums` then forms rho_i div + delta h c diff.
 pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs) {
-    let h = prm.kernel.h;
     let nf = inp.n_fluid;
     let dcoef = prm.rho0 / (prm.c * prm.c);
     let BandPairs { heads, idx, gf: gfs, acc, .. } = band;
@@ -263,10 +275,8 @@ pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs)
             if b < nf {
                 acc[lb][0] += vola * gf * vr;
                 if prm.delta > 0.0 && a_fluid {
-                    // psi_ab . grad_a W, antisymmetric in a, b (see `continuity_rate`).
-                    let r2 = dx * dx + dy * dy;
-                    let hydro = dcoef * (prm.g[0] * (-dx) + prm.g[1] * (-dy));
-                    let d = 2.0 * (inp.rho[b] - rhoa - hydro) * (-gf * r2) / (r2 + 0.01 * h * h);
+                    // psi_ab . grad_a W, antisymmetric in a and b.
+                    let d = density_diffusion_term(prm, dcoef, rhoa, inp.rho[b], dx, dy, gf);
                     diff += inp.volume[b] * d;
                     acc[lb][1] -= vola * d;
                 }
