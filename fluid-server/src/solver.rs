@@ -27,7 +27,7 @@ use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
 use crate::eos::Tait;
 use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams};
 use crate::particles::Particles;
-use cosim_proto::{BlowUp, EosReference, FluidConfig, PairSweep, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
+use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
@@ -414,17 +414,17 @@ impl FluidSolver {
                 *ay = b + g[1];
             });
         } else {
-        self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
-        p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
-            cache.clear();
-            for k in 0..ax.len() {
+            self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
+            p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
+                cache.clear();
+                for k in 0..ax.len() {
+                    cache.start.push(cache.j.len() as u32);
+                    let (a, b) = momentum_rate(c * CHUNK + k, grid, &inp, pair, cache);
+                    ax[k] = a;
+                    ay[k] = b;
+                }
                 cache.start.push(cache.j.len() as u32);
-                let (a, b) = momentum_rate(c * CHUNK + k, grid, &inp, pair, cache);
-                ax[k] = a;
-                ay[k] = b;
-            }
-            cache.start.push(cache.j.len() as u32);
-        });
+            });
         }
         if self.cfg.momentum_conserving_interface {
             // Walls and solid dummies in one pass; the walls' total in index order.
@@ -519,12 +519,12 @@ impl FluidSolver {
                     *dr = rho[i] * div + coef * diff;
                 });
             } else {
-            p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
-                for k in 0..dr.len() {
-                    let (a, b) = (cache.start[k] as usize, cache.start[k + 1] as usize);
-                    dr[k] = continuity_rate(c * CHUNK + k, &cache.j[a..b], &cache.gf[a..b], &inp, pair);
-                }
-            });
+                p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
+                    for k in 0..dr.len() {
+                        let (a, b) = (cache.start[k] as usize, cache.start[k + 1] as usize);
+                        dr[k] = continuity_rate(c * CHUNK + k, &cache.j[a..b], &cache.gf[a..b], &inp, pair);
+                    }
+                });
             }
             let (x, y, rho) = (&mut p.x[..nf], &mut p.y[..nf], &mut p.rho[..nf]);
             let (vx, vy, dr) = (&p.vx, &p.vy, &p.drho);
