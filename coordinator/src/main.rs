@@ -1,6 +1,7 @@
 //! `cosim`: the coordinator of the partitioned WCSPH/TLSPH co-simulation.
 
 mod case;
+mod hostcpu;
 mod launch;
 mod lockstep;
 mod log;
@@ -168,6 +169,14 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
             1e6 * (s.solid_advance_rpc - s.solid_compute).max(0.0) / n,
             if s.solid_streamed { "stream" } else { "unary" },
             1e6 * (s.loop_seconds - s.fluid_advance_rpc - s.solid_advance_rpc).max(0.0) / n
+        );
+    }
+    if let Some(h) = s.host {
+        println!(
+            "host: {:.1} % of the machine's CPU time busy, {:.1} % stolen by the hypervisor over the run (/proc/stat){}",
+            100.0 * h.busy,
+            100.0 * h.steal,
+            if h.steal > 0.02 { ": the wall time overstates the run's cost" } else { "" }
         );
     }
     if s.coupled_steps > 0 && s.log_bytes > 0 {

@@ -51,6 +51,8 @@ pub struct RunSummary {
     /// Advance went over the solver's stream (`AdvanceStream`), not unary calls.
     pub fluid_streamed: bool,
     pub solid_streamed: bool,
+    /// The machine's CPU shares over the run (busy, stolen by the hypervisor).
+    pub host: Option<crate::hostcpu::HostShare>,
 }
 
 impl RunSummary {
@@ -165,6 +167,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let case = &lc.case;
     let name = stem(lc);
     let wall0 = Instant::now();
+    let host0 = crate::hostcpu::read();
     let mut sum = RunSummary::default();
 
     // Configure: solid first (its coupling set goes to the fluid).
@@ -487,6 +490,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     sum.probe_series = series;
     sum.probe_times = times;
     sum.wall_seconds = wall0.elapsed().as_secs_f64();
+    sum.host = host0.zip(crate::hostcpu::read()).and_then(|(a, b)| crate::hostcpu::share(&a, &b));
     sum.blow_up = stopped;
     Ok(sum)
 }

@@ -141,12 +141,12 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
             }
         }
     }
-    let mut csv = String::from("settings,fluid_particles,solid_particles,steps,wall_s,particle_steps_per_s,status");
+    let mut csv = String::from("settings,fluid_particles,solid_particles,steps,wall_s,particle_steps_per_s,host_steal_percent,status");
     for n in &err_names {
         let _ = write!(csv, ",{n}");
     }
     csv.push('\n');
-    println!("{:<50} {:>9} {:>9} {:>9} {:>10} {:>12}  errors", "settings", "fluid", "solid", "steps", "wall [s]", "p-steps/s");
+    println!("{:<50} {:>9} {:>9} {:>9} {:>10} {:>12} {:>7}  errors", "settings", "fluid", "solid", "steps", "wall [s]", "p-steps/s", "steal %");
     let mut points = Vec::new();
     for (k, (r, e)) in rows.iter().zip(&errs).enumerate() {
         let set = r.settings.join(" ");
@@ -155,7 +155,8 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                 let steps = s.fluid_substeps.max(s.solid_substeps);
                 let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / s.wall_seconds.max(1e-9);
                 let status = s.blow_up.clone().map(|b| format!("blow-up: {}", b.replace(',', ";"))).unwrap_or_else(|| "ok".into());
-                let _ = write!(csv, "\"{set}\",{},{},{steps},{:.3},{ps:.4e},{status}", s.fluid_particles, s.solid_particles, s.wall_seconds);
+                let steal = s.host.map(|h| format!("{:.1}", 100.0 * h.steal)).unwrap_or_default();
+                let _ = write!(csv, "\"{set}\",{},{},{steps},{:.3},{ps:.4e},{steal},{status}", s.fluid_particles, s.solid_particles, s.wall_seconds);
                 let mut line = String::new();
                 for n in &err_names {
                     let v = e.iter().find(|(m, _)| m == n).map(|x| x.1);
@@ -166,7 +167,7 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                 }
                 csv.push('\n');
                 println!(
-                    "{set:<50} {:>9} {:>9} {steps:>9} {:>10.2} {ps:>12.3e} {line}{}",
+                    "{set:<50} {:>9} {:>9} {steps:>9} {:>10.2} {ps:>12.3e} {steal:>7} {line}{}",
                     s.fluid_particles,
                     s.solid_particles,
                     s.wall_seconds,
@@ -177,7 +178,7 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                 }
             }
             Err(msg) => {
-                let _ = writeln!(csv, "\"{set}\",,,,,,error: {}", msg.replace(',', ";"));
+                let _ = writeln!(csv, "\"{set}\",,,,,,,error: {}", msg.replace(',', ";"));
                 println!("{set:<50} error: {msg}");
             }
         }

@@ -279,11 +279,15 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
     assert_eq!(lines.len(), 3, "{csv}");
     let head: Vec<&str> = lines[0].split(',').collect();
     let col = head.iter().position(|h| h.starts_with("p_bed vs expected")).expect("p_bed error column");
+    let status = head.iter().position(|h| *h == "status").expect("status column");
+    let steal = head.iter().position(|h| *h == "host_steal_percent").expect("steal column");
     let fluid: Vec<u64> = lines[1..].iter().map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
     assert_eq!(fluid[1], 4 * fluid[0], "{csv}");
     for l in &lines[1..] {
         let f: Vec<&str> = l.split(',').collect();
-        assert_eq!(f[6], "ok", "{l}");
+        assert_eq!(f[status], "ok", "{l}");
+        // The machine's steal over the run, a share (empty where /proc/stat is not).
+        assert!(f[steal].is_empty() || (0.0..=100.0).contains(&f[steal].parse::<f64>().unwrap()), "{l}");
         // The bed pressure within 2 % of rho g (H - y) at both spacings
         // (0.5 % measured).
         let e: f64 = f[col].parse().unwrap();

@@ -1,0 +1,72 @@
+//! The machine's CPU time by state over a span (Linux `/proc/stat`, through
+//! the procfs crate), to tell a slow run from a slow machine: on a virtual
+//! machine, time the hypervisor gave to other guests shows as steal, and a
+//! run that suffered it took longer by wall clock than its work needs.
+
+/// Shares of all CPU time over a span (all CPUs), in [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HostShare {
+    /// user + nice + system + irq + softirq.
+    pub busy: f64,
+    /// Time the hypervisor ran something else while a CPU wanted to run.
+    pub steal: f64,
+}
+
+/// One reading of the counters (ticks); `None` where they cannot be read.
+#[derive(Debug, Clone, Copy)]
+pub struct Reading {
+    busy: u64,
+    steal: u64,
+    total: u64,
+}
+
+pub fn read() -> Option<Reading> {
+    #[cfg(target_os = "linux")]
+    {
+        use procfs::CurrentSI;
+        let t = procfs::KernelStats::current().ok()?.total;
+        let (irq, soft, steal, iowait) = (t.irq.unwrap_or(0), t.softirq.unwrap_or(0), t.steal.unwrap_or(0), t.iowait.unwrap_or(0));
+        let busy = t.user + t.nice + t.system + irq + soft;
+        Some(Reading { busy, steal, total: busy + steal + t.idle + iowait })
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
+}
+
+/// The shares between two readings; `None` if no tick passed.
+pub fn share(a: &Reading, b: &Reading) -> Option<HostShare> {
+    let total = b.total.checked_sub(a.total)?;
+    if total == 0 {
+        return None;
+    }
+    let d = |x: u64, y: u64| y.saturating_sub(x) as f64 / total as f64;
+    Some(HostShare { busy: d(a.busy, b.busy), steal: d(a.steal, b.steal) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_of_a_span() {
+        let a = Reading { busy: 100, steal: 10, total: 1000 };
+        let b = Reading { busy: 250, steal: 60, total: 1200 };
+        assert_eq!(share(&a, &b), Some(HostShare { busy: 0.75, steal: 0.25 }));
+        assert_eq!(share(&a, &a), None);
+        assert_eq!(share(&b, &a), None);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn reads_this_machine() {
+        let a = read().expect("/proc/stat");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        let b = read().unwrap();
+        assert!(b.total >= a.total && b.busy >= a.busy && b.steal >= a.steal);
+        if let Some(s) = share(&a, &b) {
+            assert!((0.0..=1.0).contains(&s.busy) && (0.0..=1.0).contains(&s.steal) && s.busy + s.steal <= 1.0 + 1e-12);
+        }
+    }
+}
