@@ -147,7 +147,6 @@ pub fn walls_within_reach(fluid: &[[f64; 2]], blocks: &[Rect], wall: &[[f64; 2]]
         .collect()
 }
 
-
 /// Wall blocks of an open-topped tank with interior [0, width] x [0, height]
 /// translated by `origin`: `layers` rows of particles on the left, right and
 /// bottom (corners filled), as dummy particles for the fluid.

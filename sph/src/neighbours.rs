@@ -73,7 +73,21 @@ impl CellGrid {
         assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
         let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
         let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
-        CellGrid { origin: lo, cell, inv_cell: 1.0 / cell, span, nx, ny, cell_start: vec![0; nx * ny + 1], sorted: Vec::new(), cell_of: Vec::new(), position: Vec::new(), cursor: vec![0; nx * ny], first_end: vec![0; nx * ny], chunk_sums: Vec::new() }
+        CellGrid {
+            origin: lo,
+            cell,
+            inv_cell: 1.0 / cell,
+            span,
+            nx,
+            ny,
+            cell_start: vec![0; nx * ny + 1],
+            sorted: Vec::new(),
+            cell_of: Vec::new(),
+            position: Vec::new(),
+            cursor: vec![0; nx * ny],
+            first_end: vec![0; nx * ny],
+            chunk_sums: Vec::new(),
+        }
     }
 
     pub fn cell_size(&self) -> f64 {
