@@ -12,7 +12,7 @@ pub struct HostShare {
     pub steal: f64,
 }
 
-/// One reading of the counters (ticks); `None` where they cannot be read.
+/// One reading of the counters, in ticks.
 #[derive(Debug, Clone, Copy)]
 pub struct Reading {
     busy: u64,
@@ -20,6 +20,7 @@ pub struct Reading {
     total: u64,
 }
 
+/// The counters now; `None` where they cannot be read (not Linux, no /proc).
 pub fn read() -> Option<Reading> {
     #[cfg(target_os = "linux")]
     {

@@ -54,6 +54,13 @@ enum Cmd {
         #[arg(long)]
         solver: String,
     },
+    /// Run any command (a benchmark, another solver) and print its wall time
+    /// and the machine's CPU shares over it, busy and stolen by the
+    /// hypervisor, as `cosim run` does for a case: cosim time -- CMD ARGS...
+    Time {
+        #[arg(required = true, trailing_var_arg = true, allow_hyphen_values = true, value_name = "CMD")]
+        cmd: Vec<String>,
+    },
     /// Parse and validate a case without running it.
     Check {
         case: PathBuf,
@@ -78,6 +85,24 @@ fn main() {
                 2
             }
         },
+        Cmd::Time { cmd } => {
+            let (t0, h0) = (std::time::Instant::now(), hostcpu::read());
+            match std::process::Command::new(&cmd[0]).args(&cmd[1..]).status() {
+                Ok(st) => {
+                    let wall = t0.elapsed().as_secs_f64();
+                    let host = h0.zip(hostcpu::read()).and_then(|(a, b)| hostcpu::share(&a, &b));
+                    eprintln!("wall time: {wall:.3} s");
+                    if let Some(h) = host {
+                        eprintln!("{}", host_line(&h));
+                    }
+                    st.code().unwrap_or(1)
+                }
+                Err(e) => {
+                    eprintln!("error: cannot run {}: {e}", cmd[0]);
+                    2
+                }
+            }
+        }
         Cmd::Replay { log, solver } => {
             let rt = runtime();
             match rt.block_on(replay::replay(&log, &solver)) {
@@ -145,6 +170,16 @@ fn main() {
     std::process::exit(code);
 }
 
+/// The `host:` line of `cosim run` and `cosim time`.
+fn host_line(h: &hostcpu::HostShare) -> String {
+    format!(
+        "host: {:.1} % of the machine's CPU time busy, {:.1} % stolen by the hypervisor over the run (/proc/stat){}",
+        100.0 * h.busy,
+        100.0 * h.steal,
+        if h.steal > 0.02 { ": the wall time overstates the run's cost" } else { "" }
+    )
+}
+
 fn report(s: &run::RunSummary, out: &std::path::Path) {
     let steps = s.fluid_substeps.max(s.solid_substeps);
     let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / s.wall_seconds.max(1e-9);
@@ -172,12 +207,7 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
         );
     }
     if let Some(h) = s.host {
-        println!(
-            "host: {:.1} % of the machine's CPU time busy, {:.1} % stolen by the hypervisor over the run (/proc/stat){}",
-            100.0 * h.busy,
-            100.0 * h.steal,
-            if h.steal > 0.02 { ": the wall time overstates the run's cost" } else { "" }
-        );
+        println!("{}", host_line(&h));
     }
     if s.coupled_steps > 0 && s.log_bytes > 0 {
         println!("log: {} bytes queued ({:.1} bytes/step)", s.log_bytes, s.log_bytes as f64 / s.coupled_steps as f64);

@@ -308,3 +308,21 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
     assert!(text(&o).contains("fluid.nope"), "{}", text(&o));
     assert!(!bad.join("run_000").exists());
 }
+
+/// `cosim time -- CMD`: the command's own exit code, its wall time and (on
+/// Linux) the machine's CPU shares over it; a command that cannot start is
+/// named, with exit code 2.
+#[test]
+fn time_reports_a_command_and_passes_on_its_exit_code() {
+    // Long enough for the counters (100 ticks a second) to move.
+    let o = cosim().args(["time", "--", "sh", "-c", "sleep 0.1; exit 3"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("wall time: "), "{t}");
+    if cfg!(target_os = "linux") {
+        assert!(t.contains("host: ") && t.contains("% stolen by the hypervisor"), "{t}");
+    }
+    let o = cosim().args(["time", "--", "/no/such/solver"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("cannot run /no/such/solver"), "{}", text(&o));
+}
