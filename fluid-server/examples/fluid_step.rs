@@ -10,6 +10,7 @@ fn main() {
     let wendland = args.iter().skip(3).any(|v| v == "wendland");
     // "gather": each particle over all its neighbours (default: the symmetric sweep).
     let gather = args.iter().skip(3).any(|v| v == "gather");
+    let warm: f64 = args.iter().skip(3).find_map(|v| v.strip_prefix("warm=")).map(|v| v.parse().unwrap()).unwrap_or(0.0);
     let h = 1.33 * dp;
     let support = if wendland { 2.0 * h } else { 3.0 * h };
     let layers = sph::wall_layers(support, dp);
@@ -33,9 +34,12 @@ fn main() {
         ..Default::default()
     };
     let mut s = wcsph::FluidSolver::new(cfg).unwrap();
+    if warm > 0.0 {
+        s.advance(0.0, warm, None).unwrap();
+    }
     let dt = s.stable_dt();
     let t0 = std::time::Instant::now();
-    let (_, _, st) = s.advance(0.0, dt * steps as f64, None).unwrap();
+    let (_, _, st) = s.advance(warm, dt * steps as f64, None).unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let n = s.parts.n_fluid;
     println!(
