@@ -42,11 +42,13 @@ fn main() {
     let (_, _, st) = s.advance(warm, dt * steps as f64, None).unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let n = s.parts.n_fluid;
+    let [ff, fd] = s.pair_counts();
     println!(
-        "particles {n} (+{} wall), steps {}, wall {wall:.3} s, {:.3e} fluid particle-steps/s, {:.1} us/step",
+        "particles {n} (+{} wall), steps {}, wall {wall:.3} s, {:.3e} fluid particle-steps/s, {:.1} us/step; pairs {ff} fluid-fluid + {fd} fluid-wall ({:.2} neighbours per fluid particle)",
         s.parts.n_wall,
         st.substeps,
         n as f64 * st.substeps as f64 / wall,
-        wall / st.substeps as f64 * 1e6
+        wall / st.substeps as f64 * 1e6,
+        (2 * ff + fd) as f64 / n as f64
     );
 }

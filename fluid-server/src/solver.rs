@@ -746,6 +746,39 @@ impl FluidSolver {
         by_id.iter().sum()
     }
 
+    /// Pairs of the last momentum pass within the kernel's support:
+    /// [fluid-fluid (each once), fluid-dummy]. A particle's neighbour count
+    /// is what the pair loop's cost follows: on the initial lattice the
+    /// Gaussian's 3h = 3.99 dp holds 44 neighbours, in a developed flow about
+    /// pi (3.99)^2 - 1 = 49 (the fluid_step example prints both).
+    pub fn pair_counts(&self) -> [u64; 2] {
+        let nf = self.parts.n_fluid as u32;
+        let mut n = [0u64; 2];
+        if self.symmetric {
+            for band in &self.bands {
+                let mut start = 0usize;
+                for &[a, _, end] in &band.heads {
+                    for &[b, _] in &band.idx[start..end as usize] {
+                        n[usize::from(a >= nf || b >= nf)] += 1;
+                    }
+                    start = end as usize;
+                }
+            }
+        } else {
+            for c in &self.pairs {
+                for &j in &c.j {
+                    if j < nf {
+                        n[0] += 1;
+                    } else {
+                        n[1] += 1;
+                    }
+                }
+            }
+            n[0] /= 2;
+        }
+        n
+    }
+
     /// Mass removed with `remove_escaped` since the start, kg/m.
     pub fn escaped_mass(&self) -> f64 {
         self.escaped_mass

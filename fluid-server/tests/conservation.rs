@@ -97,6 +97,42 @@ fn symmetric_sweep_matches_the_gather() {
     assert!(ex < 1e-10 && ey < 1e-10 && ed < 1e-10, "{ex} {ey} {ed}");
 }
 
+/// Both sweeps find every pair within the kernel's support, and only those:
+/// their pair counts after a few steps of a dam break (particles off the
+/// lattice) equal a brute-force count over all fluid-fluid and fluid-dummy
+/// pairs at the same positions; on the initial lattice an interior particle
+/// of the Gaussian (3h = 3.99 dp) has 44 neighbours.
+#[test]
+fn pair_counts_match_brute_force() {
+    for sweep in [PairSweep::Symmetric, PairSweep::Gather] {
+        let mut cfg = with_tank(paper_fluid(0.02, 0.4), 0.8, 0.6);
+        cfg.fluid_blocks.push(prect(0.0, 0.0, 0.3, 0.4));
+        cfg.pair_sweep = sweep as i32;
+        let mut s = FluidSolver::new(cfg).unwrap();
+        s.advance(0.0, 0.02, None).unwrap();
+        let (nf, n) = (s.parts.n_fluid, s.parts.x.len());
+        let r2max = s.kernel().support().powi(2);
+        let (x, y) = (&s.parts.x, &s.parts.y);
+        let mut brute = [0u64; 2];
+        for i in 0..nf {
+            for j in i + 1..n {
+                if (x[i] - x[j]).powi(2) + (y[i] - y[j]).powi(2) < r2max {
+                    brute[usize::from(j >= nf)] += 1;
+                }
+            }
+        }
+        assert_eq!(s.pair_counts(), brute, "{sweep:?}");
+        assert!(brute[1] > 0, "the fluid should meet the walls");
+    }
+    // The lattice: 44 neighbours (i^2 + j^2 <= 15) in the blob's interior.
+    let s = FluidSolver::new(free_blob()).unwrap();
+    let (x, y, nf) = (&s.parts.x, &s.parts.y, s.parts.n_fluid);
+    let r2max = s.kernel().support().powi(2);
+    let centre = (0..nf).min_by(|&a, &b| (x[a].powi(2) + y[a].powi(2)).total_cmp(&(x[b].powi(2) + y[b].powi(2)))).unwrap();
+    let near = (0..nf).filter(|&j| j != centre && (x[centre] - x[j]).powi(2) + (y[centre] - y[j]).powi(2) < r2max).count();
+    assert_eq!(near, 44);
+}
+
 /// Dam break (a column a wide, 2a high) at spacing 0.04 a with the given CFL
 /// factor of Eq. 24: the surge front Z/a beside Martin & Moyce (1952), n^2 = 2,
 /// at each experiment time T = t sqrt(2 g / a) in 1.5..3.5, as (T, ours, theirs).
