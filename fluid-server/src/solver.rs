@@ -767,11 +767,7 @@ impl FluidSolver {
         } else {
             for c in &self.pairs {
                 for &j in &c.j {
-                    if j < nf {
-                        n[0] += 1;
-                    } else {
-                        n[1] += 1;
-                    }
+                    n[usize::from(j >= nf)] += 1;
                 }
             }
             n[0] /= 2;
