@@ -236,6 +236,7 @@ impl CellGrid {
     /// bands, in a fixed order. `r2max` must not exceed (span * cell size)^2.
     pub fn sweep_band<V: PairVisitor>(&self, k: usize, r2max: f64, x: &[f64], y: &[f64], v: &mut V) {
         let (nx, ny, sp) = (self.nx, self.ny, self.span);
+        let mut batch = Batch::new();
         let r1 = ((k + 1) * sp).min(ny);
         for row in k * sp..r1 {
             let up = (row + sp).min(ny - 1);
@@ -251,13 +252,12 @@ impl CellGrid {
                     let (xa, ya) = (x[a], y[a]);
                     let mut own = v.open(pa, a);
                     let mut visit = |lo: usize, hi: usize, own: &mut V::Own| {
-                        for (pb, &b) in (lo..hi).zip(&self.sorted[lo..hi]) {
-                            let b = b as usize;
-                            let dx = xa - x[b];
-                            let dy = ya - y[b];
-                            let r2 = dx * dx + dy * dy;
-                            if r2 < r2max {
-                                v.pair(own, pb, b, dx, dy, r2);
+                        for (c, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
+                            let n = batch.filter(js, xa, ya, r2max, x, y);
+                            let base = lo + c * BATCH;
+                            for s in 0..n {
+                                let (k, b) = (batch.k[s] as usize, batch.j[s] as usize);
+                                v.pair(own, base + k, b, batch.dx[s], batch.dy[s], batch.r2[s]);
                             }
                         }
                     };
@@ -294,6 +294,52 @@ pub trait PairVisitor {
     fn open(&mut self, pa: usize, a: usize) -> Self::Own;
     fn pair(&mut self, own: &mut Self::Own, pb: usize, b: usize, dx: f64, dy: f64, r2: f64);
     fn close(&mut self, pa: usize, a: usize, own: Self::Own);
+}
+
+/// Candidates per batch of `Batch::filter`.
+const BATCH: usize = 64;
+
+/// The candidates of a batch that lie within the support, found without a
+/// branch per candidate: every candidate's values are written at the next
+/// free slot and the slot advances only for those within reach. Whether a
+/// candidate is a neighbour is a coin toss for the branch predictor (about
+/// half of those scanned), so the filter and the pair terms that follow run
+/// as two loops whose branches it can predict. The same pairs in the same
+/// order as the test-and-call scan, so the same sums bit for bit.
+struct Batch {
+    k: [u32; BATCH],
+    j: [u32; BATCH],
+    dx: [f64; BATCH],
+    dy: [f64; BATCH],
+    r2: [f64; BATCH],
+}
+
+impl Batch {
+    fn new() -> Self {
+        Batch { k: [0; BATCH], j: [0; BATCH], dx: [0.0; BATCH], dy: [0.0; BATCH], r2: [0.0; BATCH] }
+    }
+
+    /// Keeps, in order, the candidates `js` (at most BATCH) with
+    /// r2 = |p - x_j|^2 < r2max, each with its place k in `js` and
+    /// (dx, dy) = p - x_j; returns how many.
+    #[inline(always)]
+    fn filter(&mut self, js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64]) -> usize {
+        let mut n = 0;
+        for (k, &j) in js.iter().enumerate().take(BATCH) {
+            let dx = px - x[j as usize];
+            let dy = py - y[j as usize];
+            let r2 = dx * dx + dy * dy;
+            // n <= k < BATCH, so the mask only drops the bounds checks.
+            let s = n & (BATCH - 1);
+            self.k[s] = k as u32;
+            self.j[s] = j;
+            self.dx[s] = dx;
+            self.dy[s] = dy;
+            self.r2[s] = r2;
+            n += (r2 < r2max) as usize;
+        }
+        n
+    }
 }
 
 /// Calls `f(j, dx, dy, r2)` for each j of `js` within sqrt(r2max) of (px, py).
@@ -406,22 +452,52 @@ mod tests {
     }
 
     impl PairVisitor for Collect<'_> {
-        type Own = (usize, usize);
-        fn open(&mut self, pa: usize, a: usize) -> (usize, usize) {
+        /// (pa, a, the last pb visited).
+        type Own = (usize, usize, usize);
+        fn open(&mut self, pa: usize, a: usize) -> (usize, usize, usize) {
             assert_eq!(self.g.sorted_indices()[pa] as usize, a);
             assert_eq!(self.g.band_and_position(a), (self.k, pa));
-            (pa, a)
+            (pa, a, pa)
         }
-        fn pair(&mut self, own: &mut (usize, usize), pb: usize, b: usize, dx: f64, dy: f64, _: f64) {
+        fn pair(&mut self, own: &mut (usize, usize, usize), pb: usize, b: usize, dx: f64, dy: f64, r2: f64) {
             let a = own.1;
+            // a's pairs in storage order, after a itself (the order of the
+            // sums, so a change in it would show here).
+            assert!(pb > own.2, "pairs of {a} out of order");
+            own.2 = pb;
+            assert_eq!(r2, dx * dx + dy * dy);
             assert_eq!(self.g.sorted_indices()[pb] as usize, b);
             assert!(pb >= self.lo && pb < self.hi && self.g.band_and_position(b).0 <= self.k + 1);
             assert_eq!((dx, dy), (self.x[a] - self.x[b], self.y[a] - self.y[b]));
             self.pairs.push((a.min(b), a.max(b)));
         }
-        fn close(&mut self, pa: usize, a: usize, own: (usize, usize)) {
-            assert_eq!(own, (pa, a));
+        fn close(&mut self, pa: usize, a: usize, own: (usize, usize, usize)) {
+            assert_eq!((own.0, own.1), (pa, a));
         }
+    }
+
+    /// The sweep's branch-free filter works in batches of candidates: a
+    /// cluster far denser than a batch (every point within reach of every
+    /// other, in one cell) still gives each pair once, in order.
+    #[test]
+    fn sweep_band_in_a_dense_cluster() {
+        let n = 700;
+        let x: Vec<f64> = (0..n).map(|i| 0.5 + 0.01 * ((i * 37 % 101) as f64 / 101.0)).collect();
+        let y: Vec<f64> = (0..n).map(|i| 0.5 + 0.01 * ((i * 53 % 97) as f64 / 97.0)).collect();
+        let r2 = 0.1 * 0.1;
+        let mut g = CellGrid::with_span([0.0, 0.0], [1.0, 1.0], 0.1, 2);
+        g.rebuild_split(&x, &y, n);
+        let mut pairs = Vec::new();
+        for k in 0..g.n_bands() {
+            let (lo, _) = g.band_positions(k);
+            let (_, hi) = g.band_positions(k + 1);
+            let mut v = Collect { g: &g, k, lo, hi, x: &x, y: &y, pairs: &mut pairs };
+            g.sweep_band(k, r2, &x, &y, &mut v);
+        }
+        assert_eq!(pairs.len(), n * (n - 1) / 2);
+        pairs.sort();
+        pairs.dedup();
+        assert_eq!(pairs.len(), n * (n - 1) / 2);
     }
 
     #[test]
