@@ -416,13 +416,7 @@ mod tests {
             }
             // The band sweep: every pair once (but two past n_first), b in
             // band k or k + 1, positions consistent with the indices.
-            let mut pairs = Vec::new();
-            for k in 0..gs.n_bands() {
-                let (lo, _) = gs.band_positions(k);
-                let (_, hi) = gs.band_positions(k + 1);
-                let mut v = Collect { g: &gs, k, lo, hi, x: &x, y: &y, pairs: &mut pairs };
-                gs.sweep_band(k, r2, &x, &y, &mut v);
-            }
+            let mut pairs = sweep_pairs(&gs, r2, &x, &y);
             let n = pairs.len();
             pairs.sort();
             pairs.dedup();
@@ -439,6 +433,18 @@ mod tests {
             prop_assert_eq!(pairs, brute);
             }
         }
+    }
+
+    /// Every band's pairs as (min, max) indices, each band checked by `Collect`.
+    fn sweep_pairs(g: &CellGrid, r2: f64, x: &[f64], y: &[f64]) -> Vec<(usize, usize)> {
+        let mut pairs = Vec::new();
+        for k in 0..g.n_bands() {
+            let (lo, _) = g.band_positions(k);
+            let (_, hi) = g.band_positions(k + 1);
+            let mut v = Collect { g, k, lo, hi, x, y, pairs: &mut pairs };
+            g.sweep_band(k, r2, x, y, &mut v);
+        }
+        pairs
     }
 
     struct Collect<'a> {
@@ -487,13 +493,7 @@ mod tests {
         let r2 = 0.1 * 0.1;
         let mut g = CellGrid::with_span([0.0, 0.0], [1.0, 1.0], 0.1, 2);
         g.rebuild_split(&x, &y, n);
-        let mut pairs = Vec::new();
-        for k in 0..g.n_bands() {
-            let (lo, _) = g.band_positions(k);
-            let (_, hi) = g.band_positions(k + 1);
-            let mut v = Collect { g: &g, k, lo, hi, x: &x, y: &y, pairs: &mut pairs };
-            g.sweep_band(k, r2, &x, &y, &mut v);
-        }
+        let mut pairs = sweep_pairs(&g, r2, &x, &y);
         assert_eq!(pairs.len(), n * (n - 1) / 2);
         pairs.sort();
         pairs.dedup();
