@@ -1,6 +1,6 @@
 //! Loads the fluid returns to the solid (paper section 4).
 
-use crate::forces::{artificial_viscosity, pair_pressure_term, PairInputs, PairParams};
+use crate::forces::{pair_pressure_term, PairInputs, PairParams};
 use sph::CellGrid;
 
 /// Eq. 22: f_k = p_k dS_k n_k on interface particle k. The paper's n is the
@@ -17,7 +17,6 @@ pub fn interface_pressure_force(p: f64, segment_length: f64, n_out: [f64; 2]) ->
 /// evaluated with the same operands in the same order as the fluid pass, so
 /// fluid plus solid momentum balances to round-off.
 pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams) -> [f64; 2] {
-    let h = prm.kernel.h;
     let r2max = prm.kernel.support() * prm.kernel.support();
     let (xd, yd, vxd, vyd, rhod) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d]);
     let (md, pd_r2) = (inp.pair_mass[d], inp.p_rho2[d]);
@@ -33,7 +32,7 @@ pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm:
         let rhof = inp.rho[f];
         let (dvx, dvy) = (inp.vx[f] - vxd, inp.vy[f] - vyd);
         let vr = dvx * rdx + dvy * rdy;
-        let pij = artificial_viscosity(vr, rdx * rdx + rdy * rdy, h, prm.alpha, prm.c, 0.5 * (rhof + rhod));
+        let pij = prm.viscosity.pi(vr, rdx * rdx + rdy * rdy, 0.5 * (rhof + rhod));
         let s = md * (pair_pressure_term(inp.p_rho2[f], pd_r2, d >= inp.no_attraction_from) + pij);
         // The fluid particle gets m_f * (-s grad_f W); the dummy the opposite.
         fx += inp.mass[f] * (s * gx);

@@ -4,7 +4,7 @@
 //! and the same terms as a sweep that visits each pair once (`momentum_band`,
 //! `continuity_band`, the default).
 
-use sph::{CellGrid, Kernel, PairVisitor};
+use sph::{ArtificialViscosity, CellGrid, Kernel, PairVisitor};
 
 /// Constants of the pair loop.
 #[derive(Clone, Copy, Debug)]
@@ -18,6 +18,14 @@ pub struct PairParams {
     pub rho0: f64,
     /// delta of delta-SPH (0: off).
     pub delta: f64,
+    /// Eq. 6-7 with this h, alpha and c.
+    pub viscosity: ArtificialViscosity,
+}
+
+impl PairParams {
+    pub fn new(kernel: Kernel, c: f64, alpha: f64, g: [f64; 2], rho0: f64, delta: f64) -> Self {
+        PairParams { kernel, c, alpha, g, rho0, delta, viscosity: ArtificialViscosity::new(kernel.h, alpha, c) }
+    }
 }
 
 /// The pressure term p_i / rho_i^2 + p_j / rho_j^2 of Eq. 5 for a pair;
@@ -33,14 +41,12 @@ pub fn pair_pressure_term(p_rho2_i: f64, p_rho2_j: f64, floored: bool) -> f64 {
     }
 }
 
-pub use sph::artificial_viscosity;
-
 /// The bracket of Eq. 5 for a pair, p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij (Eq. 6-7),
 /// with vr = (v_i - v_j) . (r_i - r_j) and `floored` as in `pair_pressure_term`;
 /// symmetric in i and j.
 #[inline(always)]
 fn momentum_pair_term(prm: &PairParams, vr: f64, r2: f64, rho_i: f64, rho_j: f64, p_rho2_i: f64, p_rho2_j: f64, floored: bool) -> f64 {
-    let pij = artificial_viscosity(vr, r2, prm.kernel.h, prm.alpha, prm.c, 0.5 * (rho_i + rho_j));
+    let pij = prm.viscosity.pi(vr, r2, 0.5 * (rho_i + rho_j));
     pair_pressure_term(p_rho2_i, p_rho2_j, floored) + pij
 }
 

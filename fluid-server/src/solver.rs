@@ -241,7 +241,7 @@ impl FluidSolver {
         // The grid covers the domain plus one cell; a moving tank moves inside it.
         let s = kernel.support();
         let grid = CellGrid::with_span([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s, 2);
-        let pair = PairParams { kernel, c, alpha: cfg.alpha, g, rho0: cfg.rho0, delta: cfg.density_diffusion };
+        let pair = PairParams::new(kernel, c, cfg.alpha, g, cfg.rho0, cfg.density_diffusion);
         let motion = cfg.wall_motion;
         let mut solver = FluidSolver {
             parts,

@@ -10,4 +10,4 @@ pub mod viscosity;
 pub use kernel::{Kernel, KernelKind};
 pub use lattice::{fill_rect, tank_walls, tile_rect, wall_layers, walls_within_reach, Rect};
 pub use neighbours::{CellGrid, PairVisitor};
-pub use viscosity::{artificial_viscosity, ConstantDensityViscosity};
+pub use viscosity::{ArtificialViscosity, ConstantDensityViscosity};

@@ -252,12 +252,12 @@ impl CellGrid {
                     let (xa, ya) = (x[a], y[a]);
                     let mut own = v.open(pa, a);
                     let mut visit = |lo: usize, hi: usize, own: &mut V::Own| {
-                        for (c, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
+                        for (chunk, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
                             let n = batch.filter(js, xa, ya, r2max, x, y);
-                            let base = lo + c * BATCH;
-                            for s in 0..n {
-                                let (k, b) = (batch.k[s] as usize, batch.j[s] as usize);
-                                v.pair(own, base + k, b, batch.dx[s], batch.dy[s], batch.r2[s]);
+                            let base = lo + chunk * BATCH;
+                            for slot in 0..n {
+                                let (at, b) = (batch.at[slot] as usize, batch.j[slot] as usize);
+                                v.pair(own, base + at, b, batch.dx[slot], batch.dy[slot], batch.r2[slot]);
                             }
                         }
                     };
@@ -307,7 +307,8 @@ const BATCH: usize = 64;
 /// as two loops whose branches it can predict. The same pairs in the same
 /// order as the test-and-call scan, so the same sums bit for bit.
 struct Batch {
-    k: [u32; BATCH],
+    /// Each kept candidate's place in the batch.
+    at: [u32; BATCH],
     j: [u32; BATCH],
     dx: [f64; BATCH],
     dy: [f64; BATCH],
@@ -316,26 +317,26 @@ struct Batch {
 
 impl Batch {
     fn new() -> Self {
-        Batch { k: [0; BATCH], j: [0; BATCH], dx: [0.0; BATCH], dy: [0.0; BATCH], r2: [0.0; BATCH] }
+        Batch { at: [0; BATCH], j: [0; BATCH], dx: [0.0; BATCH], dy: [0.0; BATCH], r2: [0.0; BATCH] }
     }
 
     /// Keeps, in order, the candidates `js` (at most BATCH) with
-    /// r2 = |p - x_j|^2 < r2max, each with its place k in `js` and
+    /// r2 = |p - x_j|^2 < r2max, each with its place in `js` and
     /// (dx, dy) = p - x_j; returns how many.
     #[inline(always)]
     fn filter(&mut self, js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64]) -> usize {
         let mut n = 0;
-        for (k, &j) in js.iter().enumerate().take(BATCH) {
+        for (at, &j) in js.iter().enumerate().take(BATCH) {
             let dx = px - x[j as usize];
             let dy = py - y[j as usize];
             let r2 = dx * dx + dy * dy;
-            // n <= k < BATCH, so the mask only drops the bounds checks.
-            let s = n & (BATCH - 1);
-            self.k[s] = k as u32;
-            self.j[s] = j;
-            self.dx[s] = dx;
-            self.dy[s] = dy;
-            self.r2[s] = r2;
+            // n <= at < BATCH, so the mask only drops the bounds checks.
+            let slot = n & (BATCH - 1);
+            self.at[slot] = at as u32;
+            self.j[slot] = j;
+            self.dx[slot] = dx;
+            self.dy[slot] = dy;
+            self.r2[slot] = r2;
             n += (r2 < r2max) as usize;
         }
         n

@@ -3,15 +3,30 @@
 /// Eq. 6-7: Monaghan-Gingold artificial viscosity Pi_ij for a pair with
 /// r_ij = r_i - r_j, v_ij = v_i - v_j (so v_ij . r_ij = (v_j - v_i) . (r_j - r_i)),
 /// given vr = v_ij . r_ij, r2 = |r_ij|^2, the sound speed c (c_f for the fluid,
-/// c_s for the solid, Eq. 21) and the mean density of the pair.
-#[inline]
-pub fn artificial_viscosity(vr: f64, r2: f64, h: f64, alpha: f64, c: f64, rho_mean: f64) -> f64 {
-    if vr < 0.0 {
-        // Eq. 6, -alpha mu c / rho_mean, with Eq. 7's mu = h vr / (r2 + 0.01 h^2):
-        // one division for the two (the pair loop's costliest operation).
-        -alpha * c * h * vr / ((r2 + 0.01 * h * h) * rho_mean)
-    } else {
-        0.0
+/// c_s for the solid, Eq. 21) and the mean density of the pair; the constants
+/// -alpha c h and 0.01 h^2 folded once per loop, not per pair.
+#[derive(Clone, Copy, Debug)]
+pub struct ArtificialViscosity {
+    /// -alpha c h.
+    factor: f64,
+    /// 0.01 h^2 (Eq. 7).
+    eps2: f64,
+}
+
+impl ArtificialViscosity {
+    pub fn new(h: f64, alpha: f64, c: f64) -> Self {
+        ArtificialViscosity { factor: -alpha * c * h, eps2: 0.01 * h * h }
+    }
+    /// Pi_ij of a pair with vr = v_ij . r_ij and r2 = |r_ij|^2.
+    #[inline(always)]
+    pub fn pi(&self, vr: f64, r2: f64, rho_mean: f64) -> f64 {
+        if vr < 0.0 {
+            // Eq. 6, -alpha mu c / rho_mean, with Eq. 7's mu = h vr / (r2 + 0.01 h^2):
+            // one division for the two (the pair loop's costliest operation).
+            self.factor * vr / ((r2 + self.eps2) * rho_mean)
+        } else {
+            0.0
+        }
     }
 }
 
@@ -30,7 +45,7 @@ impl ConstantDensityViscosity {
     pub fn new(h: f64, alpha: f64, c: f64, rho: f64) -> Self {
         ConstantDensityViscosity { factor: -alpha * h * c / rho, eps2: 0.01 * h * h }
     }
-    /// Pi_ij, equal to [`artificial_viscosity`] up to round-off.
+    /// Pi_ij, equal to [`ArtificialViscosity::pi`] up to round-off.
     #[inline]
     pub fn pi(&self, vr: f64, r2: f64) -> f64 {
         self.factor * vr.min(0.0) / (r2 + self.eps2)
@@ -44,7 +59,7 @@ mod tests {
     fn folded_form_matches_eq_6_7() {
         let v = ConstantDensityViscosity::new(0.002, 1.5, 57.0, 1000.0);
         for &(vr, r2) in &[(-3e-4, 4e-6), (-1e-9, 1e-6), (2e-4, 4e-6), (0.0, 1e-6)] {
-            let a = artificial_viscosity(vr, r2, 0.002, 1.5, 57.0, 1000.0);
+            let a = ArtificialViscosity::new(0.002, 1.5, 57.0).pi(vr, r2, 1000.0);
             let b = v.pi(vr, r2);
             assert!((a - b).abs() <= 1e-14 * a.abs().max(1e-300), "{a} vs {b}");
         }
