@@ -12,19 +12,17 @@ pub struct PairParams {
     pub kernel: Kernel,
     /// Sound speed c_f, m/s.
     pub c: f64,
-    /// Artificial viscosity alpha (Eq. 6).
-    pub alpha: f64,
     pub g: [f64; 2],
     pub rho0: f64,
     /// delta of delta-SPH (0: off).
     pub delta: f64,
-    /// Eq. 6-7 with this h, alpha and c.
+    /// Eq. 6-7 with this h and c and the artificial viscosity's alpha.
     pub viscosity: ArtificialViscosity,
 }
 
 impl PairParams {
     pub fn new(kernel: Kernel, c: f64, alpha: f64, g: [f64; 2], rho0: f64, delta: f64) -> Self {
-        PairParams { kernel, c, alpha, g, rho0, delta, viscosity: ArtificialViscosity::new(kernel.h, alpha, c) }
+        PairParams { kernel, c, g, rho0, delta, viscosity: ArtificialViscosity::new(kernel.h, alpha, c) }
     }
 }
 
