@@ -1,8 +1,11 @@
 //! The MCAP run log, written off the solver loop by a writer thread fed
-//! through a bounded queue. Protobuf-encoded, with the FileDescriptorSet of
+//! through a bounded queue in batches of up to `BATCH` messages (each send
+//! may wake the writer, and on this VM a wake costs tens of us of the
+//! exchange it happens in). Protobuf-encoded, with the FileDescriptorSet of
 //! `cosim.proto` as every schema, so any MCAP reader decodes it. Chunks are
 //! zstd-compressed and closed every `FLUSH_EVERY` messages, so a crash loses
-//! at most those; `finish` writes the index.
+//! at most those and the batch not yet sent; `finish` (also on drop, so on
+//! a blow-up or an error) sends the batch and writes the index.
 
 use bytes::Bytes;
 use prost::Message;
@@ -55,9 +58,14 @@ enum Cmd {
 }
 
 const FLUSH_EVERY: u64 = 256;
+/// Messages (or bytes, `BATCH_BYTES`) queued before the batch goes to the writer.
+const BATCH: usize = 64;
+const BATCH_BYTES: usize = 1 << 20;
 
 pub struct RunLog {
-    tx: Option<SyncSender<Cmd>>,
+    tx: Option<SyncSender<Vec<Cmd>>>,
+    batch: Vec<Cmd>,
+    batch_bytes: usize,
     thread: Option<JoinHandle<Result<u64, String>>>,
     pub bytes_queued: u64,
 }
@@ -65,7 +73,7 @@ pub struct RunLog {
 impl RunLog {
     pub fn create(path: &Path) -> Result<RunLog, String> {
         let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let (tx, rx) = sync_channel::<Cmd>(256);
+        let (tx, rx) = sync_channel::<Vec<Cmd>>(16);
         let path_s = path.display().to_string();
         let thread = std::thread::Builder::new()
             .name("mcap-writer".into())
@@ -80,7 +88,7 @@ impl RunLog {
                 }
                 let mut seq = 0u32;
                 let mut count = 0u64;
-                for cmd in rx {
+                'batches: for cmd in rx.iter().flatten() {
                     match cmd {
                         Cmd::Msg { topic, time_ns, data } => {
                             seq += 1;
@@ -92,14 +100,14 @@ impl RunLog {
                         }
                         Cmd::Metadata(name, metadata) => w.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(e)?,
                         Cmd::Attachment(name, media_type, data) => w.attach(&mcap::Attachment { log_time: 0, create_time: 0, name, media_type, data: std::borrow::Cow::Owned(data) }).map_err(e)?,
-                        Cmd::Finish => break,
+                        Cmd::Finish => break 'batches,
                     }
                 }
                 w.finish().map_err(e)?;
                 Ok(count)
             })
             .map_err(|e| e.to_string())?;
-        Ok(RunLog { tx: Some(tx), thread: Some(thread), bytes_queued: 0 })
+        Ok(RunLog { tx: Some(tx), batch: Vec::with_capacity(BATCH), batch_bytes: 0, thread: Some(thread), bytes_queued: 0 })
     }
 
     /// Queues a message; `t` is simulated time (log_time in ns).
@@ -110,27 +118,40 @@ impl RunLog {
     /// Queues a message already encoded (as a solver sent it).
     pub fn write_encoded(&mut self, topic: Topic, t: f64, data: Bytes) {
         self.bytes_queued += data.len() as u64;
-        if let Some(tx) = &self.tx {
-            let _ = tx.send(Cmd::Msg { topic, time_ns: (t * 1e9).round().max(0.0) as u64, data });
-        }
+        self.batch_bytes += data.len();
+        self.queue(Cmd::Msg { topic, time_ns: (t * 1e9).round().max(0.0) as u64, data });
     }
 
     pub fn metadata(&mut self, name: &str, kv: BTreeMap<String, String>) {
-        if let Some(tx) = &self.tx {
-            let _ = tx.send(Cmd::Metadata(name.into(), kv));
-        }
+        self.queue(Cmd::Metadata(name.into(), kv));
     }
 
     pub fn attach(&mut self, name: &str, media_type: &str, data: Vec<u8>) {
+        self.queue(Cmd::Attachment(name.into(), media_type.into(), data));
+    }
+
+    fn queue(&mut self, cmd: Cmd) {
+        self.batch.push(cmd);
+        if self.batch.len() >= BATCH || self.batch_bytes >= BATCH_BYTES {
+            self.send_batch();
+        }
+    }
+
+    fn send_batch(&mut self) {
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        self.batch_bytes = 0;
         if let Some(tx) = &self.tx {
-            let _ = tx.send(Cmd::Attachment(name.into(), media_type.into(), data));
+            // A writer that stopped on an error reports it at `finish`.
+            let _ = tx.send(batch);
         }
     }
 
     /// Writes the summary and index and closes the file; returns messages written.
     pub fn finish(&mut self) -> Result<u64, String> {
-        if let Some(tx) = self.tx.take() {
-            let _ = tx.send(Cmd::Finish);
+        if self.tx.is_some() {
+            self.batch.push(Cmd::Finish);
+            self.send_batch();
+            self.tx = None;
         }
         match self.thread.take() {
             Some(t) => t.join().map_err(|_| "MCAP writer panicked".to_string())?,

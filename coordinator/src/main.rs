@@ -206,6 +206,9 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
             1e6 * (s.loop_seconds - s.fluid_advance_rpc - s.solid_advance_rpc).max(0.0) / n
         );
     }
+    if s.probe_times.len() > 1 {
+        println!("probe rows: {}; Snapshot calls: fluid {}, solid {} (the other probe rows came with the Advance answers)", s.probe_times.len(), s.fluid_snapshots, s.solid_snapshots);
+    }
     if let Some(h) = s.host {
         println!("{}", host_line(&h));
     }

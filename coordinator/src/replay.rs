@@ -80,7 +80,7 @@ pub async fn replay(log: &Path, solver: &str) -> Result<u64, String> {
             let mut c = pb::fluid_solver_client::FluidSolverClient::new(p.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
             c.configure(cfg).await.map_err(|e| p.explain("Configure", &e))?;
             for s in &steps {
-                let req = pb::FluidAdvanceRequest { t: s.header.t, dt: s.header.dt, solid: s.kin.clone() };
+                let req = pb::FluidAdvanceRequest { t: s.header.t, dt: s.header.dt, solid: s.kin.clone(), probes: false };
                 let r = tokio::time::timeout(deadline, c.advance(req)).await.map_err(|_| "Advance deadline".to_string())?.map_err(|e| p.explain("Advance", &e))?.into_inner();
                 if let Some(l) = &s.loads {
                     if !loads_equal(l, &r.loads.clone().unwrap_or_default()) {
@@ -103,7 +103,7 @@ pub async fn replay(log: &Path, solver: &str) -> Result<u64, String> {
             let mut c = pb::solid_solver_client::SolidSolverClient::new(p.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
             c.configure(cfg).await.map_err(|e| p.explain("Configure", &e))?;
             for (k, s) in steps.iter().enumerate() {
-                let req = pb::SolidAdvanceRequest { t: s.header.t, dt: s.header.dt, loads: s.loads.clone() };
+                let req = pb::SolidAdvanceRequest { t: s.header.t, dt: s.header.dt, loads: s.loads.clone(), probes: false };
                 let r = tokio::time::timeout(deadline, c.advance(req)).await.map_err(|_| "Advance deadline".to_string())?.map_err(|e| p.explain("Advance", &e))?.into_inner();
                 // What the solid returns at step n is what the fluid received at n + 1.
                 if let Some(next) = steps.get(k + 1).and_then(|n| n.kin.as_ref()) {

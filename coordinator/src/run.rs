@@ -51,6 +51,10 @@ pub struct RunSummary {
     /// Advance went over the solver's stream (`AdvanceStream`), not unary calls.
     pub fluid_streamed: bool,
     pub solid_streamed: bool,
+    /// Snapshot calls at probe and output times (a probe time whose values
+    /// came with the Advance answer needs none; VTK outputs always do).
+    pub fluid_snapshots: u64,
+    pub solid_snapshots: u64,
     /// The machine's CPU shares over the run (busy, stolen by the hypervisor).
     pub host: Option<crate::hostcpu::HostShare>,
 }
@@ -253,6 +257,12 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
         solid_adv = Some(c);
     }
     (sum.fluid_streamed, sum.solid_streamed) = (fluid_stream.is_some(), solid_stream.is_some());
+    // Probe values a solver answered with its last Advance (asked for when the
+    // step ends at a probe time), with the time they hold at: the output block
+    // uses them instead of a Snapshot call, unless it writes VTK or the solver
+    // did not answer them (a solver may ignore the request's `probes`).
+    let (mut fluid_probed, mut solid_probed): (Option<(f64, Vec<f64>)>, Option<(f64, Vec<f64>)>) = (None, None);
+    let probed_at = |p: &mut Option<(f64, Vec<f64>)>, t: f64, n: usize| p.take().filter(|(pt, v)| (pt - t).abs() < 1e-12 * t.abs().max(1.0) && v.len() == n).map(|(_, v)| v);
     let step_wall0 = Instant::now();
 
     loop {
@@ -260,8 +270,14 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
         if t >= next_probe - 1e-12 || t >= next_out - 1e-12 || t >= end - 1e-12 {
             let write_vtk = case.run.vtk && (t >= next_out - 1e-12 || t >= end - 1e-12);
             let mut row = vec![f64::NAN; probes.len()];
-            if let Some((p, c)) = s.fluid.as_mut() {
+            let fluid_values = probed_at(&mut fluid_probed, t, fluid_probe_idx.len()).filter(|_| !write_vtk);
+            if let (Some(v), true) = (&fluid_values, s.fluid.is_some()) {
+                for (k, &i) in fluid_probe_idx.iter().enumerate() {
+                    row[i] = v[k];
+                }
+            } else if let Some((p, c)) = s.fluid.as_mut() {
                 let snap = rpc!(p, "Snapshot", deadline, c.snapshot(pb::SnapshotRequest { particles: write_vtk }))?;
+                sum.fluid_snapshots += 1;
                 for (k, &i) in fluid_probe_idx.iter().enumerate() {
                     row[i] = snap.probe_values.get(k).copied().unwrap_or(f64::NAN);
                 }
@@ -274,8 +290,14 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                     pvd_f.push(t, &f);
                 }
             }
-            if let Some((p, c)) = s.solid.as_mut() {
+            let solid_values = probed_at(&mut solid_probed, t, solid_probe_idx.len()).filter(|_| !write_vtk);
+            if let (Some(v), true) = (&solid_values, s.solid.is_some()) {
+                for (k, &i) in solid_probe_idx.iter().enumerate() {
+                    row[i] = v[k];
+                }
+            } else if let Some((p, c)) = s.solid.as_mut() {
                 let snap = rpc!(p, "Snapshot", deadline, c.snapshot(pb::SnapshotRequest { particles: write_vtk }))?;
+                sum.solid_snapshots += 1;
                 for (k, &i) in solid_probe_idx.iter().enumerate() {
                     row[i] = snap.probe_values.get(k).copied().unwrap_or(f64::NAN);
                 }
@@ -344,6 +366,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             } else if t + 2.0 * dt > target {
                 dt = 0.5 * (target - t);
             }
+            // The step ends at the next probe or output time: ask for the probes there.
+            let probes_at_end = t + dt >= target - 1e-12 * target.max(1.0);
             let logging = step.is_multiple_of(log_every);
             if let Some(l) = log.as_mut().filter(|_| logging) {
                 l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
@@ -351,7 +375,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             }
             let (fp, _) = s.fluid.as_mut().unwrap();
             let fc = fluid_adv.as_mut().unwrap();
-            let req = wire::FluidAdvanceRequest { t, dt, solid: Some(kin.clone()) };
+            let req = wire::FluidAdvanceRequest { t, dt, solid: Some(kin.clone()), probes: probes_at_end };
             let rpc0 = Instant::now();
             let adv: wire::FluidAdvanceResponse = tokio::select! {
                 r = async { match fluid_stream.as_mut() {
@@ -361,6 +385,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 _ = &mut ctrl_c => { stopped = Some("interrupted (Ctrl-C)".into()); break; }
             };
             sum.fluid_advance_rpc += rpc0.elapsed().as_secs_f64();
+            fluid_probed = adv.probes.filter(|_| probes_at_end).map(|p| (t + dt, p.values));
             let loads = adv.loads.unwrap_or_default();
             fluid_dt = adv.stable_dt;
             let fst = adv.stats.unwrap_or_default();
@@ -383,13 +408,14 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             }
             let (sp, _) = s.solid.as_mut().unwrap();
             let sc = solid_adv.as_mut().unwrap();
-            let req = wire::SolidAdvanceRequest { t, dt, loads: Some(loads) };
+            let req = wire::SolidAdvanceRequest { t, dt, loads: Some(loads), probes: probes_at_end };
             let rpc0 = Instant::now();
             let adv: wire::SolidAdvanceResponse = match solid_stream.as_mut() {
                 Some(l) => rpc!(sp, "Advance", deadline, l.call(req)),
                 None => rpc!(sp, "Advance", deadline, sc.advance(req)),
             }?;
             sum.solid_advance_rpc += rpc0.elapsed().as_secs_f64();
+            solid_probed = adv.probes.filter(|_| probes_at_end).map(|p| (t + dt, p.values));
             kin = adv.kinematics.unwrap_or_default();
             solid_dt = adv.stable_dt;
             let sst = adv.stats.unwrap_or_default();
@@ -413,11 +439,12 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
             }
             let stats = if let Some((p, c)) = s.fluid.as_mut() {
-                let req = pb::FluidAdvanceRequest { t, dt, solid: None };
+                let req = pb::FluidAdvanceRequest { t, dt, solid: None, probes: true };
                 let adv = tokio::select! {
                     r = async { rpc!(p, "Advance", deadline, c.advance(req)) } => r?,
                     _ = &mut ctrl_c => { stopped = Some("interrupted (Ctrl-C)".into()); break; }
                 };
+                fluid_probed = adv.probes.map(|p| (target, p.values));
                 let st = adv.stats.unwrap_or_default();
                 sum.fluid_substeps += st.substeps;
                 sum.fluid_compute += st.compute_seconds;
@@ -428,11 +455,12 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 st
             } else {
                 let (p, c) = s.solid.as_mut().unwrap();
-                let req = pb::SolidAdvanceRequest { t, dt, loads: None };
+                let req = pb::SolidAdvanceRequest { t, dt, loads: None, probes: true };
                 let adv = tokio::select! {
                     r = async { rpc!(p, "Advance", deadline, c.advance(req)) } => r?,
                     _ = &mut ctrl_c => { stopped = Some("interrupted (Ctrl-C)".into()); break; }
                 };
+                solid_probed = adv.probes.map(|p| (target, p.values));
                 let st = adv.stats.unwrap_or_default();
                 sum.solid_substeps += st.substeps;
                 sum.solid_compute += st.compute_seconds;

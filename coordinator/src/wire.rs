@@ -8,7 +8,7 @@
 //! contract's message does. A solver sees the contract's messages.
 
 use bytes::Bytes;
-use cosim_proto::StepStats;
+use cosim_proto::{ProbeValues, StepStats};
 use http::uri::PathAndQuery;
 use tonic::client::Grpc;
 use tonic::transport::Channel;
@@ -25,6 +25,8 @@ pub struct FluidAdvanceRequest {
     /// `cosim.v1.SolidKinematics`, encoded.
     #[prost(bytes = "bytes", optional, tag = "3")]
     pub solid: Option<Bytes>,
+    #[prost(bool, tag = "4")]
+    pub probes: bool,
 }
 
 /// `cosim.v1.FluidAdvanceResponse`.
@@ -37,6 +39,8 @@ pub struct FluidAdvanceResponse {
     pub stable_dt: f64,
     #[prost(message, optional, tag = "3")]
     pub stats: Option<StepStats>,
+    #[prost(message, optional, tag = "4")]
+    pub probes: Option<ProbeValues>,
 }
 
 /// `cosim.v1.SolidAdvanceRequest`.
@@ -49,6 +53,8 @@ pub struct SolidAdvanceRequest {
     /// `cosim.v1.FluidLoads`, encoded.
     #[prost(bytes = "bytes", optional, tag = "3")]
     pub loads: Option<Bytes>,
+    #[prost(bool, tag = "4")]
+    pub probes: bool,
 }
 
 /// `cosim.v1.SolidAdvanceResponse`.
@@ -61,6 +67,8 @@ pub struct SolidAdvanceResponse {
     pub stable_dt: f64,
     #[prost(message, optional, tag = "3")]
     pub stats: Option<StepStats>,
+    #[prost(message, optional, tag = "4")]
+    pub probes: Option<ProbeValues>,
 }
 
 /// A solver's Advance and AdvanceStream, called with the wire twins.
@@ -107,5 +115,56 @@ impl AdvanceClient {
     {
         self.ready().await?;
         self.inner.streaming(Request::new(requests), PathAndQuery::from_static(self.stream), ProstCodec::default()).await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cosim_proto as pb;
+    use prost::Message;
+
+    fn kinematics() -> pb::SolidKinematics {
+        pb::SolidKinematics { x: vec![0.1, 0.2], y: vec![0.3, 0.4], ..Default::default() }
+    }
+
+    fn loads() -> pb::FluidLoads {
+        pb::FluidLoads { pressure: vec![1.0, 2.0], force_x: vec![3.0, 4.0], force_y: vec![5.0, 6.0] }
+    }
+
+    fn stats() -> pb::StepStats {
+        pb::StepStats { substeps: 3, compute_seconds: 0.25, ..Default::default() }
+    }
+
+    /// Each twin writes the bytes its contract message writes, and reads them back.
+    #[test]
+    fn twins_read_and_write_what_the_contract_messages_do() {
+        let probes = Some(pb::ProbeValues { values: vec![7.0, -8.5] });
+        let k = Bytes::from(kinematics().encode_to_vec());
+        let l = Bytes::from(loads().encode_to_vec());
+
+        let c = pb::FluidAdvanceRequest { t: 0.5, dt: 1e-4, solid: Some(kinematics()), probes: true };
+        let w = FluidAdvanceRequest { t: 0.5, dt: 1e-4, solid: Some(k.clone()), probes: true };
+        assert_eq!(c.encode_to_vec(), w.encode_to_vec());
+        assert_eq!(FluidAdvanceRequest::decode(&c.encode_to_vec()[..]).unwrap(), w);
+
+        let c = pb::FluidAdvanceResponse { loads: Some(loads()), stable_dt: 2e-5, stats: Some(stats()), probes: probes.clone() };
+        let w = FluidAdvanceResponse { loads: Some(l.clone()), stable_dt: 2e-5, stats: Some(stats()), probes: probes.clone() };
+        assert_eq!(c.encode_to_vec(), w.encode_to_vec());
+        assert_eq!(FluidAdvanceResponse::decode(&c.encode_to_vec()[..]).unwrap(), w);
+
+        let c = pb::SolidAdvanceRequest { t: 0.5, dt: 1e-4, loads: Some(loads()), probes: true };
+        let w = SolidAdvanceRequest { t: 0.5, dt: 1e-4, loads: Some(l), probes: true };
+        assert_eq!(c.encode_to_vec(), w.encode_to_vec());
+        assert_eq!(SolidAdvanceRequest::decode(&c.encode_to_vec()[..]).unwrap(), w);
+
+        let c = pb::SolidAdvanceResponse { kinematics: Some(kinematics()), stable_dt: 3e-6, stats: Some(stats()), probes: probes.clone() };
+        let w = SolidAdvanceResponse { kinematics: Some(k), stable_dt: 3e-6, stats: Some(stats()), probes };
+        assert_eq!(c.encode_to_vec(), w.encode_to_vec());
+        assert_eq!(SolidAdvanceResponse::decode(&c.encode_to_vec()[..]).unwrap(), w);
+
+        // A solver that does not know `probes` answers without them: the twin reads None.
+        let c = pb::FluidAdvanceResponse { loads: Some(loads()), stable_dt: 2e-5, stats: Some(stats()), probes: None };
+        assert_eq!(FluidAdvanceResponse::decode(&c.encode_to_vec()[..]).unwrap().probes, None);
     }
 }

@@ -20,12 +20,14 @@ pub struct FluidServer {
     pub shutdown: Arc<Notify>,
     /// Serve AdvanceStream (the optional lockstep stream).
     pub advance_stream: bool,
+    /// Answer the probes an Advance asks for (`probes`).
+    pub advance_probes: bool,
 }
 
 impl FluidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
         let pool = cosim_serve::solver_pool("fluid");
-        FluidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true }
+        FluidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true, advance_probes: true }
     }
 }
 
@@ -44,11 +46,13 @@ fn lock(solver: &Mutex<Option<FluidSolver>>) -> Result<std::sync::MutexGuard<'_,
 }
 
 /// One Advance, unary or streamed: the step inside the solver's pool.
-fn advance(solver: &Mutex<Option<FluidSolver>>, pool: &rayon::ThreadPool, r: FluidAdvanceRequest) -> Result<FluidAdvanceResponse, Status> {
+fn advance(solver: &Mutex<Option<FluidSolver>>, pool: &rayon::ThreadPool, r: FluidAdvanceRequest, answer_probes: bool) -> Result<FluidAdvanceResponse, Status> {
     let mut guard = lock(solver)?;
     let s = guard.as_mut().ok_or_else(not_configured)?;
-    let (loads, stable_dt, stats) = pool.install(|| s.advance(r.t, r.dt, r.solid.as_ref())).map_err(status)?;
-    Ok(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats) })
+    let (loads, stable_dt, stats, probes) = pool
+        .install(|| s.advance(r.t, r.dt, r.solid.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() }))))
+        .map_err(status)?;
+    Ok(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats), probes })
 }
 
 #[tonic::async_trait]
@@ -63,7 +67,7 @@ impl FluidService for FluidServer {
     }
 
     async fn advance(&self, req: Request<FluidAdvanceRequest>) -> Result<Response<FluidAdvanceResponse>, Status> {
-        advance(&self.solver, &self.pool, req.into_inner()).map(Response::new)
+        advance(&self.solver, &self.pool, req.into_inner(), self.advance_probes).map(Response::new)
     }
 
     type AdvanceStreamStream = cosim_serve::LockstepStream<FluidAdvanceResponse>;
@@ -72,8 +76,8 @@ impl FluidService for FluidServer {
         if !self.advance_stream {
             return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
         }
-        let (solver, pool) = (self.solver.clone(), self.pool.clone());
-        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r))))
+        let (solver, pool, answer_probes) = (self.solver.clone(), self.pool.clone(), self.advance_probes);
+        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r, answer_probes))))
     }
 
     async fn snapshot(&self, req: Request<SnapshotRequest>) -> Result<Response<FluidSnapshot>, Status> {

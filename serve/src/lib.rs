@@ -70,6 +70,11 @@ pub struct ServeArgs {
     /// optional RPC does (to exercise a coordinator's unary fallback).
     #[arg(long)]
     pub no_advance_stream: bool,
+    /// Ignore the Advance request's `probes` and answer none, as a solver
+    /// written before that field does (to exercise the coordinator's Snapshot
+    /// fallback).
+    #[arg(long)]
+    pub no_advance_probes: bool,
 }
 
 /// Serves `svc` until `shutdown` is notified or a termination signal arrives.

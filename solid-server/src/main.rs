@@ -21,6 +21,7 @@ async fn main() {
     let shutdown = Arc::new(tokio::sync::Notify::new());
     let mut server = tlsph::server::SolidServer::new(shutdown.clone());
     server.advance_stream = !args.serve.no_advance_stream;
+    server.advance_probes = !args.serve.no_advance_probes;
     let svc = SolidSolverServer::new(server).max_decoding_message_size(cosim_proto::MAX_MESSAGE_BYTES).max_encoding_message_size(cosim_proto::MAX_MESSAGE_BYTES);
     let name = <SolidSolverServer<tlsph::server::SolidServer> as NamedService>::NAME;
     if let Err(e) = cosim_serve::serve(args.serve, tonic::service::Routes::new(svc), name, shutdown).await {

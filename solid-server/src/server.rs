@@ -16,12 +16,14 @@ pub struct SolidServer {
     pub shutdown: Arc<Notify>,
     /// Serve AdvanceStream (the optional lockstep stream).
     pub advance_stream: bool,
+    /// Answer the probes an Advance asks for (`probes`).
+    pub advance_probes: bool,
 }
 
 impl SolidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
         let pool = cosim_serve::solver_pool("solid");
-        SolidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true }
+        SolidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true, advance_probes: true }
     }
 }
 
@@ -40,11 +42,13 @@ fn lock(solver: &Mutex<Option<SolidSolver>>) -> Result<std::sync::MutexGuard<'_,
 }
 
 /// One Advance, unary or streamed: the step inside the solver's pool.
-fn advance(solver: &Mutex<Option<SolidSolver>>, pool: &rayon::ThreadPool, r: SolidAdvanceRequest) -> Result<SolidAdvanceResponse, Status> {
+fn advance(solver: &Mutex<Option<SolidSolver>>, pool: &rayon::ThreadPool, r: SolidAdvanceRequest, answer_probes: bool) -> Result<SolidAdvanceResponse, Status> {
     let mut guard = lock(solver)?;
     let s = guard.as_mut().ok_or_else(not_configured)?;
-    let (kinematics, stable_dt, stats) = pool.install(|| s.advance(r.t, r.dt, r.loads.as_ref())).map_err(status)?;
-    Ok(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats) })
+    let (kinematics, stable_dt, stats, probes) = pool
+        .install(|| s.advance(r.t, r.dt, r.loads.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() }))))
+        .map_err(status)?;
+    Ok(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats), probes })
 }
 
 #[tonic::async_trait]
@@ -65,7 +69,7 @@ impl SolidService for SolidServer {
     }
 
     async fn advance(&self, req: Request<SolidAdvanceRequest>) -> Result<Response<SolidAdvanceResponse>, Status> {
-        advance(&self.solver, &self.pool, req.into_inner()).map(Response::new)
+        advance(&self.solver, &self.pool, req.into_inner(), self.advance_probes).map(Response::new)
     }
 
     type AdvanceStreamStream = cosim_serve::LockstepStream<SolidAdvanceResponse>;
@@ -74,8 +78,8 @@ impl SolidService for SolidServer {
         if !self.advance_stream {
             return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
         }
-        let (solver, pool) = (self.solver.clone(), self.pool.clone());
-        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r))))
+        let (solver, pool, answer_probes) = (self.solver.clone(), self.pool.clone(), self.advance_probes);
+        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r, answer_probes))))
     }
 
     async fn snapshot(&self, req: Request<SnapshotRequest>) -> Result<Response<SolidSnapshot>, Status> {

@@ -178,6 +178,36 @@ fn a_solver_without_the_advance_stream_is_driven_unary_to_the_same_result() {
     assert!(streamed == probes("stream_off", &["run.advance_stream=false"], ["unary", "unary"]), "unary both differs");
 }
 
+/// At a probe time the coordinator takes the probes from the Advance answers
+/// (the request's `probes`) and calls Snapshot only for the VTK outputs; a
+/// solver that ignores `probes` (`--no-advance-probes`) gets a Snapshot at
+/// every probe row instead: the same probe CSV to the last bit either way.
+#[test]
+fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
+    let run = |name: &str, extra: &[&str]| {
+        let out = tmp(name);
+        let mut args = vec!["run.probe_interval=0.001"];
+        args.extend_from_slice(extra);
+        let o = small_coupled(&out, &args);
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let t = text(&o);
+        let line = t.lines().find(|l| l.starts_with("probe rows:")).unwrap_or_else(|| panic!("{name}: no probe rows line: {t}")).to_string();
+        (std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap(), line)
+    };
+    // To 0.01 s: 11 probe rows, VTK at 0, 0.005 and 0.01 s.
+    let (csv, line) = run("advance_probes", &[]);
+    assert_eq!(line, "probe rows: 11; Snapshot calls: fluid 3, solid 3 (the other probe rows came with the Advance answers)");
+    let solid = bin_dir().join("solid-server").display().to_string();
+    let external = format!("external.solid.command=[{solid:?}, \"--port\", \"0\", \"--watch-stdin\", \"--no-advance-probes\"]");
+    let (csv_snap, line) = run("snapshot_probes", &[&external]);
+    assert_eq!(line, "probe rows: 11; Snapshot calls: fluid 3, solid 11 (the other probe rows came with the Advance answers)");
+    assert!(csv.len() > 100 && csv == csv_snap, "the probes differ between the Advance answers and Snapshot");
+    // Without VTK a Snapshot only for the row at t = 0, before the first Advance.
+    let (csv_novtk, line) = run("advance_probes_novtk", &["run.vtk=false"]);
+    assert_eq!(line, "probe rows: 11; Snapshot calls: fluid 1, solid 1 (the other probe rows came with the Advance answers)");
+    assert!(csv == csv_novtk);
+}
+
 /// The run's Advance calls go over the lockstep streams, the replay's are
 /// unary: this also checks that the two give the same steps.
 #[test]

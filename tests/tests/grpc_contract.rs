@@ -36,7 +36,7 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     let st = h.check(tonic_health_req("cosim.v1.FluidSolver")).await.unwrap().into_inner().status;
     assert_eq!(st, 1, "SERVING");
     // Advance before Configure.
-    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None }).await.unwrap_err();
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition, "{e:?}");
     // Impossible configuration.
     let mut cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(-0.01, 0.2) };
@@ -47,13 +47,13 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     cfg.dp = 0.01;
     c.configure(cfg).await.unwrap();
     let bad = SolidKinematics { x: vec![0.0, 0.1], y: vec![0.0], ..Default::default() };
-    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: Some(bad) }).await.unwrap_err();
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: Some(bad), probes: false }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("entries"), "{}", e.message());
-    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: f64::NAN, solid: None }).await.unwrap_err();
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: f64::NAN, solid: None, probes: false }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     // Still alive and working after all that.
-    c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: None }).await.unwrap();
+    c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: None, probes: false }).await.unwrap();
     c.shutdown(ShutdownRequest {}).await.unwrap();
     let status = child.wait().unwrap();
     assert!(status.success());
@@ -85,11 +85,11 @@ async fn solid_server_rejects_malformed_requests_with_status_codes() {
     let n = r.coupling.unwrap().x.len();
     assert!(n > 0);
     let loads = FluidLoads { pressure: vec![0.0; n + 1], force_x: vec![0.0; n], force_y: vec![0.0; n] };
-    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads) }).await.unwrap_err();
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("pressure"), "{}", e.message());
     let loads = FluidLoads { pressure: vec![f64::NAN; n], force_x: vec![0.0; n], force_y: vec![0.0; n] };
-    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads) }).await.unwrap_err();
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     c.shutdown(ShutdownRequest {}).await.unwrap();
     assert!(child.wait().unwrap().success());
@@ -111,7 +111,8 @@ fn tonic_health_req(service: &str) -> tonic_health::pb::HealthCheckRequest {
 /// fall back to unary calls).
 #[tokio::test]
 async fn advance_stream_answers_each_step_as_unary_advance_does() {
-    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
+    let probe = Probe { kind: ProbeKind::ProbePressure as i32, x: 0.05, y: 0.02, ..Default::default() };
+    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), probes: vec![probe], ..paper_fluid(0.01, 0.1) };
     let (mut ca, aa) = start("fluid-server");
     let (mut cb, ab) = start("fluid-server");
     let mut a = FluidSolverClient::connect(aa).await.unwrap();
@@ -122,23 +123,33 @@ async fn advance_stream_answers_each_step_as_unary_advance_does() {
     let mut answers = b.advance_stream(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
     let steps = 5;
     for k in 0..steps {
-        let req = FluidAdvanceRequest { t: k as f64 * dt, dt, solid: None };
+        // Every other step asks for the probes at its end, as the coordinator does at a probe time.
+        let req = FluidAdvanceRequest { t: k as f64 * dt, dt, solid: None, probes: k % 2 == 1 };
         let mut unary = a.advance(req.clone()).await.unwrap().into_inner();
-        tx.send(req).await.unwrap();
+        tx.send(req.clone()).await.unwrap();
         let mut streamed = answers.next().await.expect("one answer per request").unwrap();
         for r in [&mut unary, &mut streamed] {
             r.stats.as_mut().unwrap().compute_seconds = 0.0;
         }
         assert_eq!(unary, streamed, "step {k}");
+        let snap = b.snapshot(SnapshotRequest { particles: false }).await.unwrap().into_inner();
+        match streamed.probes {
+            Some(p) => {
+                assert!(req.probes, "step {k}: probes answered unasked");
+                assert_eq!(p.values, snap.probe_values, "step {k}: Advance's probes against Snapshot's");
+                assert!(p.values[0].is_finite() && p.values[0] > 0.0, "step {k}: the pressure in the water: {:?}", p.values);
+            }
+            None => assert!(!req.probes, "step {k}: probes asked for, none answered"),
+        }
     }
     // A Snapshot on the same connection while the stream is open.
     assert!(b.snapshot(SnapshotRequest { particles: true }).await.unwrap().into_inner().x.len() >= 100);
-    tx.send(FluidAdvanceRequest { t: steps as f64 * dt, dt: f64::NAN, solid: None }).await.unwrap();
+    tx.send(FluidAdvanceRequest { t: steps as f64 * dt, dt: f64::NAN, solid: None, probes: false }).await.unwrap();
     let e = answers.next().await.expect("the error is the stream's status").unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument, "{e:?}");
     assert!(answers.next().await.is_none(), "the stream ends after its error");
     // The solver itself is unharmed: unary Advance goes on from where it was.
-    b.advance(FluidAdvanceRequest { t: steps as f64 * dt, dt, solid: None }).await.unwrap();
+    b.advance(FluidAdvanceRequest { t: steps as f64 * dt, dt, solid: None, probes: false }).await.unwrap();
 
     let (mut cc, ac) = start_with("fluid-server", &["--no-advance-stream"]);
     let mut c = FluidSolverClient::connect(ac).await.unwrap();
