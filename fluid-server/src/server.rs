@@ -49,9 +49,8 @@ fn lock(solver: &Mutex<Option<FluidSolver>>) -> Result<std::sync::MutexGuard<'_,
 fn advance(solver: &Mutex<Option<FluidSolver>>, pool: &rayon::ThreadPool, r: FluidAdvanceRequest, answer_probes: bool) -> Result<FluidAdvanceResponse, Status> {
     let mut guard = lock(solver)?;
     let s = guard.as_mut().ok_or_else(not_configured)?;
-    let (loads, stable_dt, stats, probes) = pool
-        .install(|| s.advance(r.t, r.dt, r.solid.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() }))))
-        .map_err(status)?;
+    let (loads, stable_dt, stats, probes) =
+        pool.install(|| s.advance(r.t, r.dt, r.solid.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() })))).map_err(status)?;
     Ok(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats), probes })
 }
 

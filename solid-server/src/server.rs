@@ -45,9 +45,8 @@ fn lock(solver: &Mutex<Option<SolidSolver>>) -> Result<std::sync::MutexGuard<'_,
 fn advance(solver: &Mutex<Option<SolidSolver>>, pool: &rayon::ThreadPool, r: SolidAdvanceRequest, answer_probes: bool) -> Result<SolidAdvanceResponse, Status> {
     let mut guard = lock(solver)?;
     let s = guard.as_mut().ok_or_else(not_configured)?;
-    let (kinematics, stable_dt, stats, probes) = pool
-        .install(|| s.advance(r.t, r.dt, r.loads.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() }))))
-        .map_err(status)?;
+    let (kinematics, stable_dt, stats, probes) =
+        pool.install(|| s.advance(r.t, r.dt, r.loads.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() })))).map_err(status)?;
     Ok(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats), probes })
 }
 
