@@ -5,6 +5,60 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// A job for the [`VtkWriter`]: writes one file, names it in its error.
+type VtkJob = Box<dyn FnOnce() -> Result<(), String> + Send>;
+
+/// VTK files written off the stepping loop, in order, by one thread fed
+/// through a short queue (two snapshots at most wait in memory): the ASCII
+/// formatting of a snapshot costs milliseconds that the exchange need not
+/// wait for. A failed write stops the writer; the next `write` or `finish`
+/// reports it. `finish` (also on drop) waits for every file.
+pub struct VtkWriter {
+    tx: Option<std::sync::mpsc::SyncSender<VtkJob>>,
+    thread: Option<std::thread::JoinHandle<Result<(), String>>>,
+}
+
+impl VtkWriter {
+    pub fn new() -> Result<Self, String> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<VtkJob>(2);
+        let thread = std::thread::Builder::new()
+            .name("vtk-writer".into())
+            .spawn(move || -> Result<(), String> {
+                for job in rx {
+                    job()?;
+                }
+                Ok(())
+            })
+            .map_err(|e| format!("VTK writer thread: {e}"))?;
+        Ok(VtkWriter { tx: Some(tx), thread: Some(thread) })
+    }
+
+    /// Queues `job`; Err if the writer has stopped on an earlier error (that error).
+    pub fn write(&mut self, job: impl FnOnce() -> Result<(), String> + Send + 'static) -> Result<(), String> {
+        let sent = self.tx.as_ref().is_some_and(|tx| tx.send(Box::new(job)).is_ok());
+        if sent {
+            Ok(())
+        } else {
+            self.finish().and(Err("VTK writer stopped".into()))
+        }
+    }
+
+    /// Waits for every queued file; returns the first error.
+    pub fn finish(&mut self) -> Result<(), String> {
+        self.tx = None;
+        match self.thread.take() {
+            Some(t) => t.join().map_err(|_| "VTK writer panicked".to_string())?,
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for VtkWriter {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
+
 /// Writes one `.vtu` of points with scalar and vector point data (ASCII).
 pub fn write_vtu(path: &Path, x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> std::io::Result<()> {
     let n = x.len();

@@ -5,7 +5,7 @@ use crate::case::{read_reference, LoadedCase};
 use crate::launch::{attach, builtin_command, launch, SolverProcess};
 use crate::lockstep::Lockstep;
 use crate::log::{RunLog, Topic};
-use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd};
+use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd, VtkWriter};
 use crate::wire::{self, AdvanceClient};
 use bytes::Bytes;
 use cosim_proto as pb;
@@ -211,6 +211,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let headers: Vec<String> = probes.iter().map(|p| format!("{} {} at ({},{}) [{}]", p.name, p.kind, p.x, p.y, unit(&p.kind))).collect();
     let mut csv = if probes.is_empty() { None } else { Some(ProbeCsv::create(&out.join(format!("{name}_probes.csv")), &headers).map_err(|e| e.to_string())?) };
     let (mut pvd_f, mut pvd_s) = (Pvd::default(), Pvd::default());
+    let mut vtk = if case.run.vtk { Some(VtkWriter::new()?) } else { None };
     let probe_dt = case.run.probe_interval.unwrap_or(case.run.output_interval);
     let out_dt = case.run.output_interval;
     let end = case.run.end_time;
@@ -281,12 +282,15 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 for (k, &i) in fluid_probe_idx.iter().enumerate() {
                     row[i] = snap.probe_values.get(k).copied().unwrap_or(f64::NAN);
                 }
-                if write_vtk {
+                if let Some(vtk) = vtk.as_mut().filter(|_| write_vtk) {
                     let f = format!("{name}_fluid_{n_out:05}.vtu");
-                    let nf = snap.fluid_count as usize;
-                    let kind: Vec<f64> = (0..snap.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
-                    write_vtu(&out.join(&f), &snap.x, &snap.y, &[("pressure", &snap.pressure), ("density", &snap.density), ("wall", &kind)], &[("velocity", &snap.vx, &snap.vy)])
-                        .map_err(|e| e.to_string())?;
+                    let path = out.join(&f);
+                    vtk.write(move || {
+                        let nf = snap.fluid_count as usize;
+                        let kind: Vec<f64> = (0..snap.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
+                        write_vtu(&path, &snap.x, &snap.y, &[("pressure", &snap.pressure), ("density", &snap.density), ("wall", &kind)], &[("velocity", &snap.vx, &snap.vy)])
+                            .map_err(|e| format!("{}: {e}", path.display()))
+                    })?;
                     pvd_f.push(t, &f);
                 }
             }
@@ -301,17 +305,20 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 for (k, &i) in solid_probe_idx.iter().enumerate() {
                     row[i] = snap.probe_values.get(k).copied().unwrap_or(f64::NAN);
                 }
-                if write_vtk {
+                if let Some(vtk) = vtk.as_mut().filter(|_| write_vtk) {
                     let f = format!("{name}_solid_{n_out:05}.vtu");
-                    let cl: Vec<f64> = snap.clamped.iter().map(|&c| c as f64).collect();
-                    write_vtu(
-                        &out.join(&f),
-                        &snap.x,
-                        &snap.y,
-                        &[("sigma_yy", &snap.sigma_yy), ("von_mises", &snap.von_mises), ("clamped", &cl)],
-                        &[("displacement", &snap.ux, &snap.uy), ("velocity", &snap.vx, &snap.vy)],
-                    )
-                    .map_err(|e| e.to_string())?;
+                    let path = out.join(&f);
+                    vtk.write(move || {
+                        let cl: Vec<f64> = snap.clamped.iter().map(|&c| c as f64).collect();
+                        write_vtu(
+                            &path,
+                            &snap.x,
+                            &snap.y,
+                            &[("sigma_yy", &snap.sigma_yy), ("von_mises", &snap.von_mises), ("clamped", &cl)],
+                            &[("displacement", &snap.ux, &snap.uy), ("velocity", &snap.vx, &snap.vy)],
+                        )
+                        .map_err(|e| format!("{}: {e}", path.display()))
+                    })?;
                     pvd_s.push(t, &f);
                 }
             }
@@ -487,7 +494,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
         sum.log_bytes = l.bytes_queued;
         l.finish()?;
     }
-    if case.run.vtk {
+    if let Some(mut vtk) = vtk.take() {
+        vtk.finish()?;
         if s.fluid.is_some() {
             pvd_f.write(&out.join(format!("{name}_fluid.pvd"))).map_err(|e| e.to_string())?;
         }
