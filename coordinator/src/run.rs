@@ -272,7 +272,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             let write_vtk = case.run.vtk && (t >= next_out - 1e-12 || t >= end - 1e-12);
             let mut row = vec![f64::NAN; probes.len()];
             let fluid_values = probed_at(&mut fluid_probed, t, fluid_probe_idx.len()).filter(|_| !write_vtk);
-            if let (Some(v), true) = (&fluid_values, s.fluid.is_some()) {
+            if let Some(v) = &fluid_values {
                 for (k, &i) in fluid_probe_idx.iter().enumerate() {
                     row[i] = v[k];
                 }
@@ -295,7 +295,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 }
             }
             let solid_values = probed_at(&mut solid_probed, t, solid_probe_idx.len()).filter(|_| !write_vtk);
-            if let (Some(v), true) = (&solid_values, s.solid.is_some()) {
+            if let Some(v) = &solid_values {
                 for (k, &i) in solid_probe_idx.iter().enumerate() {
                     row[i] = v[k];
                 }
