@@ -59,6 +59,12 @@ pub struct Run {
     /// (`AdvanceStream`); false: one unary call each.
     #[serde(default = "yes")]
     pub advance_stream: bool,
+    /// The MCAP log's chunk compression: "lz4" (the default: about 3.5 times
+    /// less CPU to write than zstd, files about 13 % larger), "zstd"
+    /// (smallest files) or "none". The writer's CPU time is taken from the
+    /// cores the solvers share.
+    #[serde(default = "lz4")]
+    pub log_compression: String,
 }
 
 fn yes() -> bool {
@@ -66,6 +72,9 @@ fn yes() -> bool {
 }
 fn one() -> u64 {
     1
+}
+fn lz4() -> String {
+    "lz4".into()
 }
 fn default_timeout() -> f64 {
     600.0
@@ -481,6 +490,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         pos("run.probe_interval", p)?;
     }
     pos("run.rpc_timeout", c.run.rpc_timeout)?;
+    log_compression(&c.run.log_compression).map_err(|r| err(f, "run.log_compression", r))?;
     if !(1..=1000).contains(&c.coupling.fluid_substeps) {
         return Err(err(f, "coupling.fluid_substeps", format!("must be 1 to 1000, got {}", c.coupling.fluid_substeps)));
     }
@@ -605,6 +615,15 @@ fn kernel(s: &str) -> Result<pb::Kernel, String> {
         "gaussian" => Ok(pb::Kernel::Gaussian),
         "wendland_c2" | "wendland" => Ok(pb::Kernel::WendlandC2),
         _ => Err(format!("unknown kernel {s:?} (gaussian, wendland_c2)")),
+    }
+}
+/// The MCAP chunk compression named by `run.log_compression`.
+pub fn log_compression(s: &str) -> Result<Option<mcap::Compression>, String> {
+    match s {
+        "zstd" => Ok(Some(mcap::Compression::Zstd)),
+        "lz4" => Ok(Some(mcap::Compression::Lz4)),
+        "none" => Ok(None),
+        _ => Err(format!("unknown log compression {s:?} (zstd, lz4, none)")),
     }
 }
 fn pair_sweep(s: &str) -> Result<pb::PairSweep, String> {

@@ -71,3 +71,32 @@ mod tests {
         }
     }
 }
+
+/// CPU time the calling thread has run so far, s (Linux
+/// `/proc/thread-self/schedstat`); `None` where it cannot be read.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    #[cfg(target_os = "linux")]
+    {
+        use procfs::FromRead;
+        let s = procfs::process::Schedstat::from_file("/proc/thread-self/schedstat").ok()?;
+        Some(s.sum_exec_runtime as f64 * 1e-9)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
+}
+
+/// CPU time this process's threads (not its children) have run so far, s
+/// (`/proc/self/stat`, in clock ticks); `None` where it cannot be read.
+pub fn process_cpu_seconds() -> Option<f64> {
+    #[cfg(target_os = "linux")]
+    {
+        let s = procfs::process::Process::myself().ok()?.stat().ok()?;
+        Some((s.utime + s.stime) as f64 / procfs::ticks_per_second() as f64)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
+}

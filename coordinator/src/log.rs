@@ -3,7 +3,8 @@
 //! may wake the writer, and on this VM a wake costs tens of us of the
 //! exchange it happens in). Protobuf-encoded, with the FileDescriptorSet of
 //! `cosim.proto` as every schema, so any MCAP reader decodes it. Chunks are
-//! zstd-compressed and closed every `FLUSH_EVERY` messages, so a crash loses
+//! compressed (lz4 unless the case's `run.log_compression` says zstd or
+//! none) and closed every `FLUSH_EVERY` messages, so a crash loses
 //! at most those and the batch not yet sent; `finish` (also on drop, so on
 //! a blow-up or an error) sends the batch and writes the index.
 
@@ -62,24 +63,37 @@ const FLUSH_EVERY: u64 = 256;
 const BATCH: usize = 64;
 const BATCH_BYTES: usize = 1 << 20;
 
+/// What the writer thread did, returned by `finish`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Written {
+    pub messages: u64,
+    /// The writer thread's CPU time (encoding, compression, writes), s; the
+    /// log's cost to the machine, whose two cores the solvers share with it.
+    pub writer_cpu_seconds: Option<f64>,
+}
+
 pub struct RunLog {
     tx: Option<SyncSender<Vec<Cmd>>>,
     batch: Vec<Cmd>,
     batch_bytes: usize,
-    thread: Option<JoinHandle<Result<u64, String>>>,
+    thread: Option<JoinHandle<Result<Written, String>>>,
     pub bytes_queued: u64,
 }
 
 impl RunLog {
-    pub fn create(path: &Path) -> Result<RunLog, String> {
+    pub fn create(path: &Path, compression: Option<mcap::Compression>) -> Result<RunLog, String> {
         let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let (tx, rx) = sync_channel::<Vec<Cmd>>(16);
         let path_s = path.display().to_string();
         let thread = std::thread::Builder::new()
             .name("mcap-writer".into())
-            .spawn(move || -> Result<u64, String> {
+            .spawn(move || -> Result<Written, String> {
                 let e = |x: mcap::McapError| format!("{path_s}: {x}");
-                let mut w = mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd)).chunk_size(Some(4 << 20)).profile("cosim").create(BufWriter::new(file)).map_err(e)?;
+                // Compression on this thread (mcap's zstd would otherwise start a
+                // worker per physical core, which then takes every core from
+                // the solvers' pools at each chunk), so its cost is this
+                // thread's CPU time.
+                let mut w = mcap::WriteOptions::new().compression(compression).compression_threads(0).chunk_size(Some(4 << 20)).profile("cosim").create(BufWriter::new(file)).map_err(e)?;
                 let mut ids = BTreeMap::new();
                 for t in Topic::ALL {
                     let sid = w.add_schema(t.schema(), "protobuf", cosim_proto::FILE_DESCRIPTOR_SET).map_err(e)?;
@@ -104,7 +118,7 @@ impl RunLog {
                     }
                 }
                 w.finish().map_err(e)?;
-                Ok(count)
+                Ok(Written { messages: count, writer_cpu_seconds: crate::hostcpu::thread_cpu_seconds() })
             })
             .map_err(|e| e.to_string())?;
         Ok(RunLog { tx: Some(tx), batch: Vec::with_capacity(BATCH), batch_bytes: 0, thread: Some(thread), bytes_queued: 0 })
@@ -146,8 +160,8 @@ impl RunLog {
         }
     }
 
-    /// Writes the summary and index and closes the file; returns messages written.
-    pub fn finish(&mut self) -> Result<u64, String> {
+    /// Writes the summary and index and closes the file; returns what was written.
+    pub fn finish(&mut self) -> Result<Written, String> {
         if self.tx.is_some() {
             self.batch.push(Cmd::Finish);
             self.send_batch();
@@ -155,7 +169,7 @@ impl RunLog {
         }
         match self.thread.take() {
             Some(t) => t.join().map_err(|_| "MCAP writer panicked".to_string())?,
-            None => Ok(0),
+            None => Ok(Written::default()),
         }
     }
 }

@@ -37,6 +37,12 @@ pub struct RunSummary {
     pub fluid_advance_rpc: f64,
     pub solid_advance_rpc: f64,
     pub log_bytes: u64,
+    /// The MCAP writer thread's CPU time, s (off the loop, on the machine's cores).
+    pub log_writer_cpu: Option<f64>,
+    pub log_messages: u64,
+    /// CPU time of `cosim` itself (the loop, the log's and the VTK writer's
+    /// threads) from the loop's start to its log and files written, s.
+    pub coordinator_cpu: Option<f64>,
     pub comparisons: Vec<Comparison>,
     pub probe_csv: Option<PathBuf>,
     pub probe_names: Vec<String>,
@@ -196,7 +202,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let coupled = s.fluid.is_some() && s.solid.is_some();
 
     // The log.
-    let mut log = if case.run.log_every > 0 { Some(RunLog::create(&out.join(format!("{name}.mcap")))?) } else { None };
+    let mut log = if case.run.log_every > 0 { Some(RunLog::create(&out.join(format!("{name}.mcap")), crate::case::log_compression(&case.run.log_compression)?)?) } else { None };
     if let Some(l) = log.as_mut() {
         l.metadata("case", BTreeMap::from([("path".to_string(), lc.path.display().to_string()), ("toml".to_string(), lc.text.clone()), ("overrides".to_string(), lc.overrides.join(" "))]));
         l.attach("case.toml", "application/toml", lc.text.clone().into_bytes());
@@ -265,6 +271,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let (mut fluid_probed, mut solid_probed): (Option<(f64, Vec<f64>)>, Option<(f64, Vec<f64>)>) = (None, None);
     let probed_at = |p: &mut Option<(f64, Vec<f64>)>, t: f64, n: usize| p.take().filter(|(pt, v)| (pt - t).abs() < 1e-12 * t.abs().max(1.0) && v.len() == n).map(|(_, v)| v);
     let step_wall0 = Instant::now();
+    let own_cpu0 = crate::hostcpu::process_cpu_seconds();
 
     loop {
         // Outputs at their times (t = 0 included).
@@ -492,7 +499,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     sum.coupled_steps = step;
     if let Some(mut l) = log.take() {
         sum.log_bytes = l.bytes_queued;
-        l.finish()?;
+        let w = l.finish()?;
+        (sum.log_messages, sum.log_writer_cpu) = (w.messages, w.writer_cpu_seconds);
     }
     if let Some(mut vtk) = vtk.take() {
         vtk.finish()?;
@@ -503,6 +511,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             pvd_s.write(&out.join(format!("{name}_solid.pvd"))).map_err(|e| e.to_string())?;
         }
     }
+    sum.coordinator_cpu = own_cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
     // Comparisons and plots against the references the case names.
     for (k, p) in probes.iter().enumerate() {
         let ts: Vec<f64> = times.iter().map(|t| t * p.time_scale).collect();

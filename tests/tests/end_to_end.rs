@@ -75,6 +75,9 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     let o = cosim().arg("check").arg(&bad).output().unwrap();
     assert!(!o.status.success());
     assert!(text(&o).contains("viscosity"), "{}", text(&o));
+    // A log compression that does not exist.
+    let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "run.log_compression=gzip"]).output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("run.log_compression") && text(&o).contains("gzip"), "{}", text(&o));
     // A body too thin for the second-order gradient: the solid server's
     // Configure refuses it, naming the body and the reason.
     let o = cosim().arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005"]).output().unwrap();
@@ -209,17 +212,25 @@ fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
 }
 
 /// The run's Advance calls go over the lockstep streams, the replay's are
-/// unary: this also checks that the two give the same steps.
+/// unary: this also checks that the two give the same steps. Each of the
+/// log's chunk compressions (`run.log_compression`, lz4 by default) is
+/// written as asked and read back.
 #[test]
 fn replay_reproduces_each_solver_bit_for_bit() {
-    let out = tmp("replay");
-    let o = small_coupled(&out, &[]);
-    assert!(o.status.success(), "{}", text(&o));
-    let log = out.join("hydrostatic_elastic_plate.mcap");
-    for solver in ["solid", "fluid"] {
-        let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
-        assert!(o.status.success(), "{solver}: {}", text(&o));
-        assert!(text(&o).contains("bit for bit"), "{}", text(&o));
+    for (setting, chunk_compression) in [(None, "lz4"), (Some("zstd"), "zstd"), (Some("none"), "")] {
+        let out = tmp(&format!("replay-{chunk_compression}"));
+        let set = setting.map(|c| format!("run.log_compression={c}"));
+        let o = small_coupled(&out, set.as_deref().as_slice());
+        assert!(o.status.success(), "{}", text(&o));
+        let log = out.join("hydrostatic_elastic_plate.mcap");
+        let bytes = std::fs::read(&log).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("finished file has a summary");
+        assert!(!summary.chunk_indexes.is_empty() && summary.chunk_indexes.iter().all(|c| c.compression == chunk_compression), "{setting:?}: {:?}", summary.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>());
+        for solver in ["solid", "fluid"] {
+            let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
+            assert!(o.status.success(), "{setting:?} {solver}: {}", text(&o));
+            assert!(text(&o).contains("bit for bit"), "{}", text(&o));
+        }
     }
 }
 
