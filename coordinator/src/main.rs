@@ -217,7 +217,8 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
     }
     if s.coupled_steps > 0 && s.log_bytes > 0 {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-        let cpu = s.log_writer_cpu.map(|c| format!("; writer thread CPU {c:.3} s, {:.2} % of the machine's {cores} cores over the loop", 100.0 * c / (cores * s.loop_seconds.max(1e-9)))).unwrap_or_default();
+        let cpu =
+            s.log_writer_cpu.map(|c| format!("; writer thread CPU {c:.3} s, {:.2} % of the machine's {cores} cores over the loop", 100.0 * c / (cores * s.loop_seconds.max(1e-9)))).unwrap_or_default();
         println!("log: {} messages, {} bytes queued ({:.1} bytes/step){cpu}", s.log_messages, s.log_bytes, s.log_bytes as f64 / s.coupled_steps as f64);
     }
     for c in &s.comparisons {

@@ -225,7 +225,11 @@ fn replay_reproduces_each_solver_bit_for_bit() {
         let log = out.join("hydrostatic_elastic_plate.mcap");
         let bytes = std::fs::read(&log).unwrap();
         let summary = mcap::Summary::read(&bytes).unwrap().expect("finished file has a summary");
-        assert!(!summary.chunk_indexes.is_empty() && summary.chunk_indexes.iter().all(|c| c.compression == chunk_compression), "{setting:?}: {:?}", summary.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>());
+        assert!(
+            !summary.chunk_indexes.is_empty() && summary.chunk_indexes.iter().all(|c| c.compression == chunk_compression),
+            "{setting:?}: {:?}",
+            summary.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>()
+        );
         for solver in ["solid", "fluid"] {
             let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
             assert!(o.status.success(), "{setting:?} {solver}: {}", text(&o));
