@@ -49,6 +49,10 @@ pub struct Run {
     pub probe_interval: Option<f64>,
     #[serde(default = "yes")]
     pub vtk: bool,
+    /// The VTK files' numbers: "binary" (appended raw bytes, the default) or
+    /// "ascii" (text). Both are exact.
+    #[serde(default = "binary")]
+    pub vtk_format: String,
     /// Log every N-th coupled step to MCAP (0: no log).
     #[serde(default = "one")]
     pub log_every: u64,
@@ -72,6 +76,9 @@ fn yes() -> bool {
 }
 fn one() -> u64 {
     1
+}
+fn binary() -> String {
+    "binary".into()
 }
 fn lz4() -> String {
     "lz4".into()
@@ -491,6 +498,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     }
     pos("run.rpc_timeout", c.run.rpc_timeout)?;
     log_compression(&c.run.log_compression).map_err(|r| err(f, "run.log_compression", r))?;
+    vtk_format(&c.run.vtk_format).map_err(|r| err(f, "run.vtk_format", r))?;
     if !(1..=1000).contains(&c.coupling.fluid_substeps) {
         return Err(err(f, "coupling.fluid_substeps", format!("must be 1 to 1000, got {}", c.coupling.fluid_substeps)));
     }
@@ -617,6 +625,15 @@ fn kernel(s: &str) -> Result<pb::Kernel, String> {
         _ => Err(format!("unknown kernel {s:?} (gaussian, wendland_c2)")),
     }
 }
+/// The VTK file format named by `run.vtk_format`.
+pub fn vtk_format(s: &str) -> Result<crate::output::VtkFormat, String> {
+    match s {
+        "binary" => Ok(crate::output::VtkFormat::Binary),
+        "ascii" => Ok(crate::output::VtkFormat::Ascii),
+        _ => Err(format!("unknown VTK format {s:?} (binary, ascii)")),
+    }
+}
+
 /// The MCAP chunk compression named by `run.log_compression`.
 pub fn log_compression(s: &str) -> Result<Option<mcap::Compression>, String> {
     match s {

@@ -218,6 +218,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let mut csv = if probes.is_empty() { None } else { Some(ProbeCsv::create(&out.join(format!("{name}_probes.csv")), &headers).map_err(|e| e.to_string())?) };
     let (mut pvd_f, mut pvd_s) = (Pvd::default(), Pvd::default());
     let mut vtk = if case.run.vtk { Some(VtkWriter::new()?) } else { None };
+    let vtk_format = crate::case::vtk_format(&case.run.vtk_format)?;
     let probe_dt = case.run.probe_interval.unwrap_or(case.run.output_interval);
     let out_dt = case.run.output_interval;
     let end = case.run.end_time;
@@ -295,7 +296,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                     vtk.write(move || {
                         let nf = snap.fluid_count as usize;
                         let kind: Vec<f64> = (0..snap.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
-                        write_vtu(&path, &snap.x, &snap.y, &[("pressure", &snap.pressure), ("density", &snap.density), ("wall", &kind)], &[("velocity", &snap.vx, &snap.vy)])
+                        write_vtu(&path, vtk_format, &snap.x, &snap.y, &[("pressure", &snap.pressure), ("density", &snap.density), ("wall", &kind)], &[("velocity", &snap.vx, &snap.vy)])
                             .map_err(|e| format!("{}: {e}", path.display()))
                     })?;
                     pvd_f.push(t, &f);
@@ -319,6 +320,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                         let cl: Vec<f64> = snap.clamped.iter().map(|&c| c as f64).collect();
                         write_vtu(
                             &path,
+                            vtk_format,
                             &snap.x,
                             &snap.y,
                             &[("sigma_yy", &snap.sigma_yy), ("von_mises", &snap.von_mises), ("clamped", &cl)],

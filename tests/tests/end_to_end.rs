@@ -78,6 +78,8 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     // A log compression that does not exist.
     let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "run.log_compression=gzip"]).output().unwrap();
     assert!(!o.status.success() && text(&o).contains("run.log_compression") && text(&o).contains("gzip"), "{}", text(&o));
+    let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "run.vtk_format=hdf5"]).output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("run.vtk_format") && text(&o).contains("hdf5"), "{}", text(&o));
     // A body too thin for the second-order gradient: the solid server's
     // Configure refuses it, naming the body and the reason.
     let o = cosim().arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005"]).output().unwrap();
