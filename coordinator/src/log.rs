@@ -68,7 +68,7 @@ const BATCH_BYTES: usize = 1 << 20;
 pub struct Written {
     pub messages: u64,
     /// The writer thread's CPU time (encoding, compression, writes), s; the
-    /// log's cost to the machine, whose two cores the solvers share with it.
+    /// log's cost to the machine, whose cores the solvers share with it.
     pub writer_cpu_seconds: Option<f64>,
 }
 

@@ -63,7 +63,7 @@ impl Drop for VtkWriter {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VtkFormat {
     /// Raw little-endian bytes appended after the XML (VTK's "appended raw"):
-    /// exact, about a third of the ASCII size, and fast to write and to read.
+    /// exact, about three quarters of the ASCII size, and fast to write and to read.
     Binary,
     /// Decimal text (shortest round-trip form, so also exact), readable by eye.
     Ascii,
@@ -141,7 +141,7 @@ fn xyz<'a>(x: &'a [f64], y: &'a [f64]) -> impl Iterator<Item = [u8; 8]> + 'a {
 fn vtu_binary(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> Vec<u8> {
     let n = x.len();
     let mut xml = String::new();
-    let mut data = Vec::with_capacity(n * (8 * (3 * (1 + vectors.len()) + scalars.len() + 2) + 1) + 8 * (4 + scalars.len() + vectors.len()));
+    let mut data = Vec::new();
     let array = |xml: &mut String, kind: &str, name: &str, components: usize, at: usize| {
         let name = if name.is_empty() { String::new() } else { format!(" Name=\"{name}\"") };
         let components = if components > 1 { format!(" NumberOfComponents=\"{components}\"") } else { String::new() };
