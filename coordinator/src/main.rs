@@ -106,8 +106,11 @@ fn main() {
         Cmd::Replay { log, solver } => {
             let rt = runtime();
             match rt.block_on(replay::replay(&log, &solver)) {
-                Ok(n) => {
-                    println!("replayed {n} steps of the {solver} solver from {}: identical to the log, bit for bit", log.display());
+                Ok(r) => {
+                    println!("replayed {} steps of the {solver} solver from {}: identical to the log, bit for bit", r.steps, log.display());
+                    if let Some(b) = r.blow_up {
+                        println!("the run stopped on a {b}; the replayed solver reported the same");
+                    }
                     0
                 }
                 Err(e) => {

@@ -240,6 +240,29 @@ fn replay_reproduces_each_solver_bit_for_bit() {
     }
 }
 
+/// A run that blows up stops with its log closed, and the replay of that log
+/// drives the solver that blew up to the same blow-up, bit for bit: the plate
+/// with Eq. 8's solid acceleration in the fluid's wall condition, the
+/// added-mass instability the shipped case turns off.
+#[test]
+fn replay_of_a_blown_up_run_reaches_the_same_blow_up() {
+    let out = tmp("replay-blow-up");
+    let o = small_coupled(&out, &["coupling.ignore_solid_acceleration=false", "run.end_time=0.5"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let run = text(&o);
+    let stopped = run.lines().find_map(|l| l.split_once("run stopped: ").map(|(_, b)| b.to_string())).unwrap_or_else(|| panic!("no blow-up reported: {run}"));
+    let log = out.join("hydrostatic_elastic_plate.mcap");
+    let mut replayed = String::new();
+    for solver in ["fluid", "solid"] {
+        let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
+        assert!(o.status.success(), "{solver}: {}", text(&o));
+        assert!(text(&o).contains("bit for bit"), "{}", text(&o));
+        replayed += &text(&o);
+    }
+    println!("run: {stopped}\nreplays: {replayed}");
+    assert!(replayed.contains(&format!("the run stopped on a {stopped}; the replayed solver reported the same")), "run: {stopped}\nreplays: {replayed}");
+}
+
 /// The elastic gate (paper 5.4, the experiment's rubber) at the paper's coarsest
 /// spacing through the three processes to t = 0.14 s, past its first peak
 /// (at t = 0.116 s): the free end moves
