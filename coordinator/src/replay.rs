@@ -4,6 +4,7 @@
 
 use crate::launch::{builtin_command, launch};
 use crate::log::Topic;
+use crate::run::blow_up_message;
 use cosim_proto as pb;
 use prost::Message;
 use std::path::Path;
@@ -134,7 +135,7 @@ impl<R: std::io::Read> LogSteps<R> {
 
 /// The blow-up a logged step reports, as `cosim run` printed it.
 fn blow_up_of(who: &str, st: &pb::StepStats) -> Option<String> {
-    st.blow_up.as_ref().map(|b| format!("blow-up in {who} at step {}, t = {:.6} s: {}", b.step, b.time, b.reason))
+    st.blow_up.as_ref().map(|b| blow_up_message(who, b))
 }
 
 /// Re-drives `solver` from the log and checks every answer against it.

@@ -169,6 +169,12 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     result
 }
 
+/// How a run reports the blow-up a solver found (and `cosim replay` the one a
+/// log ends in): the server, its step and time, and its reason.
+pub fn blow_up_message(who: &str, b: &pb::BlowUp) -> String {
+    format!("blow-up in {who} at step {}, t = {:.6} s: {}", b.step, b.time, b.reason)
+}
+
 fn stem(lc: &LoadedCase) -> String {
     lc.case.name.clone().unwrap_or_else(|| lc.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into()))
 }
@@ -419,7 +425,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 sum.penetration_steps += 1;
             }
             if let Some(b) = fst.blow_up {
-                stopped = Some(format!("blow-up in fluid-server at step {}, t = {:.6} s: {}", b.step, b.time, b.reason));
+                stopped = Some(blow_up_message("fluid-server", &b));
                 continue;
             }
             let (sp, _) = s.solid.as_mut().unwrap();
@@ -441,7 +447,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 l.write(Topic::SolidStats, t + dt, &sst);
             }
             if let Some(b) = sst.blow_up {
-                stopped = Some(format!("blow-up in solid-server at step {}, t = {:.6} s: {}", b.step, b.time, b.reason));
+                stopped = Some(blow_up_message("solid-server", &b));
             }
             t += dt;
             if (target - t).abs() < 1e-12 * target.max(1.0) {
@@ -487,7 +493,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             };
             if let Some(b) = stats.blow_up {
                 let who = if s.fluid.is_some() { "fluid-server" } else { "solid-server" };
-                stopped = Some(format!("blow-up in {who} at step {}, t = {:.6} s: {}", b.step, b.time, b.reason));
+                stopped = Some(blow_up_message(who, &b));
             }
             t = target;
             step += 1;
