@@ -20,13 +20,13 @@ impl ArtificialViscosity {
     /// Pi_ij of a pair with vr = v_ij . r_ij and r2 = |r_ij|^2.
     #[inline(always)]
     pub fn pi(&self, vr: f64, r2: f64, rho_mean: f64) -> f64 {
-        if vr < 0.0 {
-            // Eq. 6, -alpha mu c / rho_mean, with Eq. 7's mu = h vr / (r2 + 0.01 h^2):
-            // one division for the two (the pair loop's costliest operation).
-            self.factor * vr / ((r2 + self.eps2) * rho_mean)
-        } else {
-            0.0
-        }
+        // Eq. 6, -alpha mu c / rho_mean, with Eq. 7's mu = h vr / (r2 + 0.01 h^2):
+        // one division for the two (the pair loop's costliest operation).
+        // No branch: approach and separation alternate at random, so a branch
+        // mispredicts on a good share of pairs. A pair moving apart gets
+        // min(vr, 0) = 0 and a product of -0; adding +0 makes it the +0 of
+        // Eq. 6 and leaves every other value as it is.
+        self.factor * vr.min(0.0) / ((r2 + self.eps2) * rho_mean) + 0.0
     }
 }
 
@@ -55,6 +55,16 @@ impl ConstantDensityViscosity {
 #[cfg(test)]
 mod tests {
     use super::*;
+    /// The branch-free form is Eq. 6's case split, bit for bit (+0 apart).
+    #[test]
+    fn branch_free_form_is_the_case_split() {
+        let v = ArtificialViscosity::new(0.002, 1.5, 57.0);
+        for &(vr, r2) in &[(-3e-4, 4e-6), (-1e-300, 1e-6), (-0.0, 1e-6), (0.0, 1e-6), (2e-4, 4e-6), (f64::MIN_POSITIVE, 1e-6)] {
+            let split = if vr < 0.0 { v.factor * vr / ((r2 + v.eps2) * 1000.0) } else { 0.0 };
+            assert_eq!(v.pi(vr, r2, 1000.0).to_bits(), split.to_bits(), "vr = {vr}");
+        }
+    }
+
     #[test]
     fn folded_form_matches_eq_6_7() {
         let v = ConstantDensityViscosity::new(0.002, 1.5, 57.0, 1000.0);
