@@ -251,34 +251,37 @@ impl CellGrid {
                     let a = self.sorted[pa] as usize;
                     let (xa, ya) = (x[a], y[a]);
                     let mut own = v.open(pa, a);
-                    let mut visit = |lo: usize, hi: usize, own: &mut V::Own| {
+                    // a's candidates, range by range, into one batch (a
+                    // second only if they overflow it), so that its pairs
+                    // run as one loop: one loop exit per particle to
+                    // mispredict, not one per range.
+                    let visit = |lo: usize, hi: usize, v: &mut V, own: &mut V::Own, batch: &mut Batch| {
                         for (chunk, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
-                            let n = batch.filter(js, xa, ya, r2max, x, y);
-                            let base = lo + chunk * BATCH;
-                            for slot in 0..n {
-                                let (at, b) = (batch.at[slot] as usize, batch.j[slot] as usize);
-                                v.pair(own, base + at, b, batch.dx[slot], batch.dy[slot], batch.r2[slot]);
+                            if batch.n + js.len() > BATCH_CAP {
+                                batch.flush(v, own);
                             }
+                            batch.filter(lo + chunk * BATCH, js, xa, ya, r2max, x, y);
                         }
                     };
                     if pa < fe {
                         // A leading (fluid) particle meets everything.
-                        visit(pa + 1, self.cell_start[row * nx + x_hi + 1] as usize, &mut own);
+                        visit(pa + 1, self.cell_start[row * nx + x_hi + 1] as usize, v, &mut own, &mut batch);
                         for r in row + 1..=up {
-                            visit(self.cell_start[r * nx + x_lo] as usize, self.cell_start[r * nx + x_hi + 1] as usize, &mut own);
+                            visit(self.cell_start[r * nx + x_lo] as usize, self.cell_start[r * nx + x_hi + 1] as usize, v, &mut own, &mut batch);
                         }
                     } else {
                         // A dummy meets the leading group of each cell only
                         // (in its own cell, those come before it).
                         for cc in c + 1..=row * nx + x_hi {
-                            visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, &mut own);
+                            visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, v, &mut own, &mut batch);
                         }
                         for r in row + 1..=up {
                             for cc in r * nx + x_lo..=r * nx + x_hi {
-                                visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, &mut own);
+                                visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, v, &mut own, &mut batch);
                             }
                         }
                     }
+                    batch.flush(v, &mut own);
                     v.close(pa, a, own);
                 }
             }
@@ -296,10 +299,12 @@ pub trait PairVisitor {
     fn close(&mut self, pa: usize, a: usize, own: Self::Own);
 }
 
-/// Candidates per batch of `Batch::filter`.
+/// Candidates per call of `Batch::filter`.
 const BATCH: usize = 64;
+/// Pairs a batch holds (a power of two, at least BATCH).
+const BATCH_CAP: usize = 128;
 
-/// The candidates of a batch that lie within the support, found without a
+/// The candidates of a particle that lie within the support, found without a
 /// branch per candidate: every candidate's values are written at the next
 /// free slot and the slot advances only for those within reach. Whether a
 /// candidate is a neighbour is a coin toss for the branch predictor (about
@@ -307,39 +312,50 @@ const BATCH: usize = 64;
 /// as two loops whose branches it can predict. The same pairs in the same
 /// order as the test-and-call scan, so the same sums bit for bit.
 struct Batch {
-    /// Each kept candidate's place in the batch.
-    at: [u32; BATCH],
-    j: [u32; BATCH],
-    dx: [f64; BATCH],
-    dy: [f64; BATCH],
-    r2: [f64; BATCH],
+    /// Each kept candidate's position in the sorted order.
+    pos: [u32; BATCH_CAP],
+    j: [u32; BATCH_CAP],
+    dx: [f64; BATCH_CAP],
+    dy: [f64; BATCH_CAP],
+    r2: [f64; BATCH_CAP],
+    /// Pairs held.
+    n: usize,
 }
 
 impl Batch {
     fn new() -> Self {
-        Batch { at: [0; BATCH], j: [0; BATCH], dx: [0.0; BATCH], dy: [0.0; BATCH], r2: [0.0; BATCH] }
+        Batch { pos: [0; BATCH_CAP], j: [0; BATCH_CAP], dx: [0.0; BATCH_CAP], dy: [0.0; BATCH_CAP], r2: [0.0; BATCH_CAP], n: 0 }
     }
 
-    /// Keeps, in order, the candidates `js` (at most BATCH) with
-    /// r2 = |p - x_j|^2 < r2max, each with its place in `js` and
-    /// (dx, dy) = p - x_j; returns how many.
+    /// Adds, in order, the candidates `js` (at positions `lo..`, at most
+    /// BATCH_CAP - n of them) with r2 = |p - x_j|^2 < r2max, each with
+    /// (dx, dy) = p - x_j.
     #[inline(always)]
-    fn filter(&mut self, js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64]) -> usize {
-        let mut n = 0;
-        for (at, &j) in js.iter().enumerate().take(BATCH) {
+    fn filter(&mut self, lo: usize, js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64]) {
+        let mut n = self.n;
+        for (at, &j) in js.iter().enumerate() {
             let dx = px - x[j as usize];
             let dy = py - y[j as usize];
             let r2 = dx * dx + dy * dy;
-            // n <= at < BATCH, so the mask only drops the bounds checks.
-            let slot = n & (BATCH - 1);
-            self.at[slot] = at as u32;
+            // n < BATCH_CAP (the caller's bound), so the mask only drops the bounds checks.
+            let slot = n & (BATCH_CAP - 1);
+            self.pos[slot] = (lo + at) as u32;
             self.j[slot] = j;
             self.dx[slot] = dx;
             self.dy[slot] = dy;
             self.r2[slot] = r2;
             n += (r2 < r2max) as usize;
         }
-        n
+        self.n = n;
+    }
+
+    /// The held pairs to `v`, in order; empties the batch.
+    #[inline(always)]
+    fn flush<V: PairVisitor>(&mut self, v: &mut V, own: &mut V::Own) {
+        for slot in 0..self.n.min(BATCH_CAP) {
+            v.pair(own, self.pos[slot] as usize, self.j[slot] as usize, self.dx[slot], self.dy[slot], self.r2[slot]);
+        }
+        self.n = 0;
     }
 }
 
