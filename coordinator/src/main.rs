@@ -45,6 +45,11 @@ enum Cmd {
         /// KEY=V1,V2,... (an axis) or KEY=V (fixed)
         #[arg(long = "set", value_name = "KEY=V1,V2,...")]
         set: Vec<String>,
+        /// Run every setting N times (N rounds over the grid): the table gives
+        /// the median wall time and its range, and checks the repeats are the
+        /// same run to the bit (OUT/sweep_runs.csv lists every run).
+        #[arg(long, default_value_t = 1, value_name = "N")]
+        repeat: usize,
     },
     /// Re-drive one solver alone from a run log and check it reproduces the
     /// logged exchanges bit for bit (needs run.log_every = 1).
@@ -119,13 +124,16 @@ fn main() {
                 }
             }
         }
-        Cmd::Sweep { case, out, set } => {
+        Cmd::Sweep { case, out, set, repeat } => {
             let (axes, fixed): (Vec<String>, Vec<String>) = set.into_iter().partition(|s| sweep::parse_axis(s).map(|(_, v)| v.len() > 1).unwrap_or(false));
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_sweep", case.file_stem().unwrap_or_default().to_string_lossy())));
             let rt = runtime();
-            match rt.block_on(sweep::sweep(&case, &fixed, &axes, &out)) {
+            match rt.block_on(sweep::sweep(&case, &fixed, &axes, &out, repeat)) {
                 Ok(rows) => {
-                    if rows.iter().all(|r| r.summary.is_ok()) {
+                    for r in rows.iter().filter(|r| r.repeatable == Some(false)) {
+                        eprintln!("error: {}: the {} repeats are not the same run (steps or probe values differ)", r.settings.join(" "), r.walls.len());
+                    }
+                    if rows.iter().all(|r| r.summary.is_ok() && r.repeatable != Some(false)) {
                         0
                     } else {
                         1

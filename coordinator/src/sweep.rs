@@ -1,6 +1,10 @@
 //! `cosim sweep`: a case over values of any keys; per run the cost (particles,
 //! steps, wall time, particle-steps/s) and the error of every probe against
 //! its references, as a table, a CSV and a log-log PNG of error against time.
+//! With `--repeat N` every setting runs N times, in N rounds over the whole
+//! grid (so a drift of the machine's speed spreads over all settings): the
+//! table gives the median wall time with its range, and checks that the
+//! repeats are bit-for-bit the same run (steps and every probe value).
 
 use crate::case::{self, LoadedCase};
 use crate::run::{run_case, RunSummary};
@@ -33,10 +37,43 @@ pub fn parse_axis(spec: &str) -> Result<(String, Vec<String>), String> {
     Ok((k.trim().to_string(), vals))
 }
 
-/// One row of the sweep.
+/// One row of the sweep: a setting and its runs.
 pub struct SweepRow {
     pub settings: Vec<String>,
+    /// The first run's summary, or the first failure among the repeats.
     pub summary: Result<RunSummary, String>,
+    /// Wall time of each repeat that ran to its end, s, in the order run.
+    pub walls: Vec<f64>,
+    /// Machine time stolen by the hypervisor over each of those repeats, share.
+    pub steals: Vec<Option<f64>>,
+    /// With two or more repeats: whether all are the same run to the bit.
+    pub repeatable: Option<bool>,
+}
+
+impl SweepRow {
+    /// Median of the repeats' wall times (the mean of the middle two for an
+    /// even count), s.
+    pub fn median_wall(&self) -> Option<f64> {
+        median(&self.walls)
+    }
+}
+
+/// Median of a list (the mean of the middle two for an even count).
+pub fn median(v: &[f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    Some(if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) })
+}
+
+/// Two runs of one setting are the same run: the same step counts and every
+/// probe sample equal to the bit.
+fn same_run(a: &RunSummary, b: &RunSummary) -> bool {
+    let bits = |s: &RunSummary| -> Vec<u64> { s.probe_times.iter().chain(s.probe_series.iter().flatten()).map(|v| v.to_bits()).collect() };
+    a.coupled_steps == b.coupled_steps && a.fluid_substeps == b.fluid_substeps && a.solid_substeps == b.solid_substeps && a.blow_up == b.blow_up && bits(a) == bits(b)
 }
 
 /// Error measures of a run: per probe with references, the RMS difference over
@@ -92,7 +129,10 @@ pub fn target_errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
     out
 }
 
-pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path) -> Result<Vec<SweepRow>, String> {
+pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, repeat: usize) -> Result<Vec<SweepRow>, String> {
+    if repeat == 0 {
+        return Err("--repeat: must be at least 1".into());
+    }
     let axes: Vec<(String, Vec<String>)> = axes.iter().map(|a| parse_axis(a)).collect::<Result<_, _>>()?;
     // Cartesian product.
     let mut combos: Vec<Vec<String>> = vec![Vec::new()];
@@ -115,16 +155,59 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path) -
         loaded.push(case::load(path, &sets).map_err(|e| e.to_string())?);
     }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let bar = indicatif::ProgressBar::new(combos.len() as u64);
+    let bar = indicatif::ProgressBar::new((combos.len() * repeat) as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} runs, elapsed {elapsed_precise} eta {eta} {msg}").unwrap().progress_chars("=> "));
-    let mut rows = Vec::new();
-    for (k, (c, lc)) in combos.iter().zip(&loaded).enumerate() {
-        bar.set_message(c.join(" "));
-        let summary = run_case(lc, &out.join(format!("run_{k:03}")), true).await;
-        // With no axis (one run), the row names the fixed settings instead.
-        let settings = if c.is_empty() { fixed.to_vec() } else { c.clone() };
-        rows.push(SweepRow { settings, summary });
-        bar.inc(1);
+    // With no axis (one setting), the row names the fixed settings instead.
+    let mut rows: Vec<SweepRow> = combos
+        .iter()
+        .map(|c| SweepRow { settings: if c.is_empty() { fixed.to_vec() } else { c.clone() }, summary: Err("not run".into()), walls: Vec::new(), steals: Vec::new(), repeatable: None })
+        .collect();
+    let mut runs_csv = String::from("settings,repeat,wall_s,loop_s,fluid_compute_s,solid_compute_s,coordination_percent,host_steal_percent,status\n");
+    for r in 0..repeat {
+        for (k, (c, lc)) in combos.iter().zip(&loaded).enumerate() {
+            bar.set_message(if repeat > 1 { format!("{} (repeat {}/{repeat})", c.join(" "), r + 1) } else { c.join(" ") });
+            let dir = if repeat == 1 { out.join(format!("run_{k:03}")) } else { out.join(format!("run_{k:03}_{}", r + 1)) };
+            let summary = run_case(lc, &dir, true).await;
+            let row = &mut rows[k];
+            let set = row.settings.join(" ");
+            match summary {
+                Ok(s) => {
+                    let steal = s.host.map(|h| 100.0 * h.steal);
+                    let _ = writeln!(
+                        runs_csv,
+                        "\"{set}\",{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}",
+                        r + 1,
+                        s.wall_seconds,
+                        s.loop_seconds,
+                        s.fluid_compute,
+                        s.solid_compute,
+                        100.0 * s.coordination_seconds() / s.loop_seconds.max(1e-9),
+                        steal.map(|v| format!("{v:.1}")).unwrap_or_default(),
+                        if s.blow_up.is_some() { "blow-up" } else { "ok" }
+                    );
+                    row.walls.push(s.wall_seconds);
+                    row.steals.push(s.host.map(|h| h.steal));
+                    match &row.summary {
+                        Ok(first) => {
+                            let same = same_run(first, &s);
+                            row.repeatable = Some(row.repeatable.unwrap_or(true) && same);
+                        }
+                        Err(_) if r == 0 => row.summary = Ok(s),
+                        Err(_) => {}
+                    }
+                }
+                Err(msg) => {
+                    let _ = writeln!(runs_csv, "\"{set}\",{},,,,,,,error: {}", r + 1, msg.replace(',', ";"));
+                    if row.summary.is_ok() || r == 0 {
+                        row.summary = Err(msg);
+                    }
+                }
+            }
+            bar.inc(1);
+        }
+    }
+    if repeat > 1 {
+        std::fs::write(out.join("sweep_runs.csv"), runs_csv).map_err(|e| e.to_string())?;
     }
     bar.finish_and_clear();
     report(&loaded, &rows, out)?;
@@ -141,22 +224,36 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
             }
         }
     }
-    let mut csv = String::from("settings,fluid_particles,solid_particles,steps,wall_s,particle_steps_per_s,host_steal_percent,status");
+    let repeats = rows.iter().map(|r| r.walls.len()).max().unwrap_or(0);
+    let mut csv = String::from("settings,fluid_particles,solid_particles,steps,wall_s,wall_min_s,wall_max_s,runs,particle_steps_per_s,host_steal_percent,repeatable,status");
     for n in &err_names {
         let _ = write!(csv, ",{n}");
     }
     csv.push('\n');
-    println!("{:<50} {:>9} {:>9} {:>9} {:>10} {:>12} {:>7}  errors", "settings", "fluid", "solid", "steps", "wall [s]", "p-steps/s", "steal %");
+    let wall_head = if repeats > 1 { format!("wall [s], median of {repeats} (range)") } else { "wall [s]".into() };
+    let wall_width = if repeats > 1 { 28 } else { 10 };
+    println!("{:<50} {:>9} {:>9} {:>9} {:>wall_width$} {:>12} {:>7}  errors", "settings", "fluid", "solid", "steps", wall_head, "p-steps/s", "steal %");
     let mut points = Vec::new();
     for (k, (r, e)) in rows.iter().zip(&errs).enumerate() {
         let set = r.settings.join(" ");
         match &r.summary {
             Ok(s) => {
                 let steps = s.fluid_substeps.max(s.solid_substeps);
-                let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / s.wall_seconds.max(1e-9);
-                let status = s.blow_up.clone().map(|b| format!("blow-up: {}", b.replace(',', ";"))).unwrap_or_else(|| "ok".into());
-                let steal = s.host.map(|h| format!("{:.1}", 100.0 * h.steal)).unwrap_or_default();
-                let _ = write!(csv, "\"{set}\",{},{},{steps},{:.3},{ps:.4e},{steal},{status}", s.fluid_particles, s.solid_particles, s.wall_seconds);
+                let wall = r.median_wall().unwrap_or(s.wall_seconds);
+                let (wmin, wmax) = r.walls.iter().fold((f64::MAX, f64::MIN), |(a, b), &w| (a.min(w), b.max(w)));
+                let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / wall.max(1e-9);
+                let mut status = s.blow_up.clone().map(|b| format!("blow-up: {}", b.replace(',', ";"))).unwrap_or_else(|| "ok".into());
+                if r.repeatable == Some(false) {
+                    status = if status == "ok" { "not repeatable".into() } else { format!("{status}; not repeatable") };
+                }
+                // The largest steal over the repeats: the worst hour the median includes.
+                let steal = r.steals.iter().flatten().fold(None, |m: Option<f64>, &v| Some(m.map_or(v, |m| m.max(v)))).map(|h| format!("{:.1}", 100.0 * h)).unwrap_or_default();
+                let repeatable = match r.repeatable {
+                    Some(true) => "yes",
+                    Some(false) => "no",
+                    None => "",
+                };
+                let _ = write!(csv, "\"{set}\",{},{},{steps},{wall:.3},{wmin:.3},{wmax:.3},{},{ps:.4e},{steal},{repeatable},{status}", s.fluid_particles, s.solid_particles, r.walls.len());
                 let mut line = String::new();
                 for n in &err_names {
                     let v = e.iter().find(|(m, _)| m == n).map(|x| x.1);
@@ -166,19 +263,19 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                     }
                 }
                 csv.push('\n');
+                let wall_text = if repeats > 1 { format!("{wall:.2} ({wmin:.2}-{wmax:.2})") } else { format!("{wall:.2}") };
                 println!(
-                    "{set:<50} {:>9} {:>9} {steps:>9} {:>10.2} {ps:>12.3e} {steal:>7} {line}{}",
+                    "{set:<50} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{}",
                     s.fluid_particles,
                     s.solid_particles,
-                    s.wall_seconds,
                     if status == "ok" { String::new() } else { format!(" [{status}]") }
                 );
                 if let Some((_, v)) = e.first() {
-                    points.push((k, s.wall_seconds, *v, set.clone()));
+                    points.push((k, wall, *v, set.clone()));
                 }
             }
             Err(msg) => {
-                let _ = writeln!(csv, "\"{set}\",,,,,,,error: {}", msg.replace(',', ";"));
+                let _ = writeln!(csv, "\"{set}\",,,,,,,,,,,error: {}", msg.replace(',', ";"));
                 println!("{set:<50} error: {msg}");
             }
         }
@@ -191,6 +288,9 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
         }
     }
     println!("sweep table: {}", out.join("sweep.csv").display());
+    if repeats > 1 {
+        println!("every run: {}", out.join("sweep_runs.csv").display());
+    }
     Ok(())
 }
 
@@ -213,4 +313,31 @@ fn plot_error_vs_time(path: &Path, label: &str, pts: &[(usize, f64, f64, String)
     chart.draw_series(pts.iter().map(|p| Text::new(p.3.clone(), (p.1, p.2.max(1e-6)), ("sans-serif", 12)))).map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[]), None);
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), Some(2.5));
+    }
+
+    /// The repeat check sees a step count or a probe sample that moved by one
+    /// unit in the last place, and nothing else.
+    #[test]
+    fn same_run_is_equality_to_the_bit() {
+        let a = RunSummary { coupled_steps: 10, fluid_substeps: 10, probe_times: vec![0.0, 0.1], probe_series: vec![vec![1.0, 2.0]], ..Default::default() };
+        let mut b = a.clone();
+        b.wall_seconds = 7.0; // the time may differ
+        assert!(same_run(&a, &b));
+        b.probe_series[0][1] = f64::from_bits(2.0f64.to_bits() + 1);
+        assert!(!same_run(&a, &b));
+        let mut c = a.clone();
+        c.fluid_substeps = 11;
+        assert!(!same_run(&a, &c));
+    }
 }

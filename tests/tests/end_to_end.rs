@@ -372,6 +372,34 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
     let csv = std::fs::read_to_string(one.join("sweep.csv")).unwrap();
     assert!(csv.lines().nth(1).unwrap().starts_with("\"run.end_time=0.1 run.vtk=false\""), "{csv}");
 
+    // Repeats: N rounds over the grid, the median wall time within the
+    // repeats' range, every run listed, and the repeats the same run to the bit.
+    let rep = tmp("sweep-repeat");
+    let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&rep).args(["--repeat", "3", "--set", "run.end_time=0.1", "--set", "run.vtk=false", "--set", "fluid.dp=0.04,0.03"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("median of 3"), "{}", text(&o));
+    let csv = std::fs::read_to_string(rep.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "{csv}");
+    let head: Vec<&str> = lines[0].split(',').collect();
+    let at = |name: &str| head.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} column: {csv}"));
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        let w: f64 = f[at("wall_s")].parse().unwrap();
+        let (lo, hi): (f64, f64) = (f[at("wall_min_s")].parse().unwrap(), f[at("wall_max_s")].parse().unwrap());
+        assert!(lo <= w && w <= hi && lo > 0.0, "{l}");
+        assert_eq!(f[at("runs")], "3", "{l}");
+        assert_eq!(f[at("repeatable")], "yes", "{l}");
+        assert_eq!(f[at("status")], "ok", "{l}");
+    }
+    let runs = std::fs::read_to_string(rep.join("sweep_runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 2 * 3, "{runs}");
+    // Round by round: the second line is the first setting's first repeat, the third the second setting's.
+    assert!(runs.lines().nth(1).unwrap().starts_with("\"fluid.dp=0.04\",1,") && runs.lines().nth(2).unwrap().starts_with("\"fluid.dp=0.03\",1,"), "{runs}");
+    assert!(rep.join("run_001_3").is_dir());
+    let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(tmp("sweep-repeat0")).args(["--repeat", "0"]).output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("--repeat"), "{}", text(&o));
+
     let bad = tmp("sweep-bad");
     let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&bad).args(["--set", "fluid.nope=1,2"]).output().unwrap();
     assert!(!o.status.success());
