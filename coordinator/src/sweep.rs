@@ -203,11 +203,12 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, r
                     }
                 }
             }
+            // Written after every run, so a sweep stopped part-way keeps what ran.
+            if repeat > 1 {
+                std::fs::write(out.join("sweep_runs.csv"), &runs_csv).map_err(|e| e.to_string())?;
+            }
             bar.inc(1);
         }
-    }
-    if repeat > 1 {
-        std::fs::write(out.join("sweep_runs.csv"), runs_csv).map_err(|e| e.to_string())?;
     }
     bar.finish_and_clear();
     report(&loaded, &rows, out)?;
