@@ -233,7 +233,9 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
     csv.push('\n');
     let wall_head = if repeats > 1 { format!("wall [s], median of {repeats} (range)") } else { "wall [s]".into() };
     let wall_width = if repeats > 1 { 28 } else { 10 };
-    println!("{:<50} {:>9} {:>9} {:>9} {:>wall_width$} {:>12} {:>7}  errors", "settings", "fluid", "solid", "steps", wall_head, "p-steps/s", "steal %");
+    // The settings column as wide as its longest entry, so the numbers line up.
+    let sw = rows.iter().map(|r| r.settings.join(" ").len()).max().unwrap_or(0).max(8);
+    println!("{:<sw$} {:>9} {:>9} {:>9} {:>wall_width$} {:>12} {:>7}  errors", "settings", "fluid", "solid", "steps", wall_head, "p-steps/s", "steal %");
     let mut points = Vec::new();
     for (k, (r, e)) in rows.iter().zip(&errs).enumerate() {
         let set = r.settings.join(" ");
@@ -266,7 +268,7 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                 csv.push('\n');
                 let wall_text = if repeats > 1 { format!("{wall:.2} ({wmin:.2}-{wmax:.2})") } else { format!("{wall:.2}") };
                 println!(
-                    "{set:<50} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{}",
+                    "{set:<sw$} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{}",
                     s.fluid_particles,
                     s.solid_particles,
                     if status == "ok" { String::new() } else { format!(" [{status}]") }
@@ -277,7 +279,7 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
             }
             Err(msg) => {
                 let _ = writeln!(csv, "\"{set}\",,,,,,,,,,,error: {}", msg.replace(',', ";"));
-                println!("{set:<50} error: {msg}");
+                println!("{set:<sw$} error: {msg}");
             }
         }
     }
