@@ -250,7 +250,7 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
                     status = if status == "ok" { "not repeatable".into() } else { format!("{status}; not repeatable") };
                 }
                 // The largest steal over the repeats: the worst hour the median includes.
-                let steal = r.steals.iter().flatten().fold(None, |m: Option<f64>, &v| Some(m.map_or(v, |m| m.max(v)))).map(|h| format!("{:.1}", 100.0 * h)).unwrap_or_default();
+                let steal = r.steals.iter().flatten().copied().reduce(f64::max).map(|h| format!("{:.1}", 100.0 * h)).unwrap_or_default();
                 let repeatable = match r.repeatable {
                     Some(true) => "yes",
                     Some(false) => "no",
