@@ -3,19 +3,17 @@
 use crate::solver::{FluidError, FluidSolver};
 use cosim_proto::fluid_solver_server::FluidSolver as FluidService;
 use cosim_proto::*;
+use cosim_serve::Hosted;
 use std::sync::Arc;
-use std::sync::Mutex;
 use tokio::sync::Notify;
 use tonic::{Request, Response, Status, Streaming};
 
 pub struct FluidServer {
-    /// Shared with the lockstep stream's step (no lock is held across an await).
-    solver: Arc<Mutex<Option<FluidSolver>>>,
-    /// The solver's parallel loops run inside this pool (`install`), so each
-    /// loop starts on a pool worker instead of being handed over from the
-    /// async runtime's thread and waited for (measured 6-20 % per step); see
-    /// [`cosim_serve::solver_pool`].
-    pool: Arc<rayon::ThreadPool>,
+    /// The solver once configured, and the pool its parallel loops run in
+    /// (`install`), so each loop starts on a pool worker instead of being
+    /// handed over from the async runtime's thread and waited for (measured
+    /// 6-20 % per step); see [`cosim_serve::solver_pool`].
+    solver: Hosted<FluidSolver>,
     /// Notified by Shutdown so the binary can stop serving.
     pub shutdown: Arc<Notify>,
     /// Serve AdvanceStream (the optional lockstep stream).
@@ -26,8 +24,7 @@ pub struct FluidServer {
 
 impl FluidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
-        let pool = cosim_serve::solver_pool("fluid");
-        FluidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true, advance_probes: true }
+        FluidServer { solver: Hosted::new("fluid"), shutdown, advance_stream: true, advance_probes: true }
     }
 }
 
@@ -37,21 +34,13 @@ fn status(e: FluidError) -> Status {
     }
 }
 
-fn not_configured() -> Status {
-    Status::failed_precondition("Configure must be called first")
-}
-
-fn lock(solver: &Mutex<Option<FluidSolver>>) -> Result<std::sync::MutexGuard<'_, Option<FluidSolver>>, Status> {
-    solver.lock().map_err(|_| Status::internal("the solver panicked in an earlier call"))
-}
-
 /// One Advance, unary or streamed: the step inside the solver's pool.
-fn advance(solver: &Mutex<Option<FluidSolver>>, pool: &rayon::ThreadPool, r: FluidAdvanceRequest, answer_probes: bool) -> Result<FluidAdvanceResponse, Status> {
-    let mut guard = lock(solver)?;
-    let s = guard.as_mut().ok_or_else(not_configured)?;
-    let (loads, stable_dt, stats, probes) =
-        pool.install(|| s.advance(r.t, r.dt, r.solid.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() })))).map_err(status)?;
-    Ok(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats), probes })
+fn advance(solver: &Hosted<FluidSolver>, r: FluidAdvanceRequest, answer_probes: bool) -> Result<FluidAdvanceResponse, Status> {
+    solver.step(|s| {
+        let (loads, stable_dt, stats) = s.advance(r.t, r.dt, r.solid.as_ref()).map_err(status)?;
+        let probes = (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() });
+        Ok(FluidAdvanceResponse { loads: Some(loads), stable_dt, stats: Some(stats), probes })
+    })
 }
 
 #[tonic::async_trait]
@@ -61,12 +50,12 @@ impl FluidService for FluidServer {
         let s = tokio::task::spawn_blocking(move || FluidSolver::new(cfg)).await.map_err(|e| Status::internal(e.to_string()))?.map_err(status)?;
         let resp =
             FluidConfigureResponse { fluid_particles: s.parts.n_fluid as u64, wall_particles: s.parts.n_wall as u64, stable_dt: s.stable_dt(), sound_speed: s.c, kernel_support: s.kernel().support() };
-        *lock(&self.solver)? = Some(s);
+        self.solver.set(s)?;
         Ok(Response::new(resp))
     }
 
     async fn advance(&self, req: Request<FluidAdvanceRequest>) -> Result<Response<FluidAdvanceResponse>, Status> {
-        advance(&self.solver, &self.pool, req.into_inner(), self.advance_probes).map(Response::new)
+        advance(&self.solver, req.into_inner(), self.advance_probes).map(Response::new)
     }
 
     type AdvanceStreamStream = cosim_serve::LockstepStream<FluidAdvanceResponse>;
@@ -75,14 +64,13 @@ impl FluidService for FluidServer {
         if !self.advance_stream {
             return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
         }
-        let (solver, pool, answer_probes) = (self.solver.clone(), self.pool.clone(), self.advance_probes);
-        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r, answer_probes))))
+        let (solver, answer_probes) = (self.solver.clone(), self.advance_probes);
+        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, r, answer_probes))))
     }
 
     async fn snapshot(&self, req: Request<SnapshotRequest>) -> Result<Response<FluidSnapshot>, Status> {
-        let guard = lock(&self.solver)?;
-        let s = guard.as_ref().ok_or_else(not_configured)?;
-        Ok(Response::new(s.snapshot(req.into_inner().particles)))
+        let particles = req.into_inner().particles;
+        self.solver.read(|s| s.snapshot(particles)).map(Response::new)
     }
 
     async fn shutdown(&self, _req: Request<ShutdownRequest>) -> Result<Response<ShutdownResponse>, Status> {

@@ -5,9 +5,10 @@
 //! solver's Shutdown RPC or on SIGINT/SIGTERM.
 
 use std::net::SocketAddr;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use tokio::sync::Notify;
 use tonic::service::Routes;
+use tonic::Status;
 use tonic::transport::server::TcpIncoming;
 
 /// The pool a solver's parallel loops run in (`pool.install(|| solver.advance(..))`).
@@ -20,6 +21,55 @@ use tonic::transport::server::TcpIncoming;
 pub fn solver_pool(prefix: &'static str) -> rayon::ThreadPool {
     let name = move |i: usize| format!("{prefix}-{i}");
     rayon::ThreadPoolBuilder::new().thread_name(name).use_current_thread().build().or_else(|_| rayon::ThreadPoolBuilder::new().thread_name(name).build()).expect("rayon thread pool")
+}
+
+/// A solver behind its service: none until Configure, shared between the
+/// unary handlers and the lockstep stream's step (no lock is held across an
+/// await), and the pool its parallel loops run in ([`solver_pool`]).
+pub struct Hosted<S> {
+    solver: Arc<Mutex<Option<S>>>,
+    pool: Arc<rayon::ThreadPool>,
+}
+
+impl<S> Clone for Hosted<S> {
+    fn clone(&self) -> Self {
+        Hosted { solver: self.solver.clone(), pool: self.pool.clone() }
+    }
+}
+
+impl<S: Send> Hosted<S> {
+    /// No solver yet; the pool's threads named `prefix-N`.
+    pub fn new(prefix: &'static str) -> Self {
+        Hosted { solver: Arc::new(Mutex::new(None)), pool: Arc::new(solver_pool(prefix)) }
+    }
+
+    fn lock(&self) -> Result<MutexGuard<'_, Option<S>>, Status> {
+        self.solver.lock().map_err(|_| Status::internal("the solver panicked in an earlier call"))
+    }
+
+    /// Configure: the new solver replaces any earlier one.
+    pub fn set(&self, s: S) -> Result<(), Status> {
+        *self.lock()? = Some(s);
+        Ok(())
+    }
+
+    /// Runs `f` on the configured solver inside its pool (an Advance);
+    /// FailedPrecondition before Configure.
+    pub fn step<R: Send>(&self, f: impl FnOnce(&mut S) -> Result<R, Status> + Send) -> Result<R, Status> {
+        let mut guard = self.lock()?;
+        let s = guard.as_mut().ok_or_else(not_configured)?;
+        self.pool.install(|| f(s))
+    }
+
+    /// Reads the configured solver (a Snapshot); FailedPrecondition before Configure.
+    pub fn read<R>(&self, f: impl FnOnce(&S) -> R) -> Result<R, Status> {
+        let guard = self.lock()?;
+        guard.as_ref().map(f).ok_or_else(not_configured)
+    }
+}
+
+fn not_configured() -> Status {
+    Status::failed_precondition("Configure must be called first")
 }
 
 /// The answers of a lockstep stream (`AdvanceStream`).

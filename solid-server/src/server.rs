@@ -3,16 +3,14 @@
 use crate::solver::{SolidError, SolidSolver};
 use cosim_proto::solid_solver_server::SolidSolver as SolidService;
 use cosim_proto::*;
+use cosim_serve::Hosted;
 use std::sync::Arc;
-use std::sync::Mutex;
 use tokio::sync::Notify;
 use tonic::{Request, Response, Status, Streaming};
 
 pub struct SolidServer {
-    /// Shared with the lockstep stream's step (no lock is held across an await).
-    solver: Arc<Mutex<Option<SolidSolver>>>,
-    /// The solver's parallel loops run inside this pool (see the fluid server).
-    pool: Arc<rayon::ThreadPool>,
+    /// The solver once configured, and its pool (see the fluid server).
+    solver: Hosted<SolidSolver>,
     pub shutdown: Arc<Notify>,
     /// Serve AdvanceStream (the optional lockstep stream).
     pub advance_stream: bool,
@@ -22,8 +20,7 @@ pub struct SolidServer {
 
 impl SolidServer {
     pub fn new(shutdown: Arc<Notify>) -> Self {
-        let pool = cosim_serve::solver_pool("solid");
-        SolidServer { solver: Arc::new(Mutex::new(None)), pool: Arc::new(pool), shutdown, advance_stream: true, advance_probes: true }
+        SolidServer { solver: Hosted::new("solid"), shutdown, advance_stream: true, advance_probes: true }
     }
 }
 
@@ -33,21 +30,13 @@ fn status(e: SolidError) -> Status {
     }
 }
 
-fn not_configured() -> Status {
-    Status::failed_precondition("Configure must be called first")
-}
-
-fn lock(solver: &Mutex<Option<SolidSolver>>) -> Result<std::sync::MutexGuard<'_, Option<SolidSolver>>, Status> {
-    solver.lock().map_err(|_| Status::internal("the solver panicked in an earlier call"))
-}
-
 /// One Advance, unary or streamed: the step inside the solver's pool.
-fn advance(solver: &Mutex<Option<SolidSolver>>, pool: &rayon::ThreadPool, r: SolidAdvanceRequest, answer_probes: bool) -> Result<SolidAdvanceResponse, Status> {
-    let mut guard = lock(solver)?;
-    let s = guard.as_mut().ok_or_else(not_configured)?;
-    let (kinematics, stable_dt, stats, probes) =
-        pool.install(|| s.advance(r.t, r.dt, r.loads.as_ref()).map(|(a, dt, st)| (a, dt, st, (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() })))).map_err(status)?;
-    Ok(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats), probes })
+fn advance(solver: &Hosted<SolidSolver>, r: SolidAdvanceRequest, answer_probes: bool) -> Result<SolidAdvanceResponse, Status> {
+    solver.step(|s| {
+        let (kinematics, stable_dt, stats) = s.advance(r.t, r.dt, r.loads.as_ref()).map_err(status)?;
+        let probes = (r.probes && answer_probes).then(|| ProbeValues { values: s.probe_values() });
+        Ok(SolidAdvanceResponse { kinematics: Some(kinematics), stable_dt, stats: Some(stats), probes })
+    })
 }
 
 #[tonic::async_trait]
@@ -63,12 +52,12 @@ impl SolidService for SolidServer {
             coupling: Some(s.kinematics()),
             coupling_particle_index: s.coupling.iter().map(|&i| i as u32).collect(),
         };
-        *lock(&self.solver)? = Some(s);
+        self.solver.set(s)?;
         Ok(Response::new(resp))
     }
 
     async fn advance(&self, req: Request<SolidAdvanceRequest>) -> Result<Response<SolidAdvanceResponse>, Status> {
-        advance(&self.solver, &self.pool, req.into_inner(), self.advance_probes).map(Response::new)
+        advance(&self.solver, req.into_inner(), self.advance_probes).map(Response::new)
     }
 
     type AdvanceStreamStream = cosim_serve::LockstepStream<SolidAdvanceResponse>;
@@ -77,14 +66,13 @@ impl SolidService for SolidServer {
         if !self.advance_stream {
             return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
         }
-        let (solver, pool, answer_probes) = (self.solver.clone(), self.pool.clone(), self.advance_probes);
-        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, &pool, r, answer_probes))))
+        let (solver, answer_probes) = (self.solver.clone(), self.advance_probes);
+        Ok(Response::new(cosim_serve::lockstep(req.into_inner(), move |r| advance(&solver, r, answer_probes))))
     }
 
     async fn snapshot(&self, req: Request<SnapshotRequest>) -> Result<Response<SolidSnapshot>, Status> {
-        let guard = lock(&self.solver)?;
-        let s = guard.as_ref().ok_or_else(not_configured)?;
-        Ok(Response::new(s.snapshot(req.into_inner().particles)))
+        let particles = req.into_inner().particles;
+        self.solver.read(|s| s.snapshot(particles)).map(Response::new)
     }
 
     async fn shutdown(&self, _req: Request<ShutdownRequest>) -> Result<Response<ShutdownResponse>, Status> {
