@@ -94,8 +94,8 @@ impl Particles {
     }
 
     /// Puts the fluid particles in the order `perm` (a permutation of 0..n_fluid),
-    /// using `scratch` (no allocation once it has grown).
-    pub fn permute_fluid(&mut self, perm: &[u32], scratch: &mut Vec<f64>) {
+    /// using `scratch` and `id_scratch` (no allocation once they have grown).
+    pub fn permute_fluid(&mut self, perm: &[u32], scratch: &mut Vec<f64>, id_scratch: &mut Vec<u32>) {
         let n = self.n_fluid;
         debug_assert_eq!(perm.len(), n);
         scratch.resize(n, 0.0);
@@ -105,7 +105,8 @@ impl Particles {
             }
             a[..n].copy_from_slice(&scratch[..n]);
         }
-        let old: Vec<u32> = perm.iter().map(|&i| self.id[i as usize]).collect();
-        self.id.copy_from_slice(&old);
+        id_scratch.clear();
+        id_scratch.extend(perm.iter().map(|&i| self.id[i as usize]));
+        self.id[..n].copy_from_slice(id_scratch);
     }
 }

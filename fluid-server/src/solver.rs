@@ -90,7 +90,9 @@ pub struct FluidSolver {
     iface_normal: Vec<Option<[f64; 2]>>,
     /// Loads of the last evaluation (length n_solid).
     pub loads: FluidLoads,
+    /// The re-sort's buffers (`Particles::permute_fluid`).
     scratch: Vec<f64>,
+    id_scratch: Vec<u32>,
     pairs: Vec<ChunkPairs>,
     /// The symmetric sweep's bands (option `pair_sweep`).
     bands: Vec<BandPairs>,
@@ -260,6 +262,7 @@ impl FluidSolver {
             iface_normal: Vec::new(),
             loads: FluidLoads::default(),
             scratch: Vec::new(),
+            id_scratch: Vec::new(),
             pairs: Vec::new(),
             bands: Vec::new(),
             symmetric: pair_sweep,
@@ -467,8 +470,7 @@ impl FluidSolver {
     fn resort(&mut self) {
         let nf = self.parts.n_fluid;
         self.grid.rebuild(&self.parts.x[..nf], &self.parts.y[..nf]);
-        let perm: Vec<u32> = self.grid.sorted_indices().to_vec();
-        self.parts.permute_fluid(&perm, &mut self.scratch);
+        self.parts.permute_fluid(self.grid.sorted_indices(), &mut self.scratch, &mut self.id_scratch);
     }
 
     /// Eq. 24, fluid terms: min(cfl h / (c_f + v_max), 0.25 sqrt(h / |g|)).
@@ -568,7 +570,7 @@ impl FluidSolver {
         };
         self.escaped_mass += gone.iter().map(|&i| p.mass[i as usize]).sum::<f64>();
         let perm: Vec<u32> = kept.into_iter().chain(gone.iter().copied()).collect();
-        self.parts.permute_fluid(&perm, &mut self.scratch);
+        self.parts.permute_fluid(&perm, &mut self.scratch, &mut self.id_scratch);
         self.parts.truncate_fluid(gone.len());
         self.evaluate();
         Some((gone.len() as u64, first))
