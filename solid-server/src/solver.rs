@@ -478,7 +478,7 @@ impl SolidSolver {
         let model = StressModel::try_from(self.cfg.stress_model).unwrap_or(StressModel::PaperHookeAlmansi);
         {
             let (x, x0, u) = (&self.x, &self.x0, &mut self.u);
-            u.par_iter_mut().enumerate().for_each(|(i, u)| *u = x[i] - x0[i]);
+            u.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, u)| *u = x[i] - x0[i]);
             // Mirror clamp: the ghost's displacement is minus its image's, so
             // the displacement field is odd about the clamp face and vanishes on it.
             for &(g, m) in &self.ghosts {
@@ -532,7 +532,7 @@ impl SolidSolver {
             // its image (a_image -= m_ghost / m_image a_ghost). Elastic part
             // only: viscosity and hourglass see the ghost as the fixed wall.
             let (ghosts, vol0) = (&self.ghosts, &self.vol0);
-            self.ghost_acc.par_iter_mut().enumerate().for_each(|(k, ag)| {
+            self.ghost_acc.par_iter_mut().enumerate().with_min_len(256).for_each(|(k, ag)| {
                 let g = ghosts[k].0;
                 let b = &bodies[body_of[g] as usize];
                 let prm = MomentumParams { rho0: b.rho0, h, alpha: 0.0, c: b.c, hourglass: 0.0, youngs: b.youngs };
