@@ -175,15 +175,21 @@ pub fn internal_acceleration(i: usize, row: BondRow, inp: &MomentumInputs, prm: 
     let (xi, vi, pi_k, jfi) = (inp.x[i], inp.v[i], inp.pk1[i], inp.jfit[i]);
     // Eq. 6-7 with c_s and the reference density (Eq. 21 pulls it back).
     let visc = sph::ConstantDensityViscosity::new(prm.h, prm.alpha, prm.c, r0);
-    for k in 0..row.j.len() {
-        let j = row.j[k] as usize;
-        let mut f = pi_k * row.gi[k] + inp.pk1[j] * row.gj[k];
-        if prm.alpha > 0.0 {
+    let bonds = row.j.iter().zip(row.gi).zip(row.gj).zip(row.grad);
+    if prm.alpha > 0.0 {
+        let half_r0_sq = 0.5 * r0 * r0;
+        for (((&j, &gi), &gj), &grad) in bonds {
+            let j = j as usize;
+            let mut f = pi_k * gi + inp.pk1[j] * gj;
             let dx = xi - inp.x[j];
             let pi = visc.pi((vi - inp.v[j]).dot(&dx), dx.norm_squared());
-            f -= (jfi + inp.jfit[j]) * row.grad[k] * (0.5 * r0 * r0 * pi);
+            f -= (jfi + inp.jfit[j]) * grad * (half_r0_sq * pi);
+            a += f;
         }
-        a += f;
+    } else {
+        for (((&j, &gi), &gj), _) in bonds {
+            a += pi_k * gi + inp.pk1[j as usize] * gj;
+        }
     }
     a /= r0;
     if prm.hourglass > 0.0 {
