@@ -195,6 +195,9 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
     let steps = s.fluid_substeps.max(s.solid_substeps);
     let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / s.wall_seconds.max(1e-9);
     println!("particles: fluid {} + wall {} + solid {}", s.fluid_particles, s.wall_particles, s.solid_particles);
+    if s.fluid_particles > 0 && s.solid_particles > 0 {
+        println!("coupling set: {} of the {} solid particles exchanged each step (those within the fluid kernel's reach of the surface)", s.coupling_particles, s.solid_particles);
+    }
     println!("steps: {} coupled, {} fluid substeps, {} solid substeps", s.coupled_steps, s.fluid_substeps, s.solid_substeps);
     println!("wall time: {:.3} s ({:.0} steps/s, {:.3e} particle-steps/s)", s.wall_seconds, steps as f64 / s.wall_seconds.max(1e-9), ps);
     println!(

@@ -23,6 +23,9 @@ pub struct RunSummary {
     pub fluid_particles: u64,
     pub wall_particles: u64,
     pub solid_particles: u64,
+    /// Solid particles sent to the fluid each exchange (the coupling set:
+    /// within the fluid kernel's reach of the body's surface).
+    pub coupling_particles: u64,
     pub coupled_steps: u64,
     pub fluid_substeps: u64,
     pub solid_substeps: u64,
@@ -195,6 +198,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
         sum.solid_particles = r.solid_particles;
         solid_dt = r.stable_dt;
         kin_configured = r.coupling.clone().unwrap_or_default();
+        sum.coupling_particles = kin_configured.x.len() as u64;
         solid_conf_resp = Some(r);
     }
     let mut fluid_cfg = fluid_cfg;
