@@ -78,3 +78,28 @@ fn fluid_force_probes_read_the_total_load_on_the_body() {
     assert!((got[0] - want.0).abs() < 1e-12 * want.0.abs() && (got[1] - want.1).abs() < 1e-12 * want.1.abs(), "{got:?} vs {want:?}");
     assert!((got[2] - moment).abs() < 1e-12 * moment.abs(), "moment about the origin {} vs {moment}", got[2]);
 }
+
+/// Only what the fluid can reach is exchanged: in a 20 x 20 block with the
+/// fluid kernel's reach at 4 dp, the coupling set is the frame of the outer
+/// 4 rows (particles at dp/2 + k dp from each face, k < 4), 400 - 12 x 12 =
+/// 256 particles, and every interface particle is in it.
+#[test]
+fn coupling_set_is_the_particles_within_reach_of_the_surface() {
+    let mut c = paper_solid(DP);
+    let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 };
+    c.bodies.push(SolidBody { rect: Some(prect(0.0, 0.0, 20.0 * DP, 20.0 * DP)), material: Some(mat), plane_strain: true, thickness: 1.0 });
+    c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
+    c.coupling_reach = 4.0 * DP;
+    let s = SolidSolver::new(c).unwrap();
+    assert_eq!(s.len(), 400);
+    let k = s.kinematics();
+    assert_eq!(k.x.len(), 256, "coupling set");
+    assert_eq!(s.coupling.len(), 256);
+    for (&i, (&x, &y)) in s.coupling.iter().zip(k.x.iter().zip(&k.y)) {
+        let d = x.min(20.0 * DP - x).min(y).min(20.0 * DP - y);
+        assert!(d < 4.0 * DP, "particle {i} at ({x}, {y}) is {d} m from the surface");
+    }
+    // The 76 surface particles less the 4 corners (Eq. 23 leaves them out).
+    assert_eq!(k.interface_index.len(), 72);
+    assert!(k.interface_index.iter().all(|&m| (m as usize) < k.x.len()));
+}
