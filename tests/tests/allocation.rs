@@ -10,8 +10,9 @@
 //! every 63 jobs). One test in this binary, so no other test's allocations
 //! are counted.
 
+mod common;
+
 use cosim_proto::*;
-use cosim_tests::paper_fluid;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 use tlsph::SolidSolver;
@@ -48,55 +49,16 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, ALLOCATIONS.load(Ordering::SeqCst) - a0)
 }
 
-fn r(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
-    Rect { x0, y0, x1, y1 }
-}
-
-/// cases/hydrostatic_elastic_plate.toml (dp = 0.0025): water 0.1 m deep on a
-/// clamped elastic floor plate, with the shipped solid options.
-fn plate(dp: f64) -> (FluidConfig, SolidConfig) {
-    let support = 3.0 * 1.33 * dp;
-    let layers = sph::wall_layers(support, dp) as f64 * dp;
-    let fluid = FluidConfig {
-        fluid_blocks: vec![r(0.0, 0.0, 0.2, 0.1)],
-        wall_blocks: vec![r(-layers, 0.0, 0.0, 0.15), r(0.2, 0.0, 0.2 + layers, 0.15)],
-        domain: Some(r(-0.05, -0.1, 0.25, 0.3)),
-        ignore_solid_acceleration: true,
-        probes: vec![Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02 }],
-        ..paper_fluid(dp, 0.1)
-    };
-    let solid = SolidConfig {
-        contract_version: CONTRACT_VERSION,
-        dp,
-        h_factor: 1.33,
-        gravity_y: -9.8,
-        alpha: 0.1,
-        cfl: 0.8,
-        second_order_gradient: true,
-        mirror_clamp: true,
-        damping: 30.0,
-        bodies: vec![SolidBody {
-            rect: Some(r(-layers, -0.01, 0.2 + layers, 0.0)),
-            material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1.0e7, poisson_ratio: 0.0 }),
-            plane_strain: true,
-            thickness: 1.0,
-        }],
-        clamps: vec![Clamp { region: Some(r(-1.0, -1.0, 0.0, 0.01)) }, Clamp { region: Some(r(0.2, -1.0, 1.0, 0.01)) }],
-        coupling_reach: support,
-        probes: vec![Probe { name: "w".into(), kind: ProbeKind::ProbeDisplacementY as i32, x: 0.1, y: -0.005 }],
-        domain: Some(r(-0.05, -0.1, 0.25, 0.3)),
-        ..Default::default()
-    };
-    (fluid, solid)
-}
-
 #[test]
 fn a_step_allocates_nothing_once_its_buffers_have_grown() {
     cosim_serve::solver_pool("test").install(step_allocations);
 }
 
 fn step_allocations() {
-    let (mut fc, sc) = plate(0.0025);
+    // cases/hydrostatic_elastic_plate.toml: water 0.1 m deep on a 10 mm
+    // plate, E = 10 MPa, second-order gradient and mirror clamp, and a probe.
+    let (mut fc, sc) = common::plate_scene_with(0.0025, 0.01, 1.0e7, false, true, true);
+    fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02 });
     let mut s = SolidSolver::new(sc).unwrap();
     let mut kin = s.kinematics();
     fc.solid = Some(kin.clone());
