@@ -194,7 +194,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let mut solid_conf_resp = None;
     let (mut solid_dt, mut fluid_dt) = (f64::INFINITY, f64::INFINITY);
     if let (Some((p, c)), Some(cfg)) = (s.solid.as_mut(), solid_cfg.clone()) {
-        let r = rpc!(p, "Configure", deadline, c.configure(cfg))?;
+        // A solver's refusal names the case file and section it came from.
+        let r = rpc!(p, "Configure", deadline, c.configure(cfg)).map_err(|e| format!("{}: [solid]: {e}", lc.path.display()))?;
         sum.solid_particles = r.solid_particles;
         solid_dt = r.stable_dt;
         kin_configured = r.coupling.clone().unwrap_or_default();
@@ -204,7 +205,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
     let mut fluid_cfg = fluid_cfg;
     if let (Some((p, c)), Some(cfg)) = (s.fluid.as_mut(), fluid_cfg.as_mut()) {
         cfg.solid = Some(kin_configured.clone());
-        let r = rpc!(p, "Configure", deadline, c.configure(cfg.clone()))?;
+        let r = rpc!(p, "Configure", deadline, c.configure(cfg.clone())).map_err(|e| format!("{}: [fluid]: {e}", lc.path.display()))?;
         sum.fluid_particles = r.fluid_particles;
         sum.wall_particles = r.wall_particles;
         fluid_dt = r.stable_dt;

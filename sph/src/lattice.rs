@@ -24,6 +24,27 @@ impl Rect {
     }
 }
 
+/// The most lattice sites of spacing dp a solver's domain may hold: its cell
+/// grid spans the domain and particles are indexed by u32, so a domain of
+/// more sites than this (about 25 million grid cells, some 0.3 GB of grid
+/// alone) is refused at set-up rather than left to fail an allocation.
+pub const MAX_DOMAIN_SITES: f64 = 1.0e8;
+
+/// Checks that `domain` at spacing `dp` stays within [`MAX_DOMAIN_SITES`];
+/// the error says how many sites and what to change.
+pub fn check_domain_sites(domain: &Rect, dp: f64) -> Result<(), String> {
+    let sites = (domain.width() / dp) * (domain.height() / dp);
+    if sites.is_finite() && sites <= MAX_DOMAIN_SITES {
+        Ok(())
+    } else {
+        Err(format!(
+            "dp = {dp} puts {sites:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} a run can hold (the cell grid spans the domain): use a larger dp or a smaller domain",
+            domain.width(),
+            domain.height()
+        ))
+    }
+}
+
 /// Number of lattice cells of size `dp` across `len`: rounded (so 0.6 / 0.01
 /// is 60 despite round-off), but never overhanging `len` by more than dp / 4,
 /// so that a block as wide as its tank (1.73 m at dp = 0.02: 86.5 cells) does
@@ -201,6 +222,15 @@ mod tests {
     }
 
     use super::*;
+    #[test]
+    fn a_domain_too_fine_for_its_spacing_is_refused_with_the_count() {
+        let d = Rect::new(0.0, 0.0, 4.0, 3.0);
+        assert!(check_domain_sites(&d, 0.00141).is_ok());
+        let e = check_domain_sites(&d, 1e-6).unwrap_err();
+        assert!(e.contains("1.200e13") && e.contains("larger dp"), "{e}");
+        assert!(check_domain_sites(&d, 1e-300).is_err());
+    }
+
     #[test]
     fn never_overhangs_by_more_than_a_quarter_spacing() {
         assert_eq!(cells_across(1.73, 0.02), 86);

@@ -85,6 +85,12 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     let o = cosim().arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005"]).output().unwrap();
     assert!(!o.status.success());
     assert!(text(&o).contains("bodies[0]") && text(&o).contains("rows thick"), "{}", text(&o));
+    assert!(text(&o).contains("hydrostatic_elastic_plate.toml: [solid]"), "{}", text(&o));
+    // A spacing the domain cannot hold (10^17 sites): refused by the fluid
+    // server's Configure with the count, not an allocation that aborts it.
+    let o = cosim().arg("run").arg(case("dam_break.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=1e-9"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(text(&o).contains("dam_break.toml: [fluid]") && text(&o).contains("particle spacings in the") && !text(&o).contains("memory allocation"), "{}", text(&o));
     // E <= 0 and a body outside the domain, through --set.
     let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("solid.bodies.0.youngs_modulus=0").output().unwrap();
     assert!(!o.status.success() && text(&o).contains("youngs_modulus"), "{}", text(&o));
