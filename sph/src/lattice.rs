@@ -24,11 +24,13 @@ impl Rect {
     }
 }
 
-/// The most lattice sites of spacing dp a solver's domain may hold: its cell
-/// grid spans the domain and particles are indexed by u32, so a domain of
-/// more sites than this (about 25 million grid cells, some 0.3 GB of grid
-/// alone) is refused at set-up rather than left to fail an allocation.
-pub const MAX_DOMAIN_SITES: f64 = 1.0e8;
+/// The most lattice sites of spacing dp a solver's domain may hold. Its cell
+/// grid spans the domain, and a domain full of fluid at this count needs
+/// some 14 GB (about 700 bytes per fluid particle with its pair lists), so
+/// a finer spacing is refused at set-up rather than left to fail an
+/// allocation (the largest set-up here, the 1-million-particle dam break of
+/// the scaling benchmark, has 9.3 million sites).
+pub const MAX_DOMAIN_SITES: f64 = 2.0e7;
 
 /// Checks that `domain` at spacing `dp` stays within [`MAX_DOMAIN_SITES`];
 /// the error says how many sites and what to change.
@@ -38,7 +40,7 @@ pub fn check_domain_sites(domain: &Rect, dp: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "dp = {dp} puts {sites:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} a run can hold (the cell grid spans the domain): use a larger dp or a smaller domain",
+            "dp = {dp} puts {sites:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} a run is sized for (the cell grid spans the domain): use a larger dp or a smaller domain",
             domain.width(),
             domain.height()
         ))
