@@ -497,6 +497,19 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         pos("run.probe_interval", p)?;
     }
     pos("run.rpc_timeout", c.run.rpc_timeout)?;
+    // Outputs and probe rows a run would write: bounded, so that a slip of
+    // the exponent does not fill the disk (or run for ever) one file at a time.
+    let count = |key: &str, interval: f64, most: f64, what: &str| {
+        let n = c.run.end_time / interval;
+        if n <= most {
+            Ok(())
+        } else {
+            Err(err(f, key, format!("{interval} s gives {n:.3e} {what} over run.end_time = {} s (at most {most:.0e})", c.run.end_time)))
+        }
+    };
+    // (Each output time also ends a step, VTK or not.)
+    count("run.output_interval", c.run.output_interval, if c.run.vtk { 1e5 } else { 1e7 }, if c.run.vtk { "VTK outputs" } else { "output times" })?;
+    count("run.probe_interval", c.run.probe_interval.unwrap_or(c.run.output_interval), 1e7, "probe rows")?;
     log_compression(&c.run.log_compression).map_err(|r| err(f, "run.log_compression", r))?;
     vtk_format(&c.run.vtk_format).map_err(|r| err(f, "run.vtk_format", r))?;
     if !(1..=1000).contains(&c.coupling.fluid_substeps) {

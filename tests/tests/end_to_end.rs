@@ -96,6 +96,9 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     assert!(!o.status.success() && text(&o).contains("youngs_modulus"), "{}", text(&o));
     let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("domain=[0.0, 0.0, 0.1, 0.1]").output().unwrap();
     assert!(!o.status.success() && text(&o).contains("outside the domain"), "{}", text(&o));
+    // An exponent slip in an interval: refused with the count, not run.
+    let o = cosim().arg("check").arg(case("dam_break.toml")).args(["--set", "run.output_interval=1e-9"]).output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("run.output_interval") && text(&o).contains("VTK outputs"), "{}", text(&o));
 }
 
 #[test]
