@@ -150,7 +150,8 @@ impl FluidSolver {
         if !(domain.width() > 0.0 && domain.height() > 0.0) {
             return bad("domain must have positive width and height".into());
         }
-        sph::check_domain_sites(&domain, cfg.dp).map_err(FluidError::Config)?;
+        let filled: Vec<Rect> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
+        sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
         let g = [cfg.gravity_x, cfg.gravity_y];
         let gnorm = (g[0] * g[0] + g[1] * g[1]).sqrt();
         let dp = cfg.dp;

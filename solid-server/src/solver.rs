@@ -119,7 +119,8 @@ impl SolidSolver {
             return bad(format!("unknown stress_model {}", cfg.stress_model));
         }
         let domain = rect(&cfg.domain).ok_or_else(|| SolidError::Config("domain missing".into()))?;
-        sph::check_domain_sites(&domain, cfg.dp).map_err(SolidError::Config)?;
+        let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| rect(&b.rect)).collect();
+        sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(SolidError::Config)?;
         let dp = cfg.dp;
         let h = cfg.h_factor * dp;
         let kind = match ProtoKernel::try_from(cfg.kernel) {

@@ -24,27 +24,36 @@ impl Rect {
     }
 }
 
-/// The most lattice sites of spacing dp a solver's domain may hold. Its cell
-/// grid spans the domain, and a domain full of fluid at this count needs
-/// some 14 GB (about 700 bytes per fluid particle with its pair lists), so
-/// a finer spacing is refused at set-up rather than left to fail an
-/// allocation (the largest set-up here, the 1-million-particle dam break of
-/// the scaling benchmark, has 9.3 million sites).
-pub const MAX_DOMAIN_SITES: f64 = 2.0e7;
+/// The most lattice sites of spacing dp a solver's domain may hold: its cell
+/// grid spans the domain (2-4 sites a cell, 12 bytes a cell), so this bounds
+/// the grid to about 1 GB.
+pub const MAX_DOMAIN_SITES: f64 = 2.0e8;
 
-/// Checks that `domain` at spacing `dp` stays within [`MAX_DOMAIN_SITES`];
-/// the error says how many sites and what to change.
-pub fn check_domain_sites(domain: &Rect, dp: f64) -> Result<(), String> {
-    let sites = (domain.width() / dp) * (domain.height() / dp);
-    if sites.is_finite() && sites <= MAX_DOMAIN_SITES {
-        Ok(())
-    } else {
-        Err(format!(
-            "dp = {dp} puts {sites:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} a run is sized for (the cell grid spans the domain): use a larger dp or a smaller domain",
+/// The most particles a solver takes: about 700 bytes each for a fluid
+/// particle with its pair lists, so some 14 GB at this count (the largest
+/// set-up here, the 1-million-particle dam break of the scaling benchmark,
+/// has 1.03 million in a domain of 9.3 million sites).
+pub const MAX_PARTICLES: f64 = 2.0e7;
+
+/// Checks, before anything is allocated, that `domain` at spacing `dp` stays
+/// within [`MAX_DOMAIN_SITES`] and that the `blocks` to be filled (fluid,
+/// walls or bodies) hold at most [`MAX_PARTICLES`]; the error gives the count
+/// and what to change.
+pub fn check_lattice_size(domain: &Rect, blocks: &[Rect], dp: f64) -> Result<(), String> {
+    let sites = |r: &Rect| (r.width() / dp) * (r.height() / dp);
+    let d = sites(domain);
+    if !(d.is_finite() && d <= MAX_DOMAIN_SITES) {
+        return Err(format!(
+            "dp = {dp} puts {d:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} its cell grid is sized for: use a larger dp or a smaller domain",
             domain.width(),
             domain.height()
-        ))
+        ));
     }
+    let n: f64 = blocks.iter().map(sites).sum();
+    if n > MAX_PARTICLES {
+        return Err(format!("dp = {dp} fills the blocks with {n:.3e} particles, more than the {MAX_PARTICLES:.0e} a run is sized for (some 14 GB): use a larger dp"));
+    }
+    Ok(())
 }
 
 /// Number of lattice cells of size `dp` across `len`: rounded (so 0.6 / 0.01
@@ -225,12 +234,17 @@ mod tests {
 
     use super::*;
     #[test]
-    fn a_domain_too_fine_for_its_spacing_is_refused_with_the_count() {
+    fn a_lattice_too_fine_for_its_spacing_is_refused_with_the_count() {
         let d = Rect::new(0.0, 0.0, 4.0, 3.0);
-        assert!(check_domain_sites(&d, 0.00141).is_ok());
-        let e = check_domain_sites(&d, 1e-6).unwrap_err();
-        assert!(e.contains("1.200e13") && e.contains("larger dp"), "{e}");
-        assert!(check_domain_sites(&d, 1e-300).is_err());
+        let column = [Rect::new(0.0, 0.0, 1.0, 2.0)];
+        assert!(check_lattice_size(&d, &column, 0.00141).is_ok());
+        // The domain's grid first, then the particles.
+        let e = check_lattice_size(&d, &column, 1e-6).unwrap_err();
+        assert!(e.contains("1.200e13") && e.contains("domain"), "{e}");
+        assert!(check_lattice_size(&d, &column, 1e-300).is_err());
+        let e = check_lattice_size(&d, &column, 3e-4).unwrap_err();
+        assert!(e.contains("2.222e7 particles"), "{e}");
+        assert!(check_lattice_size(&d, &column, 4e-4).is_ok());
     }
 
     #[test]

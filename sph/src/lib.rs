@@ -8,6 +8,6 @@ pub mod reduce;
 pub mod viscosity;
 
 pub use kernel::{Kernel, KernelKind};
-pub use lattice::{check_domain_sites, fill_rect, tank_walls, tile_rect, wall_layers, walls_within_reach, Rect};
+pub use lattice::{check_lattice_size, fill_rect, tank_walls, tile_rect, wall_layers, walls_within_reach, Rect};
 pub use neighbours::{CellGrid, PairVisitor};
 pub use viscosity::{ArtificialViscosity, ConstantDensityViscosity};
