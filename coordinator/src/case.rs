@@ -143,6 +143,9 @@ pub struct Fluid {
     /// Fluid-dummy pressure terms floored at 0: no attraction to walls (option).
     #[serde(default)]
     pub no_wall_attraction: bool,
+    /// Kernel-gradient correction of Eq. 4-5 (option, beyond the paper).
+    #[serde(default)]
+    pub kernel_correction: bool,
     #[serde(default = "cfl_f")]
     pub cfl: f64,
     /// Rectangles of fluid [x0, y0, x1, y1].
@@ -529,7 +532,10 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         nonneg("fluid.alpha", fl.alpha)?;
         nonneg("fluid.density_diffusion", fl.density_diffusion)?;
         kernel(&fl.kernel).map_err(|r| err(f, "fluid.kernel", r))?;
-        pair_sweep(&fl.pair_sweep).map_err(|r| err(f, "fluid.pair_sweep", r))?;
+        let sweep = pair_sweep(&fl.pair_sweep).map_err(|r| err(f, "fluid.pair_sweep", r))?;
+        if fl.kernel_correction && sweep != pb::PairSweep::Symmetric {
+            return Err(err(f, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
+        }
         eos(&fl.eos).map_err(|r| err(f, "fluid.eos", r))?;
         if fl.blocks.is_empty() {
             return Err(err(f, "fluid.blocks", "needs at least one fluid rectangle"));
@@ -745,6 +751,7 @@ impl Case {
             wall_pressure_floor: f.wall_pressure_floor,
             remove_escaped: f.remove_escaped,
             no_wall_attraction: f.no_wall_attraction,
+            kernel_correction: f.kernel_correction,
             pair_sweep: pair_sweep(&f.pair_sweep).unwrap() as i32,
             cfl: f.cfl,
             fluid_blocks: f.blocks.iter().map(prect).collect(),

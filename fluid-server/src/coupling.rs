@@ -1,6 +1,6 @@
 //! Loads the fluid returns to the solid (paper section 4).
 
-use crate::forces::{pair_pressure_term, PairInputs, PairParams};
+use crate::forces::{pair_pressure_term, PairGradient, PairInputs, PairParams};
 use sph::CellGrid;
 
 /// Eq. 22: f_k = p_k dS_k n_k on interface particle k. The paper's n is the
@@ -14,9 +14,10 @@ pub fn interface_pressure_force(p: f64, segment_length: f64, n_out: [f64; 2]) ->
 /// Momentum-conserving option: the exact reaction on dummy particle d of the
 /// pressure and viscous forces the fluid feels from it in Eq. 5,
 ///   F_d = -sum_f m_f m_d (p_f/rho_f^2 + p_d/rho_d^2 + Pi_fd) grad_f W_fd,
-/// evaluated with the same operands in the same order as the fluid pass, so
-/// fluid plus solid momentum balances to round-off.
-pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams) -> [f64; 2] {
+/// evaluated with the same operands in the same order as the fluid pass
+/// (and the same kernel gradient, `grad`), so fluid plus solid momentum
+/// balances to round-off.
+pub fn pairwise_reaction_force<G: PairGradient>(d: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, grad: &G) -> [f64; 2] {
     let r2max = prm.kernel.support() * prm.kernel.support();
     let (xd, yd, vxd, vyd, rhod) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d]);
     let (md, pd_r2) = (inp.pair_mass[d], inp.p_rho2[d]);
@@ -28,7 +29,8 @@ pub fn pairwise_reaction_force(d: usize, grid: &CellGrid, inp: &PairInputs, prm:
         // Operands as the fluid pass sees them, with i = f, j = d.
         let (rdx, rdy) = (-dx, -dy); // r_f - r_d
         let gf = prm.kernel.grad_factor_r2(rdx * rdx + rdy * rdy);
-        let (gx, gy) = (gf * rdx, gf * rdy);
+        let (rx, ry) = grad.displacement(f, d, rdx, rdy);
+        let (gx, gy) = (gf * rx, gf * ry);
         let rhof = inp.rho[f];
         let (dvx, dvy) = (inp.vx[f] - vxd, inp.vy[f] - vyd);
         let vr = dvx * rdx + dvy * rdy;

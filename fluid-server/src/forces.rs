@@ -172,6 +172,49 @@ pub struct BandPairs {
     pub gf: Vec<f64>,
     pub base: usize,
     pub acc: Vec<[f64; 2]>,
+    /// Option `kernel_correction`: the moment matrices A (`correction.rs`)
+    /// of the same positions.
+    pub moment: Vec<[f64; 3]>,
+}
+
+impl BandPairs {
+    /// Empties the pairs and zeroes `len` accumulators from position `base`.
+    pub fn reset(&mut self, base: usize, len: usize) {
+        self.heads.clear();
+        self.idx.clear();
+        self.gf.clear();
+        self.base = base;
+        self.acc.clear();
+        self.acc.resize(len, [0.0; 2]);
+    }
+
+    /// Ends particle a's pairs (at position `la` less `base`): a head if it had any.
+    #[inline(always)]
+    pub fn close_particle(&mut self, a: usize, la: usize) {
+        let end = self.idx.len() as u32;
+        let start = self.heads.last().map_or(0, |h| h[2]);
+        if end > start {
+            self.heads.push([a as u32, la as u32, end]);
+        }
+    }
+}
+
+/// How the pair passes take a pair's kernel gradient: grad_a W_ab is gf
+/// times the displacement this returns for (dx, dy) = r_a - r_b, which is
+/// (dx, dy) itself in the paper's scheme (`Plain`) and L~_ab (dx, dy) with
+/// the kernel-gradient correction (`correction::Corrected`).
+pub trait PairGradient: Sync {
+    fn displacement(&self, a: usize, b: usize, dx: f64, dy: f64) -> (f64, f64);
+}
+
+/// The paper's kernel gradient, uncorrected.
+pub struct Plain;
+
+impl PairGradient for Plain {
+    #[inline(always)]
+    fn displacement(&self, _a: usize, _b: usize, dx: f64, dy: f64) -> (f64, f64) {
+        (dx, dy)
+    }
 }
 
 /// Particle a's values, held over its pairs, and its own sums.
@@ -224,11 +267,7 @@ impl PairVisitor for MomentumSweep<'_, '_> {
     #[inline(always)]
     fn close(&mut self, _pa: usize, a: usize, o: MomentumOwn) {
         let band = &mut *self.band;
-        let end = band.idx.len() as u32;
-        let start = band.heads.last().map_or(0, |h| h[2]);
-        if end > start {
-            band.heads.push([a as u32, o.la as u32, end]);
-        }
+        band.close_particle(a, o.la);
         if o.fluid {
             let acc = &mut band.acc[o.la];
             acc[0] += o.sum[0];
@@ -244,22 +283,59 @@ impl PairVisitor for MomentumSweep<'_, '_> {
 pub fn momentum_band(k: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams, band: &mut BandPairs) {
     let (base, _) = grid.band_positions(k);
     let (_, end) = grid.band_positions(k + 2);
-    band.heads.clear();
-    band.idx.clear();
-    band.gf.clear();
-    band.base = base;
-    band.acc.clear();
-    band.acc.resize(end - base, [0.0; 2]);
+    band.reset(base, end - base);
     let r2max = prm.kernel.support() * prm.kernel.support();
     let mut v = MomentumSweep { inp, prm, band };
     grid.sweep_band(k, r2max, inp.x, inp.y, &mut v);
 }
 
+/// The momentum pass (Eq. 5-7) over band k's pairs as cached by the sweep
+/// before it (`correction::moment_band`), with the kernel gradient `grad`
+/// gives: the terms of `momentum_band`, each pair once. With `Plain` the same
+/// bits as `momentum_band` (tested); with the correction the pass that needs
+/// every particle's L before the first pair.
+pub fn momentum_cached_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams, grad: &G, band: &mut BandPairs) {
+    let nf = inp.n_fluid;
+    let BandPairs { heads, idx, gf: gfs, acc, .. } = band;
+    acc.iter_mut().for_each(|v| *v = [0.0; 2]);
+    let mut start = 0;
+    for &[a, la, end] in heads.iter() {
+        let (a, la, end) = (a as usize, la as usize, end as usize);
+        let (xa, ya, vxa, vya, rhoa, pa, ma) = (inp.x[a], inp.y[a], inp.vx[a], inp.vy[a], inp.rho[a], inp.p_rho2[a], inp.pair_mass[a]);
+        let mut sum = [0.0; 2];
+        for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
+            let (b, lb) = (b as usize, lb as usize);
+            let dx = xa - inp.x[b];
+            let dy = ya - inp.y[b];
+            let r2 = dx * dx + dy * dy;
+            let (rx, ry) = grad.displacement(a, b, dx, dy);
+            let (gx, gy) = (gf * rx, gf * ry);
+            let vr = (vxa - inp.vx[b]) * dx + (vya - inp.vy[b]) * dy;
+            let u = momentum_pair_term(prm, vr, r2, rhoa, inp.rho[b], pa, inp.p_rho2[b], a.max(b) >= inp.no_attraction_from);
+            let s = inp.pair_mass[b] * u;
+            sum[0] -= s * gx;
+            sum[1] -= s * gy;
+            if b < nf {
+                let s = ma * u;
+                acc[lb][0] += s * gx;
+                acc[lb][1] += s * gy;
+            }
+        }
+        if a < nf {
+            acc[la][0] += sum[0];
+            acc[la][1] += sum[1];
+        }
+        start = end;
+    }
+}
+
 /// The continuity pass (Eq. 4, with delta-SPH) over band k's pairs of the
-/// last momentum pass: the terms of `continuity_rate`, each pair once.
+/// last momentum pass: the terms of `continuity_rate`, each pair once, with
+/// the kernel gradient `grad` gives (the divergence; delta-SPH's diffusion
+/// keeps the plain gradient).
 /// Accumulates sum_j V_j (v_i - v_j) . grad_i W_ij and the diffusion sum;
 /// `gather_band_sums` then forms rho_i div + delta h c diff.
-pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs) {
+pub fn continuity_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams, grad: &G, band: &mut BandPairs) {
     let nf = inp.n_fluid;
     let dcoef = prm.rho0 / (prm.c * prm.c);
     let BandPairs { heads, idx, gf: gfs, acc, .. } = band;
@@ -274,7 +350,8 @@ pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs)
             let (b, lb) = (b as usize, lb as usize);
             let dx = xa - inp.x[b];
             let dy = ya - inp.y[b];
-            let vr = (vxa - inp.vx[b]) * dx + (vya - inp.vy[b]) * dy;
+            let (rx, ry) = grad.displacement(a, b, dx, dy);
+            let vr = (vxa - inp.vx[b]) * rx + (vya - inp.vy[b]) * ry;
             div += inp.volume[b] * gf * vr;
             if b < nf {
                 acc[lb][0] += vola * gf * vr;

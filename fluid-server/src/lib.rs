@@ -10,8 +10,10 @@
 //! - Eq. 8 dummy-particle pressure: [`boundary`]
 //! - Eq. 22-23 interface force, momentum-conserving option: [`coupling`]
 //! - Eq. 24 time step (fluid terms): [`solver::FluidSolver::stable_dt`]
+//! - beyond the paper, the kernel-gradient correction (option): [`correction`]
 
 pub mod boundary;
+pub mod correction;
 pub mod coupling;
 pub mod eos;
 pub mod forces;

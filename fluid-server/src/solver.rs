@@ -23,9 +23,10 @@
 //! gathers over all its neighbours (`forces::momentum_rate`).
 
 use crate::boundary::adami_wall_pressure;
+use crate::correction::{correction_matrix, gather_band_moments, moment_band, Corrected, Sym2};
 use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
 use crate::eos::Tait;
-use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams};
+use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_cached_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams, Plain};
 use crate::particles::Particles;
 use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
 use rayon::prelude::*;
@@ -97,6 +98,9 @@ pub struct FluidSolver {
     /// The symmetric sweep's bands (option `pair_sweep`).
     bands: Vec<BandPairs>,
     symmetric: bool,
+    /// Option `kernel_correction`: each fluid particle's L of the last
+    /// evaluation (`correction.rs`); empty when off.
+    correction: Vec<Sym2>,
     wall_reaction: [f64; 2],
     /// Momentum-conserving option: the pairwise reaction on each wall or
     /// solid dummy of the last evaluation (kept to spare an allocation per step).
@@ -162,6 +166,9 @@ impl FluidSolver {
             Ok(PairSweep::Gather) => false,
             Err(_) => return bad(format!("unknown pair_sweep {}", cfg.pair_sweep)),
         };
+        if cfg.kernel_correction && !pair_sweep {
+            return bad("kernel_correction needs pair_sweep SYMMETRIC (the gather has no pass for L)".into());
+        }
         // c_f = 10 sqrt(g H) (section 2.2); with no gravity, H is a velocity scale^2/g with g = 9.8.
         let c = cfg.sound_speed_factor * (gnorm.max(9.8) * cfg.depth).sqrt();
         let p0 = match EosReference::try_from(cfg.eos_reference) {
@@ -268,6 +275,7 @@ impl FluidSolver {
             pairs: Vec::new(),
             bands: Vec::new(),
             symmetric: pair_sweep,
+            correction: Vec::new(),
             wall_reaction: [0.0; 2],
             reaction: Vec::new(),
             blow_up: None,
@@ -409,9 +417,21 @@ impl FluidSolver {
         p.update_pair_factors();
         let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
         let (grid, pair) = (&self.grid, &self.pair);
+        let corrected = self.cfg.kernel_correction;
         if self.symmetric {
             self.bands.resize_with(grid.n_bands(), BandPairs::default);
-            self.bands.par_iter_mut().enumerate().with_max_len(1).for_each(|(k, band)| momentum_band(k, grid, &inp, pair, band));
+            if corrected {
+                // Kernel-gradient correction: the moments and the pairs, each
+                // particle's L, then the momentum over the cached pairs.
+                self.bands.par_iter_mut().enumerate().with_max_len(1).for_each(|(k, band)| moment_band(k, grid, &inp, pair, band));
+                let bands = &self.bands;
+                self.correction.resize(nf, [1.0, 0.0, 1.0]);
+                self.correction.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, l)| *l = correction_matrix(gather_band_moments(i, grid, bands)));
+                let grad = Corrected { l: &self.correction, n_fluid: nf };
+                self.bands.par_iter_mut().with_max_len(1).for_each(|band| momentum_cached_band(&inp, pair, &grad, band));
+            } else {
+                self.bands.par_iter_mut().enumerate().with_max_len(1).for_each(|(k, band)| momentum_band(k, grid, &inp, pair, band));
+            }
             let (bands, g) = (&self.bands, self.g);
             p.ax[..nf].par_iter_mut().zip(p.ay[..nf].par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (ax, ay))| {
                 let [a, b] = gather_band_sums(i, grid, bands);
@@ -435,7 +455,12 @@ impl FluidSolver {
             // Walls and solid dummies in one pass; the walls' total in index order.
             let f = &mut self.reaction;
             f.resize(nd, [0.0; 2]);
-            f.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, f)| *f = pairwise_reaction_force(nf + k, grid, &inp, pair));
+            if corrected {
+                let grad = Corrected { l: &self.correction, n_fluid: nf };
+                f.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, f)| *f = pairwise_reaction_force(nf + k, grid, &inp, pair, &grad));
+            } else {
+                f.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, f)| *f = pairwise_reaction_force(nf + k, grid, &inp, pair, &Plain));
+            }
             self.wall_reaction = [f[..p.n_wall].iter().map(|v| v[0]).sum(), f[..p.n_wall].iter().map(|v| v[1]).sum()];
         }
         // Loads for the solid (Eq. 22 or the pairwise reaction).
@@ -515,7 +540,12 @@ impl FluidSolver {
             let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
             let pair = &self.pair;
             if self.symmetric {
-                self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, band));
+                if self.cfg.kernel_correction {
+                    let grad = Corrected { l: &self.correction, n_fluid: nf };
+                    self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, &grad, band));
+                } else {
+                    self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, &Plain, band));
+                }
                 let (bands, grid, rho) = (&self.bands, &self.grid, &p.rho);
                 let coef = pair.delta * pair.kernel.h * pair.c;
                 p.drho[..nf].par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, dr)| {

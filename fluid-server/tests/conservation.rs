@@ -13,10 +13,20 @@ fn free_blob() -> cosim_proto::FluidConfig {
 }
 
 /// A free blob with no walls and no gravity, set moving with a shear and a
-/// translation: mass is exact and linear momentum conserved to round-off.
+/// translation: mass is exact and linear momentum conserved to round-off,
+/// also with the kernel-gradient correction (whose blend to the identity at
+/// the blob's free surface is then exercised).
 #[test]
 fn free_blob_conserves_mass_and_momentum() {
-    let mut s = FluidSolver::new(free_blob()).unwrap();
+    for correction in [false, true] {
+        blob_momentum(correction);
+    }
+}
+
+fn blob_momentum(correction: bool) {
+    let mut cfg = free_blob();
+    cfg.kernel_correction = correction;
+    let mut s = FluidSolver::new(cfg).unwrap();
     // Give it a velocity field: uniform drift plus a vortex.
     let n = s.parts.n_fluid;
     for i in 0..n {
@@ -33,26 +43,28 @@ fn free_blob_conserves_mass_and_momentum() {
     assert_eq!(st.mass, st0.mass, "mass is exact");
     let scale = st0.mass * 1.0;
     let (dx, dy) = ((st.momentum_x - st0.momentum_x).abs(), (st.momentum_y - st0.momentum_y).abs());
-    println!("momentum drift {dx:.3e} {dy:.3e} of {scale:.3e}, {} steps", s.step);
+    println!("correction {correction}: momentum drift {dx:.3e} {dy:.3e} of {scale:.3e}, {} steps", s.step);
     assert!(dx < 1e-10 * scale && dy < 1e-10 * scale, "momentum drift {dx} {dy}");
 }
 
-/// Thread count does not change the bits, with either pair sweep.
+/// Thread count does not change the bits, with either pair sweep and with
+/// the kernel-gradient correction.
 #[test]
 fn results_do_not_depend_on_thread_count() {
-    let run = |threads: usize, sweep: PairSweep| {
+    let run = |threads: usize, (sweep, correction): (PairSweep, bool)| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut cfg = with_tank(paper_fluid(0.04, 0.4), 0.8, 0.6);
             cfg.fluid_blocks.push(prect(0.0, 0.0, 0.3, 0.4));
             cfg.pair_sweep = sweep as i32;
+            cfg.kernel_correction = correction;
             let mut s = FluidSolver::new(cfg).unwrap();
             s.advance(0.0, 0.05, None).unwrap();
             let snap = s.snapshot(true);
             (snap.x, snap.y, snap.pressure, s.stats().kinetic_energy)
         })
     };
-    for sweep in [PairSweep::Symmetric, PairSweep::Gather] {
+    for sweep in [(PairSweep::Symmetric, false), (PairSweep::Gather, false), (PairSweep::Symmetric, true)] {
         let a = run(1, sweep);
         for threads in [2, 3] {
             let b = run(threads, sweep);
@@ -95,6 +107,17 @@ fn symmetric_sweep_matches_the_gather() {
     println!("largest difference over the largest value: ax {ex:.2e}, ay {ey:.2e}, drho {ed:.2e}");
     assert!(a.0 != b.0, "the two sweeps should sum in different orders");
     assert!(ex < 1e-10 && ey < 1e-10 && ed < 1e-10, "{ex} {ey} {ed}");
+}
+
+/// The kernel-gradient correction needs the symmetric sweep: with the
+/// gather it is refused at Configure, naming both.
+#[test]
+fn kernel_correction_with_the_gather_is_refused() {
+    let mut cfg = free_blob();
+    cfg.kernel_correction = true;
+    cfg.pair_sweep = PairSweep::Gather as i32;
+    let e = FluidSolver::new(cfg).err().expect("refused").to_string();
+    assert!(e.contains("kernel_correction") && e.contains("SYMMETRIC"), "{e}");
 }
 
 /// Both sweeps find every pair within the kernel's support, and only those:

@@ -70,10 +70,18 @@ fn hydrostatic_plate_deflection_against_beam_theory() {
 }
 
 /// With the momentum-conserving interface, the fluid's total force balances
-/// its weight and the reactions on every dummy (walls and solid) to round-off.
+/// its weight and the reactions on every dummy (walls and solid) to round-off,
+/// with the paper's kernel gradient and with the corrected one.
 #[test]
 fn momentum_conserving_interface_balances_to_round_off() {
-    let (fc, sc) = plate_scene(0.005, 0.02, 1.25e6, true);
+    for correction in [false, true] {
+        interface_balance(correction);
+    }
+}
+
+fn interface_balance(correction: bool) {
+    let (mut fc, sc) = plate_scene(0.005, 0.02, 1.25e6, true);
+    fc.kernel_correction = correction;
     let mut s = SolidSolver::new(sc).unwrap();
     let mut kin = s.kinematics();
     let mut fc = fc;
@@ -88,7 +96,7 @@ fn momentum_conserving_interface_balances_to_round_off() {
     let solid: (f64, f64) = (f.loads.force_x.iter().sum(), f.loads.force_y.iter().sum());
     let weight = f.stats().mass * -9.8;
     let bal = [ff[0] + walls[0] + solid.0, ff[1] + walls[1] + solid.1 - weight];
-    println!("fluid force {ff:?}, wall reaction {walls:?}, solid reaction {solid:?}, weight {weight:.3}: imbalance {bal:?}");
+    println!("correction {correction}: fluid force {ff:?}, wall reaction {walls:?}, solid reaction {solid:?}, weight {weight:.3}: imbalance {bal:?}");
     assert!(bal[0].abs() < 1e-9 * weight.abs() && bal[1].abs() < 1e-9 * weight.abs(), "{bal:?}");
     // The paper's interface force does not balance: it is not the reaction.
     assert!(solid.1.abs() > 0.0);
