@@ -84,7 +84,6 @@ fn interface_balance(correction: bool) {
     fc.kernel_correction = correction;
     let mut s = SolidSolver::new(sc).unwrap();
     let mut kin = s.kinematics();
-    let mut fc = fc;
     fc.solid = Some(kin.clone());
     let mut f = FluidSolver::new(fc).unwrap();
     for _ in 0..200 {
