@@ -1,5 +1,5 @@
 //! Cost of a full fluid step on the peers' dam break (a 1 x 2 m column in a
-//! 4 m tank): `cargo run --release -p fluid-server --example fluid_step -- DP STEPS [wendland] [gather]`.
+//! 4 m tank): `cargo run --release -p fluid-server --example fluid_step -- DP STEPS [wendland] [gather] [corrected]`.
 //! Prints particles, steps, wall time and particle-steps per second.
 mod common;
 
@@ -11,7 +11,10 @@ fn main() {
     // "gather": each particle over all its neighbours (default: the symmetric sweep).
     let gather = args.iter().skip(3).any(|v| v == "gather");
     let warm: f64 = args.iter().skip(3).find_map(|v| v.strip_prefix("warm=")).map(|v| v.parse().unwrap()).unwrap_or(0.0);
-    let cfg = common::dam_break_config(dp, wendland, gather);
+    // "corrected": option kernel_correction.
+    let corrected = args.iter().skip(3).any(|v| v == "corrected");
+    let mut cfg = common::dam_break_config(dp, wendland, gather);
+    cfg.kernel_correction = corrected;
     let mut s = wcsph::FluidSolver::new(cfg).unwrap();
     if warm > 0.0 {
         s.advance(0.0, warm, None).unwrap();

@@ -61,18 +61,34 @@ pub struct Corrected<'a> {
     pub n_fluid: usize,
 }
 
+/// What particle a brings to its pairs: L_a / 2 and the weight of L_b,
+/// (L_a / 2, 1/2) for a fluid particle, (0, 1) for a dummy (whose pairs are
+/// all with fluid particles: L~ = L_b).
+#[derive(Clone, Copy)]
+pub struct CorrectedOwn {
+    half: Sym2,
+    w: f64,
+}
+
 impl PairGradient for Corrected<'_> {
+    type Own = CorrectedOwn;
     #[inline(always)]
-    fn displacement(&self, a: usize, b: usize, dx: f64, dy: f64) -> (f64, f64) {
-        let nf = self.n_fluid;
-        let m = match (a < nf, b < nf) {
-            (true, true) => {
-                let (la, lb) = (&self.l[a], &self.l[b]);
-                [0.5 * (la[0] + lb[0]), 0.5 * (la[1] + lb[1]), 0.5 * (la[2] + lb[2])]
-            }
-            (true, false) => self.l[a],
-            (false, true) => self.l[b],
-            (false, false) => return (dx, dy),
+    fn own(&self, a: usize) -> CorrectedOwn {
+        if a < self.n_fluid {
+            let l = &self.l[a];
+            CorrectedOwn { half: [0.5 * l[0], 0.5 * l[1], 0.5 * l[2]], w: 0.5 }
+        } else {
+            CorrectedOwn { half: [0.0; 3], w: 1.0 }
+        }
+    }
+    #[inline(always)]
+    fn displacement(&self, o: &CorrectedOwn, b: usize, dx: f64, dy: f64) -> (f64, f64) {
+        let m = if b < self.n_fluid {
+            let l = &self.l[b];
+            [o.half[0] + o.w * l[0], o.half[1] + o.w * l[1], o.half[2] + o.w * l[2]]
+        } else {
+            // A fluid a and a dummy b: a's own L.
+            [2.0 * o.half[0], 2.0 * o.half[1], 2.0 * o.half[2]]
         };
         (m[0] * dx + m[1] * dy, m[1] * dx + m[2] * dy)
     }

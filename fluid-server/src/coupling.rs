@@ -21,6 +21,7 @@ pub fn pairwise_reaction_force<G: PairGradient>(d: usize, grid: &CellGrid, inp: 
     let r2max = prm.kernel.support() * prm.kernel.support();
     let (xd, yd, vxd, vyd, rhod) = (inp.x[d], inp.y[d], inp.vx[d], inp.vy[d], inp.rho[d]);
     let (md, pd_r2) = (inp.pair_mass[d], inp.p_rho2[d]);
+    let gd = grad.own(d);
     let (mut fx, mut fy) = (0.0, 0.0);
     grid.for_each_neighbour_below(xd, yd, r2max, inp.x, inp.y, |f, dx, dy, r2| {
         if f >= inp.n_fluid {
@@ -29,7 +30,9 @@ pub fn pairwise_reaction_force<G: PairGradient>(d: usize, grid: &CellGrid, inp: 
         // Operands as the fluid pass sees them, with i = f, j = d.
         let (rdx, rdy) = (-dx, -dy); // r_f - r_d
         let gf = prm.kernel.grad_factor_r2(rdx * rdx + rdy * rdy);
-        let (rx, ry) = grad.displacement(f, d, rdx, rdy);
+        // grad_f W_fd = -grad_d W_df: the displacement from d's side, negated.
+        let (rx, ry) = grad.displacement(&gd, f, dx, dy);
+        let (rx, ry) = (-rx, -ry);
         let (gx, gy) = (gf * rx, gf * ry);
         let rhof = inp.rho[f];
         let (dvx, dvy) = (inp.vx[f] - vxd, inp.vy[f] - vyd);

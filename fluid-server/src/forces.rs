@@ -202,17 +202,23 @@ impl BandPairs {
 /// How the pair passes take a pair's kernel gradient: grad_a W_ab is gf
 /// times the displacement this returns for (dx, dy) = r_a - r_b, which is
 /// (dx, dy) itself in the paper's scheme (`Plain`) and L~_ab (dx, dy) with
-/// the kernel-gradient correction (`correction::Corrected`).
+/// the kernel-gradient correction (`correction::Corrected`). `own` is what
+/// particle a contributes, taken once for all its pairs.
 pub trait PairGradient: Sync {
-    fn displacement(&self, a: usize, b: usize, dx: f64, dy: f64) -> (f64, f64);
+    type Own: Copy;
+    fn own(&self, a: usize) -> Self::Own;
+    fn displacement(&self, own: &Self::Own, b: usize, dx: f64, dy: f64) -> (f64, f64);
 }
 
 /// The paper's kernel gradient, uncorrected.
 pub struct Plain;
 
 impl PairGradient for Plain {
+    type Own = ();
     #[inline(always)]
-    fn displacement(&self, _a: usize, _b: usize, dx: f64, dy: f64) -> (f64, f64) {
+    fn own(&self, _a: usize) {}
+    #[inline(always)]
+    fn displacement(&self, _own: &(), _b: usize, dx: f64, dy: f64) -> (f64, f64) {
         (dx, dy)
     }
 }
@@ -302,13 +308,14 @@ pub fn momentum_cached_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams,
     for &[a, la, end] in heads.iter() {
         let (a, la, end) = (a as usize, la as usize, end as usize);
         let (xa, ya, vxa, vya, rhoa, pa, ma) = (inp.x[a], inp.y[a], inp.vx[a], inp.vy[a], inp.rho[a], inp.p_rho2[a], inp.pair_mass[a]);
+        let ga = grad.own(a);
         let mut sum = [0.0; 2];
         for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
             let (b, lb) = (b as usize, lb as usize);
             let dx = xa - inp.x[b];
             let dy = ya - inp.y[b];
             let r2 = dx * dx + dy * dy;
-            let (rx, ry) = grad.displacement(a, b, dx, dy);
+            let (rx, ry) = grad.displacement(&ga, b, dx, dy);
             let (gx, gy) = (gf * rx, gf * ry);
             let vr = (vxa - inp.vx[b]) * dx + (vya - inp.vy[b]) * dy;
             let u = momentum_pair_term(prm, vr, r2, rhoa, inp.rho[b], pa, inp.p_rho2[b], a.max(b) >= inp.no_attraction_from);
@@ -345,12 +352,13 @@ pub fn continuity_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams, grad
         let (a, la, end) = (a as usize, la as usize, end as usize);
         let (xa, ya, vxa, vya, rhoa, vola) = (inp.x[a], inp.y[a], inp.vx[a], inp.vy[a], inp.rho[a], inp.volume[a]);
         let a_fluid = a < nf;
+        let ga = grad.own(a);
         let (mut div, mut diff) = (0.0, 0.0);
         for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
             let (b, lb) = (b as usize, lb as usize);
             let dx = xa - inp.x[b];
             let dy = ya - inp.y[b];
-            let (rx, ry) = grad.displacement(a, b, dx, dy);
+            let (rx, ry) = grad.displacement(&ga, b, dx, dy);
             let vr = (vxa - inp.vx[b]) * rx + (vya - inp.vy[b]) * ry;
             div += inp.volume[b] * gf * vr;
             if b < nf {
