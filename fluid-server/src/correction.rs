@@ -1,20 +1,27 @@
 //! Kernel-gradient correction (option `fluid.kernel_correction`, beyond the
 //! paper): the renormalisation of Randles and Libersky (1996) and Bonet and
-//! Lok (1999) applied to the fluid's Eq. 4-5.
+//! Lok (1999) applied to the fluid's momentum equation (Eq. 5-7).
 //!
-//! A fluid particle's kernel gradients, summed as in Eq. 4-5, differentiate a
+//! A fluid particle's kernel gradients, summed as in Eq. 5, differentiate a
 //! linear field exactly only if the moment matrix
 //!   A_i = sum_j V_j (r_j - r_i) (x) grad_i W_ij
 //! is the identity. On the square lattice at h = 1.33 dp it is 0.999 I for the
 //! Gaussian but 0.979 I for Wendland C2, so a resting column with Wendland
 //! holds a pressure gradient 2 % too steep (its bed pressure 3 % high). The
-//! correction replaces grad_i W_ij by L~_ij grad_i W_ij with L_i = A_i^-1 and,
-//! so that each pair's forces stay equal and opposite (momentum conserved),
-//! L~_ij = (L_i + L_j) / 2 for two fluid particles and the fluid particle's
-//! own L for a fluid-dummy pair. Where the support is cut (the free surface,
-//! a splash) A_i is near singular: L blends to the identity as det A_i falls
-//! from `FULL_DET` to `NO_DET`, so a particle with half a support or less is
-//! not corrected at all.
+//! correction replaces grad_i W_ij in Eq. 5 by L~_ij grad_i W_ij with
+//! L_i = A_i^-1 and, so that each pair's forces stay equal and opposite
+//! (momentum conserved), L~_ij = (L_i + L_j) / 2 for two fluid particles and
+//! the fluid particle's own L for a fluid-dummy pair. Where the support is
+//! cut (the free surface, a splash) A_i is near singular: L blends to the
+//! identity as det A_i falls from `FULL_DET` to `NO_DET`, so a particle with
+//! half a support or less is not corrected at all.
+//!
+//! The continuity equation (Eq. 4) keeps the paper's gradient. Correcting its
+//! divergence too, the textbook form, let a fluid particle through the elastic
+//! obstacle's face as the dam-break tongue struck it (t = 0.14 s at dp 0.0012;
+//! at 0.20 s with the blend moved to det 0.5-0.8), where the momentum-only form
+//! runs the case through with the obstacle's curve closer to the references
+//! than the paper's scheme (BENCHMARKS.md, "Kernel-gradient correction").
 
 use crate::forces::{BandPairs, PairGradient, PairInputs, PairParams};
 use sph::{CellGrid, PairVisitor};

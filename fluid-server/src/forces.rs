@@ -338,11 +338,11 @@ pub fn momentum_cached_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams,
 
 /// The continuity pass (Eq. 4, with delta-SPH) over band k's pairs of the
 /// last momentum pass: the terms of `continuity_rate`, each pair once, with
-/// the kernel gradient `grad` gives (the divergence; delta-SPH's diffusion
-/// keeps the plain gradient).
+/// the paper's kernel gradient also under option `kernel_correction`
+/// (`correction.rs` says why).
 /// Accumulates sum_j V_j (v_i - v_j) . grad_i W_ij and the diffusion sum;
 /// `gather_band_sums` then forms rho_i div + delta h c diff.
-pub fn continuity_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams, grad: &G, band: &mut BandPairs) {
+pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs) {
     let nf = inp.n_fluid;
     let dcoef = prm.rho0 / (prm.c * prm.c);
     let BandPairs { heads, idx, gf: gfs, acc, .. } = band;
@@ -352,14 +352,12 @@ pub fn continuity_band<G: PairGradient>(inp: &PairInputs, prm: &PairParams, grad
         let (a, la, end) = (a as usize, la as usize, end as usize);
         let (xa, ya, vxa, vya, rhoa, vola) = (inp.x[a], inp.y[a], inp.vx[a], inp.vy[a], inp.rho[a], inp.volume[a]);
         let a_fluid = a < nf;
-        let ga = grad.own(a);
         let (mut div, mut diff) = (0.0, 0.0);
         for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
             let (b, lb) = (b as usize, lb as usize);
             let dx = xa - inp.x[b];
             let dy = ya - inp.y[b];
-            let (rx, ry) = grad.displacement(&ga, b, dx, dy);
-            let vr = (vxa - inp.vx[b]) * rx + (vya - inp.vy[b]) * ry;
+            let vr = (vxa - inp.vx[b]) * dx + (vya - inp.vy[b]) * dy;
             div += inp.volume[b] * gf * vr;
             if b < nf {
                 acc[lb][0] += vola * gf * vr;

@@ -540,12 +540,7 @@ impl FluidSolver {
             let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
             let pair = &self.pair;
             if self.symmetric {
-                if self.cfg.kernel_correction {
-                    let grad = Corrected { l: &self.correction, n_fluid: nf };
-                    self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, &grad, band));
-                } else {
-                    self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, &Plain, band));
-                }
+                self.bands.par_iter_mut().with_max_len(1).for_each(|band| continuity_band(&inp, pair, band));
                 let (bands, grid, rho) = (&self.bands, &self.grid, &p.rho);
                 let coef = pair.delta * pair.kernel.h * pair.c;
                 p.drho[..nf].par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, dr)| {

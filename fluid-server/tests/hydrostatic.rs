@@ -22,9 +22,9 @@ fn hydrostatic_column_settles_at_cfl_0_8() {
 
 /// Wendland C2 at h = 1.33 dp: its lattice moment sum_j V_j (r_j - r_i) (x)
 /// grad_i W_ij is 0.979 I, so the column's pressure gradient settles about
-/// 2 % too steep, the pressure at 0.1 m 3.05 % high; the kernel-gradient
-/// correction (option) brings it to 0.43 % (measured), within the Gaussian's
-/// 1 %.
+/// 2 % too steep, the pressure at 0.1 m 2.88 % high (measured here); the
+/// kernel-gradient correction (option) brings it to 0.38 %, within the
+/// Gaussian's 1 %.
 #[test]
 fn kernel_correction_settles_a_wendland_column_to_rho_g_h() {
     let plain = settle_column(0.25, Kernel::WendlandC2, false);
