@@ -104,13 +104,7 @@ fn run(set: Setting, work: f64) -> Result<Run, String> {
     }
     let floor_wall = t0.elapsed().as_secs_f64();
     std::hint::black_box(&out);
-    Ok(Run {
-        particles: n,
-        steps: st.substeps,
-        step_rate: n as f64 * st.substeps as f64 / step_wall,
-        floor_rate: (l.x.len() * passes) as f64 / floor_wall,
-        state: state_hash(&s),
-    })
+    Ok(Run { particles: n, steps: st.substeps, step_rate: n as f64 * st.substeps as f64 / step_wall, floor_rate: (l.x.len() * passes) as f64 / floor_wall, state: state_hash(&s) })
 }
 
 fn median(v: &[f64]) -> f64 {
@@ -161,8 +155,18 @@ fn main_inner(a: &Args) -> Result<(), String> {
         for (i, set) in settings.iter().enumerate() {
             let pool = &pools[a.threads.iter().position(|&t| t == set.threads).unwrap()];
             let r = pool.install(|| run(*set, a.work))?;
-            eprintln!("round {}/{}: {} dp {} on {} thread(s): step {:.3} M/s, floor {:.3} M/s", round + 1, a.repeat, kernel_name(set.wendland), set.dp, set.threads, r.step_rate * 1e-6, r.floor_rate * 1e-6);
-            writeln!(csv, "{},{},{},{},{},{},{:.6e},{:.6e},{:016x}", kernel_name(set.wendland), set.dp, r.particles, set.threads, round + 1, r.steps, r.step_rate, r.floor_rate, r.state).map_err(write_err)?;
+            eprintln!(
+                "round {}/{}: {} dp {} on {} thread(s): step {:.3} M/s, floor {:.3} M/s",
+                round + 1,
+                a.repeat,
+                kernel_name(set.wendland),
+                set.dp,
+                set.threads,
+                r.step_rate * 1e-6,
+                r.floor_rate * 1e-6
+            );
+            writeln!(csv, "{},{},{},{},{},{},{:.6e},{:.6e},{:016x}", kernel_name(set.wendland), set.dp, r.particles, set.threads, round + 1, r.steps, r.step_rate, r.floor_rate, r.state)
+                .map_err(write_err)?;
             runs[i].push(r);
         }
     }
@@ -196,7 +200,13 @@ fn main_inner(a: &Args) -> Result<(), String> {
     let mut worst_scaling = f64::INFINITY;
     let mut worst_spread: f64 = 0.0;
     for &w in &kernels {
-        let ratios: Vec<f64> = a.dp.iter().map(|&dp| { let i = index(w, dp, t_hi); med(i, |r| r.floor_rate) / med(i, |r| r.step_rate) }).collect();
+        let ratios: Vec<f64> =
+            a.dp.iter()
+                .map(|&dp| {
+                    let i = index(w, dp, t_hi);
+                    med(i, |r| r.floor_rate) / med(i, |r| r.step_rate)
+                })
+                .collect();
         worst_ratio = ratios.iter().copied().fold(worst_ratio, f64::max);
         println!("{}: full step / floor on {t_hi} thread(s): {:.2}-{:.2} (goal <= 2)", kernel_name(w), range(&ratios).0, range(&ratios).1);
         if t_hi > t_lo {
@@ -208,13 +218,25 @@ fn main_inner(a: &Args) -> Result<(), String> {
             let cost: Vec<f64> = a.dp.iter().map(|&dp| 1.0 / med(index(w, dp, t), |r| r.step_rate)).collect();
             let (lo, hi) = range(&cost);
             worst_spread = worst_spread.max(hi / lo - 1.0);
-            println!("{}: cost per particle-step on {t} thread(s) from {} to {} particles: spread {:.1} % (goal <= 20 %)", kernel_name(w), runs[index(w, a.dp[0], t)][0].particles, runs[index(w, *a.dp.last().unwrap(), t)][0].particles, 100.0 * (hi / lo - 1.0));
+            println!(
+                "{}: cost per particle-step on {t} thread(s) from {} to {} particles: spread {:.1} % (goal <= 20 %)",
+                kernel_name(w),
+                runs[index(w, a.dp[0], t)][0].particles,
+                runs[index(w, *a.dp.last().unwrap(), t)][0].particles,
+                100.0 * (hi / lo - 1.0)
+            );
         }
     }
     println!(
         "goals: step / floor <= 2: {}; 2 threads >= 1.8 x 1: {}; flat within 20 %: {}",
         if worst_ratio <= 2.0 { "met" } else { "not met" },
-        if t_hi == t_lo { "not measured" } else if worst_scaling >= 1.8 { "met" } else { "not met" },
+        if t_hi == t_lo {
+            "not measured"
+        } else if worst_scaling >= 1.8 {
+            "met"
+        } else {
+            "not met"
+        },
         if worst_spread <= 0.2 { "met" } else { "not met" }
     );
     println!("every run: {}", a.csv.display());

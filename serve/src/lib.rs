@@ -8,8 +8,8 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex, MutexGuard};
 use tokio::sync::Notify;
 use tonic::service::Routes;
-use tonic::Status;
 use tonic::transport::server::TcpIncoming;
+use tonic::Status;
 
 /// The pool a solver's parallel loops run in (`pool.install(|| solver.advance(..))`).
 /// Built on the thread that serves the RPCs (the binaries' one-thread

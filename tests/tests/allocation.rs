@@ -71,7 +71,11 @@ fn step_allocations() {
         kin = k;
     }
     // One fluid step, then twenty in one call, with the same solid.
-    for n in [1.0, 20.0, 1.0, 20.0, 40.0, 1.0, 80.0, 20.0] { let dt = f.stable_dt(); let ((_, _, st), a) = allocations(|| f.advance(f.t, n * 0.99 * dt, Some(&kin)).unwrap()); eprintln!("DBG {} substeps {a}", st.substeps); }
+    for n in [1.0, 20.0, 1.0, 20.0, 40.0, 1.0, 80.0, 20.0] {
+        let dt = f.stable_dt();
+        let ((_, _, st), a) = allocations(|| f.advance(f.t, n * 0.99 * dt, Some(&kin)).unwrap());
+        eprintln!("DBG {} substeps {a}", st.substeps);
+    }
     let dt = f.stable_dt();
     let ((loads, _, one), a_one) = allocations(|| f.advance(f.t, dt, Some(&kin)).unwrap());
     let ((_, _, many), a_many) = allocations(|| f.advance(f.t, 20.0 * 0.99 * dt, Some(&kin)).unwrap());

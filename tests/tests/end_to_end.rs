@@ -384,7 +384,14 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
     // Repeats: N rounds over the grid, the median wall time within the
     // repeats' range, every run listed, and the repeats the same run to the bit.
     let rep = tmp("sweep-repeat");
-    let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&rep).args(["--repeat", "3", "--set", "run.end_time=0.1", "--set", "run.vtk=false", "--set", "fluid.dp=0.04,0.03"]).output().unwrap();
+    let o = cosim()
+        .arg("sweep")
+        .arg(case("hydrostatic.toml"))
+        .arg("--out")
+        .arg(&rep)
+        .args(["--repeat", "3", "--set", "run.end_time=0.1", "--set", "run.vtk=false", "--set", "fluid.dp=0.04,0.03"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("median of 3"), "{}", text(&o));
     let csv = std::fs::read_to_string(rep.join("sweep.csv")).unwrap();
