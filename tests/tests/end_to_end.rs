@@ -80,6 +80,9 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     assert!(!o.status.success() && text(&o).contains("run.log_compression") && text(&o).contains("gzip"), "{}", text(&o));
     let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "run.vtk_format=hdf5"]).output().unwrap();
     assert!(!o.status.success() && text(&o).contains("run.vtk_format") && text(&o).contains("hdf5"), "{}", text(&o));
+    // An option that needs another: the kernel correction without the symmetric sweep.
+    let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "fluid.kernel_correction=true", "--set", "fluid.pair_sweep=gather"]).output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("fluid.kernel_correction") && text(&o).contains("symmetric"), "{}", text(&o));
     // A body too thin for the second-order gradient: the solid server's
     // Configure refuses it, naming the body and the reason.
     let o = cosim().arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005"]).output().unwrap();
