@@ -55,34 +55,12 @@ fn a_step_allocates_nothing_once_its_buffers_have_grown() {
 }
 
 fn step_allocations() {
-    // cases/hydrostatic_elastic_plate.toml: water 0.1 m deep on a 10 mm
-    // plate, E = 10 MPa, second-order gradient and mirror clamp, and a probe.
-    let (mut fc, sc) = common::plate_scene_with(0.0025, 0.01, 1.0e7, false, true, true);
-    fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02 });
-    let mut s = SolidSolver::new(sc).unwrap();
-    let mut kin = s.kinematics();
-    fc.solid = Some(kin.clone());
-    let mut f = FluidSolver::new(fc).unwrap();
-    // Warm up: the buffers grow to what the scene needs.
-    for _ in 0..50 {
-        let dt = f.stable_dt();
-        let (loads, _, _) = f.advance(f.t, dt, Some(&kin)).unwrap();
-        let (k, _, _) = s.advance(s.t, dt, Some(&loads)).unwrap();
-        kin = k;
-    }
-    // One fluid step, then twenty in one call, with the same solid.
-    for n in [1.0, 20.0, 1.0, 20.0, 40.0, 1.0, 80.0, 20.0] {
-        let dt = f.stable_dt();
-        let ((_, _, st), a) = allocations(|| f.advance(f.t, n * 0.99 * dt, Some(&kin)).unwrap());
-        eprintln!("DBG {} substeps {a}", st.substeps);
-    }
+    let (mut f, mut s, kin) = warmed_plate(false);
     let dt = f.stable_dt();
-    let ((loads, _, one), a_one) = allocations(|| f.advance(f.t, dt, Some(&kin)).unwrap());
-    let ((_, _, many), a_many) = allocations(|| f.advance(f.t, 20.0 * 0.99 * dt, Some(&kin)).unwrap());
-    println!("fluid: {} substep(s) {a_one} allocations, {} substeps {a_many}", one.substeps, many.substeps);
-    assert_eq!((one.substeps, many.substeps), (1, 20));
-    assert!(one.blow_up.is_none() && many.blow_up.is_none());
-    assert_eq!(a_many, a_one, "the fluid allocates per step");
+    let (loads, _, _) = fluid_step_allocations(&mut f, &kin, "the paper's fluid");
+    // The kernel-gradient correction's extra pass and matrices, likewise.
+    let (mut fk, _, kin_k) = warmed_plate(true);
+    fluid_step_allocations(&mut fk, &kin_k, "the corrected fluid");
     // The solid: one exchange interval of the fluid's against twenty, each
     // sub-cycled at the solid's own stable step.
     let ((_, _, one), a_one) = allocations(|| s.advance(s.t, dt, Some(&loads)).unwrap());
@@ -94,4 +72,37 @@ fn step_allocations() {
     // And the probes read at the end of a step allocate only their answer.
     let (_, a_probe) = allocations(|| (f.probe_values(), s.probe_values()));
     assert!(a_probe <= 2, "probe values: {a_probe} allocations");
+}
+
+/// cases/hydrostatic_elastic_plate.toml (water 0.1 m deep on a 10 mm plate,
+/// E = 10 MPa, second-order gradient and mirror clamp, and a probe), coupled
+/// for 50 steps so that the buffers grow to what the scene needs.
+fn warmed_plate(kernel_correction: bool) -> (FluidSolver, SolidSolver, SolidKinematics) {
+    let (mut fc, sc) = common::plate_scene_with(0.0025, 0.01, 1.0e7, false, true, true);
+    fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02 });
+    fc.kernel_correction = kernel_correction;
+    let mut s = SolidSolver::new(sc).unwrap();
+    let mut kin = s.kinematics();
+    fc.solid = Some(kin.clone());
+    let mut f = FluidSolver::new(fc).unwrap();
+    for _ in 0..50 {
+        let dt = f.stable_dt();
+        let (loads, _, _) = f.advance(f.t, dt, Some(&kin)).unwrap();
+        let (k, _, _) = s.advance(s.t, dt, Some(&loads)).unwrap();
+        kin = k;
+    }
+    (f, s, kin)
+}
+
+/// One fluid step, then twenty in one call, with the same solid: the same
+/// allocations (those of the call's answer), so none per step.
+fn fluid_step_allocations(f: &mut FluidSolver, kin: &SolidKinematics, what: &str) -> (FluidLoads, f64, StepStats) {
+    let dt = f.stable_dt();
+    let (one, a_one) = allocations(|| f.advance(f.t, dt, Some(kin)).unwrap());
+    let ((_, _, many), a_many) = allocations(|| f.advance(f.t, 20.0 * 0.99 * dt, Some(kin)).unwrap());
+    println!("{what}: {} substep(s) {a_one} allocations, {} substeps {a_many}", one.2.substeps, many.substeps);
+    assert_eq!((one.2.substeps, many.substeps), (1, 20), "{what}");
+    assert!(one.2.blow_up.is_none() && many.blow_up.is_none(), "{what}");
+    assert_eq!(a_many, a_one, "{what} allocates per step");
+    one
 }
