@@ -23,7 +23,7 @@
 //! runs the case through with the obstacle's curve closer to the references
 //! than the paper's scheme (BENCHMARKS.md, "Kernel-gradient correction").
 
-use crate::forces::{BandPairs, PairGradient, PairInputs, PairParams};
+use crate::forces::{gather_band, BandPairs, PairGradient, PairInputs, PairParams};
 use sph::{CellGrid, PairVisitor};
 
 /// A symmetric 2 x 2 matrix as [xx, xy, yy].
@@ -171,14 +171,7 @@ pub fn moment_band(k: usize, grid: &CellGrid, inp: &PairInputs, prm: &PairParams
 /// below's: a fixed order whatever the thread count).
 #[inline]
 pub fn gather_band_moments(i: usize, grid: &CellGrid, bands: &[BandPairs]) -> Sym2 {
-    let (k, p) = grid.band_and_position(i);
-    let own = bands[k].moment[p - bands[k].base];
-    if k > 0 {
-        let below = bands[k - 1].moment[p - bands[k - 1].base];
-        [own[0] + below[0], own[1] + below[1], own[2] + below[2]]
-    } else {
-        own
-    }
+    gather_band(i, grid, bands, |b| &b.moment)
 }
 
 #[cfg(test)]

@@ -381,12 +381,20 @@ pub fn continuity_band(inp: &PairInputs, prm: &PairParams, band: &mut BandPairs)
 /// band below's (a fixed order, whatever the thread count).
 #[inline]
 pub fn gather_band_sums(i: usize, grid: &CellGrid, bands: &[BandPairs]) -> [f64; 2] {
+    gather_band(i, grid, bands, |b| &b.acc)
+}
+
+/// Particle i's value of one of the bands' accumulator arrays (`acc`, or the
+/// correction's `moment`): its own band's plus the band below's.
+#[inline(always)]
+pub fn gather_band<const N: usize>(i: usize, grid: &CellGrid, bands: &[BandPairs], field: impl Fn(&BandPairs) -> &[[f64; N]]) -> [f64; N] {
     let (k, p) = grid.band_and_position(i);
-    let own = bands[k].acc[p - bands[k].base];
+    let mut v = field(&bands[k])[p - bands[k].base];
     if k > 0 {
-        let below = bands[k - 1].acc[p - bands[k - 1].base];
-        [own[0] + below[0], own[1] + below[1]]
-    } else {
-        own
+        let below = field(&bands[k - 1])[p - bands[k - 1].base];
+        for c in 0..N {
+            v[c] += below[c];
+        }
     }
+    v
 }

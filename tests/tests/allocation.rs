@@ -81,10 +81,7 @@ fn warmed_plate(kernel_correction: bool) -> (FluidSolver, SolidSolver, SolidKine
     let (mut fc, sc) = common::plate_scene_with(0.0025, 0.01, 1.0e7, false, true, true);
     fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02 });
     fc.kernel_correction = kernel_correction;
-    let mut s = SolidSolver::new(sc).unwrap();
-    let mut kin = s.kinematics();
-    fc.solid = Some(kin.clone());
-    let mut f = FluidSolver::new(fc).unwrap();
+    let (mut f, mut s, mut kin) = common::solvers(fc, sc);
     for _ in 0..50 {
         let dt = f.stable_dt();
         let (loads, _, _) = f.advance(f.t, dt, Some(&kin)).unwrap();

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{plate_scene, plate_scene_with};
+use common::{plate_scene, plate_scene_with, solvers};
 use cosim_proto::*;
 use tlsph::SolidSolver;
 use wcsph::FluidSolver;
@@ -35,11 +35,7 @@ fn hydrostatic_plate_deflection_against_beam_theory() {
     // Clamped by mirror ghosts unless PLATE_CLAMP=fixed (the paper's fixed particles).
     let fixed = std::env::var("PLATE_CLAMP").is_ok_and(|v| v == "fixed");
     let (fc, sc) = plate_scene_with(dp, t, e, false, mode != "first", !fixed);
-    let mut s = SolidSolver::new(sc).unwrap();
-    let mut kin = s.kinematics();
-    let mut fc = fc;
-    fc.solid = Some(kin.clone());
-    let mut f = FluidSolver::new(fc).unwrap();
+    let (mut f, mut s, mut kin) = solvers(fc, sc);
     let m0 = f.stats().mass;
     let mut sum = (0.0, 0);
     while f.t < 1.5 {
@@ -82,10 +78,7 @@ fn momentum_conserving_interface_balances_to_round_off() {
 fn interface_balance(correction: bool) {
     let (mut fc, sc) = plate_scene(0.005, 0.02, 1.25e6, true);
     fc.kernel_correction = correction;
-    let mut s = SolidSolver::new(sc).unwrap();
-    let mut kin = s.kinematics();
-    fc.solid = Some(kin.clone());
-    let mut f = FluidSolver::new(fc).unwrap();
+    let (mut f, mut s, mut kin) = solvers(fc, sc);
     for _ in 0..200 {
         let dt = f.stable_dt();
         coupled_step(&mut f, &mut s, &mut kin, dt);

@@ -4,6 +4,17 @@
 
 use cosim_proto::*;
 use cosim_tests::paper_fluid;
+use tlsph::SolidSolver;
+use wcsph::FluidSolver;
+
+/// The two solvers of a scene, the fluid configured with the solid's
+/// coupling particles at t = 0, and those kinematics.
+pub fn solvers(mut fc: FluidConfig, sc: SolidConfig) -> (FluidSolver, SolidSolver, SolidKinematics) {
+    let s = SolidSolver::new(sc).unwrap();
+    let kin = s.kinematics();
+    fc.solid = Some(kin.clone());
+    (FluidSolver::new(fc).unwrap(), s, kin)
+}
 
 fn r(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
     Rect { x0, y0, x1, y1 }
