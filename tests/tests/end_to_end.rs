@@ -345,6 +345,65 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
     assert!(n3 * 5 < n1 * 2, "exchanges {n3} vs {n1}");
 }
 
+/// Issue 5's goal for the obstacle, checked at the shipped dp 0.0024: the top
+/// corner's displacement lies in the band of the two references (Meduri et
+/// al. 2017, Ryzhakov et al. 2010; +-1 mm of digitisation) up to the first
+/// peak of their mean, and ours peaks within 5 % of that mean. Run with the
+/// fast options and delta-SPH (`fluid.density_diffusion = 0.1`): measured 42
+/// of 43 in the band (the miss is a Meduri point 39 m/s from its
+/// predecessor, faster than the solid's 20 m/s wave speed) and a peak 0.8 %
+/// under the mean; the paper's scheme: 40 of 43 and 6.5 % under
+/// (BENCHMARKS.md, "Density diffusion on the obstacle").
+#[test]
+fn obstacle_with_density_diffusion_stays_in_the_references_band() {
+    let out = tmp("obstacle-band");
+    let o = cosim()
+        .arg("run")
+        .arg(case("dam_break_elastic_obstacle.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(["--set", "run.end_time=0.27", "--set", "run.log_every=0", "--set", "run.vtk=false"])
+        .args(["--set", "fluid.kernel=wendland_c2", "--set", "coupling.fluid_substeps=3", "--set", "fluid.cfl=0.5", "--set", "fluid.density_diffusion=0.1"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
+    let (t, u): (Vec<f64>, Vec<f64>) = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut f = l.split(',').map(|v| v.parse::<f64>().unwrap());
+            (f.next().unwrap(), f.next().unwrap())
+        })
+        .unzip();
+    let refs = std::fs::read_to_string(case("reference/walhorn_obstacle_meduri2017_ryzhakov2010_ux.tsv")).unwrap();
+    let refs: Vec<[f64; 3]> = refs
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    // Ours at time s, linear between probe rows.
+    let at = |s: f64| {
+        let j = t.partition_point(|&x| x < s).clamp(1, t.len() - 1);
+        let w = (s - t[j - 1]) / (t[j] - t[j - 1]);
+        u[j - 1] + w * (u[j] - u[j - 1])
+    };
+    let mean = |r: &[f64; 3]| 0.5 * (r[1] + r[2]);
+    let kp = (0..refs.len()).max_by(|&a, &b| mean(&refs[a]).total_cmp(&mean(&refs[b]))).unwrap();
+    let (tp, peak_ref) = (refs[kp][0], mean(&refs[kp]));
+    let to_peak: Vec<&[f64; 3]> = refs.iter().filter(|r| r[0] <= tp).collect();
+    let inside = to_peak.iter().filter(|r| (r[1].min(r[2]) - 1e-3..=r[1].max(r[2]) + 1e-3).contains(&at(r[0]))).count();
+    let peak = u.iter().cloned().fold(f64::MIN, f64::max);
+    println!("in the band at {inside} of {} reference times to t = {tp:.3} s; peak {:.2} mm against the references' mean {:.2} mm", to_peak.len(), 1e3 * peak, 1e3 * peak_ref);
+    assert_eq!(to_peak.len(), 43);
+    assert!(inside >= 41, "in the band at {inside} of 43 times");
+    assert!((peak - peak_ref).abs() < 0.05 * peak_ref, "peak {peak} against {peak_ref}");
+}
+
 /// `cosim sweep` over the fluid's spacing: one row per value in the printed
 /// table and in sweep.csv, with the probe's error against its expected value,
 /// and the error-time plot; the finer spacing has four times the particles.
