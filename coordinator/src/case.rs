@@ -143,7 +143,7 @@ pub struct Fluid {
     /// Fluid-dummy pressure terms floored at 0: no attraction to walls (option).
     #[serde(default)]
     pub no_wall_attraction: bool,
-    /// Kernel-gradient correction of Eq. 4-5 (option, beyond the paper).
+    /// Kernel-gradient correction of Eq. 5 (option, beyond the paper).
     #[serde(default)]
     pub kernel_correction: bool,
     #[serde(default = "cfl_f")]
