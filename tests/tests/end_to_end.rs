@@ -8,17 +8,19 @@ use std::time::{Duration, Instant};
 /// second-order gradient, so the small runs use the Bonet-Lok correction.
 const TWO_ROWS: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
 
-/// A small coupled case: water on an elastic floor, a few steps.
-fn small_coupled(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+/// `cosim run CASE --out OUT --quiet` with each of `sets` as a `--set`.
+fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<Item = &'a &'a str>) -> std::process::Output {
     let mut c = cosim();
-    c.arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(out).arg("--quiet");
-    for s in TWO_ROWS.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]) {
-        c.arg("--set").arg(s);
-    }
-    for s in extra {
+    c.arg("run").arg(case(name)).arg("--out").arg(out).arg("--quiet");
+    for s in sets {
         c.arg("--set").arg(s);
     }
     c.output().unwrap()
+}
+
+/// A small coupled case: water on an elastic floor, a few steps.
+fn small_coupled(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    run_case("hydrostatic_elastic_plate.toml", out, TWO_ROWS.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]).chain(extra))
 }
 
 #[test]
@@ -85,13 +87,13 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     assert!(!o.status.success() && text(&o).contains("fluid.kernel_correction") && text(&o).contains("symmetric"), "{}", text(&o));
     // A body too thin for the second-order gradient: the solid server's
     // Configure refuses it, naming the body and the reason.
-    let o = cosim().arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=0.005", "--set", "solid.dp=0.005"]).output().unwrap();
+    let o = run_case("hydrostatic_elastic_plate.toml", &out, &["fluid.dp=0.005", "solid.dp=0.005"]);
     assert!(!o.status.success());
     assert!(text(&o).contains("bodies[0]") && text(&o).contains("rows thick"), "{}", text(&o));
     assert!(text(&o).contains("hydrostatic_elastic_plate.toml: [solid]"), "{}", text(&o));
     // A spacing the domain cannot hold (10^17 sites): refused by the fluid
     // server's Configure with the count, not an allocation that aborts it.
-    let o = cosim().arg("run").arg(case("dam_break.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "fluid.dp=1e-9"]).output().unwrap();
+    let o = run_case("dam_break.toml", &out, &["fluid.dp=1e-9"]);
     assert!(!o.status.success());
     assert!(text(&o).contains("dam_break.toml: [fluid]") && text(&o).contains("particle spacings in the") && !text(&o).contains("memory allocation"), "{}", text(&o));
     // E <= 0 and a body outside the domain, through --set.
@@ -145,7 +147,7 @@ fn killed_server_is_named_and_the_log_stays_readable() {
 #[test]
 fn fluid_only_case_starts_no_solid_server() {
     let out = tmp("fluid-only");
-    let o = cosim().arg("run").arg(case("hydrostatic.toml")).arg("--out").arg(&out).arg("--quiet").args(["--set", "run.end_time=0.05"]).output().unwrap();
+    let o = run_case("hydrostatic.toml", &out, &["run.end_time=0.05"]);
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("solid 0") && t.contains("0 solid substeps"), "{t}");
@@ -159,15 +161,7 @@ fn fluid_only_case_starts_no_solid_server() {
 #[test]
 fn solid_only_case_starts_no_fluid_server() {
     let out = tmp("solid-only");
-    let o = cosim()
-        .arg("run")
-        .arg(case("oscillating_plate.toml"))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(["--set", "run.end_time=0.01", "--set", "solid.dp=0.002", "--set", "run.probe_interval=0.002"])
-        .output()
-        .unwrap();
+    let o = run_case("oscillating_plate.toml", &out, &["run.end_time=0.01", "solid.dp=0.002", "run.probe_interval=0.002"]);
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("fluid 0 + wall 0") && t.contains(" 0 fluid substeps"), "{t}");
@@ -286,15 +280,7 @@ fn replay_of_a_blown_up_run_reaches_the_same_blow_up() {
 #[test]
 fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
     let out = tmp("gate");
-    let o = cosim()
-        .arg("run")
-        .arg(case("elastic_gate.toml"))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(["--set", "run.end_time=0.14", "--set", "run.log_every=0", "--set", "run.vtk=false"])
-        .output()
-        .unwrap();
+    let o = run_case("elastic_gate.toml", &out, &["run.end_time=0.14", "run.log_every=0", "run.vtk=false"]);
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(out.join("elastic_gate_probes.csv")).unwrap();
     let ux: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
@@ -357,16 +343,8 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
 #[test]
 fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     let out = tmp("obstacle-band");
-    let o = cosim()
-        .arg("run")
-        .arg(case("dam_break_elastic_obstacle.toml"))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(["--set", "run.end_time=0.27", "--set", "run.log_every=0", "--set", "run.vtk=false"])
-        .args(["--set", "fluid.kernel=wendland_c2", "--set", "coupling.fluid_substeps=3", "--set", "fluid.cfl=0.5", "--set", "fluid.density_diffusion=0.1"])
-        .output()
-        .unwrap();
+    let fast = ["fluid.kernel=wendland_c2", "coupling.fluid_substeps=3", "fluid.cfl=0.5", "fluid.density_diffusion=0.1"];
+    let o = run_case("dam_break_elastic_obstacle.toml", &out, ["run.end_time=0.27", "run.log_every=0", "run.vtk=false"].iter().chain(&fast));
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
     let (t, u): (Vec<f64>, Vec<f64>) = csv
