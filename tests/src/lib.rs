@@ -40,6 +40,11 @@ pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
+/// Column k (0: time) of a probe CSV's text, header skipped.
+pub fn csv_column(csv: &str, k: usize) -> Vec<f64> {
+    csv.lines().skip(1).map(|l| l.split(',').nth(k).unwrap().parse().unwrap()).collect()
+}
+
 /// The paper's fluid scheme at spacing dp for water `depth` deep (Gaussian,
 /// h = 1.33 dp, c_f = 10 sqrt(g H), alpha = 0.1, gamma = 7, dt = 0.25 h / c_f);
 /// the caller adds blocks, walls and the domain.

@@ -283,7 +283,7 @@ fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
     let o = run_case("elastic_gate.toml", &out, &["run.end_time=0.14", "run.log_every=0", "run.vtk=false"]);
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(out.join("elastic_gate_probes.csv")).unwrap();
-    let ux: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    let ux = csv_column(&csv, 1);
     let peak = ux.iter().cloned().fold(f64::MIN, f64::max);
     let min = ux.iter().cloned().fold(f64::MAX, f64::min);
     println!("gate peak ux {peak:.5} m (experiment 0.04602), most negative {min:.5}");
@@ -315,7 +315,7 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
             .unwrap();
         assert!(o.status.success(), "{}", text(&o));
         let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
-        let ux: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        let ux = csv_column(&csv, 1);
         let stdout = String::from_utf8_lossy(&o.stdout).to_string();
         let exchanges: u64 = stdout.lines().find_map(|l| l.strip_prefix("steps: ")).and_then(|l| l.split(' ').next()).unwrap().parse().unwrap();
         (ux, exchanges)
@@ -347,14 +347,7 @@ fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     let o = run_case("dam_break_elastic_obstacle.toml", &out, ["run.end_time=0.27", "run.log_every=0", "run.vtk=false"].iter().chain(&fast));
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
-    let (t, u): (Vec<f64>, Vec<f64>) = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let mut f = l.split(',').map(|v| v.parse::<f64>().unwrap());
-            (f.next().unwrap(), f.next().unwrap())
-        })
-        .unzip();
+    let (t, u) = (csv_column(&csv, 0), csv_column(&csv, 1));
     let refs = std::fs::read_to_string(case("reference/walhorn_obstacle_meduri2017_ryzhakov2010_ux.tsv")).unwrap();
     let refs: Vec<[f64; 3]> = refs
         .lines()
