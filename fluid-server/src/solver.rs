@@ -109,9 +109,10 @@ pub struct FluidSolver {
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
     solid_exchange: (f64, Vec<[f64; 6]>),
-    /// Fluid particles made at set-up (ids run 0..n_created), and the mass
-    /// removed since with `remove_escaped`.
-    n_created: usize,
+    /// Each fluid particle's mass by id (ids run 0..n at set-up), zero once
+    /// removed by `remove_escaped`, so the total is summed in creation order
+    /// without a per-step scatter; and the mass removed so far.
+    mass_by_id: Vec<f64>,
     escaped_mass: f64,
 }
 
@@ -247,7 +248,7 @@ impl FluidSolver {
         parts.ax = vec![0.0; parts.n_fluid];
         parts.ay = vec![0.0; parts.n_fluid];
         parts.id = (0..parts.n_fluid as u32).collect();
-        let n_fluid_created = parts.n_fluid;
+        let mass_by_id = parts.mass[..parts.n_fluid].to_vec();
 
         // The grid covers the domain plus one cell; a moving tank moves inside it.
         let s = kernel.support();
@@ -280,7 +281,7 @@ impl FluidSolver {
             reaction: Vec::new(),
             blow_up: None,
             solid_exchange: (0.0, Vec::new()),
-            n_created: n_fluid_created,
+            mass_by_id,
             escaped_mass: 0.0,
             cfg,
         };
@@ -596,6 +597,9 @@ impl FluidSolver {
             reason: format!("fluid particle {} left the domain at ({:.6}, {:.6}): removed (fluid.remove_escaped)", p.id[k], p.x[k], p.y[k]),
         };
         self.escaped_mass += gone.iter().map(|&i| p.mass[i as usize]).sum::<f64>();
+        for &i in &gone {
+            self.mass_by_id[p.id[i as usize] as usize] = 0.0;
+        }
         let perm: Vec<u32> = kept.into_iter().chain(gone.iter().copied()).collect();
         self.parts.permute_fluid(&perm, &mut self.scratch, &mut self.id_scratch);
         self.parts.truncate_fluid(gone.len());
@@ -767,12 +771,7 @@ impl FluidSolver {
     /// the cell re-sorting of storage): each particle's mass never changes.
     /// Removed particles (`remove_escaped`) count zero.
     pub fn total_mass(&self) -> f64 {
-        let p = &self.parts;
-        let mut by_id = vec![0.0; self.n_created];
-        for (k, &id) in p.id.iter().enumerate() {
-            by_id[id as usize] = p.mass[k];
-        }
-        by_id.iter().sum()
+        self.mass_by_id.iter().sum()
     }
 
     /// Pairs of the last momentum pass within the kernel's support:
