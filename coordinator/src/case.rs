@@ -362,6 +362,11 @@ pub struct ProbeSpec {
     pub expect_period: Option<f64>,
     /// Analytical amplitude (largest |value|).
     pub expect_amplitude: Option<f64>,
+    /// With two or more references: the tolerance of their band, in the
+    /// probe's unit. The run counts the first reference's times, up to the
+    /// peak of the references' mean, at which ours lies within
+    /// [min - band, max + band] of them (`output::band`).
+    pub band: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -626,6 +631,14 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         }
         if !fluid_kind && c.solid.is_none() {
             return Err(err(f, &format!("probes[{k}].kind"), format!("{} needs a [solid] section", p.kind)));
+        }
+        if let Some(b) = p.band {
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(err(f, &format!("probes[{k}].band"), format!("must be a finite tolerance >= 0, not {b}")));
+            }
+            if p.reference.len() < 2 {
+                return Err(err(f, &format!("probes[{k}].band"), format!("needs two or more references to make a band; the probe has {}", p.reference.len())));
+            }
         }
         for (r, rf) in p.reference.iter().enumerate() {
             let path = lc.dir().join(&rf.file);
@@ -892,5 +905,16 @@ mod tests {
         let e = load(&f, &["probes.1.name=\"ux_top_right\"".into()]).unwrap_err();
         assert_eq!(e.key, "probes[1].name", "{e}");
         assert!(e.reason.contains("probes[0]"), "{e}");
+    }
+
+    #[test]
+    fn a_band_needs_two_references_and_a_tolerance() {
+        let f = cases_dir().join("dam_break_elastic_obstacle.toml");
+        assert_eq!(load(&f, &[]).unwrap().case.probes[0].band, Some(0.001));
+        let e = load(&f, &["probes.1.band=0.001".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[1].band", "{e}");
+        assert!(e.reason.contains("two or more references"), "{e}");
+        let e = load(&f, &["probes.0.band=-1".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[0].band", "{e}");
     }
 }

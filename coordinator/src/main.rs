@@ -249,6 +249,21 @@ fn report(s: &run::RunSummary, out: &std::path::Path) {
             100.0 * c.rms / c.peak_ref.abs().max(1e-300)
         );
     }
+    for b in &s.bands {
+        let misses: Vec<String> = b
+            .misses
+            .iter()
+            .map(|(t, lag)| match lag {
+                Some(d) => format!("{t:.4} (ours {:.1} ms {})", 1e3 * d.abs(), if *d > 0.0 { "later" } else { "earlier" }),
+                None => format!("{t:.4} (ours not within 20 ms)"),
+            })
+            .collect();
+        let misses = if misses.is_empty() { String::new() } else { format!("; misses at {}", misses.join(", ")) };
+        println!(
+            "probe {} in the band of its {} references (+-{}) at {} of {} reference times to t = {:.4} (the peak of their mean, {:.5}){misses}",
+            b.probe, b.references, b.tolerance, b.inside, b.of, b.t_peak_ref, b.peak_ref
+        );
+    }
     if s.escaped > 0 {
         println!("fluid particles removed for leaving the domain: {} ({:.6e} kg/m)", s.escaped, s.escaped_mass);
     }

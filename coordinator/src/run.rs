@@ -5,7 +5,7 @@ use crate::case::{read_reference, LoadedCase};
 use crate::launch::{attach, builtin_command, launch, SolverProcess};
 use crate::lockstep::Lockstep;
 use crate::log::{RunLog, Topic};
-use crate::output::{compare, plot, write_vtu, Comparison, ProbeCsv, Pvd, VtkWriter};
+use crate::output::{band, compare, plot, write_vtu, BandCheck, Comparison, ProbeCsv, Pvd, VtkWriter};
 use crate::wire::{self, AdvanceClient};
 use bytes::Bytes;
 use cosim_proto as pb;
@@ -47,6 +47,8 @@ pub struct RunSummary {
     /// threads) from the loop's start to its log and files written, s.
     pub coordinator_cpu: Option<f64>,
     pub comparisons: Vec<Comparison>,
+    /// Probes with a `band`: where they lie against their references' band.
+    pub bands: Vec<BandCheck>,
     pub probe_csv: Option<PathBuf>,
     pub probe_names: Vec<String>,
     pub probe_series: Vec<Vec<f64>>,
@@ -536,6 +538,10 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
                 sum.comparisons.push(c);
             }
             refs.push((label, pts));
+        }
+        if let Some(tol) = p.band {
+            let curves: Vec<Vec<(f64, f64)>> = refs.iter().map(|(_, pts)| pts.clone()).collect();
+            sum.bands.extend(band(&p.name, &ts, &series[k], &curves, tol));
         }
         if !refs.is_empty() {
             if let Err(e) = plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs) {

@@ -84,6 +84,9 @@ pub fn errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
         out.push((format!("{} rms/peak vs {}", c.probe, c.reference), c.rms / c.peak_ref.abs().max(1e-300)));
         out.push((format!("{} peak err vs {}", c.probe, c.reference), (c.peak - c.peak_ref).abs() / c.peak_ref.abs().max(1e-300)));
     }
+    for b in &s.bands {
+        out.push((format!("{} out of band", b.probe), (b.of - b.inside) as f64 / b.of.max(1) as f64));
+    }
     out.extend(target_errors(lc, s));
     out
 }

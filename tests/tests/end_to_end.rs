@@ -335,7 +335,8 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
 /// corner's displacement lies in the band of the two references (Meduri et
 /// al. 2017, Ryzhakov et al. 2010; +-1 mm of digitisation) up to the first
 /// peak of their mean, and ours peaks within 5 % of that mean. Run with the
-/// fast options and delta-SPH (`fluid.density_diffusion = 0.1`): measured 42
+/// fast options and delta-SPH (`fluid.density_diffusion = 0.1`); the count is
+/// the coordinator's own (the probe's `band`, `output::band`). Measured 42
 /// of 43 in the band (the miss is a Meduri point 39 m/s from its
 /// predecessor, faster than the solid's 20 m/s wave speed) and a peak 0.8 %
 /// under the mean; the paper's scheme: 40 of 43 and 6.5 % under
@@ -346,32 +347,18 @@ fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     let fast = ["fluid.kernel=wendland_c2", "coupling.fluid_substeps=3", "fluid.cfl=0.5", "fluid.density_diffusion=0.1"];
     let o = run_case("dam_break_elastic_obstacle.toml", &out, ["run.end_time=0.27", "run.log_every=0", "run.vtk=false"].iter().chain(&fast));
     assert!(o.status.success(), "{}", text(&o));
+    // The coordinator's count (`band` on the case's probe, `output::band`).
+    let stdout = text(&o);
+    let line = stdout.lines().find(|l| l.starts_with("probe ux_top_right in the band")).unwrap_or_else(|| panic!("no band line in {stdout}"));
+    let after = |key: &str| line.split(key).nth(1).unwrap_or_else(|| panic!("{key:?} in {line}"));
+    let num = |s: &str| -> f64 { s.split([' ', ')', ';']).next().and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("a number at {s:?} in {line}")) };
+    let counts: Vec<&str> = after(") at ").split_whitespace().collect(); // "42 of 43 reference times ..."
+    let (inside, of, peak_ref) = (num(counts[0]), num(counts[2]), num(after("mean, ")));
     let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
-    let (t, u) = (csv_column(&csv, 0), csv_column(&csv, 1));
-    let refs = std::fs::read_to_string(case("reference/walhorn_obstacle_meduri2017_ryzhakov2010_ux.tsv")).unwrap();
-    let refs: Vec<[f64; 3]> = refs
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2]]
-        })
-        .collect();
-    // Ours at time s, linear between probe rows.
-    let at = |s: f64| {
-        let j = t.partition_point(|&x| x < s).clamp(1, t.len() - 1);
-        let w = (s - t[j - 1]) / (t[j] - t[j - 1]);
-        u[j - 1] + w * (u[j] - u[j - 1])
-    };
-    let mean = |r: &[f64; 3]| 0.5 * (r[1] + r[2]);
-    let kp = (0..refs.len()).max_by(|&a, &b| mean(&refs[a]).total_cmp(&mean(&refs[b]))).unwrap();
-    let (tp, peak_ref) = (refs[kp][0], mean(&refs[kp]));
-    let to_peak: Vec<&[f64; 3]> = refs.iter().filter(|r| r[0] <= tp).collect();
-    let inside = to_peak.iter().filter(|r| (r[1].min(r[2]) - 1e-3..=r[1].max(r[2]) + 1e-3).contains(&at(r[0]))).count();
-    let peak = u.iter().cloned().fold(f64::MIN, f64::max);
-    println!("in the band at {inside} of {} reference times to t = {tp:.3} s; peak {:.2} mm against the references' mean {:.2} mm", to_peak.len(), 1e3 * peak, 1e3 * peak_ref);
-    assert_eq!(to_peak.len(), 43);
-    assert!(inside >= 41, "in the band at {inside} of 43 times");
+    let peak = csv_column(&csv, 1).into_iter().fold(f64::MIN, f64::max);
+    println!("{line}; our peak {:.2} mm", 1e3 * peak);
+    assert_eq!(of, 43.0);
+    assert!(inside >= 41.0, "in the band at {inside} of 43 times");
     assert!((peak - peak_ref).abs() < 0.05 * peak_ref, "peak {peak} against {peak_ref}");
 }
 
