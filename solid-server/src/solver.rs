@@ -668,7 +668,23 @@ impl SolidSolver {
 
     /// The coupling particles' state (solid -> fluid).
     pub fn kinematics(&self) -> SolidKinematics {
-        let mut k = SolidKinematics::default();
+        let (n, m) = (self.coupling.len(), self.iface.len());
+        let v = |len: usize| Vec::with_capacity(len);
+        // Each array allocated once, at its length (pushes would regrow them).
+        let mut k = SolidKinematics {
+            x: v(n),
+            y: v(n),
+            vx: v(n),
+            vy: v(n),
+            ax: v(n),
+            ay: v(n),
+            volume: v(n),
+            interface_index: Vec::with_capacity(m),
+            normal_x: v(m),
+            normal_y: v(m),
+            segment_length: v(m),
+            ..Default::default()
+        };
         for &i in &self.coupling {
             k.x.push(self.x[i].x);
             k.y.push(self.x[i].y);
