@@ -298,20 +298,13 @@ pub struct BandCheck {
     pub misses: Vec<(f64, Option<f64>)>,
 }
 
-pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[Vec<(f64, f64)>], tolerance: f64) -> Option<BandCheck> {
+pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], tolerance: f64) -> Option<BandCheck> {
     let (t0, t_end) = (*ts.first()?, *ts.last()?);
-    let first = refs.first()?;
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = refs.iter().map(|r| r.iter().copied().unzip()).collect();
     // The references at the first one's times, within every curve's span.
-    let span = |r: &[(f64, f64)]| (r.first().map_or(f64::MAX, |p| p.0), r.last().map_or(f64::MIN, |p| p.0));
-    let (lo, hi) = refs.iter().map(|r| span(r)).fold((f64::MIN, f64::MAX), |(a, b), (c, d)| (a.max(c), b.min(d)));
-    let at: Vec<(f64, Vec<f64>)> = first
-        .iter()
-        .filter(|p| p.0 >= lo && p.0 <= hi)
-        .map(|&(t, _)| {
-            let v = refs.iter().map(|r| interp(&r.iter().map(|p| p.0).collect::<Vec<_>>(), &r.iter().map(|p| p.1).collect::<Vec<_>>(), t)).collect();
-            (t, v)
-        })
-        .collect();
+    let lo = curves.iter().map(|c| c.0.first().copied().unwrap_or(f64::MAX)).fold(f64::MIN, f64::max);
+    let hi = curves.iter().map(|c| c.0.last().copied().unwrap_or(f64::MIN)).fold(f64::MAX, f64::min);
+    let at: Vec<(f64, Vec<f64>)> = curves.first()?.0.iter().filter(|&&t| t >= lo && t <= hi).map(|&t| (t, curves.iter().map(|(rt, rv)| interp(rt, rv, t)).collect())).collect();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let mut kp = 0;
     for (k, (_, v)) in at.iter().enumerate() {
@@ -422,11 +415,11 @@ mod tests {
         let b: Vec<(f64, f64)> = (0..6).map(|k| (k as f64 * ms, if k <= 3 { 2.0 * k as f64 } else { 0.0 })).collect();
         let ts: Vec<f64> = (0..=500).map(|k| k as f64 * 0.01 * ms).collect();
         let on: Vec<f64> = ts.iter().map(|&t| (t / ms).min(3.0)).collect();
-        let c = band("u", &ts, &on, &[a.clone(), b.clone()], 0.5).unwrap();
+        let c = band("u", &ts, &on, &[&a, &b], 0.5).unwrap();
         assert_eq!((c.inside, c.of, c.t_peak_ref, c.peak_ref), (4, 4, 3.0 * ms, 3.0));
         assert!(c.misses.is_empty());
         let late: Vec<f64> = ts.iter().map(|&t| (2.0 * (t / ms - 1.0)).clamp(-1.0, 6.0)).collect();
-        let c = band("u", &ts, &late, &[a, b], 0.5).unwrap();
+        let c = band("u", &ts, &late, &[&a, &b], 0.5).unwrap();
         assert_eq!((c.inside, c.of), (3, 4));
         assert_eq!(c.misses.len(), 1);
         let (t, lag) = c.misses[0];

@@ -540,7 +540,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             refs.push((label, pts));
         }
         if let Some(tol) = p.band {
-            let curves: Vec<Vec<(f64, f64)>> = refs.iter().map(|(_, pts)| pts.clone()).collect();
+            let curves: Vec<&[(f64, f64)]> = refs.iter().map(|(_, pts)| pts.as_slice()).collect();
             sum.bands.extend(band(&p.name, &ts, &series[k], &curves, tol));
         }
         if !refs.is_empty() {
