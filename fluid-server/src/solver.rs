@@ -109,9 +109,9 @@ pub struct FluidSolver {
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
     solid_exchange: (f64, Vec<[f64; 6]>),
-    /// Each fluid particle's mass by id (ids run 0..n at set-up), zero once
-    /// removed by `remove_escaped`, so the total is summed in creation order
-    /// without a per-step scatter; and the mass removed so far.
+    /// `total_mass`'s buffer: the stored particles' masses by id (ids run
+    /// 0..n at set-up), kept between calls; and the mass removed so far with
+    /// `remove_escaped`.
     mass_by_id: Vec<f64>,
     escaped_mass: f64,
 }
@@ -248,7 +248,7 @@ impl FluidSolver {
         parts.ax = vec![0.0; parts.n_fluid];
         parts.ay = vec![0.0; parts.n_fluid];
         parts.id = (0..parts.n_fluid as u32).collect();
-        let mass_by_id = parts.mass[..parts.n_fluid].to_vec();
+        let mass_by_id = vec![0.0; parts.n_fluid];
 
         // The grid covers the domain plus one cell; a moving tank moves inside it.
         let s = kernel.support();
@@ -597,9 +597,6 @@ impl FluidSolver {
             reason: format!("fluid particle {} left the domain at ({:.6}, {:.6}): removed (fluid.remove_escaped)", p.id[k], p.x[k], p.y[k]),
         };
         self.escaped_mass += gone.iter().map(|&i| p.mass[i as usize]).sum::<f64>();
-        for &i in &gone {
-            self.mass_by_id[p.id[i as usize] as usize] = 0.0;
-        }
         let perm: Vec<u32> = kept.into_iter().chain(gone.iter().copied()).collect();
         self.parts.permute_fluid(&perm, &mut self.scratch, &mut self.id_scratch);
         self.parts.truncate_fluid(gone.len());
@@ -753,7 +750,8 @@ impl FluidSolver {
         Ok((self.loads.clone(), self.stable_dt(), stats))
     }
 
-    pub fn stats(&self) -> StepStats {
+    pub fn stats(&mut self) -> StepStats {
+        let mass = self.total_mass();
         let p = &self.parts;
         let m = &p.mass;
         let n = p.n_fluid;
@@ -762,7 +760,7 @@ impl FluidSolver {
             kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
             momentum_x: fixed_order_sum(n, |i| m[i] * p.vx[i]),
             momentum_y: fixed_order_sum(n, |i| m[i] * p.vy[i]),
-            mass: self.total_mass(),
+            mass,
             ..Default::default()
         }
     }
@@ -770,8 +768,13 @@ impl FluidSolver {
     /// Total fluid mass, summed in creation order (so the bits do not depend on
     /// the cell re-sorting of storage): each particle's mass never changes.
     /// Removed particles (`remove_escaped`) count zero.
-    pub fn total_mass(&self) -> f64 {
-        self.mass_by_id.iter().sum()
+    pub fn total_mass(&mut self) -> f64 {
+        let (p, by_id) = (&self.parts, &mut self.mass_by_id);
+        by_id.fill(0.0);
+        for (k, &id) in p.id.iter().enumerate() {
+            by_id[id as usize] = p.mass[k];
+        }
+        by_id.iter().sum()
     }
 
     /// Pairs of the last momentum pass within the kernel's support:
