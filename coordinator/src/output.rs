@@ -296,6 +296,8 @@ pub struct BandCheck {
     /// brings it into the band there (positive: ours gets there later), or
     /// None beyond 20 ms.
     pub misses: Vec<(f64, Option<f64>)>,
+    /// The band at those times: (t, min - tolerance, max + tolerance), for the plot.
+    pub envelope: Vec<(f64, f64, f64)>,
 }
 
 pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], tolerance: f64) -> Option<BandCheck> {
@@ -313,11 +315,12 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
         }
     }
     let (t_peak_ref, peak_ref) = (at.get(kp)?.0, mean(&at[kp].1));
-    let (mut inside, mut of, mut misses) = (0, 0, Vec::new());
+    let (mut inside, mut of, mut misses, mut envelope) = (0, 0, Vec::new(), Vec::new());
     for (t, v) in at.iter().filter(|(t, _)| *t <= t_peak_ref && *t >= t0 && *t <= t_end) {
         of += 1;
         let lo = v.iter().cloned().fold(f64::MAX, f64::min) - tolerance;
         let hi = v.iter().cloned().fold(f64::MIN, f64::max) + tolerance;
+        envelope.push((*t, lo, hi));
         let within = |s: f64| (lo..=hi).contains(&interp(ts, vs, s));
         if within(*t) {
             inside += 1;
@@ -327,10 +330,11 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
             misses.push((*t, lag));
         }
     }
-    Some(BandCheck { probe: probe.into(), references: refs.len(), tolerance, t_peak_ref, peak_ref, of, inside, misses })
+    Some(BandCheck { probe: probe.into(), references: refs.len(), tolerance, t_peak_ref, peak_ref, of, inside, misses, envelope })
 }
 
-/// PNG plot of one probe against its reference curves.
+/// PNG plot of one probe against its reference curves, with their band
+/// (probe key `band`) shaded where it was checked.
 /// Registers a system TrueType font for plot text once (DejaVu Sans on Debian).
 pub fn ensure_font() -> Result<(), String> {
     static FONT: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
@@ -347,7 +351,7 @@ pub fn ensure_font() -> Result<(), String> {
     .clone()
 }
 
-pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)]) -> Result<(), String> {
+pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>) -> Result<(), String> {
     use plotters::prelude::*;
     ensure_font()?;
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
@@ -365,6 +369,15 @@ pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs
         .build_cartesian_2d(tmin..tmax.max(tmin + 1e-12), (vmin - pad)..(vmax + pad))
         .map_err(|e| e.to_string())?;
     chart.configure_mesh().x_desc("t").y_desc(ylabel).draw().map_err(|e| e.to_string())?;
+    if let Some(b) = band.filter(|b| b.envelope.len() >= 2) {
+        let outline: Vec<(f64, f64)> = b.envelope.iter().map(|e| (e.0, e.1)).chain(b.envelope.iter().rev().map(|e| (e.0, e.2))).collect();
+        let shade = RGBColor(255, 200, 120);
+        chart
+            .draw_series(std::iter::once(Polygon::new(outline, shade.mix(0.5).filled())))
+            .map_err(|e| e.to_string())?
+            .label(format!("references' band +-{} to the peak of their mean: in it at {} of {}", b.tolerance, b.inside, b.of))
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], shade.mix(0.5).filled()));
+    }
     chart
         .draw_series(LineSeries::new(ts.iter().copied().zip(vs.iter().copied()), BLUE.stroke_width(2)))
         .map_err(|e| e.to_string())?

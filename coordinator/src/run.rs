@@ -539,15 +539,16 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             }
             refs.push((label, pts));
         }
-        if let Some(tol) = p.band {
+        let checked = p.band.and_then(|tol| {
             let curves: Vec<&[(f64, f64)]> = refs.iter().map(|(_, pts)| pts.as_slice()).collect();
-            sum.bands.extend(band(&p.name, &ts, &series[k], &curves, tol));
-        }
+            band(&p.name, &ts, &series[k], &curves, tol)
+        });
         if !refs.is_empty() {
-            if let Err(e) = plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs) {
+            if let Err(e) = plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs, checked.as_ref()) {
                 eprintln!("warning: plot of {} skipped: {e}", p.name);
             }
         }
+        sum.bands.extend(checked);
     }
     sum.probe_csv = csv.map(|c| c.path);
     sum.probe_names = probes.iter().map(|p| p.name.clone()).collect();
