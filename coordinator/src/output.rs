@@ -334,7 +334,8 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
 }
 
 /// PNG plot of one probe against its reference curves, with their band
-/// (probe key `band`) shaded where it was checked.
+/// (probe key `band`) shaded where it was checked and the analytical value
+/// (probe key `expect`) as a line.
 /// Registers a system TrueType font for plot text once (DejaVu Sans on Debian).
 pub fn ensure_font() -> Result<(), String> {
     static FONT: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
@@ -351,13 +352,13 @@ pub fn ensure_font() -> Result<(), String> {
     .clone()
 }
 
-pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>) -> Result<(), String> {
+pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>, expect: Option<f64>) -> Result<(), String> {
     use plotters::prelude::*;
     ensure_font()?;
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let all_t = ts.iter().copied().chain(refs.iter().flat_map(|r| r.1.iter().map(|p| p.0)));
-    let all_v = vs.iter().copied().chain(refs.iter().flat_map(|r| r.1.iter().map(|p| p.1)));
+    let all_v = vs.iter().copied().chain(refs.iter().flat_map(|r| r.1.iter().map(|p| p.1))).chain(expect);
     let (tmin, tmax) = all_t.fold((f64::MAX, f64::MIN), |(a, b), t| (a.min(t), b.max(t)));
     let (vmin, vmax) = all_v.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     let pad = ((vmax - vmin) * 0.08).max(1e-12);
@@ -383,6 +384,13 @@ pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs
         .map_err(|e| e.to_string())?
         .label("cosim")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    if let Some(e) = expect {
+        chart
+            .draw_series(LineSeries::new([(tmin, e), (tmax, e)], BLACK.stroke_width(1)))
+            .map_err(|e| e.to_string())?
+            .label(format!("expected (analytical): {e}"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
+    }
     let colors = [RED, BLACK, GREEN, MAGENTA];
     for (k, (label, pts)) in refs.iter().enumerate() {
         let c = colors[k % colors.len()];

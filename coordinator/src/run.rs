@@ -527,7 +527,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
         }
     }
     sum.coordinator_cpu = own_cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
-    // Comparisons and plots against the references the case names.
+    // Comparisons and plots against the references (and analytical values) the case names.
     for (k, p) in probes.iter().enumerate() {
         let ts: Vec<f64> = times.iter().map(|t| t * p.time_scale).collect();
         let mut refs = Vec::new();
@@ -543,8 +543,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             let curves: Vec<&[(f64, f64)]> = refs.iter().map(|(_, pts)| pts.as_slice()).collect();
             band(&p.name, &ts, &series[k], &curves, tol)
         });
-        if !refs.is_empty() {
-            if let Err(e) = plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs, checked.as_ref()) {
+        if !refs.is_empty() || p.expect.is_some() {
+            if let Err(e) = plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs, checked.as_ref(), p.expect) {
                 eprintln!("warning: plot of {} skipped: {e}", p.name);
             }
         }

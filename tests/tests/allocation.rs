@@ -74,8 +74,9 @@ fn step_allocations() {
     assert!(a_probe <= 2, "probe values: {a_probe} allocations");
 }
 
-/// cases/hydrostatic_elastic_plate.toml (water 0.1 m deep on a 10 mm plate,
-/// E = 10 MPa, second-order gradient and mirror clamp, and a probe), coupled
+/// The coupled plate of cases/hydrostatic_elastic_plate.toml before
+/// 2026-12-19 (water 0.1 m deep on a 10 mm plate, E = 10 MPa, second-order
+/// gradient and mirror clamp, and a probe), coupled
 /// for 50 steps so that the buffers grow to what the scene needs.
 fn warmed_plate(kernel_correction: bool) -> (FluidSolver, SolidSolver, SolidKinematics) {
     let (mut fc, sc) = common::plate_scene_with(0.0025, 0.01, 1.0e7, false, true, true);

@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 /// The shipped plate at dp = 0.005 is two rows thick: too thin for the
 /// second-order gradient, so the small runs use the Bonet-Lok correction.
-const TWO_ROWS: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
+/// The plate case coarse and cheap: 3 rows through its 15 mm plate, Bonet-Lok gradient.
+const COARSE_PLATE: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
 
 /// `cosim run CASE --out OUT --quiet` with each of `sets` as a `--set`.
 fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<Item = &'a &'a str>) -> std::process::Output {
@@ -20,7 +21,7 @@ fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<Item 
 
 /// A small coupled case: water on an elastic floor, a few steps.
 fn small_coupled(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
-    run_case("hydrostatic_elastic_plate.toml", out, TWO_ROWS.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]).chain(extra))
+    run_case("hydrostatic_elastic_plate.toml", out, COARSE_PLATE.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]).chain(extra))
 }
 
 #[test]
@@ -87,7 +88,7 @@ fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
     assert!(!o.status.success() && text(&o).contains("fluid.kernel_correction") && text(&o).contains("symmetric"), "{}", text(&o));
     // A body too thin for the second-order gradient: the solid server's
     // Configure refuses it, naming the body and the reason.
-    let o = run_case("hydrostatic_elastic_plate.toml", &out, &["fluid.dp=0.005", "solid.dp=0.005"]);
+    let o = run_case("hydrostatic_elastic_plate.toml", &out, &["fluid.dp=0.0075", "solid.dp=0.0075"]); // 2 rows through 15 mm
     assert!(!o.status.success());
     assert!(text(&o).contains("bodies[0]") && text(&o).contains("rows thick"), "{}", text(&o));
     assert!(text(&o).contains("hydrostatic_elastic_plate.toml: [solid]"), "{}", text(&o));
@@ -115,7 +116,7 @@ fn killed_server_is_named_and_the_log_stays_readable() {
         .arg("--out")
         .arg(&out)
         .arg("--quiet")
-        .args(TWO_ROWS.iter().flat_map(|s| ["--set", *s]))
+        .args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s]))
         .args(["--set", "run.end_time=100"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
