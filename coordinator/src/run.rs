@@ -544,7 +544,9 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, fluid_
             band(&p.name, &ts, &series[k], &curves, tol)
         });
         if !refs.is_empty() || p.expect.is_some() {
-            if let Err(e) = plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs, checked.as_ref(), p.expect) {
+            if let Err(e) =
+                plot(&out.join(format!("{name}_{}.png", p.name)), &format!("{name}: {}", p.name), &format!("{} [{}]", p.kind, unit(&p.kind)), &ts, &series[k], &refs, checked.as_ref(), p.expect)
+            {
                 eprintln!("warning: plot of {} skipped: {e}", p.name);
             }
         }
