@@ -333,9 +333,6 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
     Some(BandCheck { probe: probe.into(), references: refs.len(), tolerance, t_peak_ref, peak_ref, of, inside, misses, envelope })
 }
 
-/// PNG plot of one probe against its reference curves, with their band
-/// (probe key `band`) shaded where it was checked and the analytical value
-/// (probe key `expect`) as a line.
 /// Registers a system TrueType font for plot text once (DejaVu Sans on Debian).
 pub fn ensure_font() -> Result<(), String> {
     static FONT: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
@@ -352,6 +349,9 @@ pub fn ensure_font() -> Result<(), String> {
     .clone()
 }
 
+/// PNG plot of one probe against its reference curves, with their band
+/// (probe key `band`) shaded where it was checked and the analytical value
+/// (probe key `expect`) as a line.
 pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>, expect: Option<f64>) -> Result<(), String> {
     use plotters::prelude::*;
     ensure_font()?;
