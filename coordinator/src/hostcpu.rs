@@ -4,7 +4,7 @@
 //! run that suffered it took longer by wall clock than its work needs.
 
 /// Shares of all CPU time over a span (all CPUs), in [0, 1].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HostShare {
     /// user + nice + system + irq + softirq.
     pub busy: f64,

@@ -1,10 +1,13 @@
 //! `cosim replay LOG.mcap --solver fluid|solid`: re-drive one solver alone from
 //! a run log (its configuration, each step's t and dt and the partner's data it
-//! received) and check that it reproduces the logged exchanges bit for bit.
+//! received) and check that it reproduces the logged exchanges bit for bit:
+//! the same bytes, as both are encoded by the solver from the same values.
 
-use crate::launch::{builtin_command, launch};
-use crate::log::Topic;
-use crate::run::blow_up_message;
+use crate::participant::{Participant, Role};
+use crate::sinks::mcap::Topic;
+use crate::sinks::summary::BlowUp;
+use crate::wire::AdvanceRequest;
+use bytes::Bytes;
 use cosim_proto as pb;
 use prost::Message;
 use std::path::Path;
@@ -13,29 +16,11 @@ use std::time::Duration;
 #[derive(Default)]
 struct Step {
     header: pb::StepHeader,
-    kin: Option<pb::SolidKinematics>,
-    loads: Option<pb::FluidLoads>,
+    /// The exchanged messages as logged (as the solver that sent them encoded them).
+    kin: Option<Bytes>,
+    loads: Option<Bytes>,
     fluid_stats: Option<pb::StepStats>,
     solid_stats: Option<pb::StepStats>,
-}
-
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
-
-fn kin_equal(a: &pb::SolidKinematics, b: &pb::SolidKinematics) -> bool {
-    same_bits(&a.x, &b.x)
-        && same_bits(&a.y, &b.y)
-        && same_bits(&a.vx, &b.vx)
-        && same_bits(&a.vy, &b.vy)
-        && same_bits(&a.ax, &b.ax)
-        && same_bits(&a.ay, &b.ay)
-        && same_bits(&a.volume, &b.volume)
-        && same_bits(&a.segment_length, &b.segment_length)
-}
-
-fn loads_equal(a: &pb::FluidLoads, b: &pb::FluidLoads) -> bool {
-    same_bits(&a.pressure, &b.pressure) && same_bits(&a.force_x, &b.force_x) && same_bits(&a.force_y, &b.force_y)
 }
 
 /// The logged statistics a replay must reproduce: energy, momentum, substeps
@@ -55,7 +40,7 @@ fn stats_equal(a: &pb::StepStats, b: &pb::StepStats) -> bool {
 /// stopped on one.
 pub struct Replayed {
     pub steps: u64,
-    pub blow_up: Option<String>,
+    pub blow_up: Option<BlowUp>,
 }
 
 /// The log read as its steps, one at a time: a step is complete when the next
@@ -122,8 +107,8 @@ impl<R: std::io::Read> LogSteps<R> {
                     self.header = Some(self.decode(t, &d)?);
                     break;
                 }
-                t if t == Topic::SolidToFluid.name() => s.kin = Some(self.decode(t, &d)?),
-                t if t == Topic::FluidToSolid.name() => s.loads = Some(self.decode(t, &d)?),
+                t if t == Topic::SolidToFluid.name() => s.kin = Some(Bytes::from(d)),
+                t if t == Topic::FluidToSolid.name() => s.loads = Some(Bytes::from(d)),
                 t if t == Topic::FluidStats.name() => s.fluid_stats = Some(self.decode(t, &d)?),
                 t if t == Topic::SolidStats.name() => s.solid_stats = Some(self.decode(t, &d)?),
                 _ => {}
@@ -133,77 +118,71 @@ impl<R: std::io::Read> LogSteps<R> {
     }
 }
 
-/// The blow-up a logged step reports, as `cosim run` printed it.
-fn blow_up_of(who: &str, st: &pb::StepStats) -> Option<String> {
-    st.blow_up.as_ref().map(|b| blow_up_message(who, b))
+/// Which solver `cosim replay` re-drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    Fluid,
+    Solid,
 }
 
-/// Re-drives `solver` from the log and checks every answer against it.
-pub async fn replay(log: &Path, solver: &str) -> Result<Replayed, String> {
-    if solver != "fluid" && solver != "solid" {
-        return Err(format!("--solver must be fluid or solid, not {solver:?}"));
+impl Which {
+    pub fn role(self) -> Role {
+        match self {
+            Which::Fluid => Role::Fluid,
+            Which::Solid => Role::Solid,
+        }
     }
+    pub fn name(self) -> &'static str {
+        match self {
+            Which::Fluid => "fluid",
+            Which::Solid => "solid",
+        }
+    }
+}
+
+/// Configures the replayed solver as the log says the run did.
+async fn configure(p: &mut Participant, config: pb::RunConfig) -> Result<(), String> {
+    let missing = |what: &str| format!("the log has no {what} configuration");
+    match p.role {
+        Role::Fluid => p.call::<_, pb::FluidConfigureResponse>("Configure", config.fluid.ok_or_else(|| missing("fluid"))?).await.map(|_| ()),
+        Role::Solid => p.call::<_, pb::SolidConfigureResponse>("Configure", config.solid.ok_or_else(|| missing("solid"))?).await.map(|_| ()),
+    }
+}
+
+/// Re-drives `which` from the log and checks every answer against it: what
+/// it sent its partner (the fluid's loads at step n; the solid's kinematics,
+/// which the fluid received at n + 1) and its statistics.
+pub async fn replay(log: &Path, which: Which) -> Result<Replayed, String> {
+    let role = which.role();
     let mut steps = LogSteps::open(log)?;
     let config = steps.config()?;
-    let deadline = Duration::from_secs(600);
-    let mut checked = 0;
-    let mut blow_up = None;
-    match solver {
-        "fluid" => {
-            let cfg = config.fluid.ok_or("the log has no fluid configuration")?;
-            let mut p = launch("fluid-server", &builtin_command("fluid-server"), "cosim.v1.FluidSolver").await.map_err(|e| e.to_string())?;
-            let mut c = pb::fluid_solver_client::FluidSolverClient::new(p.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
-            c.configure(cfg).await.map_err(|e| p.explain("Configure", &e))?;
-            while let Some(s) = steps.next_step()? {
-                let req = pb::FluidAdvanceRequest { t: s.header.t, dt: s.header.dt, solid: s.kin, probes: false };
-                let r = tokio::time::timeout(deadline, c.advance(req)).await.map_err(|_| "Advance deadline".to_string())?.map_err(|e| p.explain("Advance", &e))?.into_inner();
-                if let Some(l) = &s.loads {
-                    if !loads_equal(l, &r.loads.clone().unwrap_or_default()) {
-                        return Err(format!("step {} (t = {}): replayed fluid loads differ from the log", s.header.step, s.header.t));
-                    }
-                }
-                if let Some(st) = &s.fluid_stats {
-                    if !stats_equal(st, &r.stats.clone().unwrap_or_default()) {
-                        return Err(format!("step {} (t = {}): replayed fluid statistics differ from the log", s.header.step, s.header.t));
-                    }
-                    blow_up = blow_up.or(blow_up_of("fluid-server", st));
-                }
-                checked += 1;
+    let mut p = Participant::start(role, None, Duration::from_secs(600)).await?;
+    let result = async {
+        configure(&mut p, config).await?;
+        let (mut checked, mut blow_up) = (0, None);
+        let mut next = steps.next_step()?;
+        while let Some(s) = next {
+            next = steps.next_step()?;
+            let (input, expected, logged) = match role {
+                Role::Fluid => (s.kin, s.loads, s.fluid_stats),
+                Role::Solid => (s.loads, next.as_ref().and_then(|n| n.kin.clone()), s.solid_stats),
+            };
+            // No statistics: the run did not drive this solver in this step (the fluid blew up).
+            let Some(logged) = logged else { continue };
+            let r = p.advance(AdvanceRequest { t: s.header.t, dt: s.header.dt, partner: input, probes: false }).await?;
+            let differs = |what: &str| format!("step {} (t = {}): replayed {} {what} differ from the log", s.header.step, s.header.t, which.name());
+            if expected.is_some_and(|e| Some(e) != r.partner) {
+                return Err(differs(if role == Role::Fluid { "loads" } else { "kinematics" }));
             }
-            let _ = c.shutdown(pb::ShutdownRequest {}).await;
-            p.stop().await;
-        }
-        _ => {
-            let cfg = config.solid.ok_or("the log has no solid configuration")?;
-            let mut p = launch("solid-server", &builtin_command("solid-server"), "cosim.v1.SolidSolver").await.map_err(|e| e.to_string())?;
-            let mut c = pb::solid_solver_client::SolidSolverClient::new(p.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
-            c.configure(cfg).await.map_err(|e| p.explain("Configure", &e))?;
-            let mut next = steps.next_step()?;
-            while let Some(s) = next {
-                // What the solid returns at step n is what the fluid received at n + 1.
-                next = steps.next_step()?;
-                let (Some(loads), true) = (s.loads, s.solid_stats.is_some()) else {
-                    // The fluid blew up in this step: the run did not drive the solid.
-                    continue;
-                };
-                let req = pb::SolidAdvanceRequest { t: s.header.t, dt: s.header.dt, loads: Some(loads), probes: false };
-                let r = tokio::time::timeout(deadline, c.advance(req)).await.map_err(|_| "Advance deadline".to_string())?.map_err(|e| p.explain("Advance", &e))?.into_inner();
-                if let Some(kin) = next.as_ref().and_then(|n| n.kin.as_ref()) {
-                    if !kin_equal(kin, &r.kinematics.clone().unwrap_or_default()) {
-                        return Err(format!("step {} (t = {}): replayed solid kinematics differ from the log", s.header.step, s.header.t));
-                    }
-                }
-                if let Some(st) = &s.solid_stats {
-                    if !stats_equal(st, &r.stats.clone().unwrap_or_default()) {
-                        return Err(format!("step {} (t = {}): replayed solid statistics differ from the log", s.header.step, s.header.t));
-                    }
-                    blow_up = blow_up.or(blow_up_of("solid-server", st));
-                }
-                checked += 1;
+            if !stats_equal(&logged, &r.stats.unwrap_or_default()) {
+                return Err(differs("statistics"));
             }
-            let _ = c.shutdown(pb::ShutdownRequest {}).await;
-            p.stop().await;
+            blow_up = blow_up.or(logged.blow_up.as_ref().map(|b| BlowUp::new(p.name(), b)));
+            checked += 1;
         }
+        Ok(Replayed { steps: checked, blow_up })
     }
-    Ok(Replayed { steps: checked, blow_up })
+    .await;
+    p.shutdown().await;
+    result
 }

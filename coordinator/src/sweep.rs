@@ -7,7 +7,8 @@
 //! repeats are bit-for-bit the same run (steps and every probe value).
 
 use crate::case::{self, LoadedCase};
-use crate::run::{run_case, RunSummary};
+use crate::run::run_case;
+use crate::sinks::summary::RunSummary;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -76,60 +77,21 @@ fn same_run(a: &RunSummary, b: &RunSummary) -> bool {
     a.coupled_steps == b.coupled_steps && a.fluid_substeps == b.fluid_substeps && a.solid_substeps == b.solid_substeps && a.blow_up == b.blow_up && bits(a) == bits(b)
 }
 
-/// Error measures of a run: per probe with references, the RMS difference over
-/// the reference peak; then the probes' own targets ([`target_errors`]).
-pub fn errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
-    let mut out = Vec::new();
-    for c in &s.comparisons {
-        out.push((format!("{} rms/peak vs {}", c.probe, c.reference), c.rms / c.peak_ref.abs().max(1e-300)));
-        out.push((format!("{} peak err vs {}", c.probe, c.reference), (c.peak - c.peak_ref).abs() / c.peak_ref.abs().max(1e-300)));
+/// Every combination of the axes' values, as `KEY=V` lists.
+fn grid(axes: &[(String, Vec<String>)]) -> Vec<Vec<String>> {
+    let mut combos: Vec<Vec<String>> = vec![Vec::new()];
+    for (k, vals) in axes {
+        combos = combos.iter().flat_map(|c| vals.iter().map(move |v| c.iter().cloned().chain([format!("{k}={v}")]).collect())).collect();
     }
-    for b in &s.bands {
-        out.push((format!("{} out of band", b.probe), (b.of - b.inside) as f64 / b.of.max(1) as f64));
-    }
-    out.extend(target_errors(lc, s));
-    out
+    combos
 }
 
-/// Per probe with `expect_period`, `expect_amplitude` or `expect`: the
-/// relative error of the period (from upward zero crossings), of the largest
-/// |value|, and of the mean over the last quarter of the run.
-pub fn target_errors(lc: &LoadedCase, s: &RunSummary) -> Vec<(String, f64)> {
-    let mut out = Vec::new();
-    for (k, p) in lc.case.probes.iter().enumerate() {
-        let Some(series) = s.probe_series.get(k) else { continue };
-        let ts: Vec<f64> = s.probe_times.iter().map(|t| t * p.time_scale).collect();
-        if let Some(e) = p.expect_period {
-            let mut ups = Vec::new();
-            for m in 1..series.len() {
-                if series[m - 1] < 0.0 && series[m] >= 0.0 {
-                    ups.push(ts[m - 1] + (ts[m] - ts[m - 1]) * (-series[m - 1]) / (series[m] - series[m - 1]));
-                }
-            }
-            let mut downs = Vec::new();
-            for m in 1..series.len() {
-                if series[m - 1] > 0.0 && series[m] <= 0.0 {
-                    downs.push(ts[m - 1] + (ts[m] - ts[m - 1]) * series[m - 1] / (series[m - 1] - series[m]));
-                }
-            }
-            let cross = if ups.len() >= 2 { ups } else { downs };
-            if cross.len() >= 2 {
-                let period = (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64;
-                out.push((format!("{} period err vs {e}", p.name), (period - e).abs() / e));
-            }
-        }
-        if let Some(e) = p.expect_amplitude {
-            let a = series.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            out.push((format!("{} amplitude err vs {e}", p.name), (a - e).abs() / e.abs()));
-        }
-        if let Some(e) = p.expect {
-            let n = series.len();
-            let late = &series[n - n.div_ceil(4)..];
-            let mean = late.iter().sum::<f64>() / late.len().max(1) as f64;
-            out.push((format!("{} vs expected {e}", p.name), (mean - e).abs() / e.abs().max(1e-300)));
-        }
+/// Each row ran and repeated the same run.
+pub fn all_ok(rows: &[SweepRow]) -> bool {
+    for r in rows.iter().filter(|r| r.repeatable == Some(false)) {
+        eprintln!("error: {}: the {} repeats are not the same run (steps or probe values differ)", r.settings.join(" "), r.walls.len());
     }
-    out
+    rows.iter().all(|r| r.summary.is_ok() && r.repeatable != Some(false))
 }
 
 pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, repeat: usize) -> Result<Vec<SweepRow>, String> {
@@ -137,26 +99,9 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, r
         return Err("--repeat: must be at least 1".into());
     }
     let axes: Vec<(String, Vec<String>)> = axes.iter().map(|a| parse_axis(a)).collect::<Result<_, _>>()?;
-    // Cartesian product.
-    let mut combos: Vec<Vec<String>> = vec![Vec::new()];
-    for (k, vals) in &axes {
-        let mut next = Vec::new();
-        for c in &combos {
-            for v in vals {
-                let mut c2 = c.clone();
-                c2.push(format!("{k}={v}"));
-                next.push(c2);
-            }
-        }
-        combos = next;
-    }
+    let combos = grid(&axes);
     // Validate every combination before running any.
-    let mut loaded = Vec::new();
-    for c in &combos {
-        let mut sets = fixed.to_vec();
-        sets.extend(c.iter().cloned());
-        loaded.push(case::load(path, &sets).map_err(|e| e.to_string())?);
-    }
+    let loaded: Vec<LoadedCase> = combos.iter().map(|c| case::load(path, &[fixed, c].concat()).map_err(|e| e.to_string())).collect::<Result<_, _>>()?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let bar = indicatif::ProgressBar::new((combos.len() * repeat) as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("sweep [{bar:30}] {pos}/{len} runs, elapsed {elapsed_precise} eta {eta} {msg}").unwrap().progress_chars("=> "));
@@ -171,41 +116,7 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, r
             bar.set_message(if repeat > 1 { format!("{} (repeat {}/{repeat})", c.join(" "), r + 1) } else { c.join(" ") });
             let dir = if repeat == 1 { out.join(format!("run_{k:03}")) } else { out.join(format!("run_{k:03}_{}", r + 1)) };
             let summary = run_case(lc, &dir, true).await;
-            let row = &mut rows[k];
-            let set = row.settings.join(" ");
-            match summary {
-                Ok(s) => {
-                    let steal = s.host.map(|h| 100.0 * h.steal);
-                    let _ = writeln!(
-                        runs_csv,
-                        "\"{set}\",{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}",
-                        r + 1,
-                        s.wall_seconds,
-                        s.loop_seconds,
-                        s.fluid_compute,
-                        s.solid_compute,
-                        100.0 * s.coordination_seconds() / s.loop_seconds.max(1e-9),
-                        steal.map(|v| format!("{v:.1}")).unwrap_or_default(),
-                        if s.blow_up.is_some() { "blow-up" } else { "ok" }
-                    );
-                    row.walls.push(s.wall_seconds);
-                    row.steals.push(s.host.map(|h| h.steal));
-                    match &row.summary {
-                        Ok(first) => {
-                            let same = same_run(first, &s);
-                            row.repeatable = Some(row.repeatable.unwrap_or(true) && same);
-                        }
-                        Err(_) if r == 0 => row.summary = Ok(s),
-                        Err(_) => {}
-                    }
-                }
-                Err(msg) => {
-                    let _ = writeln!(runs_csv, "\"{set}\",{},,,,,,,error: {}", r + 1, msg.replace(',', ";"));
-                    if row.summary.is_ok() || r == 0 {
-                        row.summary = Err(msg);
-                    }
-                }
-            }
+            rows[k].add(r, summary, &mut runs_csv);
             // Written after every run, so a sweep stopped part-way keeps what ran.
             if repeat > 1 {
                 std::fs::write(out.join("sweep_runs.csv"), &runs_csv).map_err(|e| e.to_string())?;
@@ -214,17 +125,62 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, r
         }
     }
     bar.finish_and_clear();
-    report(&loaded, &rows, out)?;
+    report(&rows, out)?;
     Ok(rows)
 }
 
-fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), String> {
+impl SweepRow {
+    /// Adds repeat `r`'s run (its line to `runs_csv`).
+    fn add(&mut self, r: usize, summary: Result<RunSummary, String>, runs_csv: &mut String) {
+        let set = self.settings.join(" ");
+        match summary {
+            Ok(s) => {
+                let steal = s.host.map(|h| 100.0 * h.steal);
+                let _ = writeln!(
+                    runs_csv,
+                    "\"{set}\",{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}",
+                    r + 1,
+                    s.wall_seconds,
+                    s.loop_seconds,
+                    s.fluid_compute,
+                    s.solid_compute,
+                    100.0 * s.coordination_share(),
+                    steal.map(|v| format!("{v:.1}")).unwrap_or_default(),
+                    if s.blow_up.is_some() { "blow-up" } else { "ok" }
+                );
+                self.walls.push(s.wall_seconds);
+                self.steals.push(s.host.map(|h| h.steal));
+                match &self.summary {
+                    Ok(first) => self.repeatable = Some(self.repeatable.unwrap_or(true) && same_run(first, &s)),
+                    Err(_) if r == 0 => self.summary = Ok(s),
+                    Err(_) => {}
+                }
+            }
+            Err(msg) => {
+                let _ = writeln!(runs_csv, "\"{set}\",{},,,,,,,error: {}", r + 1, msg.replace(',', ";"));
+                if self.summary.is_ok() || r == 0 {
+                    self.summary = Err(msg);
+                }
+            }
+        }
+    }
+
+    /// The row's status: ok, or its blow-up, or not repeatable.
+    fn status(&self, s: &RunSummary) -> String {
+        let mut status = s.blow_up.as_ref().map(|b| format!("blow-up: {}", b.to_string().replace(',', ";"))).unwrap_or_else(|| "ok".into());
+        if self.repeatable == Some(false) {
+            status = if status == "ok" { "not repeatable".into() } else { format!("{status}; not repeatable") };
+        }
+        status
+    }
+}
+
+fn report(rows: &[SweepRow], out: &Path) -> Result<(), String> {
     let mut err_names: Vec<String> = Vec::new();
-    let errs: Vec<Vec<(String, f64)>> = rows.iter().zip(loaded).map(|(r, lc)| r.summary.as_ref().map(|s| errors(lc, s)).unwrap_or_default()).collect();
-    for e in &errs {
-        for (n, _) in e {
-            if !err_names.contains(n) {
-                err_names.push(n.clone());
+    for s in rows.iter().filter_map(|r| r.summary.as_ref().ok()) {
+        for e in &s.probe_errors {
+            if !err_names.contains(&e.measure) {
+                err_names.push(e.measure.clone());
             }
         }
     }
@@ -240,56 +196,49 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
     let sw = rows.iter().map(|r| r.settings.join(" ").len()).max().unwrap_or(0).max(8);
     println!("{:<sw$} {:>9} {:>9} {:>9} {:>wall_width$} {:>12} {:>7}  errors", "settings", "fluid", "solid", "steps", wall_head, "p-steps/s", "steal %");
     let mut points = Vec::new();
-    for (k, (r, e)) in rows.iter().zip(&errs).enumerate() {
+    for (k, r) in rows.iter().enumerate() {
         let set = r.settings.join(" ");
-        match &r.summary {
-            Ok(s) => {
-                let steps = s.fluid_substeps.max(s.solid_substeps);
-                let wall = r.median_wall().unwrap_or(s.wall_seconds);
-                let (wmin, wmax) = r.walls.iter().fold((f64::MAX, f64::MIN), |(a, b), &w| (a.min(w), b.max(w)));
-                let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / wall.max(1e-9);
-                let mut status = s.blow_up.clone().map(|b| format!("blow-up: {}", b.replace(',', ";"))).unwrap_or_else(|| "ok".into());
-                if r.repeatable == Some(false) {
-                    status = if status == "ok" { "not repeatable".into() } else { format!("{status}; not repeatable") };
-                }
-                // The largest steal over the repeats: the worst hour the median includes.
-                let steal = r.steals.iter().flatten().copied().reduce(f64::max).map(|h| format!("{:.1}", 100.0 * h)).unwrap_or_default();
-                let repeatable = match r.repeatable {
-                    Some(true) => "yes",
-                    Some(false) => "no",
-                    None => "",
-                };
-                let _ = write!(csv, "\"{set}\",{},{},{steps},{wall:.3},{wmin:.3},{wmax:.3},{},{ps:.4e},{steal},{repeatable},{status}", s.fluid_particles, s.solid_particles, r.walls.len());
-                let mut line = String::new();
-                for n in &err_names {
-                    let v = e.iter().find(|(m, _)| m == n).map(|x| x.1);
-                    let _ = write!(csv, ",{}", v.map(|v| format!("{v:.5}")).unwrap_or_default());
-                    if let Some(v) = v {
-                        let _ = write!(line, " {n} = {:.2} %;", v * 100.0);
-                    }
-                }
-                csv.push('\n');
-                let wall_text = if repeats > 1 { format!("{wall:.2} ({wmin:.2}-{wmax:.2})") } else { format!("{wall:.2}") };
-                println!(
-                    "{set:<sw$} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{}",
-                    s.fluid_particles,
-                    s.solid_particles,
-                    if status == "ok" { String::new() } else { format!(" [{status}]") }
-                );
-                if let Some((_, v)) = e.first() {
-                    points.push((k, wall, *v, set.clone()));
-                }
-            }
+        let s = match &r.summary {
+            Ok(s) => s,
             Err(msg) => {
                 let _ = writeln!(csv, "\"{set}\",,,,,,,,,,,error: {}", msg.replace(',', ";"));
                 println!("{set:<sw$} error: {msg}");
+                continue;
+            }
+        };
+        let steps = s.fluid_substeps.max(s.solid_substeps);
+        let wall = r.median_wall().unwrap_or(s.wall_seconds);
+        let (wmin, wmax) = r.walls.iter().fold((f64::MAX, f64::MIN), |(a, b), &w| (a.min(w), b.max(w)));
+        let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / wall.max(1e-9);
+        let status = r.status(s);
+        // The largest steal over the repeats: the worst hour the median includes.
+        let steal = r.steals.iter().flatten().copied().reduce(f64::max).map(|h| format!("{:.1}", 100.0 * h)).unwrap_or_default();
+        let repeatable = r.repeatable.map_or("", |y| if y { "yes" } else { "no" });
+        let _ = write!(csv, "\"{set}\",{},{},{steps},{wall:.3},{wmin:.3},{wmax:.3},{},{ps:.4e},{steal},{repeatable},{status}", s.fluid_particles, s.solid_particles, r.walls.len());
+        let mut line = String::new();
+        for n in &err_names {
+            let v = s.probe_error(n);
+            let _ = write!(csv, ",{}", v.map(|v| format!("{v:.5}")).unwrap_or_default());
+            if let Some(v) = v {
+                let _ = write!(line, " {n} = {:.2} %;", v * 100.0);
             }
         }
+        csv.push('\n');
+        let wall_text = if repeats > 1 { format!("{wall:.2} ({wmin:.2}-{wmax:.2})") } else { format!("{wall:.2}") };
+        let flag = if status == "ok" { String::new() } else { format!(" [{status}]") };
+        println!("{set:<sw$} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{flag}", s.fluid_particles, s.solid_particles);
+        if let Some(e) = s.probe_errors.first() {
+            points.push((k, wall, e.value, set.clone()));
+        }
     }
+    write_outputs(out, &csv, err_names.first(), &points, repeats)
+}
+
+fn write_outputs(out: &Path, csv: &str, first_error: Option<&String>, points: &[(usize, f64, f64, String)], repeats: usize) -> Result<(), String> {
     std::fs::write(out.join("sweep.csv"), csv).map_err(|e| e.to_string())?;
     if !points.is_empty() {
-        let label = err_names.first().cloned().unwrap_or_default();
-        if let Err(e) = plot_error_vs_time(&out.join("sweep.png"), &label, &points) {
+        let label = first_error.cloned().unwrap_or_default();
+        if let Err(e) = plot_error_vs_time(&out.join("sweep.png"), &label, points) {
             eprintln!("warning: sweep plot skipped: {e}");
         }
     }
@@ -302,7 +251,7 @@ fn report(loaded: &[LoadedCase], rows: &[SweepRow], out: &Path) -> Result<(), St
 
 fn plot_error_vs_time(path: &Path, label: &str, pts: &[(usize, f64, f64, String)]) -> Result<(), String> {
     use plotters::prelude::*;
-    crate::output::ensure_font()?;
+    crate::sinks::plot::ensure_font()?;
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (tmin, tmax) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));

@@ -1,6 +1,6 @@
 //! The gRPC wrapper around [`FluidSolver`]: validation in, status codes out.
 
-use crate::solver::{FluidError, FluidSolver};
+use crate::solver::{describe, FluidError, FluidSolver};
 use cosim_proto::fluid_solver_server::FluidSolver as FluidService;
 use cosim_proto::*;
 use cosim_serve::Hosted;
@@ -45,6 +45,10 @@ fn advance(solver: &Hosted<FluidSolver>, r: FluidAdvanceRequest, answer_probes: 
 
 #[tonic::async_trait]
 impl FluidService for FluidServer {
+    async fn describe(&self, req: Request<FluidConfig>) -> Result<Response<FluidDescription>, Status> {
+        describe(&req.into_inner()).map(Response::new).map_err(status)
+    }
+
     async fn configure(&self, req: Request<FluidConfig>) -> Result<Response<FluidConfigureResponse>, Status> {
         let cfg = req.into_inner();
         let s = tokio::task::spawn_blocking(move || FluidSolver::new(cfg)).await.map_err(|e| Status::internal(e.to_string()))?.map_err(status)?;

@@ -124,6 +124,18 @@ fn kernel_kind(k: i32) -> Result<KernelKind, FluidError> {
     }
 }
 
+/// What the coordinator must know of this discretisation (`Describe`): the
+/// kernel's support at h = h_factor dp, and the wall layers that fill it.
+pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, FluidError> {
+    for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(FluidError::Config(format!("{name} must be positive and finite, got {v}")));
+        }
+    }
+    let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp).support();
+    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32 })
+}
+
 fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
     r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
 }

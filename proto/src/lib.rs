@@ -77,3 +77,55 @@ impl FluidLoads {
         Ok(())
     }
 }
+
+/// The paper's scheme, its numbers named once: the case files' defaults
+/// (`cosim` case schema) and the solvers' paper configurations below take
+/// them from here.
+pub mod paper {
+    /// Smoothing length h = 1.33 dp (section 5).
+    pub const H_FACTOR: f64 = 1.33;
+    /// Artificial viscosity alpha of Eq. 6 (fluid) and Eq. 17 (solid).
+    pub const ALPHA: f64 = 0.1;
+    /// Tait exponent gamma of Eq. 3.
+    pub const GAMMA: f64 = 7.0;
+    /// c_f = 10 sqrt(g H) (section 2.1).
+    pub const SOUND_SPEED_FACTOR: f64 = 10.0;
+    /// Water's reference density, kg/m^3.
+    pub const RHO_WATER: f64 = 1000.0;
+    /// Gravity, m/s^2, along -y.
+    pub const GRAVITY_Y: f64 = -9.8;
+    /// Courant numbers of Eq. 24: dt_f = 0.25 h / c_f, dt_s = 0.8 h / c_s.
+    pub const CFL_FLUID: f64 = 0.25;
+    pub const CFL_SOLID: f64 = 0.8;
+}
+
+impl FluidConfig {
+    /// The paper's fluid scheme at spacing dp for water `depth` deep
+    /// (Gaussian, Eq. 3 with p0 from c_f, Eq. 6, Eq. 24); the caller adds
+    /// blocks, walls and the domain.
+    pub fn paper(dp: f64, depth: f64) -> Self {
+        use paper::*;
+        FluidConfig {
+            contract_version: CONTRACT_VERSION,
+            dp,
+            h_factor: H_FACTOR,
+            rho0: RHO_WATER,
+            gravity_y: GRAVITY_Y,
+            depth,
+            sound_speed_factor: SOUND_SPEED_FACTOR,
+            alpha: ALPHA,
+            gamma: GAMMA,
+            cfl: CFL_FLUID,
+            ..Default::default()
+        }
+    }
+}
+
+impl SolidConfig {
+    /// The paper's solid scheme at spacing dp (Gaussian, Eq. 17, Eq. 24), no
+    /// gravity; the caller adds bodies, clamps and the domain.
+    pub fn paper(dp: f64) -> Self {
+        use paper::*;
+        SolidConfig { contract_version: CONTRACT_VERSION, dp, h_factor: H_FACTOR, alpha: ALPHA, cfl: CFL_SOLID, ..Default::default() }
+    }
+}

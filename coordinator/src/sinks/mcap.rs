@@ -40,6 +40,13 @@ impl Topic {
             Topic::SolidStats => "/solid/stats",
         }
     }
+    /// The statistics topic of a solver.
+    pub fn stats(role: crate::participant::Role) -> Topic {
+        match role {
+            crate::participant::Role::Fluid => Topic::FluidStats,
+            crate::participant::Role::Solid => Topic::SolidStats,
+        }
+    }
     pub fn schema(self) -> &'static str {
         match self {
             Topic::Config => "cosim.v1.RunConfig",

@@ -1,0 +1,101 @@
+//! A case translated into the solvers' Configure messages.
+
+use super::{Case, ProbeSpec, Side, R4};
+use cosim_proto as pb;
+
+fn rect(r: &R4) -> pb::Rect {
+    pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }
+}
+
+/// The probes one solver answers, in the case's order.
+pub fn probes_of(case: &Case, side: Side) -> Vec<pb::Probe> {
+    case.probes.iter().filter(|p| p.kind.side() == side).map(probe).collect()
+}
+
+fn probe(p: &ProbeSpec) -> pb::Probe {
+    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y }
+}
+
+/// The fluid's Configure. `described`: the fluid's own description of its
+/// discretisation (Describe), which sizes a tank's walls; `None` for the
+/// Describe request itself. The solid's coupling particles are added by the
+/// run once the solid is configured.
+pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Option<pb::FluidConfig> {
+    let f = case.fluid.as_ref()?;
+    let mut walls: Vec<pb::Rect> = f.walls.iter().map(rect).collect();
+    if let (Some(t), Some(d)) = (&f.tank, described) {
+        walls.extend(super::geometry::tank_walls(t, f.dp, t.layers.map_or(d.wall_layers, |l| l as u32)));
+    }
+    let c = &case.coupling;
+    Some(pb::FluidConfig {
+        contract_version: pb::CONTRACT_VERSION,
+        dp: f.dp,
+        h_factor: f.h_factor,
+        rho0: f.rho0,
+        gravity_x: case.gravity[0],
+        gravity_y: case.gravity[1],
+        depth: f.depth,
+        sound_speed_factor: f.sound_speed_factor,
+        alpha: f.alpha,
+        gamma: f.gamma,
+        eos_reference: f.eos.pb() as i32,
+        kernel: f.kernel.pb() as i32,
+        density_diffusion: f.density_diffusion,
+        wall_pressure_floor: f.wall_pressure_floor,
+        remove_escaped: f.remove_escaped,
+        no_wall_attraction: f.no_wall_attraction,
+        kernel_correction: f.kernel_correction,
+        pair_sweep: f.pair_sweep.pb() as i32,
+        cfl: f.cfl,
+        fluid_blocks: f.blocks.iter().map(rect).collect(),
+        wall_blocks: walls,
+        wall_motion: f.motion.as_ref().map(|m| pb::WallMotion { amplitude: m.amplitude, period: m.period, axis: m.axis }),
+        domain: Some(rect(&case.domain)),
+        probes: probes_of(case, Side::Fluid),
+        solid: None,
+        momentum_conserving_interface: c.momentum_conserving,
+        still_water_level: f.still_water_level,
+        ignore_solid_acceleration: c.ignore_solid_acceleration,
+        no_interface_suction: c.no_suction,
+        penetration_warn_only: c.penetration_warn_only,
+    })
+}
+
+/// The solid's Configure; `coupling_reach`: the fluid kernel's support (0
+/// without a fluid), how deep below its surface the solid's coupling set goes.
+pub fn solid_config(case: &Case, coupling_reach: f64) -> Option<pb::SolidConfig> {
+    let s = case.solid.as_ref()?;
+    Some(pb::SolidConfig {
+        contract_version: pb::CONTRACT_VERSION,
+        dp: s.dp,
+        h_factor: s.h_factor,
+        kernel: s.kernel.pb() as i32,
+        gravity_x: case.gravity[0],
+        gravity_y: case.gravity[1],
+        bodies: s
+            .bodies
+            .iter()
+            .map(|b| pb::SolidBody {
+                rect: Some(rect(&b.rect)),
+                material: Some(pb::SolidMaterial { rho0: b.rho0, youngs_modulus: b.youngs_modulus, poisson_ratio: b.poisson_ratio }),
+                plane_strain: b.plane_strain,
+                thickness: b.thickness,
+            })
+            .collect(),
+        clamps: s.clamps.iter().map(|r| pb::Clamp { region: Some(rect(r)) }).collect(),
+        loads: s.loads.iter().map(|l| pb::Load { region: Some(rect(&l.rect)), fx: l.fx, fy: l.fy, ramp_time: l.ramp_time }).collect(),
+        initial_velocity: s.initial_velocity.as_ref().map(|p| pb::PlateModeVelocity { x_clamp: p.x_clamp, length: p.length, kl: p.kl, v_tip: p.v_tip }),
+        alpha: s.alpha,
+        cfl: s.cfl,
+        kernel_correction: s.kernel_correction,
+        second_order_gradient: s.second_order_gradient,
+        mirror_clamp: s.mirror_clamp,
+        interface_corners: s.interface_corners,
+        hourglass: s.hourglass,
+        stress_model: s.stress_model.pb() as i32,
+        damping: s.damping,
+        coupling_reach,
+        probes: probes_of(case, Side::Solid),
+        domain: Some(rect(&case.domain)),
+    })
+}

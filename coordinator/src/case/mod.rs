@@ -1,0 +1,190 @@
+//! Case files: the schema (`schema`), `--set` overrides and loading (here),
+//! the checks with file, key and reason (`validate`), the walls a tank makes
+//! and what is allowed but likely not meant (`geometry`), and the solvers'
+//! Configure messages (`contract`).
+
+pub mod contract;
+pub mod geometry;
+pub mod schema;
+pub mod validate;
+
+pub use schema::*;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {key}: {reason}")]
+pub struct CaseError {
+    pub file: String,
+    pub key: String,
+    pub reason: String,
+}
+
+pub(crate) fn err(file: &Path, key: &str, reason: impl Into<String>) -> CaseError {
+    CaseError { file: file.display().to_string(), key: key.into(), reason: reason.into() }
+}
+
+/// A case as loaded: parsed, overridden, validated.
+#[derive(Debug, Clone)]
+pub struct LoadedCase {
+    pub path: PathBuf,
+    pub text: String,
+    pub overrides: Vec<String>,
+    pub case: Case,
+}
+
+impl LoadedCase {
+    pub fn dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// The stem of every output file: the case's name, else its file's.
+    pub fn stem(&self) -> String {
+        self.case.name.clone().unwrap_or_else(|| self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into()))
+    }
+}
+
+/// Applies `KEY=VALUE` (dotted key, VALUE parsed as TOML, else taken as a
+/// string; `name.N.key` reaches into entry N of an array of tables).
+pub fn apply_override(table: &mut toml::Table, spec: &str, file: &Path) -> Result<(), CaseError> {
+    let (key, val) = spec.split_once('=').ok_or_else(|| err(file, spec, "--set needs KEY=VALUE"))?;
+    let key = key.trim();
+    let value: toml::Value = match format!("v = {}", val.trim()).parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap(),
+        Err(_) => toml::Value::String(val.trim().to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = table;
+    for (k, p) in parts.iter().enumerate() {
+        if k + 1 == parts.len() {
+            cur.insert((*p).to_string(), value);
+            return Ok(());
+        }
+        let next = cur.entry((*p).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match next {
+            toml::Value::Table(t) => t,
+            toml::Value::Array(a) => {
+                let idx: usize = parts[k + 1].parse().map_err(|_| err(file, key, format!("{p} is an array: give an index")))?;
+                let rest = parts[k + 2..].join(".");
+                let item = a.get_mut(idx).ok_or_else(|| err(file, key, format!("{p} has no entry {idx}")))?;
+                let t = item.as_table_mut().ok_or_else(|| err(file, key, format!("{p}.{idx} is not a table")))?;
+                if rest.is_empty() {
+                    return Err(err(file, key, "cannot replace an array entry"));
+                }
+                return apply_override(t, &format!("{rest}={}", val.trim()), file);
+            }
+            _ => return Err(err(file, key, format!("{p} is not a table"))),
+        };
+    }
+    Ok(())
+}
+
+/// Reads, overrides, parses and validates a case file.
+pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> {
+    let text = std::fs::read_to_string(path).map_err(|e| err(path, "-", format!("cannot read: {e}")))?;
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| err(path, "-", e.to_string().trim().replace('\n', " ")))?;
+    for o in overrides {
+        apply_override(&mut table, o, path)?;
+    }
+    // The dotted key of the offending field (serde's own error names only the
+    // table it was found in).
+    let case: Case = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let key = e.path().to_string();
+        let key = if key.is_empty() || key == "." { "-".to_string() } else { key };
+        err(path, &key, e.into_inner().to_string().trim().replace('\n', " "))
+    })?;
+    let lc = LoadedCase { path: path.to_path_buf(), text, overrides: overrides.to_vec(), case };
+    validate::validate(&lc)?;
+    Ok(lc)
+}
+
+/// Reads a reference curve: (time, value) pairs, scaled.
+pub fn read_reference(dir: &Path, r: &Reference) -> Result<Vec<(f64, f64)>, String> {
+    let path = dir.join(&r.file);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<f64> = l.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+        if cols.len() > r.column {
+            out.push((cols[0] * r.time_scale, cols[r.column] * r.value_scale));
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cases_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
+    }
+
+    #[test]
+    fn every_shipped_case_loads_and_validates() {
+        let mut n = 0;
+        for e in std::fs::read_dir(cases_dir()).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                load(&p, &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                n += 1;
+            }
+        }
+        assert!(n >= 10, "found {n} cases");
+    }
+
+    #[test]
+    fn a_case_without_coupling_gets_the_papers_coupling() {
+        let lc = load(&cases_dir().join("sloshing_tank.toml"), &[]).unwrap();
+        assert_eq!(lc.case.coupling.fluid_substeps, 1);
+        assert!(!lc.case.coupling.subcycle && !lc.case.coupling.momentum_conserving);
+        let e = load(&cases_dir().join("elastic_gate.toml"), &["coupling.fluid_substeps=0".into()]).unwrap_err();
+        assert_eq!(e.key, "coupling.fluid_substeps");
+        assert!(e.file.ends_with("elastic_gate.toml"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_or_mistyped_key_is_named_with_its_table() {
+        let f = cases_dir().join("sloshing_tank.toml");
+        let e = load(&f, &["fluid.kernl=\"wendland_c2\"".into()]).unwrap_err();
+        assert_eq!(e.key, "fluid.kernl", "{e}");
+        let e = load(&f, &["fluid.dp=\"fine\"".into()]).unwrap_err();
+        assert_eq!(e.key, "fluid.dp", "{e}");
+        let e = load(&f, &["probes.0.x=\"left\"".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[0].x", "{e}");
+    }
+
+    /// A bad choice is named with its key, and the error lists the valid ones.
+    #[test]
+    fn a_bad_choice_lists_the_valid_ones() {
+        let f = cases_dir().join("elastic_gate.toml");
+        for (set, key, valid) in [
+            ("fluid.kernel=\"cubic\"", "fluid.kernel", ["gaussian", "wendland_c2"].as_slice()),
+            ("fluid.eos=\"ideal\"", "fluid.eos", &["sound_speed", "paper"]),
+            ("fluid.pair_sweep=\"both\"", "fluid.pair_sweep", &["symmetric", "gather"]),
+            ("solid.stress_model=\"mooney\"", "solid.stress_model", &["paper", "svk", "neo_hookean"]),
+            ("probes.0.kind=\"speed\"", "probes[0].kind", &["surface_elevation", "fluid_moment"]),
+            ("run.vtk_format=\"hdf5\"", "run.vtk_format", &["binary", "ascii"]),
+            ("run.log_compression=\"gzip\"", "run.log_compression", &["lz4", "zstd", "none"]),
+        ] {
+            let e = load(&f, &[set.into()]).unwrap_err();
+            assert_eq!(e.key, key, "{e}");
+            for v in valid {
+                assert!(e.reason.contains(&format!("`{v}`")), "{set}: {e}");
+            }
+        }
+        assert_eq!(load(&f, &["fluid.kernel=\"wendland\"".into()]).unwrap().case.fluid.unwrap().kernel, Kernel::WendlandC2);
+    }
+
+    #[test]
+    fn every_probe_kind_has_its_name_side_and_contract_value() {
+        for (k, name, side, _, pbk) in ProbeKind::TABLE {
+            assert_eq!(k.name(), name);
+            assert_eq!(k.side(), side);
+            assert_eq!(pbk.as_str_name().trim_start_matches("PROBE_").to_lowercase(), name);
+        }
+    }
+}

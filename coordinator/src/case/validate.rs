@@ -1,0 +1,249 @@
+//! The checks a case must pass before any solver starts, each error naming
+//! the file, the key and the reason. (The solvers check their own
+//! discretisation at Configure: a body too thin for its gradient, a spacing
+//! the domain cannot hold.)
+
+use super::{err, CaseError, LoadedCase, PairSweep, R4};
+use std::path::Path;
+
+fn rect_ok(r: &R4) -> bool {
+    r.iter().all(|v| v.is_finite()) && r[2] > r[0] && r[3] > r[1]
+}
+
+pub(crate) fn inside(r: &R4, d: &R4) -> bool {
+    r[0] >= d[0] && r[1] >= d[1] && r[2] <= d[2] && r[3] <= d[3]
+}
+
+/// The checks' vocabulary, bound to the case file.
+struct Checks<'a> {
+    file: &'a Path,
+}
+
+impl Checks<'_> {
+    fn positive(&self, key: &str, v: f64) -> Result<(), CaseError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(err(self.file, key, format!("must be > 0, got {v}")))
+        }
+    }
+    fn non_negative(&self, key: &str, v: f64) -> Result<(), CaseError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(err(self.file, key, format!("must be >= 0, got {v}")))
+        }
+    }
+    fn rect(&self, key: &str, r: &R4) -> Result<(), CaseError> {
+        if rect_ok(r) {
+            Ok(())
+        } else {
+            Err(err(self.file, key, "must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0"))
+        }
+    }
+    fn rect_in_domain(&self, key: &str, r: &R4, domain: &R4) -> Result<(), CaseError> {
+        self.rect(key, r)?;
+        if inside(r, domain) {
+            Ok(())
+        } else {
+            Err(err(self.file, key, format!("{r:?} lies outside the domain {domain:?}")))
+        }
+    }
+}
+
+pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
+    let c = &lc.case;
+    let ck = Checks { file: &lc.path };
+    ck.rect("domain", &c.domain)?;
+    run(&ck, lc)?;
+    if c.fluid.is_none() && c.solid.is_none() {
+        return Err(err(&lc.path, "fluid/solid", "a case needs a [fluid] or a [solid] section"));
+    }
+    fluid(&ck, lc)?;
+    solid(&ck, lc)?;
+    probes(lc)
+}
+
+fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let r = &lc.case.run;
+    ck.positive("run.end_time", r.end_time)?;
+    ck.positive("run.output_interval", r.output_interval)?;
+    if let Some(p) = r.probe_interval {
+        ck.positive("run.probe_interval", p)?;
+    }
+    ck.positive("run.rpc_timeout", r.rpc_timeout)?;
+    // Outputs and probe rows a run would write: bounded, so that a slip of
+    // the exponent does not fill the disk (or run for ever) one file at a time.
+    let count = |key: &str, interval: f64, most: f64, what: &str| {
+        let n = r.end_time / interval;
+        if n <= most {
+            Ok(())
+        } else {
+            Err(err(ck.file, key, format!("{interval} s gives {n:.3e} {what} over run.end_time = {} s (at most {most:.0e})", r.end_time)))
+        }
+    };
+    // (Each output time also ends a step, VTK or not.)
+    count("run.output_interval", r.output_interval, if r.vtk { 1e5 } else { 1e7 }, if r.vtk { "VTK outputs" } else { "output times" })?;
+    count("run.probe_interval", r.probe_interval.unwrap_or(r.output_interval), 1e7, "probe rows")?;
+    let k = lc.case.coupling.fluid_substeps;
+    if !(1..=1000).contains(&k) {
+        return Err(err(ck.file, "coupling.fluid_substeps", format!("must be 1 to 1000, got {k}")));
+    }
+    Ok(())
+}
+
+fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let Some(fl) = &lc.case.fluid else { return Ok(()) };
+    for (key, v) in [("dp", fl.dp), ("h_factor", fl.h_factor), ("rho0", fl.rho0), ("depth", fl.depth), ("sound_speed_factor", fl.sound_speed_factor), ("gamma", fl.gamma), ("cfl", fl.cfl)] {
+        ck.positive(&format!("fluid.{key}"), v)?;
+    }
+    ck.non_negative("fluid.alpha", fl.alpha)?;
+    ck.non_negative("fluid.density_diffusion", fl.density_diffusion)?;
+    if fl.kernel_correction && fl.pair_sweep != PairSweep::Symmetric {
+        return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
+    }
+    if fl.blocks.is_empty() {
+        return Err(err(ck.file, "fluid.blocks", "needs at least one fluid rectangle"));
+    }
+    for (k, b) in fl.blocks.iter().enumerate() {
+        let key = format!("fluid.blocks[{k}]");
+        ck.rect_in_domain(&key, b, &lc.case.domain)?;
+        if let Some(t) = &fl.tank {
+            let tr = [t.origin[0], t.origin[1], t.origin[0] + t.width, t.origin[1] + t.height];
+            if !inside(b, &tr) {
+                return Err(err(ck.file, &key, format!("{b:?} lies outside the tank {tr:?}")));
+            }
+        }
+    }
+    for (k, b) in fl.walls.iter().enumerate() {
+        ck.rect(&format!("fluid.walls[{k}]"), b)?;
+    }
+    if let Some(t) = &fl.tank {
+        ck.positive("fluid.tank.width", t.width)?;
+        ck.positive("fluid.tank.height", t.height)?;
+    }
+    if let Some(m) = &fl.motion {
+        ck.positive("fluid.motion.period", m.period)?;
+        if m.axis > 1 {
+            return Err(err(ck.file, "fluid.motion.axis", "must be 0 (x) or 1 (y)"));
+        }
+    }
+    Ok(())
+}
+
+fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let Some(s) = &lc.case.solid else { return Ok(()) };
+    ck.positive("solid.dp", s.dp)?;
+    ck.positive("solid.h_factor", s.h_factor)?;
+    ck.positive("solid.cfl", s.cfl)?;
+    ck.non_negative("solid.alpha", s.alpha)?;
+    ck.non_negative("solid.hourglass", s.hourglass)?;
+    ck.non_negative("solid.damping", s.damping)?;
+    if s.bodies.is_empty() {
+        return Err(err(ck.file, "solid.bodies", "needs at least one body"));
+    }
+    for (k, b) in s.bodies.iter().enumerate() {
+        let key = |n: &str| format!("solid.bodies[{k}].{n}");
+        ck.rect_in_domain(&key("rect"), &b.rect, &lc.case.domain)?;
+        ck.positive(&key("rho0"), b.rho0)?;
+        ck.positive(&key("youngs_modulus"), b.youngs_modulus)?;
+        if !(b.poisson_ratio > -1.0 && b.poisson_ratio < 0.5) {
+            return Err(err(ck.file, &key("poisson_ratio"), format!("must lie in (-1, 0.5), got {}", b.poisson_ratio)));
+        }
+        if !b.plane_strain {
+            ck.positive(&key("thickness"), b.thickness).map_err(|e| CaseError { reason: format!("{} (plane stress needs the thickness)", e.reason), ..e })?;
+        }
+    }
+    for (k, r) in s.clamps.iter().enumerate() {
+        ck.rect(&format!("solid.clamps[{k}]"), r)?;
+    }
+    for (k, l) in s.loads.iter().enumerate() {
+        ck.rect(&format!("solid.loads[{k}].rect"), &l.rect)?;
+        ck.non_negative(&format!("solid.loads[{k}].ramp_time"), l.ramp_time)?;
+    }
+    Ok(())
+}
+
+fn probes(lc: &LoadedCase) -> Result<(), CaseError> {
+    let (f, c) = (&lc.path, &lc.case);
+    for (k, p) in c.probes.iter().enumerate() {
+        let key = |n: &str| format!("probes[{k}].{n}");
+        // A probe's name heads its CSV column and names its PNG.
+        if p.name.trim().is_empty() {
+            return Err(err(f, &key("name"), "must not be empty"));
+        }
+        if let Some(first) = c.probes[..k].iter().position(|q| q.name == p.name) {
+            return Err(err(f, &key("name"), format!("{:?} is already the name of probes[{first}] (names head the CSV columns and name the plots)", p.name)));
+        }
+        let has_solver = match p.kind.side() {
+            super::Side::Fluid => c.fluid.is_some(),
+            super::Side::Solid => c.solid.is_some(),
+        };
+        if !has_solver {
+            let section = if p.kind.side() == super::Side::Fluid { "[fluid]" } else { "[solid]" };
+            return Err(err(f, &key("kind"), format!("{} needs a {section} section", p.kind.name())));
+        }
+        if let Some(b) = p.band {
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(err(f, &key("band"), format!("must be a finite tolerance >= 0, not {b}")));
+            }
+            if p.reference.len() < 2 {
+                return Err(err(f, &key("band"), format!("needs two or more references to make a band; the probe has {}", p.reference.len())));
+            }
+        }
+        for (r, rf) in p.reference.iter().enumerate() {
+            let path = lc.dir().join(&rf.file);
+            if !path.exists() {
+                return Err(err(f, &format!("probes[{k}].reference[{r}].file"), format!("{} does not exist", path.display())));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::case::load;
+    use std::path::Path;
+
+    fn case(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases").join(name)
+    }
+
+    #[test]
+    fn two_probes_with_one_name_are_refused() {
+        let e = load(&case("dam_break_elastic_obstacle.toml"), &["probes.1.name=\"ux_top_right\"".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[1].name", "{e}");
+        assert!(e.reason.contains("probes[0]"), "{e}");
+    }
+
+    #[test]
+    fn a_band_needs_two_references_and_a_tolerance() {
+        let f = case("dam_break_elastic_obstacle.toml");
+        assert_eq!(load(&f, &[]).unwrap().case.probes[0].band, Some(0.001));
+        let e = load(&f, &["probes.1.band=0.001".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[1].band", "{e}");
+        let e = load(&f, &["probes.0.band=-1".into()]).unwrap_err();
+        assert_eq!(e.key, "probes[0].band", "{e}");
+    }
+
+    #[test]
+    fn numbers_out_of_range_are_named_by_key() {
+        for (name, set, key) in [
+            ("hydrostatic.toml", "fluid.dp=-0.02", "fluid.dp"),
+            ("oscillating_plate.toml", "solid.bodies.0.youngs_modulus=0", "solid.bodies[0].youngs_modulus"),
+            ("oscillating_plate.toml", "domain=[0.0, 0.0, 0.1, 0.1]", "solid.bodies[0].rect"),
+            ("dam_break.toml", "run.output_interval=1e-9", "run.output_interval"),
+            ("hydrostatic.toml", "fluid.viscosity=1", "fluid.viscosity"),
+        ] {
+            let e = load(&case(name), &[set.into()]).unwrap_err();
+            assert_eq!(e.key, key, "{set}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_kernel_correction_needs_the_symmetric_sweep() {
+        let e = load(&case("hydrostatic.toml"), &["fluid.kernel_correction=true".into(), "fluid.pair_sweep=\"gather\"".into()]).unwrap_err();
+        assert_eq!(e.key, "fluid.kernel_correction", "{e}");
+    }
+}

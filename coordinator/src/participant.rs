@@ -1,0 +1,164 @@
+//! A connected solver, fluid or solid alike: its name, its channel, its
+//! Advance over the lockstep stream or unary calls, the deadline of every
+//! call, and gRPC errors told as messages that name the server.
+
+use crate::case::ExternalSolver;
+use crate::launch::{attach, builtin_command, launch, SolverProcess};
+use crate::lockstep::Lockstep;
+use crate::wire::{AdvanceAnswer, AdvanceRequest};
+use cosim_proto as pb;
+use http::uri::PathAndQuery;
+use std::time::Duration;
+use tonic::client::Grpc;
+use tonic::transport::Channel;
+use tonic::{Request, Response, Status, Streaming};
+use tonic_prost::ProstCodec;
+
+/// Which side of the coupling a participant is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    Fluid,
+    Solid,
+}
+
+impl Role {
+    /// The gRPC service it serves.
+    pub fn service(self) -> &'static str {
+        match self {
+            Role::Fluid => "cosim.v1.FluidSolver",
+            Role::Solid => "cosim.v1.SolidSolver",
+        }
+    }
+    /// The built-in server's binary, and the name a run gives it.
+    pub fn builtin(self) -> &'static str {
+        match self {
+            Role::Fluid => "fluid-server",
+            Role::Solid => "solid-server",
+        }
+    }
+    /// The case section its configuration comes from.
+    pub fn section(self) -> &'static str {
+        match self {
+            Role::Fluid => "[fluid]",
+            Role::Solid => "[solid]",
+        }
+    }
+}
+
+pub struct Participant {
+    pub role: Role,
+    process: SolverProcess,
+    grpc: Grpc<Channel>,
+    stream: Option<Lockstep<AdvanceRequest, AdvanceAnswer>>,
+    deadline: Duration,
+}
+
+impl Participant {
+    /// Starts the built-in server, launches the case's external command, or
+    /// attaches to the external address; waits until it is healthy.
+    pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration) -> Result<Participant, String> {
+        let name = role.builtin();
+        let process = match external {
+            Some(ExternalSolver { address: Some(a), .. }) => attach(name, a, role.service()).await,
+            Some(ExternalSolver { command: Some(cmd), .. }) => {
+                let first = cmd.first().ok_or_else(|| format!("external {name}: empty command"))?;
+                launch(first, cmd, role.service()).await
+            }
+            _ => launch(name, &builtin_command(name), role.service()).await,
+        }
+        .map_err(|e| e.to_string())?;
+        Ok(Self::over(role, process, deadline))
+    }
+
+    /// The participant over a started process.
+    pub fn over(role: Role, process: SolverProcess, deadline: Duration) -> Participant {
+        let grpc = Grpc::new(process.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
+        Participant { role, process, grpc, stream: None, deadline }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.process.name
+    }
+
+    /// Advance goes over the lockstep stream (not unary calls).
+    pub fn streamed(&self) -> bool {
+        self.stream.is_some()
+    }
+
+    /// `what` failed with `status`: a message naming the server (and saying
+    /// so if its process has died).
+    fn explain(&mut self, what: &str, status: &Status) -> String {
+        self.process.explain(what, status)
+    }
+
+    fn path(&self, method: &str) -> PathAndQuery {
+        PathAndQuery::try_from(format!("/{}/{method}", self.role.service())).expect("a valid gRPC path")
+    }
+
+    /// Awaits `call` within the deadline; its error names the server.
+    async fn within<T>(&mut self, what: &str, call: impl std::future::Future<Output = Result<Response<T>, Status>>) -> Result<T, String> {
+        match tokio::time::timeout(self.deadline, call).await {
+            Ok(Ok(r)) => Ok(r.into_inner()),
+            Ok(Err(status)) => Err(self.explain(what, &status)),
+            Err(_) => Err(format!("{}: {what} exceeded its deadline of {:?}", self.name(), self.deadline)),
+        }
+    }
+
+    /// One unary call of `method`.
+    pub async fn call<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Resp, String>
+    where
+        Req: prost::Message + Send + Sync + 'static,
+        Resp: prost::Message + Default + Send + Sync + 'static,
+    {
+        let path = self.path(method);
+        let mut grpc = self.grpc.clone();
+        self.within(method, async move {
+            grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
+            grpc.unary(Request::new(req), path, ProstCodec::default()).await
+        })
+        .await
+    }
+
+    /// Opens the lockstep Advance stream; a solver that does not serve it
+    /// (UNIMPLEMENTED) stays on unary calls.
+    pub async fn open_stream(&mut self) -> Result<(), String> {
+        let path = self.path("AdvanceStream");
+        let mut grpc = self.grpc.clone();
+        let open = Lockstep::open(|rx| async move {
+            grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
+            let r: Result<Response<Streaming<AdvanceAnswer>>, Status> = grpc.streaming(Request::new(rx), path, ProstCodec::default()).await;
+            r
+        });
+        self.stream = match tokio::time::timeout(self.deadline, open).await {
+            Ok(Ok(l)) => l,
+            Ok(Err(status)) => return Err(self.explain("AdvanceStream", &status)),
+            Err(_) => return Err(format!("{}: AdvanceStream exceeded its deadline of {:?}", self.name(), self.deadline)),
+        };
+        Ok(())
+    }
+
+    /// One Advance, over the stream if open.
+    pub async fn advance(&mut self, req: AdvanceRequest) -> Result<AdvanceAnswer, String> {
+        match self.stream.take() {
+            Some(mut l) => {
+                let r = self.within("Advance", l.call(req)).await;
+                self.stream = Some(l);
+                r
+            }
+            None => self.call("Advance", req).await,
+        }
+    }
+
+    /// Asks the server to stop (briefly), then ends its process.
+    pub async fn shutdown(&mut self) {
+        self.stream = None;
+        let path = self.path("Shutdown");
+        let mut grpc = self.grpc.clone();
+        let _ = tokio::time::timeout(Duration::from_secs(2), async move {
+            grpc.ready().await.map_err(|e| Status::unavailable(e.to_string()))?;
+            grpc.unary::<_, pb::ShutdownResponse, _>(Request::new(pb::ShutdownRequest {}), path, ProstCodec::default()).await
+        })
+        .await;
+        self.process.stop().await;
+    }
+}

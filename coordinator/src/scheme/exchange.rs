@@ -1,0 +1,82 @@
+//! One exchange of the paper's section 4 over [t, t + dt]:
+//! the fluid advances with the solid's coupling particles at step n as
+//! dummies (Eq. 8-9) and answers the pressure and force on the interface
+//! (Eq. 22-23); the solid advances under those loads and answers its
+//! coupling particles at n + 1. Each message is logged as it passes.
+
+use crate::participant::{Participant, Role};
+use crate::sinks::mcap::{RunLog, Topic};
+use crate::sinks::summary::RunSummary;
+use crate::wire::{AdvanceAnswer, AdvanceRequest};
+use bytes::Bytes;
+use cosim_proto as pb;
+use std::time::Instant;
+
+/// The two participants of a coupled run and what passes between them.
+pub struct Coupled<'a> {
+    pub fluid: &'a mut Participant,
+    pub solid: &'a mut Participant,
+    /// The solid's coupling particles as it last answered them, encoded
+    /// (forwarded as they came: `wire`).
+    pub kinematics: Bytes,
+    pub log: Option<&'a mut RunLog>,
+    pub log_every: u64,
+    pub summary: &'a mut RunSummary,
+}
+
+/// A solver's answer to one Advance.
+pub struct Answer {
+    pub stable_dt: f64,
+    pub stats: pb::StepStats,
+    pub probes: Option<Vec<f64>>,
+}
+
+/// What a coupling step brought back; no solid answer when the fluid blew up
+/// (the run then does not drive the solid).
+pub struct StepAnswers {
+    pub fluid: Answer,
+    pub solid: Option<Answer>,
+}
+
+impl StepAnswers {
+    /// The first blow-up of the step, named after its solver.
+    pub fn blow_up(&self, fluid: &str, solid: &str) -> Option<crate::sinks::summary::BlowUp> {
+        let of = |a: &Answer, who: &str| a.stats.blow_up.as_ref().map(|b| crate::sinks::summary::BlowUp::new(who, b));
+        of(&self.fluid, fluid).or_else(|| self.solid.as_ref().and_then(|s| of(s, solid)))
+    }
+}
+
+/// One Advance of `p`, timed and counted in the summary; the partner's data
+/// it answered, and the rest of its answer.
+pub async fn timed_advance(p: &mut Participant, summary: &mut RunSummary, req: AdvanceRequest) -> Result<(Bytes, Answer), String> {
+    let rpc0 = Instant::now();
+    let a: AdvanceAnswer = p.advance(req).await?;
+    let stats = a.stats.unwrap_or_default();
+    summary.record(p.role, &stats, rpc0.elapsed().as_secs_f64());
+    Ok((a.partner.unwrap_or_default(), Answer { stable_dt: a.stable_dt, stats, probes: a.probes.map(|p| p.values) }))
+}
+
+pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
+    let mut log = c.log.as_deref_mut().filter(|_| step.is_multiple_of(c.log_every));
+    if let Some(l) = log.as_mut() {
+        l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
+        l.write_encoded(Topic::SolidToFluid, t, c.kinematics.clone());
+    }
+    let req = AdvanceRequest { t, dt, partner: Some(c.kinematics.clone()), probes };
+    let (loads, fluid) = timed_advance(c.fluid, c.summary, req).await?;
+    if let Some(l) = log.as_mut() {
+        l.write_encoded(Topic::FluidToSolid, t + dt, loads.clone());
+        l.write(Topic::stats(Role::Fluid), t + dt, &fluid.stats);
+    }
+    c.summary.note_penetration(step, &fluid.stats);
+    if fluid.stats.blow_up.is_some() {
+        return Ok(StepAnswers { fluid, solid: None });
+    }
+    let req = AdvanceRequest { t, dt, partner: Some(loads), probes };
+    let (kinematics, solid) = timed_advance(c.solid, c.summary, req).await?;
+    c.kinematics = kinematics;
+    if let Some(l) = log.as_mut() {
+        l.write(Topic::stats(Role::Solid), t + dt, &solid.stats);
+    }
+    Ok(StepAnswers { fluid, solid: Some(solid) })
+}

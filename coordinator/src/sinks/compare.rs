@@ -1,0 +1,143 @@
+//! A probe against its references: peak and RMS difference against each
+//! curve, and the band of two or more curves (probe key `band`).
+
+/// Linear interpolation of a sampled series at t (clamped at the ends).
+pub fn interp(ts: &[f64], vs: &[f64], t: f64) -> f64 {
+    if ts.is_empty() {
+        return f64::NAN;
+    }
+    if t <= ts[0] {
+        return vs[0];
+    }
+    for k in 1..ts.len() {
+        if ts[k] >= t {
+            let w = (t - ts[k - 1]) / (ts[k] - ts[k - 1]).max(1e-300);
+            return vs[k - 1] + w * (vs[k] - vs[k - 1]);
+        }
+    }
+    *vs.last().unwrap()
+}
+
+/// How a probe compares with a reference curve.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Comparison {
+    pub probe: String,
+    pub reference: String,
+    /// Largest |value| of ours and of the reference over the reference's time span.
+    pub peak: f64,
+    pub peak_ref: f64,
+    pub t_peak: f64,
+    pub t_peak_ref: f64,
+    /// RMS of (ours - reference) at the reference's times within our run.
+    pub rms: f64,
+}
+
+pub fn compare(probe: &str, label: &str, ts: &[f64], vs: &[f64], reference: &[(f64, f64)]) -> Option<Comparison> {
+    let t_end = *ts.last()?;
+    let refs: Vec<(f64, f64)> = reference.iter().copied().filter(|(t, _)| *t >= ts[0] && *t <= t_end).collect();
+    if refs.is_empty() {
+        return None;
+    }
+    let (t0, t1) = (refs[0].0, refs.last().unwrap().0);
+    let (mut peak, mut t_peak) = (0.0f64, 0.0);
+    for (t, v) in ts.iter().zip(vs) {
+        if *t >= t0 && *t <= t1 && v.abs() > peak.abs() {
+            peak = *v;
+            t_peak = *t;
+        }
+    }
+    let (mut peak_ref, mut t_peak_ref) = (0.0f64, 0.0);
+    for &(t, v) in &refs {
+        if v.abs() > peak_ref.abs() {
+            peak_ref = v;
+            t_peak_ref = t;
+        }
+    }
+    let rms = (refs.iter().map(|&(t, v)| (interp(ts, vs, t) - v).powi(2)).sum::<f64>() / refs.len() as f64).sqrt();
+    Some(Comparison { probe: probe.into(), reference: label.into(), peak, peak_ref, t_peak, t_peak_ref, rms })
+}
+
+/// Where a probe lies against the band of two or more reference curves
+/// (probe key `band`): at each time of the first reference up to the peak of
+/// the references' mean, is ours within [min - tolerance, max + tolerance] of
+/// the references there? Issue 5's goal for the obstacle (paper 5.5).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct BandCheck {
+    pub probe: String,
+    pub references: usize,
+    pub tolerance: f64,
+    /// The peak of the references' mean: its time and value.
+    pub t_peak_ref: f64,
+    pub peak_ref: f64,
+    /// Reference times up to that peak within our run, and how many of them
+    /// ours lies in the band at.
+    pub of: usize,
+    pub inside: usize,
+    /// Each miss: the reference time, and the shift of our curve in time that
+    /// brings it into the band there (positive: ours gets there later), or
+    /// None beyond 20 ms.
+    pub misses: Vec<(f64, Option<f64>)>,
+    /// The band at those times: (t, min - tolerance, max + tolerance), for the plot.
+    pub envelope: Vec<(f64, f64, f64)>,
+}
+
+pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], tolerance: f64) -> Option<BandCheck> {
+    let (t0, t_end) = (*ts.first()?, *ts.last()?);
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = refs.iter().map(|r| r.iter().copied().unzip()).collect();
+    // The references at the first one's times, within every curve's span.
+    let lo = curves.iter().map(|c| c.0.first().copied().unwrap_or(f64::MAX)).fold(f64::MIN, f64::max);
+    let hi = curves.iter().map(|c| c.0.last().copied().unwrap_or(f64::MIN)).fold(f64::MAX, f64::min);
+    let at: Vec<(f64, Vec<f64>)> = curves.first()?.0.iter().filter(|&&t| t >= lo && t <= hi).map(|&t| (t, curves.iter().map(|(rt, rv)| interp(rt, rv, t)).collect())).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let mut kp = 0;
+    for (k, (_, v)) in at.iter().enumerate() {
+        if mean(v) > mean(&at[kp].1) {
+            kp = k;
+        }
+    }
+    let (t_peak_ref, peak_ref) = (at.get(kp)?.0, mean(&at[kp].1));
+    let (mut inside, mut of, mut misses, mut envelope) = (0, 0, Vec::new(), Vec::new());
+    for (t, v) in at.iter().filter(|(t, _)| *t <= t_peak_ref && *t >= t0 && *t <= t_end) {
+        of += 1;
+        let lo = v.iter().cloned().fold(f64::MAX, f64::min) - tolerance;
+        let hi = v.iter().cloned().fold(f64::MIN, f64::max) + tolerance;
+        envelope.push((*t, lo, hi));
+        let within = |s: f64| (lo..=hi).contains(&interp(ts, vs, s));
+        if within(*t) {
+            inside += 1;
+        } else {
+            // The smallest shift, in steps of 0.1 ms, that brings ours into the band.
+            let lag = (1..=200).flat_map(|k| [k as f64 * 1e-4, -(k as f64) * 1e-4]).find(|d| within(t + d));
+            misses.push((*t, lag));
+        }
+    }
+    Some(BandCheck { probe: probe.into(), references: refs.len(), tolerance, t_peak_ref, peak_ref, of, inside, misses, envelope })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two references, 0 and 2 u / ms, to a peak of their mean 3 at t = 3 ms
+    /// (then falling), tolerance 0.5: a curve at their mean is in the band at
+    /// all four times to the peak; one that rises 1 ms late misses at t = 0,
+    /// where it is in the band only 0.75 ms later.
+    #[test]
+    fn band_counts_the_reference_times_to_the_peak_of_their_mean() {
+        let ms = 1e-3;
+        let a: Vec<(f64, f64)> = (0..6).map(|k| (k as f64 * ms, if k <= 3 { 0.0 } else { -1.0 })).collect();
+        let b: Vec<(f64, f64)> = (0..6).map(|k| (k as f64 * ms, if k <= 3 { 2.0 * k as f64 } else { 0.0 })).collect();
+        let ts: Vec<f64> = (0..=500).map(|k| k as f64 * 0.01 * ms).collect();
+        let on: Vec<f64> = ts.iter().map(|&t| (t / ms).min(3.0)).collect();
+        let c = band("u", &ts, &on, &[&a, &b], 0.5).unwrap();
+        assert_eq!((c.inside, c.of, c.t_peak_ref, c.peak_ref), (4, 4, 3.0 * ms, 3.0));
+        assert!(c.misses.is_empty());
+        let late: Vec<f64> = ts.iter().map(|&t| (2.0 * (t / ms - 1.0)).clamp(-1.0, 6.0)).collect();
+        let c = band("u", &ts, &late, &[&a, &b], 0.5).unwrap();
+        assert_eq!((c.inside, c.of), (3, 4));
+        assert_eq!(c.misses.len(), 1);
+        let (t, lag) = c.misses[0];
+        assert_eq!(t, 0.0);
+        assert!((lag.unwrap() - 0.75 * ms).abs() <= 0.1 * ms, "{lag:?}"); // found in steps of 0.1 ms
+    }
+}

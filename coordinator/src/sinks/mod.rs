@@ -1,0 +1,221 @@
+//! Where a run's results go: the probe CSV (`probe_csv`), VTK files
+//! (`vtk`), the MCAP log (`mcap`), plots against references (`plot`,
+//! `compare`) and `summary.json` (`summary`). [`Outputs`] holds the open
+//! ones and writes what is due at an output time.
+
+pub mod compare;
+pub mod errors;
+pub mod mcap;
+pub mod plot;
+pub mod probe_csv;
+pub mod summary;
+pub mod vtk;
+
+use crate::case::{read_reference, LoadedCase, ProbeSpec, Side, VtkFormat};
+use crate::participant::{Participant, Role};
+use crate::schedule::Due;
+use cosim_proto as pb;
+use mcap::{RunLog, Topic};
+use probe_csv::ProbeCsv;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use summary::RunSummary;
+use vtk::{write_vtu, Pvd, VtkWriter};
+
+/// A solver's state at an output time.
+enum Snapshot {
+    Fluid(pb::FluidSnapshot),
+    Solid(pb::SolidSnapshot),
+}
+
+impl Snapshot {
+    async fn take(p: &mut Participant, particles: bool) -> Result<Snapshot, String> {
+        let req = pb::SnapshotRequest { particles };
+        Ok(match p.role {
+            Role::Fluid => Snapshot::Fluid(p.call("Snapshot", req).await?),
+            Role::Solid => Snapshot::Solid(p.call("Snapshot", req).await?),
+        })
+    }
+
+    fn probe_values(&self) -> &[f64] {
+        match self {
+            Snapshot::Fluid(s) => &s.probe_values,
+            Snapshot::Solid(s) => &s.probe_values,
+        }
+    }
+
+    /// Writes the particles with every field the solver sent.
+    fn write_vtu(self, path: &Path, format: VtkFormat) -> Result<(), String> {
+        let r = match self {
+            Snapshot::Fluid(s) => {
+                let nf = s.fluid_count as usize;
+                let wall: Vec<f64> = (0..s.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
+                write_vtu(path, format, &s.x, &s.y, &[("pressure", &s.pressure), ("density", &s.density), ("wall", &wall)], &[("velocity", &s.vx, &s.vy)])
+            }
+            Snapshot::Solid(s) => {
+                let clamped: Vec<f64> = s.clamped.iter().map(|&c| c as f64).collect();
+                let scalars: [(&str, &[f64]); 3] = [("sigma_yy", &s.sigma_yy), ("von_mises", &s.von_mises), ("clamped", &clamped)];
+                write_vtu(path, format, &s.x, &s.y, &scalars, &[("displacement", &s.ux, &s.uy), ("velocity", &s.vx, &s.vy)])
+            }
+        };
+        r.map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// Probe values a solver answered with its last Advance (asked for when the
+/// step ends at a probe time), with the time they hold at. An output time
+/// uses them instead of a Snapshot call, unless it writes VTK or the solver
+/// did not answer them (a solver may ignore the request's `probes`).
+#[derive(Default)]
+pub struct AnsweredProbes {
+    by_role: [Option<(f64, Vec<f64>)>; 2],
+}
+
+impl AnsweredProbes {
+    pub fn set(&mut self, role: Role, t: f64, values: Option<Vec<f64>>) {
+        self.by_role[role as usize] = values.map(|v| (t, v));
+    }
+
+    fn take(&mut self, role: Role, t: f64, n: usize) -> Option<Vec<f64>> {
+        self.by_role[role as usize].take().filter(|(pt, v)| (pt - t).abs() < 1e-12 * t.abs().max(1.0) && v.len() == n).map(|(_, v)| v)
+    }
+}
+
+/// The probe table as it grows: each row written to the CSV as it comes.
+struct ProbeTable {
+    specs: Vec<ProbeSpec>,
+    /// For each role, the case's index of each probe it answers, in its order.
+    columns: [Vec<usize>; 2],
+    csv: Option<ProbeCsv>,
+    series: Vec<Vec<f64>>,
+    times: Vec<f64>,
+}
+
+pub struct Outputs {
+    out: PathBuf,
+    stem: String,
+    probes: ProbeTable,
+    vtk: Option<VtkWriter>,
+    vtk_format: VtkFormat,
+    pvd: [Pvd; 2],
+    vtk_count: usize,
+    pub log: Option<RunLog>,
+}
+
+impl Outputs {
+    /// Opens the probe CSV, the VTK writer and the log (with the case and the
+    /// configurations the solvers got as its first messages).
+    pub fn open(lc: &LoadedCase, out: &Path, config: &pb::RunConfig) -> Result<Outputs, String> {
+        let (case, stem) = (&lc.case, lc.stem());
+        let specs = case.probes.clone();
+        let columns = [Side::Fluid, Side::Solid].map(|side| (0..specs.len()).filter(|&k| specs[k].kind.side() == side).collect());
+        let headers: Vec<String> = specs.iter().map(ProbeSpec::header).collect();
+        let csv = if specs.is_empty() { None } else { Some(ProbeCsv::create(&out.join(format!("{stem}_probes.csv")), &headers).map_err(|e| e.to_string())?) };
+        let n = specs.len();
+        let probes = ProbeTable { specs, columns, csv, series: vec![Vec::new(); n], times: Vec::new() };
+        let log = if case.run.log_every > 0 { Some(open_log(lc, &out.join(format!("{stem}.mcap")), config)?) } else { None };
+        let vtk = if case.run.vtk { Some(VtkWriter::new()?) } else { None };
+        Ok(Outputs { out: out.to_path_buf(), stem, probes, vtk, vtk_format: case.run.vtk_format, pvd: Default::default(), vtk_count: 0, log })
+    }
+
+    /// The outputs due at t: a probe row (from the Advance answers or a
+    /// Snapshot), and VTK files when due.
+    pub async fn write(&mut self, t: f64, due: Due, solvers: &mut [&mut Participant], answered: &mut AnsweredProbes, sum: &mut RunSummary) -> Result<(), String> {
+        let mut row = vec![f64::NAN; self.probes.specs.len()];
+        for p in solvers.iter_mut() {
+            let columns = &self.probes.columns[p.role as usize];
+            if let Some(v) = answered.take(p.role, t, columns.len()).filter(|_| !due.vtk) {
+                columns.iter().zip(&v).for_each(|(&i, &x)| row[i] = x);
+                continue;
+            }
+            let snap = Snapshot::take(p, due.vtk).await?;
+            *match p.role {
+                Role::Fluid => &mut sum.fluid_snapshots,
+                Role::Solid => &mut sum.solid_snapshots,
+            } += 1;
+            for (k, &i) in columns.iter().enumerate() {
+                row[i] = snap.probe_values().get(k).copied().unwrap_or(f64::NAN);
+            }
+            if let Some(vtk) = self.vtk.as_mut().filter(|_| due.vtk) {
+                let side = if p.role == Role::Fluid { "fluid" } else { "solid" };
+                let file = format!("{}_{side}_{:05}.vtu", self.stem, self.vtk_count);
+                let (path, format) = (self.out.join(&file), self.vtk_format);
+                vtk.write(move || snap.write_vtu(&path, format))?;
+                self.pvd[p.role as usize].push(t, &file);
+            }
+        }
+        if due.vtk {
+            self.vtk_count += 1;
+        }
+        let table = &mut self.probes;
+        for (k, p) in table.specs.iter().enumerate() {
+            row[k] = (row[k] - p.offset) * p.scale;
+            table.series[k].push(row[k]);
+        }
+        table.times.push(t);
+        if let Some(c) = table.csv.as_mut() {
+            c.row(t, &row).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    /// Closes the log and the VTK series (their `.pvd` per solver).
+    pub fn close(&mut self, roles: &[Role], sum: &mut RunSummary) -> Result<(), String> {
+        if let Some(mut l) = self.log.take() {
+            sum.log_bytes = l.bytes_queued;
+            let w = l.finish()?;
+            (sum.log_messages, sum.log_writer_cpu) = (w.messages, w.writer_cpu_seconds);
+        }
+        if let Some(mut vtk) = self.vtk.take() {
+            vtk.finish()?;
+            for &r in roles {
+                let side = if r == Role::Fluid { "fluid" } else { "solid" };
+                self.pvd[r as usize].write(&self.out.join(format!("{}_{side}.pvd", self.stem))).map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The probes against their references (and analytical values): the
+    /// comparisons, bands and errors in the summary, and a plot of each.
+    pub fn judge(self, lc: &LoadedCase, sum: &mut RunSummary) -> Result<(), String> {
+        let t = self.probes;
+        for (k, p) in t.specs.iter().enumerate() {
+            let ts: Vec<f64> = t.times.iter().map(|t| t * p.time_scale).collect();
+            let mut refs = Vec::new();
+            for r in &p.reference {
+                let pts = read_reference(lc.dir(), r)?;
+                let label = r.label.clone().unwrap_or_else(|| r.file.clone());
+                sum.comparisons.extend(compare::compare(&p.name, &label, &ts, &t.series[k], &pts));
+                refs.push((label, pts));
+            }
+            let checked = p.band.and_then(|tol| {
+                let curves: Vec<&[(f64, f64)]> = refs.iter().map(|(_, pts)| pts.as_slice()).collect();
+                compare::band(&p.name, &ts, &t.series[k], &curves, tol)
+            });
+            if !refs.is_empty() || p.expect.is_some() {
+                let path = self.out.join(format!("{}_{}.png", self.stem, p.name));
+                let ylabel = format!("{} [{}]", p.kind.name(), p.kind.unit());
+                if let Err(e) = plot::plot(&path, &format!("{}: {}", self.stem, p.name), &ylabel, &ts, &t.series[k], &refs, checked.as_ref(), p.expect) {
+                    eprintln!("warning: plot of {} skipped: {e}", p.name);
+                }
+            }
+            sum.bands.extend(checked);
+        }
+        sum.probe_csv = t.csv.map(|c| c.path);
+        sum.probe_names = t.specs.iter().map(|p| p.name.clone()).collect();
+        sum.probe_series = t.series;
+        sum.probe_times = t.times;
+        sum.probe_errors = errors::errors(lc, sum);
+        Ok(())
+    }
+}
+
+fn open_log(lc: &LoadedCase, path: &Path, config: &pb::RunConfig) -> Result<RunLog, String> {
+    let mut l = RunLog::create(path, lc.case.run.log_compression.mcap())?;
+    let meta = [("path", lc.path.display().to_string()), ("toml", lc.text.clone()), ("overrides", lc.overrides.join(" "))];
+    l.metadata("case", meta.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>());
+    l.attach("case.toml", "application/toml", lc.text.clone().into_bytes());
+    l.write(Topic::Config, 0.0, config);
+    Ok(l)
+}

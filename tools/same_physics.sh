@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Runs every shipped case for a short time with the binaries of two commits and
+# checks that their probe CSVs are identical, byte for byte: a refactoring
+# must not change the physics.
+#
+#   tools/same_physics.sh BASE [END_TIME]
+#
+# BASE is any git revision; it is built once in its own worktree and target
+# directory (kept under target/same-physics/ for the next call). The working
+# tree is built as it is. END_TIME (default 0.05 s) caps each case's
+# run.end_time; probes are sampled every END_TIME / 20.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+base=${1:?usage: tools/same_physics.sh BASE [END_TIME]}
+end=${2:-0.05}
+root=$PWD
+rev=$(git rev-parse --short "$base")
+work="$root/target/same-physics"
+mkdir -p "$work"
+
+tree="$work/tree-$rev"
+if [ ! -d "$tree" ]; then
+    git worktree add --detach "$tree" "$rev" >/dev/null
+fi
+if [ ! -x "$work/target-$rev/release/cosim" ]; then
+    echo "building $rev in $tree" >&2
+    (cd "$tree" && CARGO_TARGET_DIR="$work/target-$rev" cargo build --release --workspace -q)
+fi
+echo "building the working tree" >&2
+cargo build --release --workspace -q
+
+run_all() { # bin_dir out_dir
+    local bin=$1 out=$2
+    rm -rf "$out"
+    mkdir -p "$out"
+    for c in cases/*.toml; do
+        local name case_end
+        name=$(basename "$c" .toml)
+        case_end=$(awk -F'=' '/^end_time/ {gsub(/[ #].*/, "", $2); print $2; exit}' "$c" | tr -d ' ')
+        case_end=$(awk -v a="$case_end" -v b="$end" 'BEGIN { print (a < b) ? a : b }')
+        local dt
+        dt=$(awk -v e="$case_end" 'BEGIN { print e / 20 }')
+        "$bin/cosim" run "$c" --quiet --out "$out/$name" --set run.end_time="$case_end" --set run.probe_interval="$dt" --set run.vtk=false --set run.log_every=0 >"$out/$name.txt" 2>&1 || {
+            echo "$name: cosim exited $? ($out/$name.txt)" >&2
+        }
+    done
+}
+
+run_all "$work/target-$rev/release" "$work/out-$rev"
+run_all "$root/target/release" "$work/out-head"
+
+fail=0
+for c in cases/*.toml; do
+    name=$(basename "$c" .toml)
+    a="$work/out-$rev/$name/${name}_probes.csv"
+    b="$work/out-head/$name/${name}_probes.csv"
+    if [ ! -s "$a" ] || [ ! -s "$b" ]; then
+        echo "MISSING  $name"
+        fail=1
+    elif cmp -s "$a" "$b"; then
+        echo "same     $name ($(($(wc -l <"$a") - 1)) rows)"
+    else
+        echo "DIFFER   $name"
+        fail=1
+    fi
+done
+exit $fail
