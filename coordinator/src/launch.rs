@@ -28,11 +28,13 @@ pub enum LaunchError {
     Unhealthy(String, String, String),
 }
 
-/// The built-in server binary `name`, looked up beside the running `cosim`.
+/// The built-in server binary `name`, looked up beside the running `cosim`
+/// (or, for a test or an example using the library, in the directory above
+/// its own, where cargo puts the workspace's binaries), else on the PATH.
 pub fn builtin_command(name: &str) -> Vec<String> {
     let exe = std::env::current_exe().ok();
-    let dir = exe.as_ref().and_then(|e| e.parent());
-    let path = dir.map(|d| d.join(name)).filter(|p| p.exists()).map(|p| p.display().to_string()).unwrap_or_else(|| name.to_string());
+    let dirs = exe.as_ref().and_then(|e| e.parent()).map(|d| [Some(d), d.parent()]).unwrap_or_default();
+    let path = dirs.into_iter().flatten().map(|d| d.join(name)).find(|p| p.exists()).map(|p| p.display().to_string()).unwrap_or_else(|| name.to_string());
     vec![path, "--port".into(), "0".into(), "--watch-stdin".into()]
 }
 

@@ -6,22 +6,9 @@ pub fn prect(x0: f64, y0: f64, x1: f64, y1: f64) -> PRect {
     PRect { x0, y0, x1, y1 }
 }
 
-/// The paper's scheme: Gaussian, h = 1.33 dp, alpha = 0.1, c_f = 10 sqrt(gH).
+/// The paper's scheme (`cosim_proto::paper`).
 pub fn paper_fluid(dp: f64, depth: f64) -> FluidConfig {
-    FluidConfig {
-        contract_version: cosim_proto::CONTRACT_VERSION,
-        dp,
-        h_factor: 1.33,
-        rho0: 1000.0,
-        gravity_x: 0.0,
-        gravity_y: -9.8,
-        depth,
-        sound_speed_factor: 10.0,
-        alpha: 0.1,
-        gamma: 7.0,
-        cfl: 0.25,
-        ..Default::default()
-    }
+    FluidConfig::paper(dp, depth)
 }
 
 /// A tank of interior [0, w] x [0, ht] with walls as thick as the kernel support.

@@ -36,7 +36,7 @@ fn kernel_correction_settles_a_wendland_column_to_rho_g_h() {
 /// The relative error of the settled pressure at 0.1 m above the bed (also
 /// checks the spurious speeds and that no particle is lost).
 fn settle_column(cfl: f64, kernel: Kernel, correction: bool) -> f64 {
-    let dp: f64 = std::env::var("DP").map(|v| v.parse().unwrap()).unwrap_or(0.02);
+    let dp = 0.02;
     let depth = 0.6;
     let mut cfg = with_tank(paper_fluid(dp, depth), 1.0, 0.8);
     cfg.cfl = cfl;

@@ -62,16 +62,8 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool, hourgla
     let mut c = paper_solid(dp);
     c.kernel_correction = correction;
     c.second_order_gradient = second_order;
-    // The mirror clamp unless CLAMP=fixed (the paper's fixed particles).
-    c.mirror_clamp = std::env::var("CLAMP").map_or(true, |v| v != "fixed");
-    if let Ok(m) = std::env::var("STRESS") {
-        c.stress_model = match m.as_str() {
-            "svk" => cosim_proto::StressModel::StVenantKirchhoff,
-            "neo" => cosim_proto::StressModel::NeoHookean,
-            _ => cosim_proto::StressModel::PaperHookeAlmansi,
-        } as i32;
-    }
-    c.hourglass = std::env::var("HOURGLASS").map_or(hourglass, |v| v.parse().unwrap());
+    c.mirror_clamp = true;
+    c.hourglass = hourglass;
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);
     let mut c = beam(c, l, hh, layers, mat, false, b);
     // first bending period of this beam: 2 pi / (3.516 sqrt(E H^2 / (12 rho L^4)))
@@ -92,14 +84,14 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool, hourgla
 /// Measured at H/dp = 10: Bonet-Lok +17.9 % (the first-order gradient
 /// under-reads the strain of the outer fibres, see
 /// `tlsph::forces::quadratic_gradient_weights`); second-order gradient with
-/// the paper's fixed-particle clamp +4.5 % (CLAMP=fixed), with the mirror
+/// the paper's fixed-particle clamp +4.5 % (`cosim run cases/cantilever_large_deflection.toml --set solid.mirror_clamp=false`, at its own load), with the mirror
 /// clamp +0.32 %. The 2-D continuum (Q9 finite elements,
 /// `python3 tools/fe_reference.py cantilever`) deflects +0.60 % over
 /// P L^3 / (3 E I) (shear, less the warping the clamp holds).
 #[test]
 fn linear_cantilever_static_deflection() {
     let alpha = 0.01;
-    let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
+    let dp = 0.001;
     let (_, uy) = static_tip(alpha, dp, false, true, 0.0);
     let expect = -alpha / 3.0;
     let err = (uy - expect) / expect;
@@ -111,18 +103,18 @@ fn linear_cantilever_static_deflection() {
 /// displacement against the elastica within 3 %, with the second-order
 /// gradient, the mirror clamp and hourglass control 0.1 (the shipped case's
 /// options). Measured at H/dp = 10 (u_x/L, u_y/L against -0.5550, -0.8106):
-/// paper's law -0.5668 (+2.1 %), -0.8260 (+1.9 %); neo-Hookean (STRESS=neo)
+/// paper's law -0.5668 (+2.1 %), -0.8260 (+1.9 %); neo-Hookean (`--set solid.stress_model=neo_hookean` on cases/cantilever_large_deflection.toml)
 /// -0.5632 (+1.5 %), -0.8209 (+1.3 %). Without hourglass control
-/// (HOURGLASS=0) the beam settles 24 % too soft: -0.612 (+10.3 %), -0.853
+/// (`--set solid.hourglass=0`) the beam settles 24 % too soft: -0.612 (+10.3 %), -0.853
 /// (+5.2 %): under this load a zero-energy mode of the particle
 /// integration opens, which the hourglass term (insensitive to its
 /// coefficient from 0.05 to 0.2) holds down. The continuum (Q9 finite
 /// elements, `python3 tools/fe_reference.py large-paper`) has -0.5632, -0.8313.
 #[test]
 fn large_deflection_cantilever_against_elastica() {
-    let alpha = std::env::var("ALPHA").map(|v| v.parse().unwrap()).unwrap_or(10.0);
+    let alpha = 10.0;
     let (ex, ey) = elastica_tip(alpha);
-    let dp = std::env::var("CANT_DP").map(|v| v.parse().unwrap()).unwrap_or(0.001);
+    let dp = 0.001;
     let (ux, uy) = static_tip(alpha, dp, false, true, 0.1);
     println!("large deflection alpha = {alpha}, H/dp = {}: u_x/L = {ux:.4} vs {ex:.4} ({:+.2} %), u_y/L = {uy:.4} vs {ey:.4} ({:+.2} %)", 0.01 / dp, (ux / ex - 1.0) * 100.0, (uy / ey - 1.0) * 100.0);
     assert!(((ux - ex) / ex).abs() < 0.03 && ((uy - ey) / ey).abs() < 0.03, "goal 3 %");

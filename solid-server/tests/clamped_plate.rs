@@ -49,7 +49,7 @@ fn sag(dp: f64, second_order: bool, mirror: bool) -> (f64, f64) {
 /// the root on the face.
 #[test]
 fn clamped_plate_sags_as_beam_theory() {
-    let dp = std::env::var("SAG_DP").map(|v| v.parse().unwrap()).unwrap_or(0.0025);
+    let dp = 0.0025;
     let mut errs = Vec::new();
     for (second, mirror) in [(false, false), (true, false), (true, true)] {
         let (w, expect) = sag(dp, second, mirror);

@@ -10,9 +10,9 @@ pub fn probe(name: &str, kind: ProbeKind, x: f64, y: f64) -> Probe {
     Probe { name: name.into(), kind: kind as i32, x, y }
 }
 
-/// The paper's solid scheme: Gaussian, h = 1.33 dp, alpha = 0.1, dt = 0.8 h / c_s.
+/// The paper's solid scheme (`cosim_proto::paper`).
 pub fn paper_solid(dp: f64) -> SolidConfig {
-    SolidConfig { contract_version: cosim_proto::CONTRACT_VERSION, dp, h_factor: 1.33, alpha: 0.1, cfl: 0.8, ..Default::default() }
+    SolidConfig::paper(dp)
 }
 
 /// A clamped-free beam of free length `l`, height `hh`, centred on y = 0, with

@@ -48,7 +48,7 @@ fn timoshenko_period_of_the_plate() {
 ///              | second order 75.20 (+3.9 %), 0.1171 (+1.8 %)
 ///              | + mirror clamp 73.43 (+1.4 %), 0.1150 (-0.0 %)
 ///              | + hourglass 0.1 73.39 (+1.4 %), 0.1149 (-0.1 %)
-///   H/dp = 20 (HDP=20): paper 79.58 (+9.9 %) | Bonet-Lok 74.94 (+3.5 %)
+///   H/dp = 20 (`cosim sweep cases/oscillating_plate.toml --set solid.dp=0.001`): paper 79.58 (+9.9 %) | Bonet-Lok 74.94 (+3.5 %)
 ///              | second order 73.93 (+2.1 %), 0.1158 (+0.7 %)
 ///              | + mirror clamp 73.02 (+0.9 %), 0.1147 (-0.2 %)
 /// 72.39 is Euler-Bernoulli; the 2-D continuum of this plate (Q9 finite
@@ -58,7 +58,7 @@ fn timoshenko_period_of_the_plate() {
 /// This test holds today's errors so a regression fails.
 #[test]
 fn plate_period_and_amplitude() {
-    let hdp: f64 = std::env::var("HDP").map(|v| v.parse().unwrap()).unwrap_or(10.0);
+    let hdp = 10.0;
     let (p, a, steps) = run(oscillating_plate(hdp, paper_solid), 2.2);
     let ep = (p / 72.39 - 1.0).abs();
     println!("paper H/dp = {hdp}: t c/L = {p:.2} ({:+.2} %), A/L = {a:.4} ({:+.2} %), {steps} steps", (p / 72.39 - 1.0) * 100.0, (a / 0.115 - 1.0) * 100.0);

@@ -1,7 +1,7 @@
 //! Helpers for the end-to-end tests: where the built binaries are, and how to
 //! run the coordinator on a case.
 
-use cosim_proto::{FluidConfig, CONTRACT_VERSION};
+use cosim_proto::FluidConfig;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -40,14 +40,18 @@ pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
+/// The `summary.json` a run wrote in `out`.
+pub fn summary(out: &std::path::Path) -> cosim::RunSummary {
+    cosim::RunSummary::read(out).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Column k (0: time) of a probe CSV's text, header skipped.
 pub fn csv_column(csv: &str, k: usize) -> Vec<f64> {
     csv.lines().skip(1).map(|l| l.split(',').nth(k).unwrap().parse().unwrap()).collect()
 }
 
-/// The paper's fluid scheme at spacing dp for water `depth` deep (Gaussian,
-/// h = 1.33 dp, c_f = 10 sqrt(g H), alpha = 0.1, gamma = 7, dt = 0.25 h / c_f);
-/// the caller adds blocks, walls and the domain.
+/// The paper's fluid scheme at spacing dp for water `depth` deep; the
+/// caller adds blocks, walls and the domain.
 pub fn paper_fluid(dp: f64, depth: f64) -> FluidConfig {
-    FluidConfig { contract_version: CONTRACT_VERSION, dp, h_factor: 1.33, rho0: 1000.0, gravity_y: -9.8, depth, sound_speed_factor: 10.0, alpha: 0.1, gamma: 7.0, cfl: 0.25, ..Default::default() }
+    FluidConfig::paper(dp, depth)
 }

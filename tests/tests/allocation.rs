@@ -74,15 +74,14 @@ fn step_allocations() {
     assert!(a_probe <= 2, "probe values: {a_probe} allocations");
 }
 
-/// The coupled plate of cases/hydrostatic_elastic_plate.toml before
-/// 2026-12-19 (water 0.1 m deep on a 10 mm plate, E = 10 MPa, second-order
-/// gradient and mirror clamp, and a probe), coupled
-/// for 50 steps so that the buffers grow to what the scene needs.
+/// The coupled plate of cases/hydrostatic_elastic_plate.toml (water 0.1 m
+/// deep on a 15 mm plate, second-order gradient and mirror clamp, and a
+/// probe in each solver), coupled for 50 steps so that the buffers grow to
+/// what the scene needs.
 fn warmed_plate(kernel_correction: bool) -> (FluidSolver, SolidSolver, SolidKinematics) {
-    let (mut fc, sc) = common::plate_scene_with(0.0025, 0.01, 1.0e7, false, true, true);
+    let (mut fc, sc) = common::scene("hydrostatic_elastic_plate.toml", &[&format!("fluid.kernel_correction={kernel_correction}")]);
     fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02 });
-    fc.kernel_correction = kernel_correction;
-    let (mut f, mut s, mut kin) = common::solvers(fc, sc);
+    let (mut f, mut s, mut kin) = common::solvers((fc, sc));
     for _ in 0..50 {
         let dt = f.stable_dt();
         let (loads, _, _) = f.advance(f.t, dt, Some(&kin)).unwrap();

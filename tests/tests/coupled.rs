@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{plate_scene, plate_scene_with, solvers};
+use common::{scene, solvers};
 use cosim_proto::*;
 use tlsph::SolidSolver;
 use wcsph::FluidSolver;
@@ -28,14 +28,10 @@ fn beam_theory(thickness: f64, e: f64) -> f64 {
 
 #[test]
 fn hydrostatic_plate_deflection_against_beam_theory() {
+    // The shipped case: six particle rows through the plate, the paper's
+    // Gaussian with the second-order gradient and the mirror clamp.
     let (dp, t, e) = (0.0025, 0.015, 3.3e6);
-    // Six particle rows through the plate; the paper's Gaussian with the
-    // second-order gradient (the option that bends accurately; see the solid tests).
-    let mode = std::env::var("PLATE_GRADIENT").unwrap_or_default();
-    // Clamped by mirror ghosts unless PLATE_CLAMP=fixed (the paper's fixed particles).
-    let fixed = std::env::var("PLATE_CLAMP").is_ok_and(|v| v == "fixed");
-    let (fc, sc) = plate_scene_with(dp, t, e, false, mode != "first", !fixed);
-    let (mut f, mut s, mut kin) = solvers(fc, sc);
+    let (mut f, mut s, mut kin) = solvers(scene("hydrostatic_elastic_plate.toml", &[]));
     let m0 = f.stats().mass;
     let mut sum = (0.0, 0);
     while f.t < 1.5 {
@@ -58,8 +54,9 @@ fn hydrostatic_plate_deflection_against_beam_theory() {
     println!("plate mid deflection {w:.5} m vs beam theory {expect:.5} m ({:+.1} %)", err * 100.0);
     assert_eq!(f.stats().mass, m0, "fluid mass is exact");
     // Measured: -1.6 % with the second-order gradient and the mirror clamp;
-    // +10.2 % with the paper's fixed-particle clamp (PLATE_CLAMP=fixed), +13.6 %
-    // with Wendland and Bonet-Lok. Goal 5 %.
+    // with the paper's fixed-particle clamp and with Wendland and Bonet-Lok,
+    // `cosim sweep cases/hydrostatic_elastic_plate.toml --set solid.mirror_clamp=true,false`
+    // (and the README's other options). Goal 5 %.
     assert!(err.abs() < 0.05, "deflection error {err} (goal 5 %)");
     // Measured +1.5 %.
     assert!((load / weight - 1.0).abs() < 0.03, "fluid load {load} N/m vs rho g (h + dp/2) L = {weight} N/m");
@@ -76,9 +73,20 @@ fn momentum_conserving_interface_balances_to_round_off() {
 }
 
 fn interface_balance(correction: bool) {
-    let (mut fc, sc) = plate_scene(0.005, 0.02, 1.25e6, true);
-    fc.kernel_correction = correction;
-    let (mut f, mut s, mut kin) = solvers(fc, sc);
+    // The shipped plate coarse (4 rows through 20 mm), softer, Bonet-Lok.
+    let correction = format!("fluid.kernel_correction={correction}");
+    let sets = [
+        "fluid.dp=0.005",
+        "solid.dp=0.005",
+        "solid.bodies.0.rect=[-0.02, -0.02, 0.22, 0.0]",
+        "solid.bodies.0.youngs_modulus=1.25e6",
+        "solid.second_order_gradient=false",
+        "solid.kernel_correction=true",
+        "solid.mirror_clamp=false",
+        "coupling.momentum_conserving=true",
+        &correction,
+    ];
+    let (mut f, mut s, mut kin) = solvers(scene("hydrostatic_elastic_plate.toml", &sets));
     for _ in 0..200 {
         let dt = f.stable_dt();
         coupled_step(&mut f, &mut s, &mut kin, dt);

@@ -1,5 +1,6 @@
 //! The three real processes: coordinator, fluid-server, solid-server.
 
+use cosim::replay::{Replayed, Which};
 use cosim_tests::*;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -8,6 +9,11 @@ use std::time::{Duration, Instant};
 /// second-order gradient, so the small runs use the Bonet-Lok correction.
 /// The plate case coarse and cheap: 3 rows through its 15 mm plate, Bonet-Lok gradient.
 const COARSE_PLATE: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
+
+/// `cosim replay LOG --solver WHICH` through the library.
+fn replay(log: &std::path::Path, which: Which) -> Result<Replayed, String> {
+    cosim::runtime().block_on(cosim::replay::replay(log, which))
+}
 
 /// `cosim run CASE --out OUT --quiet` with each of `sets` as a `--set`.
 fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<Item = &'a &'a str>) -> std::process::Output {
@@ -64,47 +70,43 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
     assert!(meta, "case metadata missing");
 }
 
+/// A case that fails its checks exits with 2 before any solver starts,
+/// naming the file and the key (each check: `cosim::case::validate`'s tests).
 #[test]
-fn bad_case_file_gets_a_clear_error_and_nonzero_exit() {
+fn bad_case_file_exits_2_naming_the_file_and_the_key() {
     let out = tmp("bad");
     let bad = out.join("bad.toml");
     std::fs::write(&bad, std::fs::read_to_string(case("hydrostatic.toml")).unwrap().replace("dp = 0.02", "dp = -0.02")).unwrap();
-    let o = cosim().arg("run").arg(&bad).arg("--quiet").output().unwrap();
-    assert!(!o.status.success());
-    let t = text(&o);
-    assert!(t.contains("bad.toml") && t.contains("fluid.dp") && t.contains("must be > 0"), "{t}");
-    // Unknown key.
-    std::fs::write(&bad, std::fs::read_to_string(case("hydrostatic.toml")).unwrap().replace("depth = 0.6", "depth = 0.6\nviscosity = 1")).unwrap();
-    let o = cosim().arg("check").arg(&bad).output().unwrap();
-    assert!(!o.status.success());
-    assert!(text(&o).contains("viscosity"), "{}", text(&o));
-    // A log compression that does not exist.
-    let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "run.log_compression=gzip"]).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("run.log_compression") && text(&o).contains("gzip"), "{}", text(&o));
-    let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "run.vtk_format=hdf5"]).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("run.vtk_format") && text(&o).contains("hdf5"), "{}", text(&o));
-    // An option that needs another: the kernel correction without the symmetric sweep.
-    let o = cosim().arg("check").arg(case("hydrostatic.toml")).args(["--set", "fluid.kernel_correction=true", "--set", "fluid.pair_sweep=gather"]).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("fluid.kernel_correction") && text(&o).contains("symmetric"), "{}", text(&o));
-    // A body too thin for the second-order gradient: the solid server's
-    // Configure refuses it, naming the body and the reason.
-    let o = run_case("hydrostatic_elastic_plate.toml", &out, &["fluid.dp=0.0075", "solid.dp=0.0075"]); // 2 rows through 15 mm
-    assert!(!o.status.success());
-    assert!(text(&o).contains("bodies[0]") && text(&o).contains("rows thick"), "{}", text(&o));
-    assert!(text(&o).contains("hydrostatic_elastic_plate.toml: [solid]"), "{}", text(&o));
-    // A spacing the domain cannot hold (10^17 sites): refused by the fluid
-    // server's Configure with the count, not an allocation that aborts it.
-    let o = run_case("dam_break.toml", &out, &["fluid.dp=1e-9"]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("dam_break.toml: [fluid]") && text(&o).contains("particle spacings in the") && !text(&o).contains("memory allocation"), "{}", text(&o));
-    // E <= 0 and a body outside the domain, through --set.
-    let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("solid.bodies.0.youngs_modulus=0").output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("youngs_modulus"), "{}", text(&o));
-    let o = cosim().arg("check").arg(case("oscillating_plate.toml")).arg("--set").arg("domain=[0.0, 0.0, 0.1, 0.1]").output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("outside the domain"), "{}", text(&o));
-    // An exponent slip in an interval: refused with the count, not run.
-    let o = cosim().arg("check").arg(case("dam_break.toml")).args(["--set", "run.output_interval=1e-9"]).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("run.output_interval") && text(&o).contains("VTK outputs"), "{}", text(&o));
+    let out_dir = out.display().to_string();
+    for args in [["run", "--quiet", "--out", &out_dir].as_slice(), &["check"]] {
+        let (cmd, o) = (args[0], cosim().args(args).arg(&bad).output().unwrap());
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.starts_with(&format!("error: {}: fluid.dp: ", bad.display())), "{cmd}: {err}");
+    }
+    assert!(!out.join("summary.json").exists(), "no run started");
+}
+
+/// A configuration that passes the case's checks but that a solver refuses
+/// at Configure ends the run with an error naming the case file and the
+/// section, in summary.json; the solver refuses it, it does not abort.
+#[test]
+fn a_configuration_a_solver_refuses_ends_the_run_with_its_section() {
+    for (name, set, section, key) in [
+        // 2 rows through 15 mm: too thin for the second-order gradient.
+        ("hydrostatic_elastic_plate.toml", ["fluid.dp=0.0075", "solid.dp=0.0075"], "[solid]", "bodies[0]"),
+        // 10^17 lattice sites: refused with the count, not an allocation that aborts the server.
+        ("dam_break.toml", ["fluid.dp=1e-9", "run.vtk=true"], "[fluid]", "dp"),
+    ] {
+        let out = tmp(&format!("refused-{name}"));
+        let o = run_case(name, &out, &set);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", text(&o));
+        let sum = summary(&out);
+        assert_eq!(sum.exit, cosim::Exit::Error);
+        let error = sum.error.unwrap_or_default();
+        assert!(error.starts_with(&format!("{}: {section}: ", case(name).display())), "{name}: {error}");
+        assert!(error.contains(key) && !error.contains("died"), "{name}: {error}");
+    }
 }
 
 #[test]
@@ -136,8 +138,10 @@ fn killed_server_is_named_and_the_log_stays_readable() {
     let o = child.wait_with_output().unwrap();
     assert!(killed.elapsed() < Duration::from_secs(10), "cosim took {:?} to notice", killed.elapsed());
     assert!(!o.status.success());
-    let t = text(&o);
-    assert!(t.contains("solid-server"), "message should name the server: {t}");
+    let sum = summary(&out);
+    assert_eq!(sum.exit, cosim::Exit::Error);
+    let error = sum.error.unwrap_or_default();
+    assert!(error.starts_with("solid-server"), "the error should name the server: {error}");
     // The file was finished on the error path: it has its summary.
     let bytes = std::fs::read(&log).unwrap();
     let n = mcap::MessageStream::new(&bytes).unwrap().filter(|m| m.is_ok()).count();
@@ -150,10 +154,11 @@ fn fluid_only_case_starts_no_solid_server() {
     let out = tmp("fluid-only");
     let o = run_case("hydrostatic.toml", &out, &["run.end_time=0.05"]);
     assert!(o.status.success(), "{}", text(&o));
-    let t = text(&o);
-    assert!(t.contains("solid 0") && t.contains("0 solid substeps"), "{t}");
+    let sum = summary(&out);
+    assert_eq!((sum.solid_particles, sum.solid_substeps), (0, 0));
+    assert!(sum.fluid_substeps > 5, "{}", sum.fluid_substeps);
     // Strides: one Advance per output interval, not per step.
-    assert!(t.contains("steps: 5 coupled"), "{t}");
+    assert_eq!(sum.coupled_steps, 5);
     assert!(out.join("hydrostatic_probes.csv").exists() && out.join("hydrostatic_fluid.pvd").exists());
     let csv = std::fs::read_to_string(out.join("hydrostatic_probes.csv")).unwrap();
     assert!(csv.starts_with("t [s],p_bed pressure at (0.5,0.1) [Pa]"), "{csv}");
@@ -164,8 +169,9 @@ fn solid_only_case_starts_no_fluid_server() {
     let out = tmp("solid-only");
     let o = run_case("oscillating_plate.toml", &out, &["run.end_time=0.01", "solid.dp=0.002", "run.probe_interval=0.002"]);
     assert!(o.status.success(), "{}", text(&o));
-    let t = text(&o);
-    assert!(t.contains("fluid 0 + wall 0") && t.contains(" 0 fluid substeps"), "{t}");
+    let sum = summary(&out);
+    assert_eq!((sum.fluid_particles, sum.wall_particles, sum.fluid_substeps), (0, 0, 0));
+    assert!(sum.solid_substeps > 0);
 }
 
 /// The run drives both solvers over their Advance streams; a solid solver that
@@ -174,20 +180,20 @@ fn solid_only_case_starts_no_fluid_server() {
 /// probes to the last bit either way.
 #[test]
 fn a_solver_without_the_advance_stream_is_driven_unary_to_the_same_result() {
-    let probes = |name: &str, extra: &[&str], how: [&str; 2]| {
+    let probes = |name: &str, extra: &[&str], streamed: [bool; 2]| {
         let out = tmp(name);
         let o = small_coupled(&out, extra);
         assert!(o.status.success(), "{name}: {}", text(&o));
-        let (fluid, solid) = (format!("us ({}), solid", how[0]), format!("us ({}) per step", how[1]));
-        assert!(text(&o).contains(&fluid) && text(&o).contains(&solid), "{name}: {}", text(&o));
+        let sum = summary(&out);
+        assert_eq!([sum.fluid_streamed, sum.solid_streamed], streamed, "{name}");
         std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap()
     };
-    let streamed = probes("stream_both", &[], ["stream", "stream"]);
+    let streamed = probes("stream_both", &[], [true, true]);
     let solid = bin_dir().join("solid-server").display().to_string();
     let external = format!("external.solid.command=[{solid:?}, \"--port\", \"0\", \"--watch-stdin\", \"--no-advance-stream\"]");
     assert!(streamed.len() > 100);
-    assert!(streamed == probes("stream_fluid_only", &[&external], ["stream", "unary"]), "unary solid differs");
-    assert!(streamed == probes("stream_off", &["run.advance_stream=false"], ["unary", "unary"]), "unary both differs");
+    assert!(streamed == probes("stream_fluid_only", &[&external], [true, false]), "unary solid differs");
+    assert!(streamed == probes("stream_off", &["run.advance_stream=false"], [false, false]), "unary both differs");
 }
 
 /// At a probe time the coordinator takes the probes from the Advance answers
@@ -202,21 +208,22 @@ fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
         args.extend_from_slice(extra);
         let o = small_coupled(&out, &args);
         assert!(o.status.success(), "{name}: {}", text(&o));
-        let t = text(&o);
-        let line = t.lines().find(|l| l.starts_with("probe rows:")).unwrap_or_else(|| panic!("{name}: no probe rows line: {t}")).to_string();
-        (std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap(), line)
+        let sum = summary(&out);
+        let csv = std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap();
+        assert_eq!(csv.iter().filter(|&&b| b == b'\n').count(), 1 + 11, "{name}: 11 probe rows to 0.01 s");
+        (csv, [sum.fluid_snapshots, sum.solid_snapshots])
     };
     // To 0.01 s: 11 probe rows, VTK at 0, 0.005 and 0.01 s.
-    let (csv, line) = run("advance_probes", &[]);
-    assert_eq!(line, "probe rows: 11; Snapshot calls: fluid 3, solid 3 (the other probe rows came with the Advance answers)");
+    let (csv, snapshots) = run("advance_probes", &[]);
+    assert_eq!(snapshots, [3, 3]);
     let solid = bin_dir().join("solid-server").display().to_string();
     let external = format!("external.solid.command=[{solid:?}, \"--port\", \"0\", \"--watch-stdin\", \"--no-advance-probes\"]");
-    let (csv_snap, line) = run("snapshot_probes", &[&external]);
-    assert_eq!(line, "probe rows: 11; Snapshot calls: fluid 3, solid 11 (the other probe rows came with the Advance answers)");
+    let (csv_snap, snapshots) = run("snapshot_probes", &[&external]);
+    assert_eq!(snapshots, [3, 11]);
     assert!(csv.len() > 100 && csv == csv_snap, "the probes differ between the Advance answers and Snapshot");
     // Without VTK a Snapshot only for the row at t = 0, before the first Advance.
-    let (csv_novtk, line) = run("advance_probes_novtk", &["run.vtk=false"]);
-    assert_eq!(line, "probe rows: 11; Snapshot calls: fluid 1, solid 1 (the other probe rows came with the Advance answers)");
+    let (csv_novtk, snapshots) = run("advance_probes_novtk", &["run.vtk=false"]);
+    assert_eq!(snapshots, [1, 1]);
     assert!(csv == csv_novtk);
 }
 
@@ -233,16 +240,17 @@ fn replay_reproduces_each_solver_bit_for_bit() {
         assert!(o.status.success(), "{}", text(&o));
         let log = out.join("hydrostatic_elastic_plate.mcap");
         let bytes = std::fs::read(&log).unwrap();
-        let summary = mcap::Summary::read(&bytes).unwrap().expect("finished file has a summary");
+        let index = mcap::Summary::read(&bytes).unwrap().expect("finished file has a summary");
         assert!(
-            !summary.chunk_indexes.is_empty() && summary.chunk_indexes.iter().all(|c| c.compression == chunk_compression),
+            !index.chunk_indexes.is_empty() && index.chunk_indexes.iter().all(|c| c.compression == chunk_compression),
             "{setting:?}: {:?}",
-            summary.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>()
+            index.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>()
         );
-        for solver in ["solid", "fluid"] {
-            let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
-            assert!(o.status.success(), "{setting:?} {solver}: {}", text(&o));
-            assert!(text(&o).contains("bit for bit"), "{}", text(&o));
+        let steps = summary(&out).coupled_steps;
+        for which in [Which::Solid, Which::Fluid] {
+            let r = replay(&log, which).unwrap_or_else(|e| panic!("{setting:?} {which:?}: {e}"));
+            // The solid's last answer is checked by its statistics alone (no step after it).
+            assert_eq!(r.steps, steps, "{setting:?} {which:?}");
         }
     }
 }
@@ -256,18 +264,17 @@ fn replay_of_a_blown_up_run_reaches_the_same_blow_up() {
     let out = tmp("replay-blow-up");
     let o = small_coupled(&out, &["coupling.ignore_solid_acceleration=false", "run.end_time=0.5"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
-    let run = text(&o);
-    let stopped = run.lines().find_map(|l| l.split_once("run stopped: ").map(|(_, b)| b.to_string())).unwrap_or_else(|| panic!("no blow-up reported: {run}"));
+    let sum = summary(&out);
+    assert_eq!(sum.exit, cosim::Exit::BlowUp);
+    let stopped = sum.blow_up.expect("the blow-up in the summary");
     let log = out.join("hydrostatic_elastic_plate.mcap");
-    let mut replayed = String::new();
-    for solver in ["fluid", "solid"] {
-        let o = cosim().arg("replay").arg(&log).args(["--solver", solver]).output().unwrap();
-        assert!(o.status.success(), "{solver}: {}", text(&o));
-        assert!(text(&o).contains("bit for bit"), "{}", text(&o));
-        replayed += &text(&o);
-    }
-    println!("run: {stopped}\nreplays: {replayed}");
-    assert!(replayed.contains(&format!("the run stopped on a {stopped}; the replayed solver reported the same")), "run: {stopped}\nreplays: {replayed}");
+    let which = if stopped.solver == "fluid-server" { Which::Fluid } else { Which::Solid };
+    let r = replay(&log, which).unwrap_or_else(|e| panic!("{e}"));
+    println!("run: {stopped}\nreplay: {:?}", r.blow_up);
+    assert_eq!(r.blow_up.as_ref(), Some(&stopped));
+    // The other solver replays to the end of the log, bit for bit, and reports no blow-up.
+    let other = if which == Which::Fluid { Which::Solid } else { Which::Fluid };
+    assert_eq!(replay(&log, other).unwrap_or_else(|e| panic!("{e}")).blow_up, None);
 }
 
 /// The elastic gate (paper 5.4, the experiment's rubber) at the paper's coarsest
@@ -316,10 +323,7 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
             .unwrap();
         assert!(o.status.success(), "{}", text(&o));
         let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
-        let ux = csv_column(&csv, 1);
-        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-        let exchanges: u64 = stdout.lines().find_map(|l| l.strip_prefix("steps: ")).and_then(|l| l.split(' ').next()).unwrap().parse().unwrap();
-        (ux, exchanges)
+        (csv_column(&csv, 1), summary(&out).coupled_steps)
     };
     let (u1, n1) = run(1);
     let (u3, n3) = run(3);
@@ -348,18 +352,15 @@ fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     let fast = ["fluid.kernel=wendland_c2", "coupling.fluid_substeps=3", "fluid.cfl=0.5", "fluid.density_diffusion=0.1"];
     let o = run_case("dam_break_elastic_obstacle.toml", &out, ["run.end_time=0.27", "run.log_every=0", "run.vtk=false"].iter().chain(&fast));
     assert!(o.status.success(), "{}", text(&o));
-    // The coordinator's count (`band` on the case's probe, `output::band`).
-    let stdout = text(&o);
-    let line = stdout.lines().find(|l| l.starts_with("probe ux_top_right in the band")).unwrap_or_else(|| panic!("no band line in {stdout}"));
-    let after = |key: &str| line.split(key).nth(1).unwrap_or_else(|| panic!("{key:?} in {line}"));
-    let num = |s: &str| -> f64 { s.split([' ', ')', ';']).next().and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("a number at {s:?} in {line}")) };
-    let counts: Vec<&str> = after(") at ").split_whitespace().collect(); // "42 of 43 reference times ..."
-    let (inside, of, peak_ref) = (num(counts[0]), num(counts[2]), num(after("mean, ")));
+    // The coordinator's count (`band` on the case's probe, `sinks::compare::band`).
+    let sum = summary(&out);
+    let b = sum.bands.iter().find(|b| b.probe == "ux_top_right").expect("the band check of ux_top_right");
+    let (inside, of, peak_ref) = (b.inside, b.of, b.peak_ref);
     let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
     let peak = csv_column(&csv, 1).into_iter().fold(f64::MIN, f64::max);
-    println!("{line}; our peak {:.2} mm", 1e3 * peak);
-    assert_eq!(of, 43.0);
-    assert!(inside >= 41.0, "in the band at {inside} of 43 times");
+    println!("in the band at {inside} of {of} reference times, misses {:?}; our peak {:.2} mm, theirs {:.2} mm", b.misses, 1e3 * peak, 1e3 * peak_ref);
+    assert_eq!(of, 43);
+    assert!(inside >= 41, "in the band at {inside} of 43 times");
     assert!((peak - peak_ref).abs() < 0.05 * peak_ref, "peak {peak} against {peak_ref}");
 }
 
@@ -372,8 +373,6 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
     let out = tmp("sweep");
     let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&out).args(["--set", "run.end_time=0.4", "--set", "run.vtk=false", "--set", "fluid.dp=0.04,0.02"]).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
-    let t = text(&o);
-    assert!(t.contains("fluid.dp=0.04") && t.contains("fluid.dp=0.02"), "{t}");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 3, "{csv}");
@@ -414,7 +413,6 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("median of 3"), "{}", text(&o));
     let csv = std::fs::read_to_string(rep.join("sweep.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 3, "{csv}");

@@ -167,9 +167,10 @@ impl RunSummary {
         }
     }
 
-    /// A probe's column by name.
+    /// A probe's column by name (in a summary kept by the run, not one read
+    /// from summary.json, which leaves the rows to the probe CSV).
     pub fn probe(&self, name: &str) -> Option<&[f64]> {
-        self.probe_names.iter().position(|n| n == name).map(|k| self.probe_series[k].as_slice())
+        self.probe_names.iter().position(|n| n == name).and_then(|k| self.probe_series.get(k)).map(Vec::as_slice)
     }
 
     /// One error measure by its name.
