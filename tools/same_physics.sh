@@ -36,7 +36,7 @@ run_all() { # bin_dir out_dir
     for c in cases/*.toml; do
         local name case_end
         name=$(basename "$c" .toml)
-        case_end=$(awk -F'=' '/^end_time/ {gsub(/[ #].*/, "", $2); print $2; exit}' "$c" | tr -d ' ')
+        case_end=$(sed -n 's/^end_time *= *\([0-9.eE+-]*\).*/\1/p' "$c" | head -1)
         case_end=$(awk -v a="$case_end" -v b="$end" 'BEGIN { print (a < b) ? a : b }')
         local dt
         dt=$(awk -v e="$case_end" 'BEGIN { print e / 20 }')
@@ -46,13 +46,18 @@ run_all() { # bin_dir out_dir
     done
 }
 
-run_all "$work/target-$rev/release" "$work/out-$rev"
+# The base commit's outputs are kept for the next call with the same end time.
+base_out="$work/out-$rev-$end"
+if [ ! -f "$base_out/done" ]; then
+    run_all "$work/target-$rev/release" "$base_out"
+    touch "$base_out/done"
+fi
 run_all "$root/target/release" "$work/out-head"
 
 fail=0
 for c in cases/*.toml; do
     name=$(basename "$c" .toml)
-    a="$work/out-$rev/$name/${name}_probes.csv"
+    a="$base_out/$name/${name}_probes.csv"
     b="$work/out-head/$name/${name}_probes.csv"
     if [ ! -s "$a" ] || [ ! -s "$b" ]; then
         echo "MISSING  $name"

@@ -17,11 +17,11 @@ pub fn host_line(h: &HostShare) -> String {
 pub fn run(s: &RunSummary, out: &Path) {
     cost(s);
     probes(s);
-    if s.escaped > 0 {
-        println!("fluid particles removed for leaving the domain: {} ({:.6e} kg/m)", s.escaped, s.escaped_mass);
+    if s.steps.escaped > 0 {
+        println!("fluid particles removed for leaving the domain: {} ({:.6e} kg/m)", s.steps.escaped, s.steps.escaped_mass);
     }
-    if s.penetration_steps > 0 {
-        println!("fluid inside the solid at the end of {} of {} coupled steps", s.penetration_steps, s.coupled_steps);
+    if s.steps.penetrations > 0 {
+        println!("fluid inside the solid at the end of {} of {} coupled steps", s.steps.penetrations, s.steps.coupled);
     }
     println!("outputs in {}", out.display());
     match (&s.exit, &s.blow_up) {
@@ -33,54 +33,57 @@ pub fn run(s: &RunSummary, out: &Path) {
 
 /// Particles, steps, times and their shares.
 fn cost(s: &RunSummary) {
-    let steps = s.fluid_substeps.max(s.solid_substeps);
+    let steps = s.fluid.substeps.max(s.solid.substeps);
     let ps = s.particle_steps_per_second();
-    println!("particles: fluid {} + wall {} + solid {}", s.fluid_particles, s.wall_particles, s.solid_particles);
-    if s.fluid_particles > 0 && s.solid_particles > 0 {
-        println!("coupling set: {} of the {} solid particles exchanged each step (those within the fluid kernel's reach of the surface)", s.coupling_particles, s.solid_particles);
+    println!("particles: fluid {} + wall {} + solid {}", s.fluid.particles, s.fluid.walls, s.solid.particles);
+    if s.fluid.particles > 0 && s.solid.particles > 0 {
+        println!("coupling set: {} of the {} solid particles exchanged each step (those within the fluid kernel's reach of the surface)", s.steps.coupling_particles, s.solid.particles);
     }
-    println!("steps: {} coupled, {} fluid substeps, {} solid substeps", s.coupled_steps, s.fluid_substeps, s.solid_substeps);
-    println!("wall time: {:.3} s ({:.0} steps/s, {:.3e} particle-steps/s)", s.wall_seconds, steps as f64 / s.wall_seconds.max(1e-9), ps);
+    println!("steps: {} coupled, {} fluid substeps, {} solid substeps", s.steps.coupled, s.fluid.substeps, s.solid.substeps);
+    println!("wall time: {:.3} s ({:.0} steps/s, {:.3e} particle-steps/s)", s.timing.wall_seconds, steps as f64 / s.timing.wall_seconds.max(1e-9), ps);
     println!(
         "solver compute: fluid {:.3} s, solid {:.3} s; coordination {:.3} s ({:.2} % of the {:.3} s stepping loop, {:.0} us per step)",
-        s.fluid_compute,
-        s.solid_compute,
+        s.fluid.compute_seconds,
+        s.solid.compute_seconds,
         s.coordination_seconds(),
-        100.0 * s.coordination_seconds() / s.loop_seconds.max(1e-9),
-        s.loop_seconds,
-        1e6 * s.coordination_seconds() / s.coupled_steps.max(1) as f64
+        100.0 * s.coordination_seconds() / s.timing.loop_seconds.max(1e-9),
+        s.timing.loop_seconds,
+        1e6 * s.coordination_seconds() / s.steps.coupled.max(1) as f64
     );
-    if s.fluid_advance_rpc > 0.0 && s.solid_advance_rpc > 0.0 {
-        let n = s.coupled_steps as f64;
+    if s.fluid.advance_rpc_seconds > 0.0 && s.solid.advance_rpc_seconds > 0.0 {
+        let n = s.steps.coupled as f64;
         println!(
             "advance round trips beyond compute: fluid {:.0} us ({}), solid {:.0} us ({}) per step; the rest of the loop (kinematics copies, logging, probes, outputs) {:.0} us",
-            1e6 * (s.fluid_advance_rpc - s.fluid_compute).max(0.0) / n,
-            if s.fluid_streamed { "stream" } else { "unary" },
-            1e6 * (s.solid_advance_rpc - s.solid_compute).max(0.0) / n,
-            if s.solid_streamed { "stream" } else { "unary" },
-            1e6 * (s.loop_seconds - s.fluid_advance_rpc - s.solid_advance_rpc).max(0.0) / n
+            1e6 * (s.fluid.advance_rpc_seconds - s.fluid.compute_seconds).max(0.0) / n,
+            if s.fluid.streamed { "stream" } else { "unary" },
+            1e6 * (s.solid.advance_rpc_seconds - s.solid.compute_seconds).max(0.0) / n,
+            if s.solid.streamed { "stream" } else { "unary" },
+            1e6 * (s.timing.loop_seconds - s.fluid.advance_rpc_seconds - s.solid.advance_rpc_seconds).max(0.0) / n
         );
     }
-    if s.probe_times.len() > 1 {
-        println!("probe rows: {}; Snapshot calls: fluid {}, solid {} (the other probe rows came with the Advance answers)", s.probe_times.len(), s.fluid_snapshots, s.solid_snapshots);
+    if s.probes.times.len() > 1 {
+        println!("probe rows: {}; Snapshot calls: fluid {}, solid {} (the other probe rows came with the Advance answers)", s.probes.times.len(), s.fluid.snapshots, s.solid.snapshots);
     }
-    if let Some(h) = s.host {
+    if let Some(h) = s.timing.host {
         println!("{}", host_line(&h));
     }
-    if let Some(c) = s.coordinator_cpu {
-        println!("cosim's own CPU over the loop: {c:.2} s ({:.1} % of its wall time; the loop, the log's and the VTK files' threads)", 100.0 * c / s.loop_seconds.max(1e-9));
+    if let Some(c) = s.timing.coordinator_cpu {
+        println!("cosim's own CPU over the loop: {c:.2} s ({:.1} % of its wall time; the loop, the log's and the VTK files' threads)", 100.0 * c / s.timing.loop_seconds.max(1e-9));
     }
-    if s.coupled_steps > 0 && s.log_bytes > 0 {
+    if s.steps.coupled > 0 && s.log.bytes > 0 {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-        let cpu =
-            s.log_writer_cpu.map(|c| format!("; writer thread CPU {c:.3} s, {:.2} % of the machine's {cores} cores over the loop", 100.0 * c / (cores * s.loop_seconds.max(1e-9)))).unwrap_or_default();
-        println!("log: {} messages, {} bytes queued ({:.1} bytes/step){cpu}", s.log_messages, s.log_bytes, s.log_bytes as f64 / s.coupled_steps as f64);
+        let cpu = s
+            .log
+            .writer_cpu_seconds
+            .map(|c| format!("; writer thread CPU {c:.3} s, {:.2} % of the machine's {cores} cores over the loop", 100.0 * c / (cores * s.timing.loop_seconds.max(1e-9))))
+            .unwrap_or_default();
+        println!("log: {} messages, {} bytes queued ({:.1} bytes/step){cpu}", s.log.messages, s.log.bytes, s.log.bytes as f64 / s.steps.coupled as f64);
     }
 }
 
 /// Each probe against its references, its band and its targets.
 fn probes(s: &RunSummary) {
-    for c in &s.comparisons {
+    for c in &s.probes.comparisons {
         println!(
             "probe {} vs {}: peak {:.5} at t = {:.4} (reference {:.5} at {:.4}, {:+.2} %), RMS difference {:.5} ({:.1} % of reference peak)",
             c.probe,
@@ -94,7 +97,7 @@ fn probes(s: &RunSummary) {
             100.0 * c.rms / c.peak_ref.abs().max(1e-300)
         );
     }
-    for b in &s.bands {
+    for b in &s.probes.bands {
         let misses: Vec<String> = b
             .misses
             .iter()
@@ -109,7 +112,7 @@ fn probes(s: &RunSummary) {
             b.probe, b.references, b.tolerance, b.inside, b.of, b.t_peak_ref, b.peak_ref
         );
     }
-    for e in &s.probe_errors {
+    for e in &s.probes.errors {
         println!("probe {}: error {:.2} %", e.measure, 100.0 * e.value);
     }
 }

@@ -75,8 +75,8 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     let mut solid_configured = None;
     if let (Some(p), Some(cfg)) = (s.solid.as_mut(), solid_cfg.clone()) {
         let r: pb::SolidConfigureResponse = p.call("Configure", cfg).await.map_err(refused(Role::Solid))?;
-        (sum.solid_particles, stable.solid) = (r.solid_particles, r.stable_dt);
-        sum.coupling_particles = r.coupling.as_ref().map_or(0, |k| k.x.len() as u64);
+        (sum.solid.particles, stable.solid) = (r.solid_particles, r.stable_dt);
+        sum.steps.coupling_particles = r.coupling.as_ref().map_or(0, |k| k.x.len() as u64);
         solid_configured = Some(r);
     }
     let kin = solid_configured.as_ref().and_then(|r| r.coupling.clone()).unwrap_or_default();
@@ -84,7 +84,7 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     if let (Some(p), Some(cfg)) = (s.fluid.as_mut(), fluid_cfg.as_mut()) {
         cfg.solid = Some(kin.clone());
         let r: pb::FluidConfigureResponse = p.call("Configure", cfg.clone()).await.map_err(refused(Role::Fluid))?;
-        (sum.fluid_particles, sum.wall_particles, stable.fluid) = (r.fluid_particles, r.wall_particles, r.stable_dt);
+        (sum.fluid.particles, sum.fluid.walls, stable.fluid) = (r.fluid_particles, r.wall_particles, r.stable_dt);
     }
     let config = pb::RunConfig { fluid: fluid_cfg, solid: solid_cfg, case_toml: lc.text.clone(), overrides: lc.overrides.clone(), solid_configured };
     let warnings = described.map(|d| geometry::warnings(lc, &d)).unwrap_or_default();
@@ -105,8 +105,8 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     }
     .await;
     solvers.shutdown().await;
-    sum.wall_seconds = wall0.elapsed().as_secs_f64();
-    sum.host = host0.zip(crate::hostcpu::read()).and_then(|(a, b)| crate::hostcpu::share(&a, &b));
+    sum.timing.wall_seconds = wall0.elapsed().as_secs_f64();
+    sum.timing.host = host0.zip(crate::hostcpu::read()).and_then(|(a, b)| crate::hostcpu::share(&a, &b));
     if let Err(e) = &result {
         (sum.exit, sum.error) = (Exit::Error, Some(e.clone()));
     }
@@ -114,66 +114,38 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     result.map(|()| sum)
 }
 
-/// The run proper: configure, then step from output time to output time.
+/// The run proper: configure, then from output time to output time the
+/// outputs due and a step (section 4), until the end, a blow-up or a signal.
 async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &mut RunSummary) -> Result<(), String> {
     let case = &lc.case;
     let configured = configure(lc, s, sum).await?;
     configured.warnings.iter().for_each(|w| eprintln!("warning: {w}"));
     let mut outputs = Outputs::open(lc, out, &configured.config)?;
-    let (mut schedule, mut scheme) = (Schedule::new(&case.run), Scheme::from_case(&case.coupling));
-    let (mut interrupt, mut answered, progress) = (Interrupt::new(), AnsweredProbes::default(), Progress::new(case.run.end_time, quiet));
-    let (mut t, mut step, mut stable, mut kinematics) = (0.0, 0u64, configured.stable, configured.kinematics);
+    let mut stepper = Stepper::new(lc, s, configured);
     if case.run.advance_stream && s.fluid.is_some() && s.solid.is_some() {
         for p in s.all() {
             p.open_stream().await?;
+            sum.solver_mut(p.role).streamed = p.streamed();
         }
     }
-    (sum.fluid_streamed, sum.solid_streamed) = (s.fluid.as_ref().is_some_and(|p| p.streamed()), s.solid.as_ref().is_some_and(|p| p.streamed()));
-    let (names, log_every) = (s.all().iter().map(|p| p.name().to_string()).collect::<Vec<_>>(), case.run.log_every.max(1));
+    let (mut schedule, mut interrupt, progress) = (Schedule::new(&case.run), Interrupt::new(), Progress::new(case.run.end_time, quiet));
+    let (mut t, mut step) = (0.0, 0u64);
     let (loop0, cpu0) = (Instant::now(), crate::hostcpu::process_cpu_seconds());
     loop {
         let due = schedule.due(t);
         if due.probes {
-            outputs.write(t, due, &mut s.all(), &mut answered, sum).await?;
+            outputs.write(t, due, &mut s.all(), &mut stepper.answered, sum).await?;
             schedule.done(t);
         }
         if schedule.finished(t) || sum.exit != Exit::Completed {
             break;
         }
         let target = schedule.next_stop();
-        let (dt, blow_up) = match (s.fluid.as_mut(), s.solid.as_mut()) {
-            (Some(fluid), Some(solid)) => {
-                // Eq. 24 (or the scheme's multiple of it), cut to end at the next output time.
-                let dt = schedule::fit_step(t, scheme.step_size(stable), target);
-                let probes = schedule::ends_at(t, dt, target);
-                let mut c = Coupled { fluid, solid, kinematics: kinematics.clone(), log: outputs.log.as_mut(), log_every, summary: sum };
-                let Some(answers) = interrupt.guard(scheme.step(&mut c, step, t, dt, probes)).await else {
-                    sum.exit = Exit::Interrupted;
-                    break;
-                };
-                let answers = answers?;
-                kinematics = c.kinematics;
-                stable.fluid = answers.fluid.stable_dt;
-                answered.set(Role::Fluid, t + dt, answers.fluid.probes.clone().filter(|_| probes));
-                if let Some(a) = &answers.solid {
-                    stable.solid = a.stable_dt;
-                    answered.set(Role::Solid, t + dt, a.probes.clone().filter(|_| probes));
-                }
-                // A fluid that blew up leaves the solid at t: the run stops there.
-                let dt = if answers.solid.is_some() { dt } else { 0.0 };
-                (dt, answers.blow_up(&names[0], &names[1]))
-            }
-            _ => {
-                let p = s.all().pop().expect("a case has a solver");
-                let Some(r) = interrupt.guard(stride(p, &mut outputs, sum, step, t, target - t)).await else {
-                    sum.exit = Exit::Interrupted;
-                    break;
-                };
-                let (probes, blow_up) = r?;
-                answered.set(p.role, target, probes);
-                (target - t, blow_up)
-            }
+        let Some(stepped) = interrupt.guard(stepper.step(s, &mut outputs, sum, step, t, target)).await else {
+            sum.exit = Exit::Interrupted;
+            break;
         };
+        let (dt, blow_up) = stepped?;
         if let Some(b) = blow_up {
             (sum.exit, sum.blow_up) = (Exit::BlowUp, Some(b));
         }
@@ -183,10 +155,54 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
         progress.show(t, sum, loop0);
     }
     progress.done();
-    (sum.loop_seconds, sum.coupled_steps) = (loop0.elapsed().as_secs_f64(), step);
+    (sum.timing.loop_seconds, sum.steps.coupled) = (loop0.elapsed().as_secs_f64(), step);
     outputs.close(&s.roles(), sum)?;
-    sum.coordinator_cpu = cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
+    sum.timing.coordinator_cpu = cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
     outputs.judge(lc, sum)
+}
+
+/// What the loop carries from step to step: the scheme, the solvers' last
+/// stable steps, the solid's last kinematics, the probes last answered.
+struct Stepper {
+    scheme: Scheme,
+    stable: Stable,
+    kinematics: Bytes,
+    answered: AnsweredProbes,
+    names: Vec<String>,
+    log_every: u64,
+}
+
+impl Stepper {
+    fn new(lc: &LoadedCase, s: &mut Solvers, configured: Configured) -> Self {
+        let names = s.all().iter().map(|p| p.name().to_string()).collect();
+        let (stable, kinematics) = (configured.stable, configured.kinematics);
+        Stepper { scheme: Scheme::from_case(&lc.case.coupling), stable, kinematics, answered: AnsweredProbes::default(), names, log_every: lc.case.run.log_every.max(1) }
+    }
+
+    /// One step from t towards `target`: the length it took (0 when the
+    /// fluid blew up, which leaves the solid at t), and a blow-up.
+    async fn step(&mut self, s: &mut Solvers, outputs: &mut Outputs, sum: &mut RunSummary, step: u64, t: f64, target: f64) -> Result<(f64, Option<BlowUp>), String> {
+        let (Some(fluid), Some(solid)) = (s.fluid.as_mut(), s.solid.as_mut()) else {
+            let p = s.all().pop().expect("a case has a solver");
+            let (probes, blow_up) = stride(p, outputs, sum, step, t, target - t).await?;
+            self.answered.set(p.role, target, probes);
+            return Ok((target - t, blow_up));
+        };
+        // Eq. 24 (or the scheme's multiple of it), cut to end at the next output time.
+        let dt = schedule::fit_step(t, self.scheme.step_size(self.stable), target);
+        let probes = schedule::ends_at(t, dt, target);
+        let mut c = Coupled { fluid, solid, kinematics: self.kinematics.clone(), log: outputs.log.as_mut(), log_every: self.log_every, summary: sum };
+        let answers = self.scheme.step(&mut c, step, t, dt, probes).await?;
+        self.kinematics = c.kinematics;
+        self.stable.fluid = answers.fluid.stable_dt;
+        self.answered.set(Role::Fluid, t + dt, answers.fluid.probes.clone().filter(|_| probes));
+        if let Some(a) = &answers.solid {
+            self.stable.solid = a.stable_dt;
+            self.answered.set(Role::Solid, t + dt, a.probes.clone().filter(|_| probes));
+        }
+        let dt = if answers.solid.is_some() { dt } else { 0.0 };
+        Ok((dt, answers.blow_up(&self.names[0], &self.names[1])))
+    }
 }
 
 /// One solver alone: a stride to the next output time in one Advance (the
@@ -217,7 +233,7 @@ impl Progress {
 
     fn show(&self, t: f64, sum: &RunSummary, loop0: Instant) {
         self.bar.set_position((t * 1e6) as u64);
-        let steps = sum.fluid_substeps.max(sum.solid_substeps) as f64;
+        let steps = sum.fluid.substeps.max(sum.solid.substeps) as f64;
         self.bar.set_message(format!("{t:.4} s, {:.0} steps/s", steps / loop0.elapsed().as_secs_f64().max(1e-9)));
     }
 

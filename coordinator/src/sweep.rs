@@ -73,8 +73,8 @@ pub fn median(v: &[f64]) -> Option<f64> {
 /// Two runs of one setting are the same run: the same step counts and every
 /// probe sample equal to the bit.
 fn same_run(a: &RunSummary, b: &RunSummary) -> bool {
-    let bits = |s: &RunSummary| -> Vec<u64> { s.probe_times.iter().chain(s.probe_series.iter().flatten()).map(|v| v.to_bits()).collect() };
-    a.coupled_steps == b.coupled_steps && a.fluid_substeps == b.fluid_substeps && a.solid_substeps == b.solid_substeps && a.blow_up == b.blow_up && bits(a) == bits(b)
+    let bits = |s: &RunSummary| -> Vec<u64> { s.probes.times.iter().chain(s.probes.series.iter().flatten()).map(|v| v.to_bits()).collect() };
+    a.steps.coupled == b.steps.coupled && a.fluid.substeps == b.fluid.substeps && a.solid.substeps == b.solid.substeps && a.blow_up == b.blow_up && bits(a) == bits(b)
 }
 
 /// Every combination of the axes' values, as `KEY=V` lists.
@@ -135,21 +135,21 @@ impl SweepRow {
         let set = self.settings.join(" ");
         match summary {
             Ok(s) => {
-                let steal = s.host.map(|h| 100.0 * h.steal);
+                let steal = s.timing.host.map(|h| 100.0 * h.steal);
                 let _ = writeln!(
                     runs_csv,
                     "\"{set}\",{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}",
                     r + 1,
-                    s.wall_seconds,
-                    s.loop_seconds,
-                    s.fluid_compute,
-                    s.solid_compute,
+                    s.timing.wall_seconds,
+                    s.timing.loop_seconds,
+                    s.fluid.compute_seconds,
+                    s.solid.compute_seconds,
                     100.0 * s.coordination_share(),
                     steal.map(|v| format!("{v:.1}")).unwrap_or_default(),
                     if s.blow_up.is_some() { "blow-up" } else { "ok" }
                 );
-                self.walls.push(s.wall_seconds);
-                self.steals.push(s.host.map(|h| h.steal));
+                self.walls.push(s.timing.wall_seconds);
+                self.steals.push(s.timing.host.map(|h| h.steal));
                 match &self.summary {
                     Ok(first) => self.repeatable = Some(self.repeatable.unwrap_or(true) && same_run(first, &s)),
                     Err(_) if r == 0 => self.summary = Ok(s),
@@ -178,7 +178,7 @@ impl SweepRow {
 fn report(rows: &[SweepRow], out: &Path) -> Result<(), String> {
     let mut err_names: Vec<String> = Vec::new();
     for s in rows.iter().filter_map(|r| r.summary.as_ref().ok()) {
-        for e in &s.probe_errors {
+        for e in &s.probes.errors {
             if !err_names.contains(&e.measure) {
                 err_names.push(e.measure.clone());
             }
@@ -206,15 +206,15 @@ fn report(rows: &[SweepRow], out: &Path) -> Result<(), String> {
                 continue;
             }
         };
-        let steps = s.fluid_substeps.max(s.solid_substeps);
-        let wall = r.median_wall().unwrap_or(s.wall_seconds);
+        let steps = s.fluid.substeps.max(s.solid.substeps);
+        let wall = r.median_wall().unwrap_or(s.timing.wall_seconds);
         let (wmin, wmax) = r.walls.iter().fold((f64::MAX, f64::MIN), |(a, b), &w| (a.min(w), b.max(w)));
-        let ps = (s.fluid_particles as f64 * s.fluid_substeps as f64 + s.solid_particles as f64 * s.solid_substeps as f64) / wall.max(1e-9);
+        let ps = (s.fluid.particles as f64 * s.fluid.substeps as f64 + s.solid.particles as f64 * s.solid.substeps as f64) / wall.max(1e-9);
         let status = r.status(s);
         // The largest steal over the repeats: the worst hour the median includes.
         let steal = r.steals.iter().flatten().copied().reduce(f64::max).map(|h| format!("{:.1}", 100.0 * h)).unwrap_or_default();
         let repeatable = r.repeatable.map_or("", |y| if y { "yes" } else { "no" });
-        let _ = write!(csv, "\"{set}\",{},{},{steps},{wall:.3},{wmin:.3},{wmax:.3},{},{ps:.4e},{steal},{repeatable},{status}", s.fluid_particles, s.solid_particles, r.walls.len());
+        let _ = write!(csv, "\"{set}\",{},{},{steps},{wall:.3},{wmin:.3},{wmax:.3},{},{ps:.4e},{steal},{repeatable},{status}", s.fluid.particles, s.solid.particles, r.walls.len());
         let mut line = String::new();
         for n in &err_names {
             let v = s.probe_error(n);
@@ -226,8 +226,8 @@ fn report(rows: &[SweepRow], out: &Path) -> Result<(), String> {
         csv.push('\n');
         let wall_text = if repeats > 1 { format!("{wall:.2} ({wmin:.2}-{wmax:.2})") } else { format!("{wall:.2}") };
         let flag = if status == "ok" { String::new() } else { format!(" [{status}]") };
-        println!("{set:<sw$} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{flag}", s.fluid_particles, s.solid_particles);
-        if let Some(e) = s.probe_errors.first() {
+        println!("{set:<sw$} {:>9} {:>9} {steps:>9} {wall_text:>wall_width$} {ps:>12.3e} {steal:>7} {line}{flag}", s.fluid.particles, s.solid.particles);
+        if let Some(e) = s.probes.errors.first() {
             points.push((k, wall, e.value, set.clone()));
         }
     }
@@ -274,6 +274,8 @@ fn plot_error_vs_time(path: &Path, label: &str, pts: &[(usize, f64, f64, String)
 mod tests {
     use super::*;
 
+    use crate::sinks::summary::{ProbeReport, SolverReport, Steps};
+
     #[test]
     fn median_of_odd_and_even_counts() {
         assert_eq!(median(&[]), None);
@@ -285,14 +287,19 @@ mod tests {
     /// unit in the last place, and nothing else.
     #[test]
     fn same_run_is_equality_to_the_bit() {
-        let a = RunSummary { coupled_steps: 10, fluid_substeps: 10, probe_times: vec![0.0, 0.1], probe_series: vec![vec![1.0, 2.0]], ..Default::default() };
+        let a = RunSummary {
+            steps: Steps { coupled: 10, ..Default::default() },
+            fluid: SolverReport { substeps: 10, ..Default::default() },
+            probes: ProbeReport { times: vec![0.0, 0.1], series: vec![vec![1.0, 2.0]], ..Default::default() },
+            ..Default::default()
+        };
         let mut b = a.clone();
-        b.wall_seconds = 7.0; // the time may differ
+        b.timing.wall_seconds = 7.0; // the time may differ
         assert!(same_run(&a, &b));
-        b.probe_series[0][1] = f64::from_bits(2.0f64.to_bits() + 1);
+        b.probes.series[0][1] = f64::from_bits(2.0f64.to_bits() + 1);
         assert!(!same_run(&a, &b));
         let mut c = a.clone();
-        c.fluid_substeps = 11;
+        c.fluid.substeps = 11;
         assert!(!same_run(&a, &c));
     }
 }

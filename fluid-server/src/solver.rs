@@ -34,6 +34,10 @@ use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
+mod observe;
+mod setup;
+pub use setup::describe;
+
 /// The pair loop's view of the particle arrays (`no_wall_attraction`: no
 /// fluid-dummy pair attracts). A macro, not a function: it borrows the fields
 /// one by one, so the loop can write the others (drho, ax, ay).
@@ -116,30 +120,6 @@ pub struct FluidSolver {
     escaped_mass: f64,
 }
 
-fn kernel_kind(k: i32) -> Result<KernelKind, FluidError> {
-    match ProtoKernel::try_from(k) {
-        Ok(ProtoKernel::Gaussian) => Ok(KernelKind::Gaussian),
-        Ok(ProtoKernel::WendlandC2) => Ok(KernelKind::WendlandC2),
-        Err(_) => Err(FluidError::Config(format!("unknown kernel {k}"))),
-    }
-}
-
-/// What the coordinator must know of this discretisation (`Describe`): the
-/// kernel's support at h = h_factor dp, and the wall layers that fill it.
-pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, FluidError> {
-    for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(FluidError::Config(format!("{name} must be positive and finite, got {v}")));
-        }
-    }
-    let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp).support();
-    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32 })
-}
-
-fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
-    r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
-}
-
 /// Prescribed wall displacement S(t) - S(0) = A cos(2 pi t / T) - A, with its
 /// exact velocity and acceleration (section 5.1).
 pub fn wall_motion(m: &WallMotion, t: f64) -> (f64, f64, f64) {
@@ -149,158 +129,11 @@ pub fn wall_motion(m: &WallMotion, t: f64) -> (f64, f64, f64) {
 }
 
 impl FluidSolver {
+    /// Builds the solver in the stages of `setup`: the checks, the fluid
+    /// lattice at hydrostatic pressure, the wall dummies within reach, the
+    /// solid's coupling particles, a first evaluation.
     pub fn new(cfg: FluidConfig) -> Result<Self, FluidError> {
-        let bad = |s: String| Err(FluidError::Config(s));
-        if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
-            return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
-        }
-        for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("rho0", cfg.rho0), ("depth", cfg.depth), ("sound_speed_factor", cfg.sound_speed_factor), ("gamma", cfg.gamma), ("cfl", cfg.cfl)]
-        {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(format!("{name} must be positive and finite, got {v}"));
-            }
-        }
-        if !(cfg.alpha.is_finite() && cfg.alpha >= 0.0) || !(cfg.density_diffusion.is_finite() && cfg.density_diffusion >= 0.0) {
-            return bad("alpha and density_diffusion must be >= 0".into());
-        }
-        let domain = rect(&cfg.domain).ok_or_else(|| FluidError::Config("domain missing".into()))?;
-        if !(domain.width() > 0.0 && domain.height() > 0.0) {
-            return bad("domain must have positive width and height".into());
-        }
-        let filled: Vec<Rect> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
-        sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
-        let g = [cfg.gravity_x, cfg.gravity_y];
-        let gnorm = (g[0] * g[0] + g[1] * g[1]).sqrt();
-        let dp = cfg.dp;
-        let h = cfg.h_factor * dp;
-        let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h);
-        let pair_sweep = match PairSweep::try_from(cfg.pair_sweep) {
-            Ok(PairSweep::Symmetric) => true,
-            Ok(PairSweep::Gather) => false,
-            Err(_) => return bad(format!("unknown pair_sweep {}", cfg.pair_sweep)),
-        };
-        if cfg.kernel_correction && !pair_sweep {
-            return bad("kernel_correction needs pair_sweep SYMMETRIC (the gather has no pass for L)".into());
-        }
-        // c_f = 10 sqrt(g H) (section 2.2); with no gravity, H is a velocity scale^2/g with g = 9.8.
-        let c = cfg.sound_speed_factor * (gnorm.max(9.8) * cfg.depth).sqrt();
-        let p0 = match EosReference::try_from(cfg.eos_reference) {
-            Ok(EosReference::SoundSpeed) => cfg.rho0 * c * c / cfg.gamma,
-            Ok(EosReference::PaperRhoGH) => cfg.rho0 * gnorm.max(9.8) * cfg.depth,
-            Err(_) => return bad(format!("unknown eos_reference {}", cfg.eos_reference)),
-        };
-        let eos = Tait { rho0: cfg.rho0, p0, gamma: cfg.gamma };
-        if let Some(m) = &cfg.wall_motion {
-            if !(m.period > 0.0 && m.amplitude.is_finite() && m.axis <= 1) {
-                return bad("wall_motion needs period > 0, finite amplitude, axis 0 or 1".into());
-            }
-        }
-
-        let mut parts = Particles::default();
-        // Fluid, initialised hydrostatically: p = rho0 |g| (surface - y), rho from
-        // Eq. 9, and mass rho dp^2 so that every particle's volume m / rho is its
-        // lattice cell. (A uniform mass rho0 dp^2 on the uniform lattice makes the
-        // SPH pressure gradient rho0 / rho too weak at depth: a resting column then
-        // holds a bed pressure 1.7 % above rho g H at c_f = 10 sqrt(gH), at every
-        // resolution; with consistent masses it is the weight of the column.)
-        for b in &cfg.fluid_blocks {
-            let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
-            if !(r.width() > 0.0 && r.height() > 0.0) {
-                return bad(format!("fluid block {r:?} is empty"));
-            }
-            if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
-                return bad(format!("fluid block {r:?} lies outside the domain {domain:?}"));
-            }
-            let surface = if cfg.still_water_level > 0.0 { cfg.still_water_level } else { r.y1 };
-            for [x, y] in fill_rect(&r, dp) {
-                let ph = cfg.rho0 * gnorm * (surface - y).max(0.0);
-                parts.x.push(x);
-                parts.y.push(y);
-                let rho = eos.density(ph);
-                parts.rho.push(rho);
-                parts.p.push(ph);
-                parts.mass.push(rho * dp * dp);
-            }
-        }
-        parts.n_fluid = parts.x.len();
-        if parts.n_fluid == 0 {
-            return bad("no fluid particles".into());
-        }
-        let blocks: Vec<Rect> = cfg.wall_blocks.iter().map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
-        // Each block tiled exactly (spacing stretched to fit), so that blocks
-        // meeting at a corner leave no seam; then all of them trimmed at once
-        // to the layers within the kernel's reach of where the fluid can be.
-        let (mut wall_at, mut wall_area) = (Vec::new(), Vec::new());
-        for &r in &blocks {
-            if !(r.width() > 0.0 && r.height() > 0.0 && r.width().is_finite() && r.height().is_finite()) {
-                return bad(format!("wall block {r:?} is empty"));
-            }
-            let (pts, area) = tile_rect(&r, dp);
-            wall_area.extend(std::iter::repeat_n(area, pts.len()));
-            wall_at.extend(pts);
-        }
-        let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
-        let keep = walls_within_reach(&fluid_at, &blocks, &wall_at, kernel.support(), dp);
-        for (([x, y], area), _) in wall_at.into_iter().zip(wall_area).zip(keep).filter(|(_, k)| *k) {
-            parts.x.push(x);
-            parts.y.push(y);
-            parts.wall_x0.push(x);
-            parts.wall_y0.push(y);
-            parts.dummy_volume.push(area);
-        }
-        parts.n_wall = parts.x.len() - parts.n_fluid;
-        let n = parts.x.len();
-        parts.vx = vec![0.0; n];
-        parts.vy = vec![0.0; n];
-        parts.rho.resize(n, cfg.rho0);
-        parts.p.resize(n, 0.0);
-        parts.dummy_ax = vec![0.0; parts.n_wall];
-        parts.dummy_ay = vec![0.0; parts.n_wall];
-        parts.drho = vec![0.0; parts.n_fluid];
-        parts.ax = vec![0.0; parts.n_fluid];
-        parts.ay = vec![0.0; parts.n_fluid];
-        parts.id = (0..parts.n_fluid as u32).collect();
-        let mass_by_id = vec![0.0; parts.n_fluid];
-
-        // The grid covers the domain plus one cell; a moving tank moves inside it.
-        let s = kernel.support();
-        let grid = CellGrid::with_span([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s, 2);
-        let pair = PairParams::new(kernel, c, cfg.alpha, g, cfg.rho0, cfg.density_diffusion);
-        let motion = cfg.wall_motion;
-        let mut solver = FluidSolver {
-            parts,
-            kernel,
-            eos,
-            pair,
-            grid,
-            domain,
-            c,
-            h,
-            t: 0.0,
-            step: 0,
-            g,
-            motion,
-            iface: Vec::new(),
-            iface_normal: Vec::new(),
-            loads: FluidLoads::default(),
-            scratch: Vec::new(),
-            id_scratch: Vec::new(),
-            pairs: Vec::new(),
-            bands: Vec::new(),
-            symmetric: pair_sweep,
-            correction: Vec::new(),
-            wall_reaction: [0.0; 2],
-            reaction: Vec::new(),
-            blow_up: None,
-            solid_exchange: (0.0, Vec::new()),
-            mass_by_id,
-            escaped_mass: 0.0,
-            cfg,
-        };
-        let solid = solver.cfg.solid.clone().unwrap_or_default();
-        solver.set_solid(&solid, true)?;
-        solver.evaluate();
-        Ok(solver)
+        setup::build(cfg)
     }
 
     pub fn kernel(&self) -> &Kernel {
@@ -637,72 +470,10 @@ impl FluidSolver {
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
     }
 
-    /// A fluid particle inside the solid: behind the surface of its nearest
-    /// interface particle (within dp) by more than dp / 4, or, with no
-    /// interface particle within dp, closer than dp / 4 to any solid particle
-    /// (deep in the body's lattice). Corner particles (no normal, or the
-    /// chord's with `interface_corners`) do not decide: flow squeezing past a
-    /// sharp corner comes close to it without crossing either face. Only
-    /// fluid in the solid's bounding box is tested.
-    pub fn fluid_inside_solid(&self) -> Option<BlowUp> {
-        let p = &self.parts;
-        if p.n_solid == 0 {
-            return None;
-        }
-        let base = p.first_solid();
-        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
-        for k in base..base + p.n_solid {
-            lo = [lo[0].min(p.x[k]), lo[1].min(p.y[k])];
-            hi = [hi[0].max(p.x[k]), hi[1].max(p.y[k])];
-        }
-        let dp = self.cfg.dp;
-        let normal = &self.iface_normal;
-        // What decides for fluid particle i: the nearest interface particle
-        // within dp (index, offset, normal) or, with none, a solid particle
-        // within dp / 4 (deep).
-        let verdict = |i: usize| -> Option<(usize, [f64; 2], Option<[f64; 2]>)> {
-            if p.x[i] < lo[0] - dp || p.x[i] > hi[0] + dp || p.y[i] < lo[1] - dp || p.y[i] > hi[1] + dp {
-                return None;
-            }
-            let (mut face, mut deep): (Option<(usize, f64, f64, f64, [f64; 2])>, Option<(usize, f64, f64)>) = (None, None);
-            self.grid.for_each_neighbour(p.x[i], p.y[i], dp * dp, &p.x, &p.y, |j, dx, dy, r2| {
-                if j < base {
-                    return;
-                }
-                match normal[j - base] {
-                    Some(n) if face.is_none_or(|f| r2 < f.3) => face = Some((j - base, dx, dy, r2, n)),
-                    Some(_) => {}
-                    None if r2 < 0.0625 * dp * dp && deep.is_none() => deep = Some((j - base, dx, dy)),
-                    None => {}
-                }
-            });
-            match face {
-                Some((k, dx, dy, _, n)) => (dx * n[0] + dy * n[1] < -0.25 * dp).then_some((k, [dx, dy], Some(n))),
-                None => deep.map(|(k, dx, dy)| (k, [dx, dy], None)),
-            }
-        };
-        let hit = first_index(p.n_fluid, |i| verdict(i).is_some())?;
-        let (k, d, n) = verdict(hit)?;
-        let (sx, sy) = (p.x[base + k], p.y[base + k]);
-        let why = match n {
-            Some(n) => format!("{:.3} dp behind the face of coupling particle {k} at ({sx:.6}, {sy:.6}), normal ({:.3}, {:.3})", -(d[0] * n[0] + d[1] * n[1]) / dp, n[0], n[1]),
-            None => format!("{:.3} dp from coupling particle {k} at ({sx:.6}, {sy:.6}), no interface particle within dp", d[0].hypot(d[1]) / dp),
-        };
-        Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6}): {why}", p.id[hit], p.x[hit], p.y[hit]) })
-    }
-
     /// Advances from `t` to `t + dt` in substeps no larger than the stable step,
     /// with the solid's coupling particles (step n) as dummies.
     pub fn advance(&mut self, t: f64, dt: f64, solid: Option<&SolidKinematics>) -> Result<(FluidLoads, f64, StepStats), FluidError> {
-        if !(t.is_finite() && dt.is_finite() && dt > 0.0) {
-            return Err(FluidError::Request(format!("t = {t} and dt = {dt} must be finite with dt > 0")));
-        }
-        if (t - self.t).abs() > 1e-9 * (1.0 + t.abs()) {
-            return Err(FluidError::Request(format!("t = {t} does not match the solver's time {}", self.t)));
-        }
-        if let Some(b) = &self.blow_up {
-            return Err(FluidError::Request(format!("solver stopped after a blow-up: {}", b.reason)));
-        }
+        cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(FluidError::Request)?;
         if let Some(s) = solid {
             if !(s.is_empty() && self.parts.n_solid == 0) {
                 self.set_solid(s, false)?;
@@ -760,137 +531,5 @@ impl FluidSolver {
         stats.first_escape = first_escape;
         stats.escaped_mass = self.escaped_mass;
         Ok((self.loads.clone(), self.stable_dt(), stats))
-    }
-
-    pub fn stats(&mut self) -> StepStats {
-        let mass = self.total_mass();
-        let p = &self.parts;
-        let m = &p.mass;
-        let n = p.n_fluid;
-        StepStats {
-            v_max: self.v_max(),
-            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
-            momentum_x: fixed_order_sum(n, |i| m[i] * p.vx[i]),
-            momentum_y: fixed_order_sum(n, |i| m[i] * p.vy[i]),
-            mass,
-            ..Default::default()
-        }
-    }
-
-    /// Total fluid mass, summed in creation order (so the bits do not depend on
-    /// the cell re-sorting of storage): each particle's mass never changes.
-    /// Removed particles (`remove_escaped`) count zero.
-    pub fn total_mass(&mut self) -> f64 {
-        let (p, by_id) = (&self.parts, &mut self.mass_by_id);
-        by_id.fill(0.0);
-        for (k, &id) in p.id.iter().enumerate() {
-            by_id[id as usize] = p.mass[k];
-        }
-        by_id.iter().sum()
-    }
-
-    /// Pairs of the last momentum pass within the kernel's support:
-    /// [fluid-fluid (each once), fluid-dummy]. A particle's neighbour count
-    /// is what the pair loop's cost follows: on the initial lattice the
-    /// Gaussian's 3h = 3.99 dp holds 44 neighbours, in a developed flow about
-    /// pi (3.99)^2 - 1 = 49 (the fluid_step example prints both).
-    pub fn pair_counts(&self) -> [u64; 2] {
-        let nf = self.parts.n_fluid as u32;
-        let mut n = [0u64; 2];
-        if self.symmetric {
-            for band in &self.bands {
-                let mut start = 0usize;
-                for &[a, _, end] in &band.heads {
-                    for &[b, _] in &band.idx[start..end as usize] {
-                        n[usize::from(a >= nf || b >= nf)] += 1;
-                    }
-                    start = end as usize;
-                }
-            }
-        } else {
-            for c in &self.pairs {
-                for &j in &c.j {
-                    n[usize::from(j >= nf)] += 1;
-                }
-            }
-            n[0] /= 2;
-        }
-        n
-    }
-
-    /// Mass removed with `remove_escaped` since the start, kg/m.
-    pub fn escaped_mass(&self) -> f64 {
-        self.escaped_mass
-    }
-
-    /// Fluid mass times acceleration summed (N/m): with the force balance of
-    /// the momentum-conserving interface this equals M g plus the reactions.
-    pub fn total_fluid_force(&self) -> [f64; 2] {
-        let p = &self.parts;
-        let m = &p.mass;
-        [fixed_order_sum(p.n_fluid, |i| m[i] * p.ax[i]), fixed_order_sum(p.n_fluid, |i| m[i] * p.ay[i])]
-    }
-
-    /// Reaction of every wall dummy at the last evaluation (N/m), the same
-    /// pairwise form as the solid's; computed only with the momentum-conserving
-    /// interface (otherwise zero).
-    pub fn total_wall_reaction(&self) -> [f64; 2] {
-        self.wall_reaction
-    }
-
-    /// Probe values in configured order.
-    pub fn probe_values(&self) -> Vec<f64> {
-        self.cfg.probes.iter().map(|pr| self.probe(pr)).collect()
-    }
-
-    fn probe(&self, pr: &Probe) -> f64 {
-        let shift = match &self.motion {
-            Some(m) => {
-                let s = wall_motion(m, self.t).0;
-                if m.axis == 0 {
-                    [s, 0.0]
-                } else {
-                    [0.0, s]
-                }
-            }
-            None => [0.0, 0.0],
-        };
-        // Probe positions are in the tank's frame: they move with the walls.
-        let (px, py) = (pr.x + shift[0], pr.y + shift[1]);
-        match ProbeKind::try_from(pr.kind) {
-            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, self.grid_fluid(), &self.kernel, self.domain) - shift[1],
-            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, self.grid_fluid(), &self.kernel),
-            Ok(ProbeKind::ProbeFrontX) => {
-                let p = &self.parts;
-                (0..p.n_fluid).map(|i| p.x[i]).fold(f64::NEG_INFINITY, f64::max) - shift[0]
-            }
-            _ => f64::NAN,
-        }
-    }
-
-    /// The current grid (rebuilt at the last evaluation; positions have not moved since).
-    fn grid_fluid(&self) -> &CellGrid {
-        &self.grid
-    }
-
-    pub fn snapshot(&self, particles: bool) -> FluidSnapshot {
-        let mut s = FluidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
-        if particles {
-            let p = &self.parts;
-            let nf = p.n_fluid;
-            let n = nf + p.n_wall;
-            // Fluid in creation order, then walls.
-            let mut order: Vec<usize> = (0..nf).collect();
-            order.sort_unstable_by_key(|&k| p.id[k]);
-            order.extend(nf..n);
-            s.x = order.iter().map(|&i| p.x[i]).collect();
-            s.y = order.iter().map(|&i| p.y[i]).collect();
-            s.vx = order.iter().map(|&i| p.vx[i]).collect();
-            s.vy = order.iter().map(|&i| p.vy[i]).collect();
-            s.pressure = order.iter().map(|&i| p.p[i]).collect();
-            s.density = order.iter().map(|&i| p.rho[i]).collect();
-            s.fluid_count = nf as u64;
-        }
-        s
     }
 }

@@ -16,6 +16,22 @@ pub const CONTRACT_VERSION: u32 = ContractVersion::Current as u32;
 /// Largest message either side accepts (snapshots of a million particles).
 pub const MAX_MESSAGE_BYTES: usize = 512 * 1024 * 1024;
 
+/// The checks every solver makes of an Advance request before it steps: a
+/// finite t and dt > 0, t at the solver's own time `now`, and no blow-up
+/// already reported (a solver that blew up takes no further step).
+pub fn check_advance(t: f64, dt: f64, now: f64, blown_up: Option<&BlowUp>) -> Result<(), String> {
+    if !(t.is_finite() && dt.is_finite() && dt > 0.0) {
+        return Err(format!("t = {t} and dt = {dt} must be finite with dt > 0"));
+    }
+    if (t - now).abs() > 1e-9 * (1.0 + t.abs()) {
+        return Err(format!("t = {t} does not match the solver's time {now}"));
+    }
+    match blown_up {
+        Some(b) => Err(format!("solver stopped after a blow-up: {}", b.reason)),
+        None => Ok(()),
+    }
+}
+
 impl SolidKinematics {
     /// Number of coupling particles.
     pub fn len(&self) -> usize {

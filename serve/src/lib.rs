@@ -4,6 +4,8 @@
 //! with the standard gRPC health service and server reflection, and stop on the
 //! solver's Shutdown RPC or on SIGINT/SIGTERM.
 
+mod service;
+
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex, MutexGuard};
 use tokio::sync::Notify;
@@ -98,6 +100,65 @@ where
         }
     });
     Box::pin(answers)
+}
+
+/// What a solver service keeps besides its solver: the Shutdown signal for
+/// the binary, and the optional parts of the contract it serves.
+pub struct Host {
+    pub shutdown: Arc<Notify>,
+    /// Serve AdvanceStream (the optional lockstep stream).
+    pub advance_stream: bool,
+    /// Answer the probes an Advance asks for (`probes`).
+    pub advance_probes: bool,
+}
+
+impl Host {
+    /// AdvanceStream: each request through `advance(solver, request,
+    /// answer_probes)`, or UNIMPLEMENTED with `--no-advance-stream`.
+    pub fn lockstep<S, Req, Resp>(&self, solver: &Hosted<S>, inbound: tonic::Streaming<Req>, advance: fn(&Hosted<S>, Req, bool) -> Result<Resp, Status>) -> Result<LockstepStream<Resp>, Status>
+    where
+        S: Send + 'static,
+        Req: Send + 'static,
+        Resp: Send + 'static,
+    {
+        if !self.advance_stream {
+            return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
+        }
+        let (solver, answer_probes) = (solver.clone(), self.advance_probes);
+        Ok(lockstep(inbound, move |r| advance(&solver, r, answer_probes)))
+    }
+
+    /// Shutdown: the binary stops serving.
+    pub fn shutdown(&self) -> cosim_proto::ShutdownResponse {
+        self.shutdown.notify_one();
+        cosim_proto::ShutdownResponse {}
+    }
+}
+
+/// The `main` of a solver binary: parses its command line (`ServeArgs`,
+/// with `about` as its help), builds its service from the [`Host`], and
+/// serves it with [`serve`]; one thread serves the RPCs and is also the
+/// solver pool's worker 0 ([`solver_pool`]), so an Advance is read,
+/// computed and answered on the thread that parked on the socket. A failure
+/// to serve is printed under `program` and exits 1.
+pub async fn main<Svc>(program: &'static str, about: &'static str, service: impl FnOnce(Host) -> Svc)
+where
+    Svc: tonic::codegen::Service<tonic::codegen::http::Request<tonic::body::Body>, Response = tonic::codegen::http::Response<tonic::body::Body>, Error = std::convert::Infallible>
+        + tonic::server::NamedService
+        + Clone
+        + Send
+        + Sync
+        + 'static,
+    Svc::Future: Send + 'static,
+{
+    use clap::{CommandFactory, FromArgMatches};
+    let args = ServeArgs::from_arg_matches(&ServeArgs::command().name(program).about(about).get_matches()).unwrap_or_else(|e| e.exit());
+    let shutdown = Arc::new(Notify::new());
+    let host = Host { shutdown: shutdown.clone(), advance_stream: !args.no_advance_stream, advance_probes: !args.no_advance_probes };
+    if let Err(e) = serve(args, Routes::new(service(host)), Svc::NAME, shutdown).await {
+        eprintln!("{program}: {e}");
+        std::process::exit(1);
+    }
 }
 
 /// The largest HTTP/2 frame the protocol allows, bytes.

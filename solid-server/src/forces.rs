@@ -133,14 +133,23 @@ pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> 
     )
 }
 
-/// Inputs of the momentum sum that change each step.
+/// Inputs of the momentum sum that change each step: where the particles
+/// are and how they move, and the stress they carry.
 pub struct MomentumInputs<'a> {
+    pub motion: Motion<'a>,
+    pub stress: Stress<'a>,
+}
+
+/// Current positions, velocities and displacements.
+pub struct Motion<'a> {
     pub x: &'a [V2],
     pub v: &'a [V2],
     pub u: &'a [V2],
-    /// First Piola-Kirchhoff stress P_i.
+}
+
+/// Per particle: the first Piola-Kirchhoff stress P, J F^-T and F.
+pub struct Stress<'a> {
     pub pk1: &'a [M2],
-    /// J F^-T per particle.
     pub jfit: &'a [M2],
     pub f: &'a [M2],
 }
@@ -172,7 +181,7 @@ pub struct MomentumParams {
 pub fn internal_acceleration(i: usize, row: BondRow, inp: &MomentumInputs, prm: &MomentumParams) -> V2 {
     let mut a = V2::zeros();
     let r0 = prm.rho0;
-    let (xi, vi, pi_k, jfi) = (inp.x[i], inp.v[i], inp.pk1[i], inp.jfit[i]);
+    let (xi, vi, pi_k, jfi) = (inp.motion.x[i], inp.motion.v[i], inp.stress.pk1[i], inp.stress.jfit[i]);
     // Eq. 6-7 with c_s and the reference density (Eq. 21 pulls it back).
     let visc = sph::ConstantDensityViscosity::new(prm.h, prm.alpha, prm.c, r0);
     let bonds = row.j.iter().zip(row.gi).zip(row.gj).zip(row.grad);
@@ -180,29 +189,29 @@ pub fn internal_acceleration(i: usize, row: BondRow, inp: &MomentumInputs, prm: 
         let half_r0_sq = 0.5 * r0 * r0;
         for (((&j, &gi), &gj), &grad) in bonds {
             let j = j as usize;
-            let mut f = pi_k * gi + inp.pk1[j] * gj;
-            let dx = xi - inp.x[j];
-            let pi = visc.pi((vi - inp.v[j]).dot(&dx), dx.norm_squared());
-            f -= (jfi + inp.jfit[j]) * grad * (half_r0_sq * pi);
+            let mut f = pi_k * gi + inp.stress.pk1[j] * gj;
+            let dx = xi - inp.motion.x[j];
+            let pi = visc.pi((vi - inp.motion.v[j]).dot(&dx), dx.norm_squared());
+            f -= (jfi + inp.stress.jfit[j]) * grad * (half_r0_sq * pi);
             a += f;
         }
     } else {
         for (((&j, &gi), &gj), _) in bonds {
-            a += pi_k * gi + inp.pk1[j as usize] * gj;
+            a += pi_k * gi + inp.stress.pk1[j as usize] * gj;
         }
     }
     a /= r0;
     if prm.hourglass > 0.0 {
-        let fi = inp.f[i];
+        let fi = inp.stress.f[i];
         let mut b = V2::zeros();
         for (&j, &(dx0, wv)) in row.j.iter().zip(row.hg) {
             let j = j as usize;
-            let xij = inp.x[j] - xi;
+            let xij = inp.motion.x[j] - xi;
             let r = xij.norm();
             if r > 0.0 {
                 let e = xij / r;
                 let di = (fi * dx0 - xij).dot(&e);
-                let dj = (inp.f[j] * dx0 - xij).dot(&e);
+                let dj = (inp.stress.f[j] * dx0 - xij).dot(&e);
                 b += e * (wv * (di + dj));
             }
         }

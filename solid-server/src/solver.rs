@@ -7,7 +7,7 @@
 //! with `accelerations` the pipeline: deformation gradient (Eq. 14/19) ->
 //! stress (Eq. 13, 15-18) -> momentum (Eq. 20-21) + loads + gravity.
 
-use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, RefPair, V2};
+use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, Motion, RefPair, Stress, V2};
 use crate::interface::{interface_segment, Chain};
 use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
 use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, Probe, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
@@ -15,6 +15,8 @@ use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
+
+mod setup;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SolidError {
@@ -97,297 +99,11 @@ fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
 }
 
 impl SolidSolver {
+    /// Builds the solver in the stages of `setup`: the bodies' lattices,
+    /// clamps and outer chains, the reference neighbours and gradients, the
+    /// initial velocity and loads, the coupling set.
     pub fn new(cfg: SolidConfig) -> Result<Self, SolidError> {
-        let bad = |s: String| Err(SolidError::Config(s));
-        if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
-            return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
-        }
-        for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("cfl", cfg.cfl)] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(format!("{name} must be positive and finite, got {v}"));
-            }
-        }
-        for (name, v) in [("alpha", cfg.alpha), ("hourglass", cfg.hourglass), ("damping", cfg.damping), ("coupling_reach", cfg.coupling_reach)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(format!("{name} must be >= 0, got {v}"));
-            }
-        }
-        if cfg.bodies.is_empty() {
-            return bad("no solid bodies".into());
-        }
-        if StressModel::try_from(cfg.stress_model).is_err() {
-            return bad(format!("unknown stress_model {}", cfg.stress_model));
-        }
-        let domain = rect(&cfg.domain).ok_or_else(|| SolidError::Config("domain missing".into()))?;
-        let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| rect(&b.rect)).collect();
-        sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(SolidError::Config)?;
-        let dp = cfg.dp;
-        let h = cfg.h_factor * dp;
-        let kind = match ProtoKernel::try_from(cfg.kernel) {
-            Ok(ProtoKernel::Gaussian) => KernelKind::Gaussian,
-            Ok(ProtoKernel::WendlandC2) => KernelKind::WendlandC2,
-            Err(_) => return bad(format!("unknown kernel {}", cfg.kernel)),
-        };
-        let kernel = Kernel::new(kind, h);
-        let mut bodies = Vec::new();
-        let (mut x0, mut body_of, mut vol0) = (Vec::new(), Vec::new(), Vec::new());
-        let mut chains = Vec::new();
-        for (b, sb) in cfg.bodies.iter().enumerate() {
-            let m = sb.material.unwrap_or_default();
-            if !(m.youngs_modulus > 0.0 && m.youngs_modulus.is_finite()) {
-                return bad(format!("bodies[{b}].youngs_modulus must be > 0, got {}", m.youngs_modulus));
-            }
-            if !(m.rho0 > 0.0 && m.rho0.is_finite()) {
-                return bad(format!("bodies[{b}].rho0 must be > 0, got {}", m.rho0));
-            }
-            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
-                return bad(format!("bodies[{b}].poisson_ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
-            }
-            let r = rect(&sb.rect).ok_or_else(|| SolidError::Config(format!("bodies[{b}].rect missing")))?;
-            if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
-                return bad(format!("bodies[{b}] {r:?} lies outside the domain {domain:?}"));
-            }
-            let hooke = Hooke2D::new(m.youngs_modulus, m.poisson_ratio, sb.plane_strain);
-            bodies.push(Body { rho0: m.rho0, youngs: m.youngs_modulus, nu: m.poisson_ratio, plane_strain: sb.plane_strain, hooke, c: (m.youngs_modulus / m.rho0).sqrt() });
-            let first = x0.len();
-            let pts = fill_rect(&r, dp);
-            if pts.is_empty() {
-                return bad(format!("bodies[{b}] holds no particle at dp = {dp}"));
-            }
-            let nx = sph::lattice::cells_across(r.width(), dp);
-            let ny = sph::lattice::cells_across(r.height(), dp);
-            if cfg.second_order_gradient && nx.min(ny) < 3 {
-                return bad(format!("bodies[{b}] is {} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or kernel_correction instead)", nx.min(ny)));
-            }
-            for p in pts {
-                x0.push(V2::new(p[0], p[1]));
-                body_of.push(b as u16);
-                vol0.push(dp * dp);
-            }
-            // Outer layer, counter-clockwise: bottom, right, top, left.
-            let id = |i: usize, j: usize| first + j * nx + i;
-            let mut ring = Vec::new();
-            for i in 0..nx {
-                ring.push(id(i, 0));
-            }
-            for j in 1..ny {
-                ring.push(id(nx - 1, j));
-            }
-            if ny > 1 {
-                for i in (0..nx.saturating_sub(1)).rev() {
-                    ring.push(id(i, ny - 1));
-                }
-            }
-            if nx > 1 {
-                for j in (1..ny.saturating_sub(1)).rev() {
-                    ring.push(id(0, j));
-                }
-            }
-            let corners = [id(0, 0), id(nx - 1, 0), id(nx - 1, ny - 1), id(0, ny - 1)];
-            chains.push((ring, corners));
-        }
-        let n = x0.len();
-        let mut clamped = vec![false; n];
-        for (c, cl) in cfg.clamps.iter().enumerate() {
-            let r = rect(&cl.region).ok_or_else(|| SolidError::Config(format!("clamps[{c}].region missing")))?;
-            let mut any = false;
-            for i in 0..n {
-                if r.contains(x0[i].x, x0[i].y) {
-                    clamped[i] = true;
-                    any = true;
-                }
-            }
-            if !any {
-                return bad(format!("clamps[{c}] {r:?} holds no solid particle"));
-            }
-        }
-        // Split rings at clamped particles into open chains.
-        let mut out_chains = Vec::new();
-        for (ring, corners) in chains {
-            let free: Vec<bool> = ring.iter().map(|&i| !clamped[i]).collect();
-            let mk = |nodes: Vec<usize>, closed| Chain { corner: nodes.iter().map(|i| corners.contains(i)).collect(), nodes, closed };
-            if free.iter().all(|&f| f) {
-                out_chains.push(mk(ring, true));
-                continue;
-            }
-            // Start just after a clamped node so that chains do not wrap.
-            let m = ring.len();
-            let s0 = (0..m).find(|&k| !free[k]).unwrap();
-            let mut cur = Vec::new();
-            for d in 1..=m {
-                let k = (s0 + d) % m;
-                if free[k] {
-                    cur.push(ring[k]);
-                } else if !cur.is_empty() {
-                    out_chains.push(mk(std::mem::take(&mut cur), false));
-                }
-            }
-            if !cur.is_empty() {
-                out_chains.push(mk(cur, false));
-            }
-        }
-
-        // Reference neighbour list, kernel gradients and the correction.
-        let s = kernel.support();
-        let (lo, hi) = x0.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| ([lo[0].min(p.x), lo[1].min(p.y)], [hi[0].max(p.x), hi[1].max(p.y)]));
-        let mut grid = CellGrid::new(lo, hi, s);
-        let xs: Vec<f64> = x0.iter().map(|p| p.x).collect();
-        let ys: Vec<f64> = x0.iter().map(|p| p.y).collect();
-        grid.rebuild(&xs, &ys);
-        let mut start = vec![0usize; n + 1];
-        let mut pairs = Vec::new();
-        for i in 0..n {
-            let mut list = Vec::new();
-            grid.for_each_neighbour(xs[i], ys[i], s * s, &xs, &ys, |j, dx, dy, r2| {
-                if j != i && body_of[j] == body_of[i] {
-                    let (w, gf) = kernel.w_and_grad_factor_r2(r2);
-                    let grad = V2::new(gf * dx, gf * dy);
-                    list.push(RefPair { j: j as u32, grad, gi: grad, gj: grad, w, dx0: V2::new(-dx, -dy), vol_j: vol0[j] });
-                }
-            });
-            list.sort_by_key(|q| q.j);
-            pairs.extend(list);
-            start[i + 1] = pairs.len();
-        }
-        // Gradient weights g_ij of Eq. 14/19 (see RefPair): the paper's
-        // grad W, the Bonet-Lok corrected B_i grad W, or the second-order ones.
-        if cfg.second_order_gradient {
-            for i in 0..n {
-                let list = &mut pairs[start[i]..start[i + 1]];
-                let g = crate::forces::quadratic_gradient_weights(list, h).ok_or_else(|| SolidError::Config(format!("second-order gradient singular at particle {i} (too few neighbours)")))?;
-                for (q, g) in list.iter_mut().zip(g) {
-                    q.gi = g;
-                }
-            }
-        } else if cfg.kernel_correction {
-            for i in 0..n {
-                let list = &mut pairs[start[i]..start[i + 1]];
-                let mut m = M2::zeros();
-                for q in list.iter() {
-                    m += q.dx0 * q.grad.transpose() * q.vol_j;
-                }
-                let b = m.try_inverse().map(|mi| mi.transpose()).ok_or_else(|| SolidError::Config(format!("kernel correction singular at particle {i}")))?;
-                for q in list.iter_mut() {
-                    q.gi = b * q.grad;
-                }
-            }
-        }
-        // gj = -g_ji: look up the reverse pair (lists are sorted by j).
-        if cfg.second_order_gradient || cfg.kernel_correction {
-            let gij: Vec<V2> = pairs.iter().map(|q| q.gi).collect();
-            for i in 0..n {
-                for k in start[i]..start[i + 1] {
-                    let j = pairs[k].j as usize;
-                    let r = &pairs[start[j]..start[j + 1]];
-                    let kk = r.binary_search_by_key(&(i as u32), |q| q.j).map_err(|_| SolidError::Config(format!("neighbour list not symmetric at particles {i}, {j}")))?;
-                    pairs[k].gj = -gij[start[j] + kk];
-                }
-            }
-        }
-        let ghosts = if cfg.mirror_clamp {
-            let regions: Vec<Rect> = cfg.clamps.iter().filter_map(|c| rect(&c.region)).collect();
-            mirror_ghosts(&regions, &x0, &body_of, &clamped, &grid, &xs, &ys, s, dp)?
-        } else {
-            Vec::new()
-        };
-        let mut v = vec![V2::zeros(); n];
-        if let Some(pm) = &cfg.initial_velocity {
-            if !(pm.length > 0.0 && pm.kl > 0.0 && pm.v_tip.is_finite()) {
-                return bad("initial_velocity needs length > 0, kl > 0 and a finite v_tip".into());
-            }
-            for i in 0..n {
-                let sd = x0[i].x - pm.x_clamp;
-                if sd > 0.0 && !clamped[i] {
-                    v[i].y = plate_mode_velocity(sd, pm.length, pm.kl, pm.v_tip);
-                }
-            }
-        }
-        // Loads.
-        let mut load_particles = Vec::new();
-        for (l, ld) in cfg.loads.iter().enumerate() {
-            let r = rect(&ld.region).ok_or_else(|| SolidError::Config(format!("loads[{l}].region missing")))?;
-            let ids: Vec<usize> = (0..n).filter(|&i| r.contains(x0[i].x, x0[i].y) && !clamped[i]).collect();
-            if ids.is_empty() {
-                return bad(format!("loads[{l}] {r:?} holds no free solid particle"));
-            }
-            if !(ld.fx.is_finite() && ld.fy.is_finite() && ld.ramp_time >= 0.0) {
-                return bad(format!("loads[{l}] needs finite fx, fy and ramp_time >= 0"));
-            }
-            for &i in &ids {
-                let b = &cfg.bodies[body_of[i] as usize];
-                let thick = if b.plane_strain || b.thickness <= 0.0 { 1.0 } else { b.thickness };
-                let m = bodies[body_of[i] as usize].rho0 * vol0[i];
-                load_particles.push((i, V2::new(ld.fx, ld.fy) / (thick * ids.len() as f64 * m), ld.ramp_time));
-            }
-        }
-        // Coupling set: particles within the fluid kernel's reach of their body's surface.
-        let mut coupling = Vec::new();
-        if cfg.coupling_reach > 0.0 {
-            for i in 0..n {
-                let r = rect(&cfg.bodies[body_of[i] as usize].rect).unwrap();
-                let d = (x0[i].x - r.x0).min(r.x1 - x0[i].x).min(x0[i].y - r.y0).min(r.y1 - x0[i].y);
-                if d < cfg.coupling_reach {
-                    coupling.push(i);
-                }
-            }
-        }
-        let mut cidx = vec![u32::MAX; n];
-        for (k, &i) in coupling.iter().enumerate() {
-            cidx[i] = k as u32;
-        }
-        let mut iface = Vec::new();
-        if !coupling.is_empty() {
-            for (c, ch) in out_chains.iter().enumerate() {
-                for (k, &i) in ch.nodes.iter().enumerate() {
-                    // Eq. 23 leaves the corners out (option: their faces' share).
-                    if (cfg.interface_corners || !ch.corner[k]) && cidx[i] != u32::MAX {
-                        iface.push((c, k, cidx[i]));
-                    }
-                }
-            }
-        }
-        let gvec = V2::new(cfg.gravity_x, cfg.gravity_y);
-        let mut solver = SolidSolver {
-            bodies,
-            body_of,
-            x: x0.clone(),
-            u: vec![V2::zeros(); n],
-            a: vec![V2::zeros(); n],
-            v,
-            x0,
-            vol0,
-            clamped,
-            bonds: Bonds::new(start, &pairs, cfg.hourglass > 0.0),
-            f: vec![M2::identity(); n],
-            pk1: vec![M2::zeros(); n],
-            jfit: vec![M2::identity(); n],
-            state: vec![StressState::default(); n],
-            load_particles,
-            fluid_acc: vec![V2::zeros(); n],
-            coupling,
-            chains: out_chains,
-            iface,
-            kernel,
-            h,
-            g: gvec,
-            t: 0.0,
-            step: 0,
-            domain,
-            blow_up: None,
-            dt_eigen: None,
-            ghost_acc: vec![V2::zeros(); ghosts.len()],
-            ghosts,
-            cfg,
-        };
-        if let Some(i) = solver.accelerations() {
-            return bad(format!("deformation gradient singular at particle {i} in the reference state"));
-        }
-        if solver.cfg.second_order_gradient || solver.cfg.mirror_clamp {
-            let w2 = solver.largest_stiffness_eigenvalue(200);
-            // No free particle (or no stiffness): the cfl bound stands alone.
-            solver.dt_eigen = (w2.is_finite() && w2 > 0.0).then(|| EIGEN_SAFETY * 2.0 / w2.sqrt());
-        }
-        Ok(solver)
+        setup::build(cfg)
     }
 
     pub fn len(&self) -> usize {
@@ -515,7 +231,7 @@ impl SolidSolver {
                 *jf = state[i].j_f_inv_t;
             });
         }
-        let inp = MomentumInputs { x: &self.x, v: &self.v, u: &self.u, pk1: &self.pk1, jfit: &self.jfit, f: &self.f };
+        let inp = MomentumInputs { motion: Motion { x: &self.x, v: &self.v, u: &self.u }, stress: Stress { pk1: &self.pk1, jfit: &self.jfit, f: &self.f } };
         let ramp = |t: f64, r: f64| if r > 0.0 { (t / r).min(1.0) } else { 1.0 };
         let (clamped, fluid, g, damping) = (&self.clamped, &self.fluid_acc, self.g, self.cfg.damping);
         let (cfg, h, v) = (&self.cfg, self.h, &self.v);
@@ -610,15 +326,7 @@ impl SolidSolver {
     /// Advances from t to t + dt in equal substeps no larger than the stable
     /// step, with the fluid loads held fixed.
     pub fn advance(&mut self, t: f64, dt: f64, loads: Option<&FluidLoads>) -> Result<(SolidKinematics, f64, StepStats), SolidError> {
-        if !(t.is_finite() && dt.is_finite() && dt > 0.0) {
-            return Err(SolidError::Request(format!("t = {t} and dt = {dt} must be finite with dt > 0")));
-        }
-        if (t - self.t).abs() > 1e-9 * (1.0 + t.abs()) {
-            return Err(SolidError::Request(format!("t = {t} does not match the solver's time {}", self.t)));
-        }
-        if let Some(b) = &self.blow_up {
-            return Err(SolidError::Request(format!("solver stopped after a blow-up: {}", b.reason)));
-        }
+        cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(SolidError::Request)?;
         if let Some(l) = loads {
             if !(l.pressure.is_empty() && l.force_x.is_empty() && self.coupling.is_empty()) {
                 self.set_loads(l)?;
@@ -773,62 +481,4 @@ impl SolidSolver {
         }
         s
     }
-}
-
-/// (ghost, image) pairs of the mirror clamp. A clamp's faces are the edges of
-/// its region with free particles of the same body just beyond them; each
-/// clamped particle within the kernel support of a face is paired with the
-/// free particle at its mirror image across the nearest face. The image must
-/// be a particle: the face has to lie midway between two particle rows.
-#[allow(clippy::too_many_arguments)]
-fn mirror_ghosts(clamps: &[Rect], x0: &[V2], body_of: &[u16], clamped: &[bool], grid: &CellGrid, xs: &[f64], ys: &[f64], support: f64, dp: f64) -> Result<Vec<(usize, usize)>, SolidError> {
-    let n = x0.len();
-    let coord = |p: &V2, axis: usize| if axis == 0 { p.x } else { p.y };
-    let mut taken = vec![false; n];
-    let mut out = Vec::new();
-    for (c, r) in clamps.iter().enumerate() {
-        let across = |p: &V2, axis: usize| if axis == 0 { p.y >= r.y0 && p.y <= r.y1 } else { p.x >= r.x0 && p.x <= r.x1 };
-        // (axis, coordinate of the edge, outward sign)
-        let faces: Vec<(usize, f64, f64)> = [(0, r.x0, -1.0), (0, r.x1, 1.0), (1, r.y0, -1.0), (1, r.y1, 1.0)]
-            .into_iter()
-            .filter(|&(axis, e, sgn)| {
-                (0..n).any(|i| {
-                    let d = (coord(&x0[i], axis) - e) * sgn;
-                    !clamped[i] && d > 0.0 && d < dp && across(&x0[i], axis)
-                })
-            })
-            .collect();
-        for j in 0..n {
-            if !clamped[j] || taken[j] || !r.contains(x0[j].x, x0[j].y) {
-                continue;
-            }
-            let Some(&(axis, e, _)) =
-                faces.iter().filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support).min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
-            else {
-                continue;
-            };
-            let mut m = x0[j];
-            if axis == 0 {
-                m.x = 2.0 * e - m.x;
-            } else {
-                m.y = 2.0 * e - m.y;
-            }
-            let mut image = None;
-            grid.for_each_neighbour(m.x, m.y, (1e-3 * dp).powi(2), xs, ys, |k, _, _, _| {
-                if !clamped[k] && body_of[k] == body_of[j] {
-                    image = Some(k);
-                }
-            });
-            let Some(k) = image else {
-                let name = if axis == 0 { "x" } else { "y" };
-                return Err(SolidError::Config(format!(
-                    "clamps[{c}]: mirror_clamp finds no free particle at ({:.6}, {:.6}), the image of clamped particle {j} across the face {name} = {e}: put the clamp face midway between two particle rows",
-                    m.x, m.y
-                )));
-            };
-            taken[j] = true;
-            out.push((j, k));
-        }
-    }
-    Ok(out)
 }

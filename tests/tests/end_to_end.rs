@@ -155,10 +155,10 @@ fn fluid_only_case_starts_no_solid_server() {
     let o = run_case("hydrostatic.toml", &out, &["run.end_time=0.05"]);
     assert!(o.status.success(), "{}", text(&o));
     let sum = summary(&out);
-    assert_eq!((sum.solid_particles, sum.solid_substeps), (0, 0));
-    assert!(sum.fluid_substeps > 5, "{}", sum.fluid_substeps);
+    assert_eq!((sum.solid.particles, sum.solid.substeps), (0, 0));
+    assert!(sum.fluid.substeps > 5, "{}", sum.fluid.substeps);
     // Strides: one Advance per output interval, not per step.
-    assert_eq!(sum.coupled_steps, 5);
+    assert_eq!(sum.steps.coupled, 5);
     assert!(out.join("hydrostatic_probes.csv").exists() && out.join("hydrostatic_fluid.pvd").exists());
     let csv = std::fs::read_to_string(out.join("hydrostatic_probes.csv")).unwrap();
     assert!(csv.starts_with("t [s],p_bed pressure at (0.5,0.1) [Pa]"), "{csv}");
@@ -170,8 +170,8 @@ fn solid_only_case_starts_no_fluid_server() {
     let o = run_case("oscillating_plate.toml", &out, &["run.end_time=0.01", "solid.dp=0.002", "run.probe_interval=0.002"]);
     assert!(o.status.success(), "{}", text(&o));
     let sum = summary(&out);
-    assert_eq!((sum.fluid_particles, sum.wall_particles, sum.fluid_substeps), (0, 0, 0));
-    assert!(sum.solid_substeps > 0);
+    assert_eq!((sum.fluid.particles, sum.fluid.walls, sum.fluid.substeps), (0, 0, 0));
+    assert!(sum.solid.substeps > 0);
 }
 
 /// The run drives both solvers over their Advance streams; a solid solver that
@@ -185,7 +185,7 @@ fn a_solver_without_the_advance_stream_is_driven_unary_to_the_same_result() {
         let o = small_coupled(&out, extra);
         assert!(o.status.success(), "{name}: {}", text(&o));
         let sum = summary(&out);
-        assert_eq!([sum.fluid_streamed, sum.solid_streamed], streamed, "{name}");
+        assert_eq!([sum.fluid.streamed, sum.solid.streamed], streamed, "{name}");
         std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap()
     };
     let streamed = probes("stream_both", &[], [true, true]);
@@ -211,7 +211,7 @@ fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
         let sum = summary(&out);
         let csv = std::fs::read(out.join("hydrostatic_elastic_plate_probes.csv")).unwrap();
         assert_eq!(csv.iter().filter(|&&b| b == b'\n').count(), 1 + 11, "{name}: 11 probe rows to 0.01 s");
-        (csv, [sum.fluid_snapshots, sum.solid_snapshots])
+        (csv, [sum.fluid.snapshots, sum.solid.snapshots])
     };
     // To 0.01 s: 11 probe rows, VTK at 0, 0.005 and 0.01 s.
     let (csv, snapshots) = run("advance_probes", &[]);
@@ -246,7 +246,7 @@ fn replay_reproduces_each_solver_bit_for_bit() {
             "{setting:?}: {:?}",
             index.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>()
         );
-        let steps = summary(&out).coupled_steps;
+        let steps = summary(&out).steps.coupled;
         for which in [Which::Solid, Which::Fluid] {
             let r = replay(&log, which).unwrap_or_else(|e| panic!("{setting:?} {which:?}: {e}"));
             // The solid's last answer is checked by its statistics alone (no step after it).
@@ -323,7 +323,7 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
             .unwrap();
         assert!(o.status.success(), "{}", text(&o));
         let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
-        (csv_column(&csv, 1), summary(&out).coupled_steps)
+        (csv_column(&csv, 1), summary(&out).steps.coupled)
     };
     let (u1, n1) = run(1);
     let (u3, n3) = run(3);
@@ -354,7 +354,7 @@ fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     assert!(o.status.success(), "{}", text(&o));
     // The coordinator's count (`band` on the case's probe, `sinks::compare::band`).
     let sum = summary(&out);
-    let b = sum.bands.iter().find(|b| b.probe == "ux_top_right").expect("the band check of ux_top_right");
+    let b = sum.probes.bands.iter().find(|b| b.probe == "ux_top_right").expect("the band check of ux_top_right");
     let (inside, of, peak_ref) = (b.inside, b.of, b.peak_ref);
     let csv = std::fs::read_to_string(out.join("dam_break_elastic_obstacle_probes.csv")).unwrap();
     let peak = csv_column(&csv, 1).into_iter().fold(f64::MIN, f64::max);

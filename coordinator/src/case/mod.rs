@@ -115,13 +115,29 @@ pub fn read_reference(dir: &Path, r: &Reference) -> Result<Vec<(f64, f64)>, Stri
     Ok(out)
 }
 
+/// What the case tests share: the shipped case files, and the error a case
+/// with overrides is refused with.
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) mod testing {
+    use std::path::{Path, PathBuf};
 
-    fn cases_dir() -> std::path::PathBuf {
+    pub fn cases_dir() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases")
     }
+
+    pub fn refused(name: &str, sets: &[&str]) -> super::CaseError {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        match super::load(&cases_dir().join(name), &sets) {
+            Ok(_) => panic!("{name} with {sets:?} loads"),
+            Err(e) => e,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::{cases_dir, refused};
+    use super::*;
 
     #[test]
     fn every_shipped_case_loads_and_validates() {
@@ -141,20 +157,16 @@ mod tests {
         let lc = load(&cases_dir().join("sloshing_tank.toml"), &[]).unwrap();
         assert_eq!(lc.case.coupling.fluid_substeps, 1);
         assert!(!lc.case.coupling.subcycle && !lc.case.coupling.momentum_conserving);
-        let e = load(&cases_dir().join("elastic_gate.toml"), &["coupling.fluid_substeps=0".into()]).unwrap_err();
+        let e = refused("elastic_gate.toml", &["coupling.fluid_substeps=0"]);
         assert_eq!(e.key, "coupling.fluid_substeps");
         assert!(e.file.ends_with("elastic_gate.toml"), "{e}");
     }
 
     #[test]
     fn an_unknown_or_mistyped_key_is_named_with_its_table() {
-        let f = cases_dir().join("sloshing_tank.toml");
-        let e = load(&f, &["fluid.kernl=\"wendland_c2\"".into()]).unwrap_err();
-        assert_eq!(e.key, "fluid.kernl", "{e}");
-        let e = load(&f, &["fluid.dp=\"fine\"".into()]).unwrap_err();
-        assert_eq!(e.key, "fluid.dp", "{e}");
-        let e = load(&f, &["probes.0.x=\"left\"".into()]).unwrap_err();
-        assert_eq!(e.key, "probes[0].x", "{e}");
+        for (set, key) in [("fluid.kernl=\"wendland_c2\"", "fluid.kernl"), ("fluid.dp=\"fine\"", "fluid.dp"), ("probes.0.x=\"left\"", "probes[0].x")] {
+            assert_eq!(refused("sloshing_tank.toml", &[set]).key, key, "{set}");
+        }
     }
 
     /// A bad choice is named with its key, and the error lists the valid ones.
@@ -170,7 +182,7 @@ mod tests {
             ("run.vtk_format=\"hdf5\"", "run.vtk_format", &["binary", "ascii"]),
             ("run.log_compression=\"gzip\"", "run.log_compression", &["lz4", "zstd", "none"]),
         ] {
-            let e = load(&f, &[set.into()]).unwrap_err();
+            let e = refused("elastic_gate.toml", &[set]);
             assert_eq!(e.key, key, "{e}");
             for v in valid {
                 assert!(e.reason.contains(&format!("`{v}`")), "{set}: {e}");

@@ -204,46 +204,26 @@ fn probes(lc: &LoadedCase) -> Result<(), CaseError> {
 #[cfg(test)]
 mod tests {
     use crate::case::load;
-    use std::path::Path;
+    use crate::case::testing::{cases_dir, refused};
 
-    fn case(name: &str) -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases").join(name)
-    }
-
+    /// Each check names its key (and, where it says why, the other key or entry).
     #[test]
-    fn two_probes_with_one_name_are_refused() {
-        let e = load(&case("dam_break_elastic_obstacle.toml"), &["probes.1.name=\"ux_top_right\"".into()]).unwrap_err();
-        assert_eq!(e.key, "probes[1].name", "{e}");
-        assert!(e.reason.contains("probes[0]"), "{e}");
-    }
-
-    #[test]
-    fn a_band_needs_two_references_and_a_tolerance() {
-        let f = case("dam_break_elastic_obstacle.toml");
-        assert_eq!(load(&f, &[]).unwrap().case.probes[0].band, Some(0.001));
-        let e = load(&f, &["probes.1.band=0.001".into()]).unwrap_err();
-        assert_eq!(e.key, "probes[1].band", "{e}");
-        let e = load(&f, &["probes.0.band=-1".into()]).unwrap_err();
-        assert_eq!(e.key, "probes[0].band", "{e}");
-    }
-
-    #[test]
-    fn numbers_out_of_range_are_named_by_key() {
-        for (name, set, key) in [
-            ("hydrostatic.toml", "fluid.dp=-0.02", "fluid.dp"),
-            ("oscillating_plate.toml", "solid.bodies.0.youngs_modulus=0", "solid.bodies[0].youngs_modulus"),
-            ("oscillating_plate.toml", "domain=[0.0, 0.0, 0.1, 0.1]", "solid.bodies[0].rect"),
-            ("dam_break.toml", "run.output_interval=1e-9", "run.output_interval"),
-            ("hydrostatic.toml", "fluid.viscosity=1", "fluid.viscosity"),
+    fn a_value_out_of_range_is_named_by_its_key() {
+        for (name, sets, key) in [
+            ("hydrostatic.toml", ["fluid.dp=-0.02"].as_slice(), "fluid.dp"),
+            ("oscillating_plate.toml", &["solid.bodies.0.youngs_modulus=0"], "solid.bodies[0].youngs_modulus"),
+            ("oscillating_plate.toml", &["domain=[0.0, 0.0, 0.1, 0.1]"], "solid.bodies[0].rect"),
+            ("dam_break.toml", &["run.output_interval=1e-9"], "run.output_interval"),
+            ("hydrostatic.toml", &["fluid.viscosity=1"], "fluid.viscosity"),
+            ("hydrostatic.toml", &["fluid.kernel_correction=true", "fluid.pair_sweep=\"gather\""], "fluid.kernel_correction"),
+            ("dam_break_elastic_obstacle.toml", &["probes.1.name=\"ux_top_right\""], "probes[1].name"),
+            // A band needs two references and a tolerance >= 0.
+            ("dam_break_elastic_obstacle.toml", &["probes.1.band=0.001"], "probes[1].band"),
+            ("dam_break_elastic_obstacle.toml", &["probes.0.band=-1"], "probes[0].band"),
         ] {
-            let e = load(&case(name), &[set.into()]).unwrap_err();
-            assert_eq!(e.key, key, "{set}: {e}");
+            assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }
-    }
-
-    #[test]
-    fn the_kernel_correction_needs_the_symmetric_sweep() {
-        let e = load(&case("hydrostatic.toml"), &["fluid.kernel_correction=true".into(), "fluid.pair_sweep=\"gather\"".into()]).unwrap_err();
-        assert_eq!(e.key, "fluid.kernel_correction", "{e}");
+        assert!(refused("dam_break_elastic_obstacle.toml", &["probes.1.name=\"ux_top_right\""]).reason.contains("probes[0]"));
+        assert_eq!(load(&cases_dir().join("dam_break_elastic_obstacle.toml"), &[]).unwrap().case.probes[0].band, Some(0.001));
     }
 }

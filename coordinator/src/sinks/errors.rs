@@ -5,6 +5,12 @@
 use super::summary::{ProbeError, RunSummary};
 use crate::case::LoadedCase;
 
+/// The times a sampled series crosses zero between samples a, b where
+/// `crosses(a, b)`, by linear interpolation.
+fn zero_crossings(ts: &[f64], vs: &[f64], crosses: impl Fn(f64, f64) -> bool) -> Vec<f64> {
+    (1..vs.len()).filter(|&m| crosses(vs[m - 1], vs[m])).map(|m| ts[m - 1] + (ts[m] - ts[m - 1]) * vs[m - 1] / (vs[m - 1] - vs[m])).collect()
+}
+
 fn err(measure: String, value: f64) -> ProbeError {
     ProbeError { measure, value }
 }
@@ -13,11 +19,11 @@ fn err(measure: String, value: f64) -> ProbeError {
 /// the reference peak; then the probes' own targets ([`target_errors`]).
 pub fn errors(lc: &LoadedCase, s: &RunSummary) -> Vec<ProbeError> {
     let mut out = Vec::new();
-    for c in &s.comparisons {
+    for c in &s.probes.comparisons {
         out.push(err(format!("{} rms/peak vs {}", c.probe, c.reference), c.rms / c.peak_ref.abs().max(1e-300)));
         out.push(err(format!("{} peak err vs {}", c.probe, c.reference), (c.peak - c.peak_ref).abs() / c.peak_ref.abs().max(1e-300)));
     }
-    for b in &s.bands {
+    for b in &s.probes.bands {
         out.push(err(format!("{} out of band", b.probe), (b.of - b.inside) as f64 / b.of.max(1) as f64));
     }
     out.extend(target_errors(lc, s));
@@ -30,22 +36,11 @@ pub fn errors(lc: &LoadedCase, s: &RunSummary) -> Vec<ProbeError> {
 fn target_errors(lc: &LoadedCase, s: &RunSummary) -> Vec<ProbeError> {
     let mut out = Vec::new();
     for (k, p) in lc.case.probes.iter().enumerate() {
-        let Some(series) = s.probe_series.get(k) else { continue };
-        let ts: Vec<f64> = s.probe_times.iter().map(|t| t * p.time_scale).collect();
+        let Some(series) = s.probes.series.get(k) else { continue };
+        let ts: Vec<f64> = s.probes.times.iter().map(|t| t * p.time_scale).collect();
         if let Some(e) = p.expect_period {
-            let mut ups = Vec::new();
-            for m in 1..series.len() {
-                if series[m - 1] < 0.0 && series[m] >= 0.0 {
-                    ups.push(ts[m - 1] + (ts[m] - ts[m - 1]) * (-series[m - 1]) / (series[m] - series[m - 1]));
-                }
-            }
-            let mut downs = Vec::new();
-            for m in 1..series.len() {
-                if series[m - 1] > 0.0 && series[m] <= 0.0 {
-                    downs.push(ts[m - 1] + (ts[m] - ts[m - 1]) * series[m - 1] / (series[m - 1] - series[m]));
-                }
-            }
-            let cross = if ups.len() >= 2 { ups } else { downs };
+            let ups = zero_crossings(&ts, series, |a, b| a < 0.0 && b >= 0.0);
+            let cross = if ups.len() >= 2 { ups } else { zero_crossings(&ts, series, |a, b| a > 0.0 && b <= 0.0) };
             if cross.len() >= 2 {
                 let period = (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64;
                 out.push(err(format!("{} period err vs {e}", p.name), (period - e).abs() / e));

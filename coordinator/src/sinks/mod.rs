@@ -129,10 +129,7 @@ impl Outputs {
                 continue;
             }
             let snap = Snapshot::take(p, due.vtk).await?;
-            *match p.role {
-                Role::Fluid => &mut sum.fluid_snapshots,
-                Role::Solid => &mut sum.solid_snapshots,
-            } += 1;
+            sum.solver_mut(p.role).snapshots += 1;
             for (k, &i) in columns.iter().enumerate() {
                 row[i] = snap.probe_values().get(k).copied().unwrap_or(f64::NAN);
             }
@@ -162,9 +159,9 @@ impl Outputs {
     /// Closes the log and the VTK series (their `.pvd` per solver).
     pub fn close(&mut self, roles: &[Role], sum: &mut RunSummary) -> Result<(), String> {
         if let Some(mut l) = self.log.take() {
-            sum.log_bytes = l.bytes_queued;
+            sum.log.bytes = l.bytes_queued;
             let w = l.finish()?;
-            (sum.log_messages, sum.log_writer_cpu) = (w.messages, w.writer_cpu_seconds);
+            (sum.log.messages, sum.log.writer_cpu_seconds) = (w.messages, w.writer_cpu_seconds);
         }
         if let Some(mut vtk) = self.vtk.take() {
             vtk.finish()?;
@@ -186,7 +183,7 @@ impl Outputs {
             for r in &p.reference {
                 let pts = read_reference(lc.dir(), r)?;
                 let label = r.label.clone().unwrap_or_else(|| r.file.clone());
-                sum.comparisons.extend(compare::compare(&p.name, &label, &ts, &t.series[k], &pts));
+                sum.probes.comparisons.extend(compare::compare(&p.name, &label, &ts, &t.series[k], &pts));
                 refs.push((label, pts));
             }
             let checked = p.band.and_then(|tol| {
@@ -200,13 +197,13 @@ impl Outputs {
                     eprintln!("warning: plot of {} skipped: {e}", p.name);
                 }
             }
-            sum.bands.extend(checked);
+            sum.probes.bands.extend(checked);
         }
-        sum.probe_csv = t.csv.map(|c| c.path);
-        sum.probe_names = t.specs.iter().map(|p| p.name.clone()).collect();
-        sum.probe_series = t.series;
-        sum.probe_times = t.times;
-        sum.probe_errors = errors::errors(lc, sum);
+        sum.probes.csv = t.csv.map(|c| c.path);
+        sum.probes.names = t.specs.iter().map(|p| p.name.clone()).collect();
+        sum.probes.series = t.series;
+        sum.probes.times = t.times;
+        sum.probes.errors = errors::errors(lc, sum);
         Ok(())
     }
 }

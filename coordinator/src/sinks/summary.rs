@@ -57,63 +57,95 @@ pub struct ProbeError {
     pub value: f64,
 }
 
+/// What one solver did over a run.
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
-pub struct RunSummary {
-    pub case: String,
-    pub exit: Exit,
-    pub blow_up: Option<BlowUp>,
-    pub error: Option<String>,
-    pub fluid_particles: u64,
-    pub wall_particles: u64,
-    pub solid_particles: u64,
+pub struct SolverReport {
+    /// Its particles (the fluid's without its walls).
+    pub particles: u64,
+    /// The fluid's wall (dummy) particles.
+    pub walls: u64,
+    /// Its own steps (a solver may take several per coupling step).
+    pub substeps: u64,
+    /// The compute time it reported, s.
+    pub compute_seconds: f64,
+    /// Wall time of its Advance round trips as the coordinator sees them
+    /// (compute plus transport, encoding and the server's hand-over), s.
+    pub advance_rpc_seconds: f64,
+    /// Advance went over its lockstep stream, not unary calls.
+    pub streamed: bool,
+    /// Snapshot calls at probe and output times (a probe time whose values
+    /// came with the Advance answer needs none; VTK outputs always do).
+    pub snapshots: u64,
+}
+
+/// The MCAP log's size and cost.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct LogReport {
+    pub messages: u64,
+    pub bytes: u64,
+    /// The writer thread's CPU time, s (off the loop, on the machine's cores).
+    pub writer_cpu_seconds: Option<f64>,
+}
+
+/// What the coupling steps did.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct Steps {
+    /// Coupled steps (exchanges), or strides of a one-solver run.
+    pub coupled: u64,
     /// Solid particles sent to the fluid each exchange (the coupling set:
     /// within the fluid kernel's reach of the body's surface).
     pub coupling_particles: u64,
-    /// Coupled steps (exchanges), or strides of a one-solver run.
-    pub coupled_steps: u64,
-    pub fluid_substeps: u64,
-    pub solid_substeps: u64,
+    /// Steps that ended with a fluid particle inside the solid (warn-only mode).
+    pub penetrations: u64,
+    /// Fluid particles removed for leaving the domain (`fluid.remove_escaped`), and their mass, kg/m.
+    pub escaped: u64,
+    pub escaped_mass: f64,
+}
+
+/// Where the time went.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct Timing {
     pub wall_seconds: f64,
     /// Wall time of the stepping loop alone (no launch, configure, shutdown).
     pub loop_seconds: f64,
-    pub fluid_compute: f64,
-    pub solid_compute: f64,
-    /// Wall time of the loop's Advance round trips as the coordinator sees
-    /// them (compute plus transport, encoding and the server's hand-over), s.
-    pub fluid_advance_rpc: f64,
-    pub solid_advance_rpc: f64,
-    pub fluid_streamed: bool,
-    pub solid_streamed: bool,
-    /// Snapshot calls at probe and output times (a probe time whose values
-    /// came with the Advance answer needs none; VTK outputs always do).
-    pub fluid_snapshots: u64,
-    pub solid_snapshots: u64,
-    pub log_bytes: u64,
-    pub log_messages: u64,
-    /// The MCAP writer thread's CPU time, s (off the loop, on the machine's cores).
-    pub log_writer_cpu: Option<f64>,
     /// CPU time of `cosim` itself (the loop, the log's and the VTK writer's
     /// threads) from the loop's start to its log and files written, s.
     pub coordinator_cpu: Option<f64>,
     /// The machine's CPU shares over the run (busy, stolen by the hypervisor).
     pub host: Option<HostShare>,
-    /// Coupled steps that ended with a fluid particle inside the solid (warn-only mode).
-    pub penetration_steps: u64,
-    /// Fluid particles removed for leaving the domain (`fluid.remove_escaped`), and their mass, kg/m.
-    pub escaped: u64,
-    pub escaped_mass: f64,
+}
+
+/// The probes against their references and targets.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct ProbeReport {
+    pub csv: Option<PathBuf>,
+    pub names: Vec<String>,
     pub comparisons: Vec<Comparison>,
     /// Probes with a `band`: where they lie against their references' band.
     pub bands: Vec<BandCheck>,
     /// Every probe's errors against its references and its analytical targets.
-    pub probe_errors: Vec<ProbeError>,
-    pub probe_csv: Option<PathBuf>,
-    pub probe_names: Vec<String>,
+    pub errors: Vec<ProbeError>,
     /// The probe rows (also in the probe CSV; not in summary.json).
     #[serde(skip)]
-    pub probe_times: Vec<f64>,
+    pub times: Vec<f64>,
     #[serde(skip)]
-    pub probe_series: Vec<Vec<f64>>,
+    pub series: Vec<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub case: String,
+    pub exit: Exit,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blow_up: Option<BlowUp>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    pub fluid: SolverReport,
+    pub solid: SolverReport,
+    pub steps: Steps,
+    pub timing: Timing,
+    pub log: LogReport,
+    pub probes: ProbeReport,
 }
 
 impl RunSummary {
@@ -121,38 +153,39 @@ impl RunSummary {
     /// encoding, logging, probe snapshots and output files), s. The solvers
     /// run one after the other in the coupled loop, so their compute times add.
     pub fn coordination_seconds(&self) -> f64 {
-        (self.loop_seconds - self.fluid_compute - self.solid_compute).max(0.0)
+        (self.timing.loop_seconds - self.fluid.compute_seconds - self.solid.compute_seconds).max(0.0)
     }
 
     /// Share of the stepping loop that is coordination.
     pub fn coordination_share(&self) -> f64 {
-        self.coordination_seconds() / self.loop_seconds.max(1e-9)
+        self.coordination_seconds() / self.timing.loop_seconds.max(1e-9)
     }
 
     /// Particle-steps per second of wall time, both solvers.
     pub fn particle_steps_per_second(&self) -> f64 {
-        (self.fluid_particles as f64 * self.fluid_substeps as f64 + self.solid_particles as f64 * self.solid_substeps as f64) / self.wall_seconds.max(1e-9)
+        [&self.fluid, &self.solid].iter().map(|s| s.particles as f64 * s.substeps as f64).sum::<f64>() / self.timing.wall_seconds.max(1e-9)
     }
 
     /// Adds one Advance answer of `role` (its substeps, compute and round
     /// trip); the fluid's escapes are counted, the first one warned of.
     pub fn record(&mut self, role: Role, st: &pb::StepStats, rpc_seconds: f64) {
+        let s = self.solver_mut(role);
+        s.substeps += st.substeps;
+        s.compute_seconds += st.compute_seconds;
+        s.advance_rpc_seconds += rpc_seconds;
+        if role == Role::Fluid {
+            if let (Some(b), 0) = (&st.first_escape, self.steps.escaped) {
+                eprintln!("warning: step {}, t = {:.6} s: {} (further removals counted)", b.step, b.time, b.reason);
+            }
+            self.steps.escaped += st.escaped;
+            self.steps.escaped_mass = st.escaped_mass;
+        }
+    }
+
+    pub fn solver_mut(&mut self, role: Role) -> &mut SolverReport {
         match role {
-            Role::Fluid => {
-                self.fluid_substeps += st.substeps;
-                self.fluid_compute += st.compute_seconds;
-                self.fluid_advance_rpc += rpc_seconds;
-                if let (Some(b), 0) = (&st.first_escape, self.escaped) {
-                    eprintln!("warning: step {}, t = {:.6} s: {} (further removals counted)", b.step, b.time, b.reason);
-                }
-                self.escaped += st.escaped;
-                self.escaped_mass = st.escaped_mass;
-            }
-            Role::Solid => {
-                self.solid_substeps += st.substeps;
-                self.solid_compute += st.compute_seconds;
-                self.solid_advance_rpc += rpc_seconds;
-            }
+            Role::Fluid => &mut self.fluid,
+            Role::Solid => &mut self.solid,
         }
     }
 
@@ -160,22 +193,22 @@ impl RunSummary {
     /// mode); warns of the first.
     pub fn note_penetration(&mut self, step: u64, st: &pb::StepStats) {
         if let Some(b) = &st.first_penetration {
-            if self.penetration_steps == 0 {
+            if self.steps.penetrations == 0 {
                 eprintln!("warning: step {step}, t = {:.6} s: {} (counted, not stopped: coupling.penetration_warn_only)", b.time, b.reason);
             }
-            self.penetration_steps += 1;
+            self.steps.penetrations += 1;
         }
     }
 
     /// A probe's column by name (in a summary kept by the run, not one read
     /// from summary.json, which leaves the rows to the probe CSV).
     pub fn probe(&self, name: &str) -> Option<&[f64]> {
-        self.probe_names.iter().position(|n| n == name).and_then(|k| self.probe_series.get(k)).map(Vec::as_slice)
+        self.probes.names.iter().position(|n| n == name).and_then(|k| self.probes.series.get(k)).map(Vec::as_slice)
     }
 
     /// One error measure by its name.
     pub fn probe_error(&self, measure: &str) -> Option<f64> {
-        self.probe_errors.iter().find(|e| e.measure == measure).map(|e| e.value)
+        self.probes.errors.iter().find(|e| e.measure == measure).map(|e| e.value)
     }
 
     pub fn write(&self, out: &Path) -> Result<(), String> {

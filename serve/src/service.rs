@@ -1,0 +1,86 @@
+//! The gRPC service of a solver, written once for the fluid and the solid:
+//! [`solver_service!`] makes the server type and its tonic trait impl from
+//! the solver's plain API (`new`, `advance`, `probe_values`, `snapshot`).
+
+/// Defines `$server`, the service `$service` (a `cosim.v1` solver service)
+/// over the solver library type `$solver`:
+/// - Configure builds `$solver::new(config)` off the serving thread and
+///   answers `$configured(&solver)`;
+/// - Advance and AdvanceStream step it inside its pool with the request's
+///   `$partner` field and answer `$sent` (and the probes when asked);
+/// - Snapshot and Shutdown.
+///
+/// `$error` is the solver's error type (`Config(String) | Request(String)`,
+/// both INVALID_ARGUMENT). Further methods of the service (the fluid's
+/// Describe) follow in `{ ... }`.
+#[macro_export]
+macro_rules! solver_service {
+    (
+        $server:ident: $service:path, $solver:ty, $error:ident, pool $pool:literal,
+        Configure($config:ty) -> $configure_response:ty = $configured:path,
+        Advance($request:ident . $partner:ident) -> $response:ident . $sent:ident,
+        Snapshot -> $snapshot:ty,
+        { $($extra:item)* }
+    ) => {
+        pub struct $server {
+            /// The solver once configured, and the pool its parallel loops
+            /// run in ([`cosim_serve::solver_pool`]).
+            solver: $crate::Hosted<$solver>,
+            host: $crate::Host,
+        }
+
+        impl $server {
+            pub fn new(host: $crate::Host) -> Self {
+                $server { solver: $crate::Hosted::new($pool), host }
+            }
+        }
+
+        fn status(e: $error) -> ::tonic::Status {
+            match e {
+                $error::Config(m) | $error::Request(m) => ::tonic::Status::invalid_argument(m),
+            }
+        }
+
+        /// One Advance, unary or streamed: the step inside the solver's pool.
+        fn advance(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool) -> Result<$response, ::tonic::Status> {
+            solver.step(|s| {
+                let (sent, stable_dt, stats) = s.advance(r.t, r.dt, r.$partner.as_ref()).map_err(status)?;
+                let probes = (r.probes && answer_probes).then(|| cosim_proto::ProbeValues { values: s.probe_values() });
+                Ok($response { $sent: Some(sent), stable_dt, stats: Some(stats), probes })
+            })
+        }
+
+        #[::tonic::async_trait]
+        impl $service for $server {
+            async fn configure(&self, req: ::tonic::Request<$config>) -> Result<::tonic::Response<$configure_response>, ::tonic::Status> {
+                let cfg = req.into_inner();
+                let built = ::tokio::task::spawn_blocking(move || <$solver>::new(cfg)).await;
+                let s = built.map_err(|e| ::tonic::Status::internal(e.to_string()))?.map_err(status)?;
+                let resp = $configured(&s);
+                self.solver.set(s)?;
+                Ok(::tonic::Response::new(resp))
+            }
+
+            async fn advance(&self, req: ::tonic::Request<$request>) -> Result<::tonic::Response<$response>, ::tonic::Status> {
+                advance(&self.solver, req.into_inner(), self.host.advance_probes).map(::tonic::Response::new)
+            }
+
+            type AdvanceStreamStream = $crate::LockstepStream<$response>;
+
+            async fn advance_stream(&self, req: ::tonic::Request<::tonic::Streaming<$request>>) -> Result<::tonic::Response<Self::AdvanceStreamStream>, ::tonic::Status> {
+                self.host.lockstep(&self.solver, req.into_inner(), advance).map(::tonic::Response::new)
+            }
+
+            async fn snapshot(&self, req: ::tonic::Request<cosim_proto::SnapshotRequest>) -> Result<::tonic::Response<$snapshot>, ::tonic::Status> {
+                let particles = req.into_inner().particles;
+                self.solver.read(|s| s.snapshot(particles)).map(::tonic::Response::new)
+            }
+
+            async fn shutdown(&self, _req: ::tonic::Request<cosim_proto::ShutdownRequest>) -> Result<::tonic::Response<cosim_proto::ShutdownResponse>, ::tonic::Status> {
+                Ok(::tonic::Response::new(self.host.shutdown()))
+            }
+
+            $($extra)*
+        }
+    };
+}
