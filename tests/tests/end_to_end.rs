@@ -341,7 +341,7 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
 /// al. 2017, Ryzhakov et al. 2010; +-1 mm of digitisation) up to the first
 /// peak of their mean, and ours peaks within 5 % of that mean. Run with the
 /// fast options and delta-SPH (`fluid.density_diffusion = 0.1`); the count is
-/// the coordinator's own (the probe's `band`, `output::band`). Measured 42
+/// the coordinator's own (the probe's `band`, `sinks::compare::band`). Measured 42
 /// of 43 in the band (the miss is a Meduri point 39 m/s from its
 /// predecessor, faster than the solid's 20 m/s wave speed) and a peak 0.8 %
 /// under the mean; the paper's scheme: 40 of 43 and 6.5 % under
