@@ -52,7 +52,11 @@ if [ ! -f "$base_out/done" ]; then
     run_all "$work/target-$rev/release" "$base_out"
     touch "$base_out/done"
 fi
-run_all "$root/target/release" "$work/out-head"
+# The working tree's binaries copied, so that a build during the runs does not change them.
+rm -rf "$work/bin-head"
+mkdir -p "$work/bin-head"
+cp "$root/target/release/cosim" "$root/target/release/fluid-server" "$root/target/release/solid-server" "$work/bin-head/"
+run_all "$work/bin-head" "$work/out-head"
 
 fail=0
 for c in cases/*.toml; do
