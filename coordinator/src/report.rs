@@ -45,10 +45,10 @@ fn cost(s: &RunSummary) {
         "solver compute: fluid {:.3} s, solid {:.3} s; coordination {:.3} s ({:.2} % of the {:.3} s stepping loop, {:.0} us per step)",
         s.fluid.compute_seconds,
         s.solid.compute_seconds,
-        s.coordination_seconds(),
-        100.0 * s.coordination_seconds() / s.timing.loop_seconds.max(1e-9),
+        s.timing.coordination_seconds,
+        100.0 * s.timing.coordination_seconds / s.timing.loop_seconds.max(1e-9),
         s.timing.loop_seconds,
-        1e6 * s.coordination_seconds() / s.steps.coupled.max(1) as f64
+        1e6 * s.timing.coordination_seconds / s.steps.coupled.max(1) as f64
     );
     if s.fluid.advance_rpc_seconds > 0.0 && s.solid.advance_rpc_seconds > 0.0 {
         let n = s.steps.coupled as f64;

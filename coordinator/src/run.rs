@@ -155,7 +155,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
         progress.show(t, sum, loop0);
     }
     progress.done();
-    (sum.timing.loop_seconds, sum.steps.coupled) = (loop0.elapsed().as_secs_f64(), step);
+    sum.steps.coupled = step;
+    sum.set_loop_time(loop0.elapsed().as_secs_f64());
     outputs.close(&s.roles(), sum)?;
     sum.timing.coordinator_cpu = cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
     outputs.judge(lc, sum)

@@ -144,7 +144,7 @@ impl SweepRow {
                     s.timing.loop_seconds,
                     s.fluid.compute_seconds,
                     s.solid.compute_seconds,
-                    100.0 * s.coordination_share(),
+                    100.0 * s.timing.coordination_share,
                     steal.map(|v| format!("{v:.1}")).unwrap_or_default(),
                     if s.blow_up.is_some() { "blow-up" } else { "ok" }
                 );

@@ -227,31 +227,36 @@ fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
     assert!(csv == csv_novtk);
 }
 
-/// The run's Advance calls go over the lockstep streams, the replay's are
-/// unary: this also checks that the two give the same steps. Each of the
-/// log's chunk compressions (`run.log_compression`, lz4 by default) is
-/// written as asked and read back.
+/// Each of the log's chunk compressions (`run.log_compression`, lz4 by
+/// default) is written as asked, and the file is finished with its index.
 #[test]
-fn replay_reproduces_each_solver_bit_for_bit() {
+fn the_log_is_compressed_as_asked() {
     for (setting, chunk_compression) in [(None, "lz4"), (Some("zstd"), "zstd"), (Some("none"), "")] {
-        let out = tmp(&format!("replay-{chunk_compression}"));
+        let out = tmp(&format!("log-{chunk_compression}"));
         let set = setting.map(|c| format!("run.log_compression={c}"));
         let o = small_coupled(&out, set.as_deref().as_slice());
         assert!(o.status.success(), "{}", text(&o));
-        let log = out.join("hydrostatic_elastic_plate.mcap");
-        let bytes = std::fs::read(&log).unwrap();
+        let bytes = std::fs::read(out.join("hydrostatic_elastic_plate.mcap")).unwrap();
         let index = mcap::Summary::read(&bytes).unwrap().expect("finished file has a summary");
-        assert!(
-            !index.chunk_indexes.is_empty() && index.chunk_indexes.iter().all(|c| c.compression == chunk_compression),
-            "{setting:?}: {:?}",
-            index.chunk_indexes.iter().map(|c| &c.compression).collect::<Vec<_>>()
-        );
-        let steps = summary(&out).steps.coupled;
-        for which in [Which::Solid, Which::Fluid] {
-            let r = replay(&log, which).unwrap_or_else(|e| panic!("{setting:?} {which:?}: {e}"));
-            // The solid's last answer is checked by its statistics alone (no step after it).
-            assert_eq!(r.steps, steps, "{setting:?} {which:?}");
-        }
+        let compressions: Vec<&String> = index.chunk_indexes.iter().map(|c| &c.compression).collect();
+        assert!(!compressions.is_empty() && compressions.iter().all(|c| *c == chunk_compression), "{setting:?}: {compressions:?}");
+    }
+}
+
+/// Each solver re-driven alone from the log answers every step as it did in
+/// the run, to the bit. The run's Advance calls go over the lockstep
+/// streams, the replay's are unary: this also checks that the two give the
+/// same steps.
+#[test]
+fn replay_reproduces_each_solver_bit_for_bit() {
+    let out = tmp("replay");
+    let o = small_coupled(&out, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (log, steps) = (out.join("hydrostatic_elastic_plate.mcap"), summary(&out).steps.coupled);
+    for which in [Which::Solid, Which::Fluid] {
+        let r = replay(&log, which).unwrap_or_else(|e| panic!("{which:?}: {e}"));
+        // The solid's last answer is checked by its statistics alone (no step after it).
+        assert_eq!(r.steps, steps, "{which:?}");
     }
 }
 
@@ -393,16 +398,22 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
         assert!(e.is_finite() && e < 0.02, "{l}");
     }
     assert!(std::fs::metadata(out.join("sweep.png")).unwrap().len() > 1000);
+}
 
-    // One run (no axis): the row names the case's fixed settings.
+/// A sweep with no axis is one run, its row named by the case's fixed settings.
+#[test]
+fn a_sweep_of_fixed_settings_is_one_row_named_by_them() {
     let one = tmp("sweep-one");
     let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&one).args(["--set", "run.end_time=0.1", "--set", "run.vtk=false"]).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(one.join("sweep.csv")).unwrap();
     assert!(csv.lines().nth(1).unwrap().starts_with("\"run.end_time=0.1 run.vtk=false\""), "{csv}");
+}
 
-    // Repeats: N rounds over the grid, the median wall time within the
-    // repeats' range, every run listed, and the repeats the same run to the bit.
+/// `--repeat N`: N rounds over the grid, the median wall time within the
+/// repeats' range, every run listed, and the repeats the same run to the bit.
+#[test]
+fn sweep_repeats_are_rounds_of_the_same_runs() {
     let rep = tmp("sweep-repeat");
     let o = cosim()
         .arg("sweep")
@@ -432,13 +443,17 @@ fn sweep_writes_a_row_per_value_with_the_probe_error() {
     // Round by round: the second line is the first setting's first repeat, the third the second setting's.
     assert!(runs.lines().nth(1).unwrap().starts_with("\"fluid.dp=0.04\",1,") && runs.lines().nth(2).unwrap().starts_with("\"fluid.dp=0.03\",1,"), "{runs}");
     assert!(rep.join("run_001_3").is_dir());
-    let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(tmp("sweep-repeat0")).args(["--repeat", "0"]).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("--repeat"), "{}", text(&o));
+}
 
+/// A sweep with a key no case has, or no repeat, exits 2 before any run starts.
+#[test]
+fn a_bad_sweep_is_refused_before_any_run() {
+    let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(tmp("sweep-repeat0")).args(["--repeat", "0"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let bad = tmp("sweep-bad");
     let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&bad).args(["--set", "fluid.nope=1,2"]).output().unwrap();
-    assert!(!o.status.success());
-    assert!(text(&o).contains("fluid.nope"), "{}", text(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(": fluid.nope: "), "{}", text(&o));
     assert!(!bad.join("run_000").exists());
 }
 

@@ -108,6 +108,10 @@ pub struct Timing {
     pub wall_seconds: f64,
     /// Wall time of the stepping loop alone (no launch, configure, shutdown).
     pub loop_seconds: f64,
+    /// The loop's time outside the solvers' own compute (RPCs, encoding,
+    /// logging, probe snapshots and output files), s, and its share of the loop.
+    pub coordination_seconds: f64,
+    pub coordination_share: f64,
     /// CPU time of `cosim` itself (the loop, the log's and the VTK writer's
     /// threads) from the loop's start to its log and files written, s.
     pub coordinator_cpu: Option<f64>,
@@ -149,16 +153,13 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    /// Time of the stepping loop outside the solvers' own compute (RPCs,
-    /// encoding, logging, probe snapshots and output files), s. The solvers
-    /// run one after the other in the coupled loop, so their compute times add.
-    pub fn coordination_seconds(&self) -> f64 {
-        (self.timing.loop_seconds - self.fluid.compute_seconds - self.solid.compute_seconds).max(0.0)
-    }
-
-    /// Share of the stepping loop that is coordination.
-    pub fn coordination_share(&self) -> f64 {
-        self.coordination_seconds() / self.timing.loop_seconds.max(1e-9)
+    /// Sets the loop's time and its coordination share. The solvers run one
+    /// after the other in the coupled loop, so their compute times add.
+    pub fn set_loop_time(&mut self, loop_seconds: f64) {
+        let t = &mut self.timing;
+        t.loop_seconds = loop_seconds;
+        t.coordination_seconds = (loop_seconds - self.fluid.compute_seconds - self.solid.compute_seconds).max(0.0);
+        t.coordination_share = t.coordination_seconds / loop_seconds.max(1e-9);
     }
 
     /// Particle-steps per second of wall time, both solvers.
