@@ -40,7 +40,7 @@ fn sag(dp: f64, second_order: bool, mirror: bool) -> (f64, f64) {
 /// Six rows through the thickness (as the coupled test). Measured:
 ///   dp = 0.0025 (6 rows):  Bonet-Lok +59.0 %, second order +17.7 %,
 ///                          second order + mirror clamp +4.0 %
-///   dp = 0.00125 (12 rows, SAG_DP=0.00125): Bonet-Lok +17.2 %, second order +8.0 %
+///   dp = 0.00125 (12 rows; a knob of this test, now removed): Bonet-Lok +17.2 %, second order +8.0 %
 /// The 2-D continuum (Q9 finite elements, `python3 tools/fe_reference.py sag`)
 /// sags as Timoshenko's beam to 0.03 %, so all of the error is the scheme's;
 /// with fixed particles most of it is the clamp, which acts about 1.5 dp
