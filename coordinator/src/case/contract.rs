@@ -49,7 +49,7 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         cfl: f.cfl,
         fluid_blocks: f.blocks.iter().map(rect).collect(),
         wall_blocks: walls,
-        wall_motion: f.motion.as_ref().map(|m| pb::WallMotion { amplitude: m.amplitude, period: m.period, axis: m.axis }),
+        wall_motion: f.motion.as_ref().map(|m| pb::WallMotion { amplitude: m.amplitude, period: m.period, axis: m.axis as u32 }),
         domain: Some(rect(&case.domain)),
         probes: probes_of(case, Side::Fluid),
         solid: None,

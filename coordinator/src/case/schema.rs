@@ -105,7 +105,27 @@ pub struct Motion {
     pub amplitude: f64,
     pub period: f64,
     #[serde(default)]
-    pub axis: u32,
+    pub axis: Axis,
+}
+
+/// The axis a prescribed motion moves along: 0 (x) or 1 (y) in a case file.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(try_from = "u32")]
+pub enum Axis {
+    #[default]
+    X,
+    Y,
+}
+
+impl TryFrom<u32> for Axis {
+    type Error = String;
+    fn try_from(a: u32) -> Result<Self, String> {
+        match a {
+            0 => Ok(Axis::X),
+            1 => Ok(Axis::Y),
+            _ => Err(format!("must be 0 (x) or 1 (y), got {a}")),
+        }
+    }
 }
 
 /// The SPH smoothing kernel (fluid section 2.2, solid section 3).

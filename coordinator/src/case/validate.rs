@@ -124,9 +124,6 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     }
     if let Some(m) = &fl.motion {
         ck.positive("fluid.motion.period", m.period)?;
-        if m.axis > 1 {
-            return Err(err(ck.file, "fluid.motion.axis", "must be 0 (x) or 1 (y)"));
-        }
     }
     Ok(())
 }
@@ -215,6 +212,7 @@ mod tests {
             ("oscillating_plate.toml", &["domain=[0.0, 0.0, 0.1, 0.1]"], "solid.bodies[0].rect"),
             ("dam_break.toml", &["run.output_interval=1e-9"], "run.output_interval"),
             ("hydrostatic.toml", &["fluid.viscosity=1"], "fluid.viscosity"),
+            ("sloshing_tank.toml", &["fluid.motion.axis=2"], "fluid.motion.axis"),
             ("hydrostatic.toml", &["fluid.kernel_correction=true", "fluid.pair_sweep=\"gather\""], "fluid.kernel_correction"),
             ("dam_break_elastic_obstacle.toml", &["probes.1.name=\"ux_top_right\""], "probes[1].name"),
             // A band needs two references and a tolerance >= 0.
