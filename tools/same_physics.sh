@@ -3,16 +3,19 @@
 # checks that their probe CSVs are identical, byte for byte: a refactoring
 # must not change the physics.
 #
-#   tools/same_physics.sh BASE [END_TIME]
+#   tools/same_physics.sh BASE [END_TIME [CASE...]]
 #
 # BASE is any git revision; it is built once in its own worktree and target
 # directory (kept under target/same-physics/ for the next call). The working
 # tree is built as it is. END_TIME (default 0.05 s) caps each case's
-# run.end_time; probes are sampled every END_TIME / 20.
+# run.end_time; probes are sampled every END_TIME / 20. CASE names (file
+# stems) restrict the comparison to those cases; the base's outputs are
+# kept per end time, for every case.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=${1:?usage: tools/same_physics.sh BASE [END_TIME]}
 end=${2:-0.05}
+only=("${@:3}")
 root=$PWD
 rev=$(git rev-parse --short "$base")
 work="$root/target/same-physics"
@@ -29,13 +32,21 @@ fi
 echo "building the working tree" >&2
 cargo build --release --workspace -q
 
-run_all() { # bin_dir out_dir
-    local bin=$1 out=$2
+selected() { # name
+    [ ${#only[@]} -eq 0 ] && return 0
+    local o
+    for o in "${only[@]}"; do [ "$o" = "$1" ] && return 0; done
+    return 1
+}
+
+run_all() { # bin_dir out_dir [all]
+    local bin=$1 out=$2 all=${3:-}
     rm -rf "$out"
     mkdir -p "$out"
     for c in cases/*.toml; do
         local name case_end
         name=$(basename "$c" .toml)
+        [ -n "$all" ] || selected "$name" || continue
         case_end=$(sed -n 's/^end_time *= *\([0-9.eE+-]*\).*/\1/p' "$c" | head -1)
         case_end=$(awk -v a="$case_end" -v b="$end" 'BEGIN { print (a < b) ? a : b }')
         local dt
@@ -49,7 +60,7 @@ run_all() { # bin_dir out_dir
 # The base commit's outputs are kept for the next call with the same end time.
 base_out="$work/out-$rev-$end"
 if [ ! -f "$base_out/done" ]; then
-    run_all "$work/target-$rev/release" "$base_out"
+    run_all "$work/target-$rev/release" "$base_out" all
     touch "$base_out/done"
 fi
 # The working tree's binaries copied, so that a build during the runs does not change them.
@@ -61,6 +72,7 @@ run_all "$work/bin-head" "$work/out-head"
 fail=0
 for c in cases/*.toml; do
     name=$(basename "$c" .toml)
+    selected "$name" || continue
     a="$base_out/$name/${name}_probes.csv"
     b="$work/out-head/$name/${name}_probes.csv"
     if [ ! -s "$a" ] || [ ! -s "$b" ]; then
