@@ -55,3 +55,23 @@ pub fn csv_column(csv: &str, k: usize) -> Vec<f64> {
 pub fn paper_fluid(dp: f64, depth: f64) -> FluidConfig {
     FluidConfig::paper(dp, depth)
 }
+
+/// The plate case coarse and cheap: 3 rows through its 15 mm plate, with the
+/// Bonet-Lok gradient (the second-order one needs more rows).
+pub const COARSE_PLATE: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
+
+/// `cosim run CASE --out OUT --quiet` with each of `sets` as a `--set`.
+pub fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<Item = &'a &'a str>) -> Output {
+    let mut c = cosim();
+    c.arg("run").arg(case(name)).arg("--out").arg(out).arg("--quiet");
+    for s in sets {
+        c.arg("--set").arg(s);
+    }
+    c.output().unwrap()
+}
+
+/// The plate case coarse to t = 0.01 s (a few dozen coupled steps), probes
+/// and VTK every 5 ms, with each of `extra` as a `--set`.
+pub fn small_coupled(out: &std::path::Path, extra: &[&str]) -> Output {
+    run_case("hydrostatic_elastic_plate.toml", out, COARSE_PLATE.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]).chain(extra))
+}

@@ -1,6 +1,6 @@
 //! The MCAP run log, written off the solver loop by a writer thread fed
 //! through a bounded queue in batches of up to `BATCH` messages (each send
-//! may wake the writer, and on this VM a wake costs tens of us of the
+//! may wake the writer, and on a virtual machine a wake costs tens of us of the
 //! exchange it happens in). Protobuf-encoded, with the FileDescriptorSet of
 //! `cosim.proto` as every schema, so any MCAP reader decodes it. Chunks are
 //! compressed (lz4 unless the case's `run.log_compression` says zstd or
