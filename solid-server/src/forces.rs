@@ -29,7 +29,7 @@ pub struct RefPair {
 /// V_j grad_0 W_ij) instead of a whole [`RefPair`], and the loops are bound by
 /// memory traffic. Where two weights coincide for every pair (the paper's
 /// scheme: g_ij = -g_ji = grad_0 W_ij) one array serves both.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Default)]
 pub struct Bonds {
     /// Row i is `start[i]..start[i + 1]`.
     pub start: Vec<usize>,
