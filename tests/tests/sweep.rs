@@ -49,14 +49,8 @@ fn a_sweep_of_fixed_settings_is_one_row_named_by_them() {
 #[test]
 fn sweep_repeats_are_rounds_of_the_same_runs() {
     let rep = tmp("sweep-repeat");
-    let o = cosim()
-        .arg("sweep")
-        .arg(case("hydrostatic.toml"))
-        .arg("--out")
-        .arg(&rep)
-        .args(["--repeat", "3", "--set", "run.end_time=0.1", "--set", "run.vtk=false", "--set", "fluid.dp=0.04,0.03"])
-        .output()
-        .unwrap();
+    let grid = ["--repeat", "3", "--set", "run.end_time=0.1", "--set", "run.vtk=false", "--set", "fluid.dp=0.04,0.03"];
+    let o = cosim().arg("sweep").arg(case("hydrostatic.toml")).arg("--out").arg(&rep).args(grid).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(rep.join("sweep.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
