@@ -6,16 +6,16 @@ Usage: python3 tools/probe_windows.py COLUMN[,COLUMN...] T0 T1 WINDOW RUN_PROBES
 Example: python3 tools/probe_windows.py ux_top_right,fx_obstacle,m_root 0.13 0.26 0.01 runs/a/dam_break_elastic_obstacle_probes.csv runs/b/dam_break_elastic_obstacle_probes.csv
 Columns are matched by the probe name that starts each CSV header.
 """
-import re
+import csv
 import sys
 
 cols, t0, t1, win, files = sys.argv[1].split(','), float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), sys.argv[5:]
 runs = []
 for f in files:
     with open(f) as fh:
-        # headers are 'name kind at (x,y) [unit]': split on commas outside brackets
-        head = re.split(r',(?![^(]*\))', fh.readline().strip())
-        names = [h.split(' ')[0] for h in head]
+        # headers are 'name: quantity at x=X y=Y' (time first)
+        head = next(csv.reader(fh))
+        names = [h.split(':')[0] for h in head]
         idx = []
         for c in cols:
             if c not in names:

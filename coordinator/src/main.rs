@@ -1,11 +1,19 @@
 //! `cosim`: the command line of the coordinator library.
 
 use clap::{Parser, Subcommand};
-use cosim::{case, hostcpu, replay, report, run, sweep, Exit};
+use cosim::{case, replay, report, run, sweep, Exit};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "cosim", version, about = "Partitioned WC-TL SPH fluid-structure co-simulation")]
+#[command(
+    name = "cosim",
+    version,
+    about = "Partitioned WC-TL SPH fluid-structure co-simulation",
+    long_about = "Partitioned WC-TL SPH fluid-structure co-simulation (He, Tofighi, Yildiz, Lei, Suleman).\n\
+                  `cosim run CASE.toml` launches the fluid and solid servers a case needs (found beside this binary),\n\
+                  drives the coupled steps and writes the outputs under --out. The case keys: `cosim keys` (docs/cases.md).",
+    after_help = "Exit codes: 0 done, 1 an error (a server died, an output failed), 2 a bad case or command line, 3 a blow-up, 130 interrupted."
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -13,11 +21,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a case: start the servers it needs, drive them, write outputs
-    /// (OUT/summary.json among them).
+    /// Run a case: start the servers it needs, drive them step by step, and write
+    /// under OUT the exchange log NAME.mcap, the probes NAME_probes.csv, VTK files,
+    /// plots against the references and summary.json (how the run ended, its figures).
     Run {
+        /// The case file (TOML; see `cosim keys`).
         case: PathBuf,
-        /// Output directory (default: runs/<case name>).
+        /// Output directory (default: runs/<case file's stem>).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Override a case key, e.g. --set fluid.dp=0.01 --set run.end_time=1
@@ -28,9 +38,12 @@ enum Cmd {
         quiet: bool,
     },
     /// Run a case over values of keys: --set KEY=V1,V2,... (several --set make a grid).
-    /// Prints a table, writes OUT/sweep.csv and OUT/sweep.png (error against wall time).
+    /// Prints particles, steps, wall time, particle-steps/s and each probe's error against
+    /// its references per run; writes OUT/sweep.csv and OUT/sweep.png (error against wall time).
     Sweep {
+        /// The case file.
         case: PathBuf,
+        /// Output directory (default: runs/<case file's stem>_sweep; run k in run_NNN/).
         #[arg(long)]
         out: Option<PathBuf>,
         /// KEY=V1,V2,... (an axis) or KEY=V (fixed)
@@ -42,32 +55,37 @@ enum Cmd {
         #[arg(long, default_value_t = 1, value_name = "N")]
         repeat: usize,
     },
-    /// Re-drive one solver alone from a run log and check it reproduces the
-    /// logged exchanges bit for bit (needs run.log_every = 1).
+    /// Re-drive one solver alone from a run's log, feeding it its partner's logged
+    /// data, and check every answer against the log bit for bit; names the first
+    /// step that differs (needs a log of every step, run.log_every = 1).
     Replay {
+        /// The run's NAME.mcap.
         log: PathBuf,
+        /// Which solver to start and re-drive.
         #[arg(long, value_enum)]
         solver: replay::Which,
     },
-    /// Run any command (a benchmark, another solver) and print its wall time
-    /// and the machine's CPU shares over it, busy and stolen by the
-    /// hypervisor, as `cosim run` does for a case: cosim time -- CMD ARGS...
-    Time {
-        #[arg(required = true, trailing_var_arg = true, allow_hyphen_values = true, value_name = "CMD")]
-        cmd: Vec<String>,
-    },
-    /// Parse and validate a case without running it.
+    /// Validate a case without starting a solver: every key's type and
+    /// range, geometry inside the domain, reference files present. Exits 2
+    /// naming the file, the key and the reason.
     Check {
         case: PathBuf,
+        /// Override a case key, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Print the reference of every case key (type, default, unit, range,
+    /// place in the paper, role) as Markdown: docs/cases.md is its output.
+    Keys,
 }
 
 fn main() {
     let code = match Cli::parse().cmd {
         Cmd::Check { case, set } => check(&case, &set),
-        Cmd::Time { cmd } => time(&cmd),
+        Cmd::Keys => {
+            print!("{}", case::keys::markdown());
+            0
+        }
         Cmd::Replay { log, solver } => match cosim::runtime().block_on(replay::replay(&log, solver)) {
             Ok(r) => {
                 println!("replayed {} steps of the {} solver from {}: identical to the log, bit for bit", r.steps, solver.name(), log.display());
@@ -124,19 +142,5 @@ fn run_cmd(path: &std::path::Path, out: Option<PathBuf>, set: &[String], quiet: 
             }
         }
         Err(e) => fail(1, e),
-    }
-}
-
-fn time(cmd: &[String]) -> i32 {
-    let (t0, h0) = (std::time::Instant::now(), hostcpu::read());
-    match std::process::Command::new(&cmd[0]).args(&cmd[1..]).status() {
-        Ok(st) => {
-            eprintln!("wall time: {:.3} s", t0.elapsed().as_secs_f64());
-            if let Some(h) = h0.zip(hostcpu::read()).and_then(|(a, b)| hostcpu::share(&a, &b)) {
-                eprintln!("{}", report::host_line(&h));
-            }
-            st.code().unwrap_or(1)
-        }
-        Err(e) => fail(2, format!("cannot run {}: {e}", cmd[0])),
     }
 }

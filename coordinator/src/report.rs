@@ -4,7 +4,7 @@ use crate::hostcpu::HostShare;
 use crate::sinks::summary::{Exit, RunSummary};
 use std::path::Path;
 
-/// The `host:` line of `cosim run` and `cosim time`.
+/// The `host:` line of `cosim run` and of the `time` example.
 pub fn host_line(h: &HostShare) -> String {
     format!(
         "host: {:.1} % of the machine's CPU time busy, {:.1} % stolen by the hypervisor over the run (/proc/stat){}",

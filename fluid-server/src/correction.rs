@@ -21,7 +21,7 @@
 //! obstacle's face as the dam-break tongue struck it (t = 0.14 s at dp 0.0012;
 //! at 0.20 s with the blend moved to det 0.5-0.8), where the momentum-only form
 //! runs the case through with the obstacle's curve closer to the references
-//! than the paper's scheme (BENCHMARKS.md, "Kernel-gradient correction").
+//! than the paper's scheme.
 
 use crate::forces::{gather_band, BandPairs, PairGradient, PairInputs, PairParams};
 use sph::{CellGrid, PairVisitor};

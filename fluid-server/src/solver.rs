@@ -6,9 +6,9 @@
 //!   x += dt v;  t += dt;                     (drift)
 //!   a(n+1) = evaluate();  v += dt/2 a(n+1).  (force pass, Eq. 3, 5-9; kick)
 //! Second order and symplectic for the acoustic (rho, v) system: it keeps the
-//! amplitude of sound waves exactly for omega dt < 2. We measured the
-//! one-evaluation kick-drift-kick that updates rho and v together at their half
-//! step (and PySPH-style predict-evaluate-correct): both amplify acoustic modes
+//! amplitude of sound waves exactly for omega dt < 2. The one-evaluation
+//! kick-drift-kick that updates rho and v together at their half step (and
+//! PySPH-style predict-evaluate-correct) both amplify acoustic modes
 //! (|g| = 1.22 and 1.15 at omega dt = 0.7) and a resting column blew up at the
 //! paper's CFL 0.25, so the continuity pass is kept separate. It runs at the
 //! positions of the last momentum pass and reuses that pass's neighbours and

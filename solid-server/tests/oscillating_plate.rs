@@ -55,7 +55,7 @@ fn timoshenko_period_of_the_plate() {
 /// elements, `python3 tools/fe_reference.py plate`) has 72.78 (+0.54 %), so
 /// against it the mirror-clamped scheme is +0.9 % (H/dp 10) and +0.3 % (20).
 /// (Timoshenko's beam, test below, over-shoots the continuum: 73.14.)
-/// This test holds today's errors so a regression fails.
+/// The test holds these errors so that a regression fails.
 #[test]
 fn plate_period_and_amplitude() {
     let hdp = 10.0;

@@ -56,7 +56,7 @@ fn root_step(dp: f64) -> Vec<(f64, f64)> {
 /// A load struck at the obstacle's root sends its top upstream before it bends
 /// downstream (the flexural waves run up from the load), as every coupled run
 /// shows at the wave's impact. The 2-D continuum does the same: against the FE
-/// curve, measured (2026-12-16):
+/// curve:
 ///   dp 0.0024 (5 particles across):  swing back -1.381 mm at 10.5 ms, max |diff| 0.96 mm
 ///   dp 0.0012 (10 across):           swing back -1.165 mm at 10.5 ms, max |diff| 0.29 mm
 ///   dp 0.0008 (15 across):           swing back -1.167 mm at 10.5 ms, max |diff| 0.31 mm

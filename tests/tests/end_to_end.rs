@@ -128,7 +128,7 @@ fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
 /// experiment's (Antoci et al. 2007: 46.0 mm at t = 0.16 s), and no fluid
 /// particle enters the gate (the run would stop on it). Measured: 36.4 mm at
 /// t = 0.116 s, -20.8 % (the 12 MPa gate opens less than the experiment at
-/// every dp, BENCHMARKS.md).
+/// every dp).
 #[test]
 fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
     let out = tmp("gate");
@@ -149,8 +149,7 @@ fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
 /// about 36 mm: with k = 3 fluid steps per exchange the top corner's
 /// displacement stays within 5 % of the peak in RMS over the run (measured:
 /// 2.5 %; the steep rising flank lags up to 2.5 ms, 2.8 mm at t = 0.192 s),
-/// with a third of the exchanges. (Over the full 0.5 s the peaks differ by
-/// 0.7 %, BENCHMARKS.md.)
+/// with a third of the exchanges.
 #[test]
 fn multi_rate_exchange_matches_one_exchange_per_step() {
     let run = |k: u32| {
@@ -188,8 +187,7 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
 /// the coordinator's own (the probe's `band`, `sinks::compare::band`). Measured 42
 /// of 43 in the band (the miss is a Meduri point 39 m/s from its
 /// predecessor, faster than the solid's 20 m/s wave speed) and a peak 0.8 %
-/// under the mean; the paper's scheme: 40 of 43 and 6.5 % under
-/// (BENCHMARKS.md, "Density diffusion on the obstacle").
+/// under the mean; the paper's scheme: 40 of 43 and 6.5 % under.
 #[test]
 fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     let out = tmp("obstacle-band");

@@ -1,4 +1,4 @@
-//! `cosim sweep` and `cosim time`: grids of runs, their table and repeats;
+//! `cosim sweep` and the `time` example: grids of runs, their table and repeats;
 //! a command timed.
 
 use cosim_tests::*;
@@ -85,20 +85,21 @@ fn a_bad_sweep_is_refused_before_any_run() {
     assert!(!bad.join("run_000").exists());
 }
 
-/// `cosim time -- CMD`: the command's own exit code, its wall time and (on
-/// Linux) the machine's CPU shares over it; a command that cannot start is
-/// named, with exit code 2.
+/// The `time` example (`cargo test` builds it): the command's own exit
+/// code, its wall time and (on Linux) the machine's CPU shares over it; a
+/// command that cannot start is named, with exit code 2.
 #[test]
 fn time_reports_a_command_and_passes_on_its_exit_code() {
+    let time = || std::process::Command::new(bin_dir().join("examples/time"));
     // Long enough for the counters (100 ticks a second) to move.
-    let o = cosim().args(["time", "--", "sh", "-c", "sleep 0.1; exit 3"]).output().unwrap();
+    let o = time().args(["sh", "-c", "sleep 0.1; exit 3"]).output().unwrap();
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("wall time: "), "{t}");
     if cfg!(target_os = "linux") {
         assert!(t.contains("host: ") && t.contains("% stolen by the hypervisor"), "{t}");
     }
-    let o = cosim().args(["time", "--", "/no/such/solver"]).output().unwrap();
+    let o = time().arg("/no/such/solver").output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("cannot run /no/such/solver"), "{}", text(&o));
 }

@@ -5,6 +5,7 @@
 
 pub mod contract;
 pub mod geometry;
+pub mod keys;
 pub mod schema;
 pub mod validate;
 

@@ -4,20 +4,23 @@
 //! `docs` of each key: the field's comment.
 
 use cosim_proto as pb;
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// [x0, y0, x1, y1], m.
 pub type R4 = [f64; 4];
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
+    /// Stem of every output file (NAME.mcap, NAME_probes.csv, ...); default: the case file's stem.
     pub name: Option<String>,
-    pub description: Option<String>,
+    /// Gravity [gx, gy].
     #[serde(default = "default::gravity")]
     pub gravity: [f64; 2],
     /// Domain [x0, y0, x1, y1]: a particle leaving it is a blow-up.
     pub domain: R4,
+    /// How long to run and what to write.
     pub run: Run,
     pub fluid: Option<Fluid>,
     pub solid: Option<Solid>,
@@ -29,15 +32,19 @@ pub struct Case {
     pub external: External,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Run {
+    /// Simulated time to run to.
     pub end_time: f64,
-    /// Probes are sampled every `probe_interval` s, VTK written every `output_interval` s.
+    /// VTK outputs every `output_interval` (and the probes, unless `probe_interval`).
     pub output_interval: f64,
+    /// Probe rows every `probe_interval` (default: `output_interval`).
     pub probe_interval: Option<f64>,
+    /// Write VTK files (`.vtu` per output, a `.pvd` series per solver) for ParaView.
     #[serde(default = "default::yes")]
     pub vtk: bool,
+    /// How the `.vtu` files hold their numbers.
     #[serde(default)]
     pub vtk_format: VtkFormat,
     /// Log every N-th coupled step to MCAP (0: no log).
@@ -50,12 +57,13 @@ pub struct Run {
     /// (`AdvanceStream`); false: one unary call each.
     #[serde(default = "default::yes")]
     pub advance_stream: bool,
+    /// The MCAP log's chunk compression.
     #[serde(default)]
     pub log_compression: LogCompression,
 }
 
 /// How the `.vtu` files hold their numbers.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum VtkFormat {
     /// Raw little-endian bytes appended after the XML (VTK's "appended raw"):
@@ -66,15 +74,16 @@ pub enum VtkFormat {
     Ascii,
 }
 
-/// The MCAP log's chunk compression. lz4 takes about 3.5 times less CPU to
-/// write than zstd for files about 13 % larger; the writer's CPU time comes
-/// from the cores the solvers share.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+/// The MCAP log's chunk compression.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum LogCompression {
+    /// Fast to write; the default, as the writer shares the solvers' cores.
     #[default]
     Lz4,
+    /// About 13 % smaller files for about 3.5 times the writer's CPU time.
     Zstd,
+    /// Uncompressed chunks.
     None,
 }
 
@@ -88,33 +97,45 @@ impl LogCompression {
     }
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Tank {
+    /// Lower left inner corner of the open tank.
     #[serde(default)]
     pub origin: [f64; 2],
+    /// Inner width of the tank.
     pub width: f64,
+    /// Inner height of the tank's side walls.
     pub height: f64,
     /// Wall particle layers (default: the fluid's own count to fill its kernel support).
     pub layers: Option<usize>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Motion {
+    /// A of the tank's prescribed displacement S = A cos(2 pi t / T), applied to every wall.
     pub amplitude: f64,
+    /// T of S = A cos(2 pi t / T).
     pub period: f64,
+    /// The axis the tank moves along.
     #[serde(default)]
     pub axis: Axis,
 }
 
 /// The axis a prescribed motion moves along: 0 (x) or 1 (y) in a case file.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
-#[serde(try_from = "u32")]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(try_from = "u32", into = "u32")]
 pub enum Axis {
     #[default]
     X,
     Y,
+}
+
+impl From<Axis> for u32 {
+    fn from(a: Axis) -> u32 {
+        a as u32
+    }
 }
 
 impl TryFrom<u32> for Axis {
@@ -129,7 +150,7 @@ impl TryFrom<u32> for Axis {
 }
 
 /// The SPH smoothing kernel (fluid section 2.2, solid section 3).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Kernel {
     /// Truncated at 3h: the paper's.
@@ -150,7 +171,7 @@ impl Kernel {
 }
 
 /// The reference pressure p0 of Eq. 3.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Eos {
     /// p0 = rho0 c_f^2 / gamma, consistent with the sound speed.
@@ -171,7 +192,7 @@ impl Eos {
 
 /// How the fluid's pair loops visit pairs: the same terms either way, sums
 /// equal to round-off.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PairSweep {
     /// Each pair once.
@@ -190,28 +211,38 @@ impl PairSweep {
     }
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Fluid {
+    /// Initial particle spacing of the fluid and its walls.
     pub dp: f64,
+    /// Smoothing length h = h_factor dp.
     #[serde(default = "default::h_factor")]
     pub h_factor: f64,
+    /// Reference density rho_0 of Eq. 3.
     #[serde(default = "default::rho_water")]
     pub rho0: f64,
     /// H of c_f = 10 sqrt(g H): the largest fluid depth.
     pub depth: f64,
+    /// c_f = sound_speed_factor sqrt(g H).
     #[serde(default = "default::sound_speed_factor")]
     pub sound_speed_factor: f64,
+    /// Artificial viscosity coefficient of Eq. 6.
     #[serde(default = "default::alpha")]
     pub alpha: f64,
+    /// Exponent of the Tait equation of state.
     #[serde(default = "default::gamma")]
     pub gamma: f64,
+    /// The reference pressure p0 of Eq. 3.
     #[serde(default)]
     pub eos: Eos,
+    /// The fluid's smoothing kernel.
     #[serde(default)]
     pub kernel: Kernel,
+    /// How the fluid's pair loops visit pairs (the same sums to round-off).
     #[serde(default)]
     pub pair_sweep: PairSweep,
+    /// delta-SPH density diffusion coefficient (Molteni-Colagrossi form; 0: off).
     #[serde(default)]
     pub density_diffusion: f64,
     /// Dummy pressures clamped at >= 0 (option, Hughes and Graham 2010).
@@ -226,63 +257,80 @@ pub struct Fluid {
     /// Kernel-gradient correction of Eq. 5 (option, beyond the paper).
     #[serde(default)]
     pub kernel_correction: bool,
+    /// The fluid's factor in Eq. 24: dt_f = cfl h / (c_f + v_max).
     #[serde(default = "default::cfl_fluid")]
     pub cfl: f64,
     /// Rectangles of fluid [x0, y0, x1, y1].
     pub blocks: Vec<R4>,
     pub tank: Option<Tank>,
-    /// Extra wall rectangles.
+    /// Extra wall rectangles, filled with dummy particles.
     #[serde(default)]
     pub walls: Vec<R4>,
     pub motion: Option<Motion>,
+    /// Height of the free surface for the initial hydrostatic pressure (0: each block's top).
     #[serde(default)]
     pub still_water_level: f64,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
+    /// The body's rectangle [x0, y0, x1, y1], filled at solid.dp.
     pub rect: R4,
+    /// Density in the reference configuration.
     pub rho0: f64,
+    /// Young's modulus E.
     pub youngs_modulus: f64,
+    /// Poisson's ratio nu.
     pub poisson_ratio: f64,
+    /// Plane strain (Eq. 16) instead of plane stress (Eq. 15).
     #[serde(default)]
     pub plane_strain: bool,
+    /// Out-of-plane thickness in plane stress: point loads in N become N/m.
     #[serde(default)]
     pub thickness: f64,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Load {
+    /// The particles inside share the load equally.
     pub rect: R4,
+    /// Total force along x (divided by the thickness in plane stress).
     #[serde(default)]
     pub fx: f64,
+    /// Total force along y (divided by the thickness in plane stress).
     #[serde(default)]
     pub fy: f64,
+    /// The load rises linearly from 0 over this time (0: applied at once).
     #[serde(default)]
     pub ramp_time: f64,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlateMode {
+    /// x of the clamped end.
     pub x_clamp: f64,
+    /// Free length L of the plate.
     pub length: f64,
+    /// kL of the mode shape (1.875: the first mode of a clamped-free beam).
     #[serde(default = "default::first_mode_kl")]
     pub kl: f64,
+    /// Initial vertical speed of the free end.
     pub v_tip: f64,
 }
 
 /// The solid's constitutive law (section 3).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum StressModel {
     /// Hooke on the Euler-Almansi strain: the paper's.
     #[default]
     Paper,
-    /// St Venant-Kirchhoff.
+    /// St Venant-Kirchhoff: S = lambda tr(E) I + 2 mu E.
     Svk,
+    /// Compressible neo-Hookean.
     NeoHookean,
 }
 
@@ -296,18 +344,24 @@ impl StressModel {
     }
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Solid {
+    /// Particle spacing of the bodies.
     pub dp: f64,
+    /// Smoothing length h = h_factor dp.
     #[serde(default = "default::h_factor")]
     pub h_factor: f64,
+    /// The solid's smoothing kernel.
     #[serde(default)]
     pub kernel: Kernel,
+    /// Artificial viscosity coefficient of Eq. 21 (with c_s = sqrt(E / rho0)).
     #[serde(default = "default::alpha")]
     pub alpha: f64,
+    /// The solid's factor in Eq. 24: dt_s = cfl h / c_s.
     #[serde(default = "default::cfl_solid")]
     pub cfl: f64,
+    /// Bonet-Lok corrected reference kernel gradient (option).
     #[serde(default)]
     pub kernel_correction: bool,
     /// Quadratic moving-least-squares reference gradient (option; replaces
@@ -321,21 +375,27 @@ pub struct Solid {
     /// Interface force at the body's corners (option; Eq. 23 leaves them out).
     #[serde(default)]
     pub interface_corners: bool,
+    /// Hourglass control coefficient (option, Ganzenmueller 2015; 0: off).
     #[serde(default)]
     pub hourglass: f64,
+    /// The solid's constitutive law.
     #[serde(default)]
     pub stress_model: StressModel,
+    /// Velocity-proportional damping coefficient (option; 0: off).
     #[serde(default)]
     pub damping: f64,
     pub bodies: Vec<Body>,
+    /// Rectangles whose particles are held fixed.
     #[serde(default)]
     pub clamps: Vec<R4>,
+    /// Loads on the bodies.
     #[serde(default)]
     pub loads: Vec<Load>,
+    /// Initial velocity of a clamped plate in its bending mode (Eq. 25-26).
     pub initial_velocity: Option<PlateMode>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Coupling {
     /// Let the solid sub-cycle inside the fluid's step instead of taking the
@@ -370,7 +430,7 @@ impl Default for Coupling {
     }
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
     /// Whitespace-separated file; `#` lines are comments. Relative to the case file.
@@ -378,9 +438,10 @@ pub struct Reference {
     /// Column of the value (0 = time).
     #[serde(default = "default::value_column")]
     pub column: usize,
-    /// Reference time = file time * time_scale; value = file value * value_scale.
+    /// Reference time = file time * time_scale.
     #[serde(default = "default::unit_scale")]
     pub time_scale: f64,
+    /// Reference value = file value * value_scale.
     #[serde(default = "default::unit_scale")]
     pub value_scale: f64,
     /// Label in plots.
@@ -394,20 +455,31 @@ pub enum Side {
     Solid,
 }
 
-/// What a probe measures. A new kind is a variant here (its solver, unit and
-/// contract enum below) and its evaluation in the solver that answers it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+// A new kind is a variant here (its solver, unit and contract enum in the
+// table below) and its evaluation in the solver that answers it.
+/// What a probe measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ProbeKind {
+    /// Height of the free surface above the probe's x, m.
     SurfaceElevation,
+    /// Fluid pressure at the point (kernel interpolation), Pa.
     Pressure,
+    /// The largest x of any fluid particle (a surge front), m.
     FrontX,
+    /// Horizontal displacement of the solid particle nearest the point, m.
     DisplacementX,
+    /// Vertical displacement of the solid particle nearest the point, m.
     DisplacementY,
+    /// Cauchy stress sigma_yy of the solid particle nearest the point, Pa.
     StressYy,
+    /// Von Mises stress of the solid particle nearest the point, Pa.
     VonMises,
+    /// Total fluid load along x on the body nearest the point, N/m.
     FluidForceX,
+    /// Total fluid load along y on the body nearest the point, N/m.
     FluidForceY,
+    /// Moment about (x, y) of the fluid load on the body nearest that point, N m/m.
     FluidMoment,
 }
 
@@ -443,13 +515,16 @@ impl ProbeKind {
     }
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeSpec {
+    /// Heads the probe's CSV column and names its plot, NAME_PROBE.png.
     pub name: String,
     pub kind: ProbeKind,
+    /// x of the probe point (for a fluid force or moment: of the moment's centre).
     #[serde(default)]
     pub x: f64,
+    /// y of the probe point.
     #[serde(default)]
     pub y: f64,
     /// Subtracted from the solver's value (e.g. the still-water level for an elevation).
@@ -458,9 +533,15 @@ pub struct ProbeSpec {
     /// The written value is (raw - offset) * scale.
     #[serde(default = "default::unit_scale")]
     pub scale: f64,
-    /// Time axis of the CSV/plot column is t * time_scale.
+    /// What the written value is, with its unit, for the CSV header and the
+    /// plot's axis (e.g. "Z = x / a [-]"); needed when scale is not 1.
+    pub label: Option<String>,
+    /// The plot's and the comparisons' time is t * time_scale (the CSV keeps t in s).
     #[serde(default = "default::unit_scale")]
     pub time_scale: f64,
+    /// The plot's time axis, with its unit (e.g. "T = t sqrt(2 g / a) [-]"); needed when time_scale is not 1.
+    pub time_label: Option<String>,
+    /// Curves to compare with (digitized experiments, published solutions).
     #[serde(default)]
     pub reference: Vec<Reference>,
     /// Analytical value the probe should settle to (the error is the
@@ -479,25 +560,44 @@ pub struct ProbeSpec {
 }
 
 impl ProbeSpec {
-    /// The CSV column header: name, kind, place and unit.
+    /// What the written value is, with its unit: the `label`, or the kind
+    /// (less its offset) in the kind's unit.
+    pub fn quantity(&self) -> String {
+        match &self.label {
+            Some(l) => l.clone(),
+            None if self.offset != 0.0 => format!("{} - {} [{}]", self.kind.name(), self.offset, self.kind.unit()),
+            None => format!("{} [{}]", self.kind.name(), self.kind.unit()),
+        }
+    }
+    /// The plot's time axis.
+    pub fn time_quantity(&self) -> String {
+        self.time_label.clone().unwrap_or_else(|| "t [s]".into())
+    }
+    /// The CSV column header: name, quantity, place and unit, with no comma
+    /// (validation keeps commas and quotes out of names and labels), so that
+    /// any CSV reader splits it as the data.
     pub fn header(&self) -> String {
-        format!("{} {} at ({},{}) [{}]", self.name, self.kind.name(), self.x, self.y, self.kind.unit())
+        format!("{}: {} at x={} y={}", self.name, self.quantity(), self.x, self.y)
     }
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct External {
+    /// Another fluid solver in place of the built-in one.
     pub fluid: Option<ExternalSolver>,
+    /// Another solid solver in place of the built-in one.
     pub solid: Option<ExternalSolver>,
 }
 
 /// An alternative solver: a command to launch (it must print `LISTENING host:port`
 /// on stdout, like the built-in servers) or the address of a running one.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExternalSolver {
+    /// Program and arguments to launch; it must print `LISTENING host:port`. A case file that has one runs it: trust it like a script.
     pub command: Option<Vec<String>>,
+    /// host:port of a solver already running.
     pub address: Option<String>,
 }
 

@@ -34,6 +34,25 @@ impl Checks<'_> {
             Err(err(self.file, key, format!("must be >= 0, got {v}")))
         }
     }
+    /// A name that is a file-name stem and a CSV field as it stands:
+    /// letters, digits, `_`, `-` and `.`, not starting with `.`.
+    fn plain_name(&self, key: &str, v: &str, why: &str) -> Result<(), CaseError> {
+        let ok = !v.is_empty() && !v.starts_with('.') && v.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+        if ok {
+            Ok(())
+        } else {
+            Err(err(self.file, key, format!("{v:?} must be letters, digits, '_', '-' or '.' (not first): it {why}")))
+        }
+    }
+    /// Text for a CSV header or a plot axis: no comma, quote or line break,
+    /// so that a CSV reader never splits or joins a header field.
+    fn label(&self, key: &str, v: &str) -> Result<(), CaseError> {
+        if v.trim().is_empty() || v.contains([',', '"', '\n', '\r']) {
+            Err(err(self.file, key, format!("{v:?} must be non-empty text without a comma, a quote or a line break (it heads a CSV column)")))
+        } else {
+            Ok(())
+        }
+    }
     fn rect(&self, key: &str, r: &R4) -> Result<(), CaseError> {
         if rect_ok(r) {
             Ok(())
@@ -54,6 +73,12 @@ impl Checks<'_> {
 pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     let c = &lc.case;
     let ck = Checks { file: &lc.path };
+    if let Some(n) = &c.name {
+        ck.plain_name("name", n, "names the output files")?;
+    }
+    if !(c.gravity.iter().all(|g| g.is_finite()) && c.gravity[0].hypot(c.gravity[1]) <= 1e3) {
+        return Err(err(&lc.path, "gravity", format!("must be finite with |g| <= 1e3 m/s^2, got {:?}", c.gravity)));
+    }
     ck.rect("domain", &c.domain)?;
     run(&ck, lc)?;
     if c.fluid.is_none() && c.solid.is_none() {
@@ -61,7 +86,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     }
     fluid(&ck, lc)?;
     solid(&ck, lc)?;
-    probes(lc)
+    probes(&ck, lc)
 }
 
 fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
@@ -72,6 +97,9 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         ck.positive("run.probe_interval", p)?;
     }
     ck.positive("run.rpc_timeout", r.rpc_timeout)?;
+    if r.rpc_timeout > 1e6 {
+        return Err(err(ck.file, "run.rpc_timeout", format!("must be at most 1e6 s, got {}", r.rpc_timeout)));
+    }
     // Outputs and probe rows a run would write: bounded, so that a slip of
     // the exponent does not fill the disk (or run for ever) one file at a time.
     let count = |key: &str, interval: f64, most: f64, what: &str| {
@@ -121,6 +149,9 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if let Some(t) = &fl.tank {
         ck.positive("fluid.tank.width", t.width)?;
         ck.positive("fluid.tank.height", t.height)?;
+        if t.layers == Some(0) {
+            return Err(err(ck.file, "fluid.tank.layers", "must be at least 1"));
+        }
     }
     if let Some(m) = &fl.motion {
         ck.positive("fluid.motion.period", m.period)?;
@@ -161,13 +192,21 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     Ok(())
 }
 
-fn probes(lc: &LoadedCase) -> Result<(), CaseError> {
+fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let (f, c) = (&lc.path, &lc.case);
     for (k, p) in c.probes.iter().enumerate() {
         let key = |n: &str| format!("probes[{k}].{n}");
-        // A probe's name heads its CSV column and names its PNG.
-        if p.name.trim().is_empty() {
-            return Err(err(f, &key("name"), "must not be empty"));
+        ck.plain_name(&key("name"), &p.name, "heads the probe's CSV column and names its plot")?;
+        // A scaled value or time is no longer the kind's quantity in the kind's unit.
+        match &p.label {
+            Some(l) => ck.label(&key("label"), l)?,
+            None if p.scale != 1.0 => return Err(err(f, &key("label"), format!("is needed with scale = {}: say what the written value is, with its unit", p.scale))),
+            None => {}
+        }
+        match &p.time_label {
+            Some(l) => ck.label(&key("time_label"), l)?,
+            None if p.time_scale != 1.0 => return Err(err(f, &key("time_label"), format!("is needed with time_scale = {}: say what the plot's time is, with its unit", p.time_scale))),
+            None => {}
         }
         if let Some(first) = c.probes[..k].iter().position(|q| q.name == p.name) {
             return Err(err(f, &key("name"), format!("{:?} is already the name of probes[{first}] (names head the CSV columns and name the plots)", p.name)));
@@ -189,6 +228,9 @@ fn probes(lc: &LoadedCase) -> Result<(), CaseError> {
             }
         }
         for (r, rf) in p.reference.iter().enumerate() {
+            if rf.column == 0 {
+                return Err(err(f, &format!("probes[{k}].reference[{r}].column"), "must be at least 1 (column 0 is the time)"));
+            }
             let path = lc.dir().join(&rf.file);
             if !path.exists() {
                 return Err(err(f, &format!("probes[{k}].reference[{r}].file"), format!("{} does not exist", path.display())));
@@ -218,6 +260,17 @@ mod tests {
             // A band needs two references and a tolerance >= 0.
             ("dam_break_elastic_obstacle.toml", &["probes.1.band=0.001"], "probes[1].band"),
             ("dam_break_elastic_obstacle.toml", &["probes.0.band=-1"], "probes[0].band"),
+            // Names are file-name stems and CSV fields; labels have no comma.
+            ("hydrostatic.toml", &["name=\"../x\""], "name"),
+            ("hydrostatic.toml", &["gravity=[0.0, -1e6]"], "gravity"),
+            ("hydrostatic.toml", &["run.rpc_timeout=1e30"], "run.rpc_timeout"),
+            ("hydrostatic.toml", &["fluid.tank.layers=0"], "fluid.tank.layers"),
+            ("dam_break.toml", &["probes.0.reference.0.column=0"], "probes[0].reference[0].column"),
+            ("hydrostatic.toml", &["name=\"/tmp/x\""], "name"),
+            ("hydrostatic.toml", &["probes.0.name=\"p,bed\""], "probes[0].name"),
+            ("dam_break.toml", &["probes.0.label=\"Z, x / a\""], "probes[0].label"),
+            ("hydrostatic.toml", &["probes.0.scale=2"], "probes[0].label"),
+            ("hydrostatic.toml", &["probes.0.time_scale=2"], "probes[0].time_label"),
         ] {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }

@@ -192,8 +192,8 @@ impl Outputs {
             });
             if !refs.is_empty() || p.expect.is_some() {
                 let path = self.out.join(format!("{}_{}.png", self.stem, p.name));
-                let ylabel = format!("{} [{}]", p.kind.name(), p.kind.unit());
-                if let Err(e) = plot::plot(&path, &format!("{}: {}", self.stem, p.name), &ylabel, &ts, &t.series[k], &refs, checked.as_ref(), p.expect) {
+                let axes = plot::Axes { x: p.time_quantity(), y: p.quantity() };
+                if let Err(e) = plot::plot(&path, &format!("{}: {}", self.stem, p.name), &axes, &ts, &t.series[k], &refs, checked.as_ref(), p.expect) {
                     eprintln!("warning: plot of {} skipped: {e}", p.name);
                 }
             }

@@ -19,17 +19,24 @@ pub fn ensure_font() -> Result<(), String> {
     .clone()
 }
 
-/// PNG plot of one probe against its reference curves, with their band
-/// (probe key `band`) shaded where it was checked and the analytical value
-/// (probe key `expect`) as a line.
-pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>, expect: Option<f64>) -> Result<(), String> {
+/// The quantities, with their units, on a plot's axes.
+pub struct Axes {
+    pub x: String,
+    pub y: String,
+}
+
+/// PNG plot of one probe against its reference curves over the run's time
+/// span, with their band (probe key `band`) shaded where it was checked and
+/// the analytical value (probe key `expect`) as a line.
+pub fn plot(path: &Path, title: &str, axes: &Axes, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>, expect: Option<f64>) -> Result<(), String> {
     use plotters::prelude::*;
     ensure_font()?;
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let all_t = ts.iter().copied().chain(refs.iter().flat_map(|r| r.1.iter().map(|p| p.0)));
+    let (tmin, tmax) = (ts.first().copied().unwrap_or(0.0), ts.last().copied().unwrap_or(0.0));
+    let shown = |p: &&(f64, f64)| p.0 >= tmin && p.0 <= tmax;
+    let refs: Vec<(&String, Vec<(f64, f64)>)> = refs.iter().map(|(l, pts)| (l, pts.iter().filter(shown).copied().collect())).collect();
     let all_v = vs.iter().copied().chain(refs.iter().flat_map(|r| r.1.iter().map(|p| p.1))).chain(expect);
-    let (tmin, tmax) = all_t.fold((f64::MAX, f64::MIN), |(a, b), t| (a.min(t), b.max(t)));
     let (vmin, vmax) = all_v.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     let pad = ((vmax - vmin) * 0.08).max(1e-12);
     let mut chart = ChartBuilder::on(&root)
@@ -39,7 +46,7 @@ pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs
         .y_label_area_size(70)
         .build_cartesian_2d(tmin..tmax.max(tmin + 1e-12), (vmin - pad)..(vmax + pad))
         .map_err(|e| e.to_string())?;
-    chart.configure_mesh().x_desc("t").y_desc(ylabel).draw().map_err(|e| e.to_string())?;
+    chart.configure_mesh().x_desc(axes.x.as_str()).y_desc(axes.y.as_str()).draw().map_err(|e| e.to_string())?;
     if let Some(b) = band.filter(|b| b.envelope.len() >= 2) {
         let outline: Vec<(f64, f64)> = b.envelope.iter().map(|e| (e.0, e.1)).chain(b.envelope.iter().rev().map(|e| (e.0, e.2))).collect();
         let shade = RGBColor(255, 200, 120);
@@ -63,8 +70,9 @@ pub fn plot(path: &Path, title: &str, ylabel: &str, ts: &[f64], vs: &[f64], refs
     }
     let colors = [RED, BLACK, GREEN, MAGENTA];
     for (k, (label, pts)) in refs.iter().enumerate() {
+        let label = label.as_str();
         let c = colors[k % colors.len()];
-        chart.draw_series(pts.iter().map(|&(t, v)| Circle::new((t, v), 3, c.filled()))).map_err(|e| e.to_string())?.label(label.as_str()).legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+        chart.draw_series(pts.iter().map(|&(t, v)| Circle::new((t, v), 3, c.filled()))).map_err(|e| e.to_string())?.label(label).legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
     }
     chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
