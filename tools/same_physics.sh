@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every shipped case for a short time with the binaries of two commits and
-# checks that their probe CSVs are identical, byte for byte: a refactoring
-# must not change the physics.
+# checks that their probe CSVs' rows are identical, byte for byte: a
+# refactoring must not change the physics. Each commit runs its own case
+# files; the header rows (labels, not physics) are not compared.
 #
 #   tools/same_physics.sh BASE [END_TIME [CASE...]]
 #
@@ -39,11 +40,11 @@ selected() { # name
     return 1
 }
 
-run_all() { # bin_dir out_dir [all]
-    local bin=$1 out=$2 all=${3:-}
+run_all() { # bin_dir cases_dir out_dir [all]
+    local bin=$1 cases=$2 out=$3 all=${4:-}
     rm -rf "$out"
     mkdir -p "$out"
-    for c in cases/*.toml; do
+    for c in "$cases"/*.toml; do
         local name case_end
         name=$(basename "$c" .toml)
         [ -n "$all" ] || selected "$name" || continue
@@ -60,14 +61,14 @@ run_all() { # bin_dir out_dir [all]
 # The base commit's outputs are kept for the next call with the same end time.
 base_out="$work/out-$rev-$end"
 if [ ! -f "$base_out/done" ]; then
-    run_all "$work/target-$rev/release" "$base_out" all
+    run_all "$work/target-$rev/release" "$tree/cases" "$base_out" all
     touch "$base_out/done"
 fi
 # The working tree's binaries copied, so that a build during the runs does not change them.
 rm -rf "$work/bin-head"
 mkdir -p "$work/bin-head"
 cp "$root/target/release/cosim" "$root/target/release/fluid-server" "$root/target/release/solid-server" "$work/bin-head/"
-run_all "$work/bin-head" "$work/out-head"
+run_all "$work/bin-head" "$root/cases" "$work/out-head"
 
 fail=0
 for c in cases/*.toml; do
@@ -78,7 +79,7 @@ for c in cases/*.toml; do
     if [ ! -s "$a" ] || [ ! -s "$b" ]; then
         echo "MISSING  $name"
         fail=1
-    elif cmp -s "$a" "$b"; then
+    elif cmp -s <(tail -n +2 "$a") <(tail -n +2 "$b"); then
         echo "same     $name ($(($(wc -l <"$a") - 1)) rows)"
     else
         echo "DIFFER   $name"

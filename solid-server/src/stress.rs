@@ -1,5 +1,10 @@
 //! Constitutive update: from the deformation gradient to the first
 //! Piola-Kirchhoff stress.
+//!
+//! A new stress model is a function here, its arm where `SolidSolver`'s
+//! stress stage matches `StressModel` (`solver.rs`), and a variant of
+//! `StressModel` in the case schema (`coordinator/src/case/schema.rs`) and
+//! in the contract (`proto/cosim.proto`).
 
 use nalgebra::Matrix2;
 

@@ -1,4 +1,8 @@
 //! Two-dimensional smoothing kernels W(r, h) and their gradients.
+//!
+//! A new kernel is a `KernelKind` here (value, gradient, support) and a
+//! variant of `Kernel` in the case schema and in the contract; the fluid's
+//! `Describe` reports its support, so the coordinator needs nothing more.
 
 use std::f64::consts::PI;
 

@@ -55,7 +55,7 @@ fn fluid_only_case_starts_no_solid_server() {
     assert_eq!(sum.steps.coupled, 5);
     assert!(out.join("hydrostatic_probes.csv").exists() && out.join("hydrostatic_fluid.pvd").exists());
     let csv = std::fs::read_to_string(out.join("hydrostatic_probes.csv")).unwrap();
-    assert!(csv.starts_with("t [s],p_bed pressure at (0.5,0.1) [Pa]"), "{csv}");
+    assert!(csv.starts_with("t [s],p_bed: pressure [Pa] at x=0.5 y=0.1\n"), "{csv}");
 }
 
 #[test]

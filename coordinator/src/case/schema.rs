@@ -1,7 +1,14 @@
 //! The case file's schema: what each key is, and its default. Closed sets of
 //! choices are enums (serde names a bad value and lists the valid ones); the
 //! paper's numbers come from `cosim_proto::paper`, named once there.
-//! `docs` of each key: the field's comment.
+//! Each key's doc comment is its description in `docs/cases.md` (`keys.rs`
+//! adds its unit, range and place in the paper).
+//!
+//! A new probe kind is a variant of `ProbeKind` (its row in the table there:
+//! name, solver, unit, contract value), the contract's `ProbeKind` in
+//! `proto/cosim.proto`, and its evaluation in the solver that answers it
+//! (`FluidSolver::probe` in `fluid-server/src/solver/observe.rs`,
+//! `SolidSolver::probe` in `solid-server/src/solver.rs`).
 
 use cosim_proto as pb;
 use schemars::JsonSchema;

@@ -1,6 +1,7 @@
 //! Coupling schemes: how long a coupling step is, and what one step
 //! exchanges. The run's loop asks its scheme for a step and nothing else, so
-//! a scheme is added as a file here and a variant of [`Scheme`].
+//! a scheme is added as a file here, a variant of [`Scheme`], and the case
+//! key that selects it (`case/schema.rs`).
 //!
 //! - [`Staggered`]: the paper's section 4, one exchange per fluid step at
 //!   Eq. 24's dt (optionally the solid sub-cycling inside it).
