@@ -2,12 +2,14 @@
 """Runs shipped cases as shipped and prints the README's validation table.
 
 Usage (from the repository root, after `cargo build --release --workspace`):
-  python3 tools/validation.py [CASE ...]       (default: every case in cases/)
+  python3 tools/validation.py [CASE ...]       (default: every case in cases/ but the benchmarks below)
   python3 tools/validation.py --table-only     (the table from the runs already made)
 
 Each case runs with `./target/release/cosim run cases/CASE.toml --out
 runs/validation/CASE --quiet`, one after the other; the table comes from each
-run's summary.json (the errors `cosim run` prints) and is written as
+run's summary.json (the errors `cosim run` prints, the wall time and the
+share of the machine's CPU time the hypervisor stole over the run: a wall
+time is the machine's own only where that is small) and is written as
 runs/validation/validation.csv and printed as Markdown.
 """
 import csv
@@ -17,6 +19,9 @@ import subprocess
 import sys
 
 OUT = "runs/validation"
+# Shipped cases too long for the table, run only when named: the paper's
+# 1 s load ramp is 50 times the steps of cantilever_large_deflection.
+BENCHMARKS = {"cantilever_large_deflection_paper"}
 
 
 def run(case):
@@ -40,8 +45,11 @@ def measures(s):
     for b in s["probes"]["bands"]:
         out.append(f"{b['probe']} in the references' band at {b['inside']} of {b['of']} times")
     for e in s["probes"]["errors"]:
-        if " vs expected " in e["measure"] or " period err " in e["measure"] or " amplitude err " in e["measure"]:
-            out.append(f"{e['measure'].replace(' err', '')}: |err| {100 * e['value']:.2f} %")
+        m = e["measure"]
+        for tag, what in ((" vs expected ", ""), (" period err vs ", " period"), (" amplitude err vs ", " amplitude")):
+            if tag in m:
+                probe, target = m.split(tag)
+                out.append(f"{probe}{what} {100 * e['value']:.2f} % off the analytical {target}")
     return out
 
 
@@ -52,11 +60,14 @@ def table(cases):
         if not os.path.exists(path):
             continue
         s = json.load(open(path))
-        parts = [f"{s[k]['particles']} {k}" for k in ("fluid", "solid") if s.get(k)]
+        parts = [f"{s[k]['particles']} {k}" for k in ("fluid", "solid") if s.get(k) and s[k]["particles"]]
+        if s.get("fluid") and s["fluid"].get("walls"):
+            parts.insert(1, f"{s['fluid']['walls']} wall")
         rows.append({
             "case": case,
             "exit": s["exit"],
             "particles": " + ".join(parts),
+            "steps": " / ".join(f"{s[k]['substeps']} {k}" for k in ("fluid", "solid") if s.get(k) and s[k]["particles"]),
             "errors": "; ".join(measures(s)),
             "wall_s": f"{s['timing']['wall_seconds']:.1f}",
             "steal_percent": f"{100 * s['timing']['host']['steal']:.1f}" if s["timing"].get("host") else "",
@@ -66,10 +77,10 @@ def table(cases):
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()) if rows else ["case"])
         w.writeheader()
         w.writerows(rows)
-    print("| case | particles | error against the references | wall [s] | exit |")
-    print("|---|---|---|---|---|")
+    print("| case | particles | steps | error against the references | wall [s] (steal) | exit |")
+    print("|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| `{r['case']}` | {r['particles']} | {r['errors']} | {r['wall_s']} | {r['exit']} |")
+        print(f"| `{r['case']}` | {r['particles']} | {r['steps']} | {r['errors']} | {r['wall_s']} ({r['steal_percent']} %) | {r['exit']} |")
 
 
 def main():
@@ -77,7 +88,7 @@ def main():
     table_only = "--table-only" in args
     cases = [a for a in args if not a.startswith("--")]
     if not cases:
-        cases = sorted(f[:-5] for f in os.listdir("cases") if f.endswith(".toml"))
+        cases = sorted(f[:-5] for f in os.listdir("cases") if f.endswith(".toml") and f[:-5] not in BENCHMARKS)
     os.makedirs(OUT, exist_ok=True)
     if not table_only:
         for c in cases:

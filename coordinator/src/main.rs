@@ -21,9 +21,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a case: start the servers it needs, drive them step by step, and write
-    /// under OUT the exchange log NAME.mcap, the probes NAME_probes.csv, VTK files,
-    /// plots against the references and summary.json (how the run ended, its figures).
+    /// Run a case.
+    ///
+    /// Starts the servers the case needs, drives them step by step, and writes
+    /// under OUT the exchange log NAME.mcap, the probes NAME_probes.csv, VTK
+    /// files, plots against the references and summary.json (how the run
+    /// ended, its figures).
     Run {
         /// The case file (TOML; see `cosim keys`).
         case: PathBuf,
@@ -37,9 +40,12 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
-    /// Run a case over values of keys: --set KEY=V1,V2,... (several --set make a grid).
-    /// Prints particles, steps, wall time, particle-steps/s and each probe's error against
-    /// its references per run; writes OUT/sweep.csv and OUT/sweep.png (error against wall time).
+    /// Run a case over a grid of key values and tabulate error against wall time.
+    ///
+    /// Each --set KEY=V1,V2,... is an axis (several make a grid), KEY=V holds
+    /// a key fixed. Prints particles, steps, wall time, particle-steps/s and
+    /// each probe's error against its references per run; writes OUT/sweep.csv
+    /// and OUT/sweep.png (error against wall time).
     Sweep {
         /// The case file.
         case: PathBuf,
@@ -55,9 +61,11 @@ enum Cmd {
         #[arg(long, default_value_t = 1, value_name = "N")]
         repeat: usize,
     },
-    /// Re-drive one solver alone from a run's log, feeding it its partner's logged
-    /// data, and check every answer against the log bit for bit; names the first
-    /// step that differs (needs a log of every step, run.log_every = 1).
+    /// Re-drive one solver from a run's log and check it reproduces the log.
+    ///
+    /// Starts a fresh server of the solver, feeds it its partner's logged
+    /// data and checks every answer against the log bit for bit; names the
+    /// first step that differs (needs a log of every step, run.log_every = 1).
     Replay {
         /// The run's NAME.mcap.
         log: PathBuf,
@@ -65,17 +73,20 @@ enum Cmd {
         #[arg(long, value_enum)]
         solver: replay::Which,
     },
-    /// Validate a case without starting a solver: every key's type and
-    /// range, geometry inside the domain, reference files present. Exits 2
-    /// naming the file, the key and the reason.
+    /// Validate a case without starting a solver.
+    ///
+    /// Checks every key's type and range, the geometry inside the domain and
+    /// the reference files; exits 2 naming the file, the key and the reason.
     Check {
         case: PathBuf,
         /// Override a case key, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Print the reference of every case key (type, default, unit, range,
-    /// place in the paper, role) as Markdown: docs/cases.md is its output.
+    /// Print the reference of every case key (docs/cases.md).
+    ///
+    /// Each key's type, default, unit, range, place in the paper and role,
+    /// as Markdown.
     Keys,
 }
 
