@@ -260,12 +260,13 @@ mod tests {
             // A band needs two references and a tolerance >= 0.
             ("dam_break_elastic_obstacle.toml", &["probes.1.band=0.001"], "probes[1].band"),
             ("dam_break_elastic_obstacle.toml", &["probes.0.band=-1"], "probes[0].band"),
-            // Names are file-name stems and CSV fields; labels have no comma.
-            ("hydrostatic.toml", &["name=\"../x\""], "name"),
+            // Bounds against a slip of the exponent, counts that cannot be 0.
             ("hydrostatic.toml", &["gravity=[0.0, -1e6]"], "gravity"),
             ("hydrostatic.toml", &["run.rpc_timeout=1e30"], "run.rpc_timeout"),
             ("hydrostatic.toml", &["fluid.tank.layers=0"], "fluid.tank.layers"),
             ("dam_break.toml", &["probes.0.reference.0.column=0"], "probes[0].reference[0].column"),
+            // Names are file-name stems and CSV fields; labels have no comma.
+            ("hydrostatic.toml", &["name=\"../x\""], "name"),
             ("hydrostatic.toml", &["name=\"/tmp/x\""], "name"),
             ("hydrostatic.toml", &["probes.0.name=\"p,bed\""], "probes[0].name"),
             ("dam_break.toml", &["probes.0.label=\"Z, x / a\""], "probes[0].label"),
