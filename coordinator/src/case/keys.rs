@@ -217,23 +217,22 @@ fn choices(def: &Value) -> Vec<(String, String)> {
 }
 
 fn type_name(root: &Value, def: &Value) -> String {
-    let one = |t: &Value| match t.as_str() {
-        Some("number") => "float".to_string(),
-        Some(t) => t.to_string(),
-        None => t.as_array().and_then(|a| a.iter().find(|t| *t != "null")).and_then(Value::as_str).map(|t| if t == "number" { "float".into() } else { t.to_string() }).unwrap_or_default(),
-    };
     if !choices(def).is_empty() {
         return "choice".into();
     }
-    if def["type"] == "array" || def["type"].as_array().is_some_and(|a| a.contains(&Value::from("array"))) {
-        let items = definition(root, &def["items"]);
-        let inner = type_name(root, items);
-        return match def["maxItems"].as_u64() {
-            Some(n) if def["minItems"].as_u64() == Some(n) => format!("[{inner}; {n}]"),
-            _ => format!("list of {inner}"),
-        };
+    // An optional key's type is ["T", "null"]: T is its type.
+    let ty = def["type"].as_str().or_else(|| def["type"].as_array()?.iter().filter_map(Value::as_str).find(|t| *t != "null")).unwrap_or_default();
+    match ty {
+        "array" => {
+            let inner = type_name(root, definition(root, &def["items"]));
+            match def["maxItems"].as_u64() {
+                Some(n) if def["minItems"].as_u64() == Some(n) => format!("[{inner}; {n}]"),
+                _ => format!("list of {inner}"),
+            }
+        }
+        "number" => "float".into(),
+        t => t.into(),
     }
-    one(&def["type"])
 }
 
 fn toml_value(v: &Value) -> String {

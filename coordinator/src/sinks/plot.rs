@@ -70,9 +70,8 @@ pub fn plot(path: &Path, title: &str, axes: &Axes, ts: &[f64], vs: &[f64], refs:
     }
     let colors = [RED, BLACK, GREEN, MAGENTA];
     for (k, (label, pts)) in refs.iter().enumerate() {
-        let label = label.as_str();
         let c = colors[k % colors.len()];
-        chart.draw_series(pts.iter().map(|&(t, v)| Circle::new((t, v), 3, c.filled()))).map_err(|e| e.to_string())?.label(label).legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+        chart.draw_series(pts.iter().map(|&(t, v)| Circle::new((t, v), 3, c.filled()))).map_err(|e| e.to_string())?.label(label.as_str()).legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
     }
     chart.configure_series_labels().position(SeriesLabelPosition::UpperLeft).background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
