@@ -198,15 +198,12 @@ fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         let key = |n: &str| format!("probes[{k}].{n}");
         ck.plain_name(&key("name"), &p.name, "heads the probe's CSV column and names its plot")?;
         // A scaled value or time is no longer the kind's quantity in the kind's unit.
-        match &p.label {
-            Some(l) => ck.label(&key("label"), l)?,
-            None if p.scale != 1.0 => return Err(err(f, &key("label"), format!("is needed with scale = {}: say what the written value is, with its unit", p.scale))),
-            None => {}
-        }
-        match &p.time_label {
-            Some(l) => ck.label(&key("time_label"), l)?,
-            None if p.time_scale != 1.0 => return Err(err(f, &key("time_label"), format!("is needed with time_scale = {}: say what the plot's time is, with its unit", p.time_scale))),
-            None => {}
+        for (name, label, scale, scale_key, what) in [("label", &p.label, p.scale, "scale", "the written value"), ("time_label", &p.time_label, p.time_scale, "time_scale", "the plot's time")] {
+            match label {
+                Some(l) => ck.label(&key(name), l)?,
+                None if scale != 1.0 => return Err(err(f, &key(name), format!("is needed with {scale_key} = {scale}: say what {what} is, with its unit"))),
+                None => {}
+            }
         }
         if let Some(first) = c.probes[..k].iter().position(|q| q.name == p.name) {
             return Err(err(f, &key("name"), format!("{:?} is already the name of probes[{first}] (names head the CSV columns and name the plots)", p.name)));
