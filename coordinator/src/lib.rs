@@ -14,6 +14,7 @@ pub mod hostcpu;
 pub mod interrupt;
 pub mod launch;
 pub mod lockstep;
+pub mod log;
 pub mod participant;
 pub mod replay;
 pub mod report;
@@ -25,6 +26,10 @@ pub mod sweep;
 pub mod wire;
 
 pub use case::{load, LoadedCase};
+
+/// This coordinator's version and the commit it was built from, as the run
+/// log records it.
+pub const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("COSIM_COMMIT"), ")");
 pub use run::run_case;
 pub use sinks::summary::{Exit, RunSummary};
 

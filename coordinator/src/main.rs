@@ -72,7 +72,24 @@ enum Cmd {
         /// Which solver to start and re-drive.
         #[arg(long, value_enum)]
         solver: replay::Which,
+        /// Stop at the start of this coupled step (the state the step before
+        /// left; `cosim log steps` numbers them).
+        #[arg(long, value_name = "STEP", conflicts_with = "at_time")]
+        until: Option<u64>,
+        /// Stop at the start of the first step at or after this time, s.
+        #[arg(long, value_name = "T")]
+        at_time: Option<f64>,
+        /// Write the solver's state where it stops (VTK, every particle and
+        /// field) and the interface data of that step (CSV) into DIR.
+        #[arg(long, value_name = "DIR")]
+        dump: Option<PathBuf>,
+        /// With --dump, also write every N-th step on the way.
+        #[arg(long, value_name = "N", requires = "dump")]
+        dump_every: Option<u64>,
     },
+    /// Inspect a run log: what made it, its steps, where two logs part.
+    #[command(subcommand)]
+    Log(LogCmd),
     /// Validate a case without starting a solver.
     ///
     /// Checks every key's type and range, the geometry inside the domain and
@@ -90,16 +107,61 @@ enum Cmd {
     Keys,
 }
 
+#[derive(Subcommand)]
+enum LogCmd {
+    /// What made the log (case, configuration, code version, command line,
+    /// solvers), its steps and time span, its topics, and whether it is
+    /// complete or cut off (a killed run: what is readable is recovered).
+    Info { log: PathBuf },
+    /// A row per step: t, dt, substeps, kinetic energy, momentum, largest
+    /// speeds, interface pressure and load, penetrations, escapes, NaNs.
+    Steps {
+        log: PathBuf,
+        /// From this simulated time, s.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// Up to this simulated time, s.
+        #[arg(long, default_value_t = f64::INFINITY)]
+        to: f64,
+        /// Only the first step where COND holds: nan, penetration, escape,
+        /// blow-up, or COLUMN>VALUE / COLUMN<VALUE (a column of --csv; VALUE
+        /// a number or a multiple of the fluid's sound speed, e.g.
+        /// 'fluid_v_max>0.1c_f').
+        #[arg(long, value_name = "COND")]
+        first: Option<String>,
+        /// Write the rows as CSV to FILE instead of a table.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+    },
+    /// The first step where two runs' exchanges differ (topic, field,
+    /// particle, by how much in ULPs and relative), and the per-step
+    /// divergence as CSV and PNG.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Directory for divergence.csv and divergence.png.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
 fn main() {
     let code = match Cli::parse().cmd {
         Cmd::Check { case, set } => check(&case, &set),
+        Cmd::Log(cmd) => log_cmd(cmd),
         Cmd::Keys => {
             print!("{}", case::keys::markdown());
             0
         }
-        Cmd::Replay { log, solver } => match cosim::runtime().block_on(replay::replay(&log, solver)) {
+        Cmd::Replay { log, solver, until, at_time, dump, dump_every } => match cosim::runtime().block_on(replay::replay(&log, solver, &replay::Stop { until, at_time, dump, dump_every })) {
             Ok(r) => {
                 println!("replayed {} steps of the {} solver from {}: identical to the log, bit for bit", r.steps, solver.name(), log.display());
+                if let Some((step, t)) = r.stopped {
+                    println!("stopped at the start of step {step} (t = {t} s)");
+                }
+                for f in &r.dumped {
+                    println!("wrote {}", f.display());
+                }
                 if let Some(b) = r.blow_up {
                     println!("the run stopped on a {b}; the replayed solver reported the same");
                 }
@@ -118,6 +180,84 @@ fn main() {
         Cmd::Run { case, out, set, quiet } => run_cmd(&case, out, &set, quiet),
     };
     std::process::exit(code);
+}
+
+/// Exit codes: 0 done (`diff`: no difference; `steps --first`: found), 1
+/// otherwise, 2 an unreadable log or bad option.
+fn log_cmd(cmd: LogCmd) -> i32 {
+    use cosim::log::{diff, info, read::LogSteps, steps};
+    match cmd {
+        LogCmd::Info { log } => match info::info(&log) {
+            Ok(i) => {
+                print!("{}", i.text);
+                i32::from(!i.complete)
+            }
+            Err(e) => fail(2, e),
+        },
+        LogCmd::Steps { log, from, to, first, csv } => {
+            let run = || -> Result<i32, String> {
+                let mut st = LogSteps::open(&log)?;
+                let first = first.as_deref().map(|c| steps::Condition::parse(c, steps::sound_speed(&st))).transpose()?;
+                let looking = first.is_some();
+                let sel = steps::Select { from, to, first };
+                let (shown, read) = match &csv {
+                    Some(path) => {
+                        let err = |e: std::io::Error| format!("{}: {e}", path.display());
+                        let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
+                        use std::io::Write;
+                        writeln!(f, "{}", steps::COLUMNS.join(",")).map_err(err)?;
+                        let r = steps::rows(&mut st, &sel, |r| writeln!(f, "{}", r.csv()).map_err(err))?;
+                        f.flush().map_err(err)?;
+                        r
+                    }
+                    None => {
+                        println!("{}", steps::text_header());
+                        steps::rows(&mut st, &sel, |r| {
+                            println!("{}", r.text());
+                            Ok(())
+                        })?
+                    }
+                };
+                if let cosim::log::read::End::Cut(e) = &st.end {
+                    eprintln!("note: the log is cut off after {read} whole steps ({e})");
+                }
+                if looking && shown == 0 {
+                    eprintln!("no step of the {read} read meets the condition");
+                    return Ok(1);
+                }
+                Ok(0)
+            };
+            run().unwrap_or_else(|e| fail(2, e))
+        }
+        LogCmd::Diff { a, b, out } => match diff::diff(&a, &b) {
+            Ok(d) => {
+                println!("compared {} steps", d.steps_compared);
+                if d.extra != (0, 0) {
+                    println!("steps past the other's end: {} in {}, {} in {}", d.extra.0, a.display(), d.extra.1, b.display());
+                }
+                match &d.first {
+                    None => println!("no difference: every exchanged value is the same to the bit"),
+                    Some(f) => {
+                        println!("first difference: {f}");
+                        let worst = d.curve.iter().fold(0.0f64, |m, c| m.max(c.kinematics).max(c.loads));
+                        println!("largest relative difference over the run: {worst:.3e}");
+                    }
+                }
+                if let Some(out) = out {
+                    let r = std::fs::create_dir_all(&out)
+                        .map_err(|e| format!("{}: {e}", out.display()))
+                        .and_then(|_| diff::write_csv(&out.join("divergence.csv"), &d.curve))
+                        .and_then(|_| diff::plot(&out.join("divergence.png"), &format!("{} against {}", a.display(), b.display()), &d.curve));
+                    if let Err(e) = r {
+                        return fail(2, e);
+                    }
+                    println!("divergence curve: {}/divergence.csv, {}/divergence.png", out.display(), out.display());
+                }
+                i32::from(d.first.is_some() || d.extra != (0, 0))
+            }
+            Err(e) => fail(2, e),
+        },
+    }
 }
 
 fn fail(code: i32, e: impl std::fmt::Display) -> i32 {

@@ -51,6 +51,8 @@ pub struct Participant {
     grpc: Grpc<Channel>,
     stream: Option<Lockstep<AdvanceRequest, AdvanceAnswer>>,
     deadline: Duration,
+    /// What the run log records of it.
+    pub identity: pb::SolverIdentity,
 }
 
 impl Participant {
@@ -58,22 +60,34 @@ impl Participant {
     /// attaches to the external address; waits until it is healthy.
     pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration) -> Result<Participant, String> {
         let name = role.builtin();
+        let mut identity = pb::SolverIdentity::default();
         let process = match external {
-            Some(ExternalSolver { address: Some(a), .. }) => attach(name, a, role.service()).await,
+            Some(ExternalSolver { address: Some(a), .. }) => {
+                identity.address = a.clone();
+                attach(name, a, role.service()).await
+            }
             Some(ExternalSolver { command: Some(cmd), .. }) => {
                 let first = cmd.first().ok_or_else(|| format!("external {name}: empty command"))?;
+                identity.command = cmd.clone();
                 launch(first, cmd, role.service()).await
             }
-            _ => launch(name, &builtin_command(name), role.service()).await,
+            _ => {
+                identity.command = builtin_command(name);
+                launch(name, &identity.command, role.service()).await
+            }
         }
         .map_err(|e| e.to_string())?;
-        Ok(Self::over(role, process, deadline))
+        let mut p = Self::over(role, process, deadline);
+        identity.name = p.name().to_string();
+        p.identity = identity;
+        Ok(p)
     }
 
     /// The participant over a started process.
     pub fn over(role: Role, process: SolverProcess, deadline: Duration) -> Participant {
         let grpc = Grpc::new(process.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
-        Participant { role, process, grpc, stream: None, deadline }
+        let identity = pb::SolverIdentity { name: process.name.clone(), address: process.addr.clone(), command: Vec::new() };
+        Participant { role, process, grpc, stream: None, deadline, identity }
     }
 
     pub fn name(&self) -> &str {

@@ -2,26 +2,18 @@
 //! a run log (its configuration, each step's t and dt and the partner's data it
 //! received) and check that it reproduces the logged exchanges bit for bit:
 //! the same bytes, as both are encoded by the solver from the same values.
+//! With `--until STEP` (or `--at-time T`) it stops at the start of that step
+//! and, with `--dump DIR`, writes the solver's full state there (VTK of
+//! every particle and field) and the interface data exchanged at that step
+//! (CSV); `--dump-every N` also writes every N-th step before it.
 
+use crate::log::read::LogSteps;
 use crate::participant::{Participant, Role};
-use crate::sinks::mcap::Topic;
 use crate::sinks::summary::BlowUp;
 use crate::wire::AdvanceRequest;
-use bytes::Bytes;
 use cosim_proto as pb;
-use prost::Message;
 use std::path::Path;
 use std::time::Duration;
-
-#[derive(Default)]
-struct Step {
-    header: pb::StepHeader,
-    /// The exchanged messages as logged (as the solver that sent them encoded them).
-    kin: Option<Bytes>,
-    loads: Option<Bytes>,
-    fluid_stats: Option<pb::StepStats>,
-    solid_stats: Option<pb::StepStats>,
-}
 
 /// The logged statistics a replay must reproduce: energy, momentum, substeps
 /// and the blow-up, penetration and escape reports (not the timings).
@@ -41,81 +33,72 @@ fn stats_equal(a: &pb::StepStats, b: &pb::StepStats) -> bool {
 pub struct Replayed {
     pub steps: u64,
     pub blow_up: Option<BlowUp>,
+    /// The step it stopped at (`until`), with its time.
+    pub stopped: Option<(u64, f64)>,
+    /// The files it dumped.
+    pub dumped: Vec<std::path::PathBuf>,
 }
 
-/// The log read as its steps, one at a time: a step is complete when the next
-/// step's header (or the end of the file) is read, so memory holds one step,
-/// not the run (`mcap::io::MessageReader` reads the file chunk by chunk).
-struct LogSteps<R: std::io::Read> {
-    path: String,
-    msgs: mcap::io::MessageReader<R>,
-    config: Option<pb::RunConfig>,
-    /// The header of the next step, read ahead.
-    header: Option<pb::StepHeader>,
-    last_step: Option<u64>,
+/// Where a replay stops and what it writes on the way.
+#[derive(Default, Clone)]
+pub struct Stop {
+    /// Stop at the start of this coupled step (the state after the step before).
+    pub until: Option<u64>,
+    /// Stop at the start of the first step at or after this time, s.
+    pub at_time: Option<f64>,
+    /// Write the state where it stops (and at every `dump_every`-th step) here.
+    pub dump: Option<std::path::PathBuf>,
+    pub dump_every: Option<u64>,
 }
 
-impl LogSteps<std::io::BufReader<std::fs::File>> {
-    fn open(log: &Path) -> Result<Self, String> {
-        let f = std::fs::File::open(log).map_err(|e| format!("{}: {e}", log.display()))?;
-        Ok(LogSteps { path: log.display().to_string(), msgs: mcap::io::MessageReader::new(std::io::BufReader::with_capacity(1 << 20, f)), config: None, header: None, last_step: None })
+impl Stop {
+    fn reached(&self, h: &pb::StepHeader) -> bool {
+        self.until.is_some_and(|u| h.step >= u) || self.at_time.is_some_and(|t| h.t >= t - 1e-12 * t.abs().max(1.0))
     }
 }
 
-impl<R: std::io::Read> LogSteps<R> {
-    /// The next message as (topic, data), or None at the end of the file.
-    fn next_message(&mut self) -> Result<Option<(String, Vec<u8>)>, String> {
-        match self.msgs.next() {
-            None => Ok(None),
-            Some(m) => {
-                let m = m.map_err(|e| format!("{}: {e}", self.path))?;
-                Ok(Some((m.channel.topic.clone(), m.data.into_owned())))
+/// Writes the replayed solver's state at the start of step `h` (VTK) and the
+/// interface data the step begins with (CSV): the coupling particles the
+/// fluid receives in it and the loads the fluid answered in the step before.
+async fn dump(p: &mut Participant, dir: &Path, h: &pb::StepHeader, kin: Option<&bytes::Bytes>, loads: Option<&bytes::Bytes>) -> Result<Vec<std::path::PathBuf>, String> {
+    use prost::Message;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let side = if p.role == Role::Fluid { "fluid" } else { "solid" };
+    let vtu = dir.join(format!("{side}_step{:07}.vtu", h.step));
+    crate::sinks::Snapshot::take(p, true).await?.write_vtu(&vtu, crate::case::VtkFormat::Ascii)?;
+    let mut files = vec![vtu];
+    if kin.is_some() || loads.is_some() {
+        let k = kin.and_then(|b| pb::SolidKinematics::decode(b.as_ref()).ok()).unwrap_or_default();
+        let l = loads.and_then(|b| pb::FluidLoads::decode(b.as_ref()).ok()).unwrap_or_default();
+        let n = k.x.len().max(l.pressure.len());
+        let mut normal = vec![[f64::NAN; 3]; n];
+        for (j, &i) in k.interface_index.iter().enumerate() {
+            if let Some(slot) = normal.get_mut(i as usize) {
+                *slot = [k.normal_x[j], k.normal_y[j], k.segment_length[j]];
             }
         }
-    }
-
-    fn decode<M: Message + Default>(&self, topic: &str, d: &[u8]) -> Result<M, String> {
-        M::decode(d).map_err(|e| format!("{}: {topic}: {e}", self.path))
-    }
-
-    /// Reads the messages before the first step: the run's configuration.
-    fn config(&mut self) -> Result<pb::RunConfig, String> {
-        while self.header.is_none() {
-            let Some((topic, d)) = self.next_message()? else { break };
-            if topic == Topic::Config.name() {
-                self.config = Some(self.decode(&topic, &d)?);
-            } else if topic == Topic::Step.name() {
-                self.header = Some(self.decode(&topic, &d)?);
-            }
+        let g = |a: &[f64], i: usize| a.get(i).copied().unwrap_or(f64::NAN);
+        let mut text = String::from("t [s],coupling particle,x [m],y [m],vx [m/s],vy [m/s],volume [m^2],normal_x,normal_y,segment_length [m],pressure of the step before [Pa],force_x of the step before [N],force_y of the step before [N]\n");
+        for i in 0..n {
+            let [nx, ny, ds] = normal[i];
+            text += &format!(
+                "{},{i},{},{},{},{},{},{nx},{ny},{ds},{},{},{}\n",
+                h.t,
+                g(&k.x, i),
+                g(&k.y, i),
+                g(&k.vx, i),
+                g(&k.vy, i),
+                g(&k.volume, i),
+                g(&l.pressure, i),
+                g(&l.force_x, i),
+                g(&l.force_y, i)
+            );
         }
-        self.config.clone().ok_or_else(|| format!("{}: no /config message before the first step", self.path))
+        let csv = dir.join(format!("interface_step{:07}.csv", h.step));
+        std::fs::write(&csv, text).map_err(|e| format!("{}: {e}", csv.display()))?;
+        files.push(csv);
     }
-
-    /// The next step with the data logged for it, or None after the last.
-    fn next_step(&mut self) -> Result<Option<Step>, String> {
-        let Some(header) = self.header.take() else { return Ok(None) };
-        if let Some(last) = self.last_step {
-            if header.step != last + 1 {
-                return Err(format!("{}: steps {last} -> {}: the run logged every N-th step; replay needs run.log_every = 1", self.path, header.step));
-            }
-        }
-        self.last_step = Some(header.step);
-        let mut s = Step { header, ..Default::default() };
-        while let Some((topic, d)) = self.next_message()? {
-            match topic.as_str() {
-                t if t == Topic::Step.name() => {
-                    self.header = Some(self.decode(t, &d)?);
-                    break;
-                }
-                t if t == Topic::SolidToFluid.name() => s.kin = Some(Bytes::from(d)),
-                t if t == Topic::FluidToSolid.name() => s.loads = Some(Bytes::from(d)),
-                t if t == Topic::FluidStats.name() => s.fluid_stats = Some(self.decode(t, &d)?),
-                t if t == Topic::SolidStats.name() => s.solid_stats = Some(self.decode(t, &d)?),
-                _ => {}
-            }
-        }
-        Ok(Some(s))
-    }
+    Ok(files)
 }
 
 /// Which solver `cosim replay` re-drives.
@@ -152,17 +135,33 @@ async fn configure(p: &mut Participant, config: pb::RunConfig) -> Result<(), Str
 /// Re-drives `which` from the log and checks every answer against it: what
 /// it sent its partner (the fluid's loads at step n; the solid's kinematics,
 /// which the fluid received at n + 1) and its statistics.
-pub async fn replay(log: &Path, which: Which) -> Result<Replayed, String> {
+pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, String> {
     let role = which.role();
     let mut steps = LogSteps::open(log)?;
-    let config = steps.config()?;
+    let config = steps.config().clone();
     let mut p = Participant::start(role, None, Duration::from_secs(600)).await?;
     let result = async {
         configure(&mut p, config).await?;
-        let (mut checked, mut blow_up) = (0, None);
+        let (mut checked, mut blow_up, mut last) = (0, None, None);
+        let (mut stopped, mut dumped, mut prev_loads) = (None, Vec::new(), None);
         let mut next = steps.next_step()?;
         while let Some(s) = next {
+            let at_stop = stop.reached(&s.header);
+            if let Some(dir) = &stop.dump {
+                if at_stop || stop.dump_every.is_some_and(|k| s.header.step.is_multiple_of(k.max(1))) {
+                    dumped.extend(dump(&mut p, dir, &s.header, s.kin.as_ref(), prev_loads.as_ref()).await?);
+                }
+            }
+            if at_stop {
+                stopped = Some((s.header.step, s.header.t));
+                break;
+            }
             next = steps.next_step()?;
+            if last.is_some_and(|l: u64| s.header.step != l + 1) {
+                return Err(format!("{}: steps {} -> {}: the run logged every N-th step; replay needs run.log_every = 1", log.display(), last.unwrap_or(0), s.header.step));
+            }
+            last = Some(s.header.step);
+            prev_loads = s.loads.clone();
             let (input, expected, logged) = match role {
                 Role::Fluid => (s.kin, s.loads, s.fluid_stats),
                 Role::Solid => (s.loads, next.as_ref().and_then(|n| n.kin.clone()), s.solid_stats),
@@ -180,7 +179,10 @@ pub async fn replay(log: &Path, which: Which) -> Result<Replayed, String> {
             blow_up = blow_up.or(logged.blow_up.as_ref().map(|b| BlowUp::new(p.name(), b)));
             checked += 1;
         }
-        Ok(Replayed { steps: checked, blow_up })
+        if stopped.is_none() && (stop.until.is_some() || stop.at_time.is_some()) {
+            return Err(format!("{}: the log ends after {checked} steps, before the step to stop at{}", log.display(), steps.end_note()));
+        }
+        Ok(Replayed { steps: checked, blow_up, stopped, dumped })
     }
     .await;
     p.shutdown().await;

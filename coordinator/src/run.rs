@@ -81,12 +81,26 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     }
     let kin = solid_configured.as_ref().and_then(|r| r.coupling.clone()).unwrap_or_default();
     let mut fluid_cfg = contract::fluid_config(case, described.as_ref());
+    let mut fluid_configured = None;
     if let (Some(p), Some(cfg)) = (s.fluid.as_mut(), fluid_cfg.as_mut()) {
         cfg.solid = Some(kin.clone());
         let r: pb::FluidConfigureResponse = p.call("Configure", cfg.clone()).await.map_err(refused(Role::Fluid))?;
         (sum.fluid.particles, sum.fluid.walls, stable.fluid) = (r.fluid_particles, r.wall_particles, r.stable_dt);
+        fluid_configured = Some(r);
     }
-    let config = pb::RunConfig { fluid: fluid_cfg, solid: solid_cfg, case_toml: lc.text.clone(), overrides: lc.overrides.clone(), solid_configured };
+    let config = pb::RunConfig {
+        fluid: fluid_cfg,
+        solid: solid_cfg,
+        case_toml: lc.text.clone(),
+        overrides: lc.overrides.clone(),
+        solid_configured,
+        coordinator_version: crate::VERSION.to_string(),
+        command_line: std::env::args().collect(),
+        fluid_solver: s.fluid.as_ref().map(|p| p.identity.clone()),
+        solid_solver: s.solid.as_ref().map(|p| p.identity.clone()),
+        exchange_encoding: crate::sinks::mcap::PACKED.to_string(),
+        fluid_configured,
+    };
     let warnings = described.map(|d| geometry::warnings(lc, &d)).unwrap_or_default();
     Ok(Configured { config, stable, kinematics: Bytes::from(kin.encode_to_vec()), warnings })
 }

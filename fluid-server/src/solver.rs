@@ -146,6 +146,10 @@ impl FluidSolver {
     /// Takes the solid's coupling particles (the solid at step n) as dummies.
     pub fn set_solid(&mut self, s: &SolidKinematics, initial: bool) -> Result<(), FluidError> {
         s.validate().map_err(FluidError::Request)?;
+        let use_a = !self.cfg.ignore_solid_acceleration;
+        if use_a && s.ax.is_empty() && !s.is_empty() {
+            return Err(FluidError::Request("SolidKinematics.ax and ay are empty, but Eq. 8 uses the solid's acceleration (ignore_solid_acceleration is off)".into()));
+        }
         let p = &mut self.parts;
         if initial {
             let base = p.n_fluid + p.n_wall;
@@ -170,7 +174,6 @@ impl FluidSolver {
             p.y[base + k] = s.y[k];
             p.vx[base + k] = s.vx[k];
             p.vy[base + k] = s.vy[k];
-            let use_a = !self.cfg.ignore_solid_acceleration;
             p.dummy_ax[p.n_wall + k] = if use_a { s.ax[k] } else { 0.0 };
             p.dummy_ay[p.n_wall + k] = if use_a { s.ay[k] } else { 0.0 };
             p.dummy_volume[p.n_wall + k] = s.volume[k];
@@ -179,8 +182,8 @@ impl FluidSolver {
         self.solid_exchange.1.clear();
         // The acceleration only where Eq. 8 uses it (`ignore_solid_acceleration`:
         // the particle-scale accelerations of a light structure are noise).
-        let use_a = if self.cfg.ignore_solid_acceleration { 0.0 } else { 1.0 };
-        self.solid_exchange.1.extend((0..s.len()).map(|k| [s.x[k], s.y[k], s.vx[k], s.vy[k], use_a * s.ax[k], use_a * s.ay[k]]));
+        let a = |v: &[f64], k: usize| if use_a { v[k] } else { 0.0 };
+        self.solid_exchange.1.extend((0..s.len()).map(|k| [s.x[k], s.y[k], s.vx[k], s.vy[k], a(&s.ax, k), a(&s.ay, k)]));
         self.iface.clear();
         self.iface_normal.clear();
         self.iface_normal.resize(s.len(), None);

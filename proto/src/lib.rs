@@ -43,9 +43,17 @@ impl SolidKinematics {
     /// Checks array lengths agree, indices are in range and every value is finite.
     pub fn validate(&self) -> Result<(), String> {
         let n = self.x.len();
-        for (name, a) in [("y", &self.y), ("vx", &self.vx), ("vy", &self.vy), ("ax", &self.ax), ("ay", &self.ay), ("volume", &self.volume)] {
+        for (name, a) in [("y", &self.y), ("vx", &self.vx), ("vy", &self.vy), ("volume", &self.volume)] {
             if a.len() != n {
                 return Err(format!("SolidKinematics.{name} has {} entries, x has {n}", a.len()));
+            }
+        }
+        // Both accelerations, or neither (SolidConfig.omit_acceleration).
+        if !(self.ax.is_empty() && self.ay.is_empty()) {
+            for (name, a) in [("ax", &self.ax), ("ay", &self.ay)] {
+                if a.len() != n {
+                    return Err(format!("SolidKinematics.{name} has {} entries, x has {n} (send both accelerations or neither)", a.len()));
+                }
             }
         }
         let k = self.interface_index.len();

@@ -377,6 +377,7 @@ impl SolidSolver {
     /// The coupling particles' state (solid -> fluid).
     pub fn kinematics(&self) -> SolidKinematics {
         let (n, m) = (self.coupling.len(), self.iface.len());
+        let na = if self.cfg.omit_acceleration { 0 } else { n };
         let v = |len: usize| Vec::with_capacity(len);
         // Each array allocated once, at its length (pushes would regrow them).
         let mut k = SolidKinematics {
@@ -384,8 +385,8 @@ impl SolidSolver {
             y: v(n),
             vx: v(n),
             vy: v(n),
-            ax: v(n),
-            ay: v(n),
+            ax: v(na),
+            ay: v(na),
             volume: v(n),
             interface_index: Vec::with_capacity(m),
             normal_x: v(m),
@@ -398,8 +399,10 @@ impl SolidSolver {
             k.y.push(self.x[i].y);
             k.vx.push(self.v[i].x);
             k.vy.push(self.v[i].y);
-            k.ax.push(self.a[i].x);
-            k.ay.push(self.a[i].y);
+            if !self.cfg.omit_acceleration {
+                k.ax.push(self.a[i].x);
+                k.ay.push(self.a[i].y);
+            }
             k.volume.push(self.vol0[i] * self.f[i].determinant());
         }
         for &(c, node, ci) in &self.iface {

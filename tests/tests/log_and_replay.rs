@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 /// `cosim replay LOG --solver WHICH` through the library.
 fn replay(log: &std::path::Path, which: Which) -> Result<Replayed, String> {
-    cosim::runtime().block_on(cosim::replay::replay(log, which))
+    cosim::runtime().block_on(cosim::replay::replay(log, which, &Default::default()))
 }
 
 #[test]

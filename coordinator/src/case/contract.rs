@@ -91,6 +91,8 @@ pub fn solid_config(case: &Case, coupling_reach: f64) -> Option<pb::SolidConfig>
         second_order_gradient: s.second_order_gradient,
         mirror_clamp: s.mirror_clamp,
         interface_corners: s.interface_corners,
+        // The fluid without a_s (Eq. 8 as the shipped coupled cases run it).
+        omit_acceleration: case.coupling.ignore_solid_acceleration && case.fluid.is_some(),
         hourglass: s.hourglass,
         stress_model: s.stress_model.pb() as i32,
         damping: s.damping,

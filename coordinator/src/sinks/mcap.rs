@@ -8,6 +8,7 @@
 //! at most those and the batch not yet sent; `finish` (also on drop, so on
 //! a blow-up or an error) sends the batch and writes the index.
 
+use crate::log::packed::{self, History};
 use bytes::Bytes;
 use prost::Message;
 use std::collections::BTreeMap;
@@ -51,12 +52,15 @@ impl Topic {
         match self {
             Topic::Config => "cosim.v1.RunConfig",
             Topic::Step => "cosim.v1.StepHeader",
-            Topic::SolidToFluid => "cosim.v1.SolidKinematics",
-            Topic::FluidToSolid => "cosim.v1.FluidLoads",
+            Topic::SolidToFluid | Topic::FluidToSolid => "cosim.v1.PackedArrays",
             Topic::FluidStats | Topic::SolidStats => "cosim.v1.StepStats",
         }
     }
 }
+
+/// `RunConfig.exchange_encoding` of the logs this writes: the exchange
+/// topics as `cosim.v1.PackedArrays` (`crate::log::packed`).
+pub const PACKED: &str = "packed";
 
 enum Cmd {
     Msg { topic: Topic, time_ns: u64, data: Bytes },
@@ -109,11 +113,18 @@ impl RunLog {
                 }
                 let mut seq = 0u32;
                 let mut count = 0u64;
+                let (mut kin, mut loads) = (History::default(), History::default());
+                let mut packed = Vec::new();
                 'batches: for cmd in rx.iter().flatten() {
                     match cmd {
                         Cmd::Msg { topic, time_ns, data } => {
                             seq += 1;
-                            w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, &data).map_err(e)?;
+                            let data = match topic {
+                                Topic::SolidToFluid => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut kin)),
+                                Topic::FluidToSolid => pack_into(&mut packed, packed::pack(&data, packed::loads_double, &mut loads)),
+                                _ => &data[..],
+                            };
+                            w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, data).map_err(e)?;
                             count += 1;
                             if count.is_multiple_of(FLUSH_EVERY) {
                                 w.flush().map_err(e)?;
@@ -179,6 +190,12 @@ impl RunLog {
             None => Ok(Written::default()),
         }
     }
+}
+
+fn pack_into(buf: &mut Vec<u8>, p: cosim_proto::PackedArrays) -> &[u8] {
+    buf.clear();
+    p.encode(buf).expect("a Vec grows");
+    buf
 }
 
 impl Drop for RunLog {

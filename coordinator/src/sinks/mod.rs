@@ -23,13 +23,13 @@ use summary::RunSummary;
 use vtk::{write_vtu, Pvd, VtkWriter};
 
 /// A solver's state at an output time.
-enum Snapshot {
+pub enum Snapshot {
     Fluid(pb::FluidSnapshot),
     Solid(pb::SolidSnapshot),
 }
 
 impl Snapshot {
-    async fn take(p: &mut Participant, particles: bool) -> Result<Snapshot, String> {
+    pub async fn take(p: &mut Participant, particles: bool) -> Result<Snapshot, String> {
         let req = pb::SnapshotRequest { particles };
         Ok(match p.role {
             Role::Fluid => Snapshot::Fluid(p.call("Snapshot", req).await?),
@@ -44,17 +44,20 @@ impl Snapshot {
         }
     }
 
-    /// Writes the particles with every field the solver sent.
-    fn write_vtu(self, path: &Path, format: VtkFormat) -> Result<(), String> {
+    /// Writes the particles with every field the solver sent, and each
+    /// particle's number as blow-up reports give it (`particle`; -1 for walls).
+    pub fn write_vtu(self, path: &Path, format: VtkFormat) -> Result<(), String> {
         let r = match self {
             Snapshot::Fluid(s) => {
                 let nf = s.fluid_count as usize;
                 let wall: Vec<f64> = (0..s.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
-                write_vtu(path, format, &s.x, &s.y, &[("pressure", &s.pressure), ("density", &s.density), ("wall", &wall)], &[("velocity", &s.vx, &s.vy)])
+                let id: Vec<f64> = (0..s.x.len()).map(|i| if i < nf { s.particle_id.get(i).map_or(i as f64, |&k| k as f64) } else { -1.0 }).collect();
+                write_vtu(path, format, &s.x, &s.y, &[("pressure", &s.pressure), ("density", &s.density), ("wall", &wall), ("particle", &id)], &[("velocity", &s.vx, &s.vy)])
             }
             Snapshot::Solid(s) => {
                 let clamped: Vec<f64> = s.clamped.iter().map(|&c| c as f64).collect();
-                let scalars: [(&str, &[f64]); 3] = [("sigma_yy", &s.sigma_yy), ("von_mises", &s.von_mises), ("clamped", &clamped)];
+                let id: Vec<f64> = (0..s.x.len()).map(|i| i as f64).collect();
+                let scalars: [(&str, &[f64]); 4] = [("sigma_yy", &s.sigma_yy), ("von_mises", &s.von_mises), ("clamped", &clamped), ("particle", &id)];
                 write_vtu(path, format, &s.x, &s.y, &scalars, &[("displacement", &s.ux, &s.uy), ("velocity", &s.vx, &s.vy)])
             }
         };

@@ -186,6 +186,7 @@ impl FluidSolver {
             s.pressure = order.iter().map(|&i| p.p[i]).collect();
             s.density = order.iter().map(|&i| p.rho[i]).collect();
             s.fluid_count = nf as u64;
+            s.particle_id = order[..nf].iter().map(|&i| p.id[i] as u64).collect();
         }
         s
     }

@@ -1,0 +1,158 @@
+//! Reading a run log step by step, whole or cut off: the configuration, then
+//! each coupled step with what passed in it, the packed exchange topics
+//! decoded back to the bytes the solvers sent. Memory holds one step.
+//! A log that ends without its summary (a killed run) is read up to its
+//! last complete chunk, and the reader says where and why it stopped.
+
+use super::packed::{self, History};
+use crate::sinks::mcap::{Topic, PACKED};
+use bytes::Bytes;
+use cosim_proto as pb;
+use prost::Message;
+use std::io::BufReader;
+use std::path::Path;
+
+/// One coupled step as logged.
+#[derive(Default, Clone)]
+pub struct Step {
+    pub header: pb::StepHeader,
+    /// The exchanged messages as the solver that sent them encoded them.
+    pub kin: Option<Bytes>,
+    pub loads: Option<Bytes>,
+    pub fluid_stats: Option<pb::StepStats>,
+    pub solid_stats: Option<pb::StepStats>,
+}
+
+impl Step {
+    pub fn kinematics(&self) -> Option<pb::SolidKinematics> {
+        self.kin.as_ref().and_then(|b| pb::SolidKinematics::decode(b.as_ref()).ok())
+    }
+    pub fn fluid_loads(&self) -> Option<pb::FluidLoads> {
+        self.loads.as_ref().and_then(|b| pb::FluidLoads::decode(b.as_ref()).ok())
+    }
+}
+
+/// How the log ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum End {
+    /// Not yet at the end.
+    Reading,
+    /// Closed with its summary and footer.
+    Complete,
+    /// Cut off (the writer killed): the reader's error past the last
+    /// complete chunk.
+    Cut(String),
+}
+
+pub struct LogSteps {
+    pub path: String,
+    msgs: mcap::io::MessageReader<BufReader<std::fs::File>>,
+    pub config: Option<pb::RunConfig>,
+    packed: bool,
+    history: [History; 2],
+    /// The header of the next step, read ahead.
+    header: Option<pb::StepHeader>,
+    pub end: End,
+    /// Messages per topic read so far.
+    pub counts: std::collections::BTreeMap<String, u64>,
+    pub messages: u64,
+}
+
+impl LogSteps {
+    /// Opens a log and reads its configuration (the messages before the first step).
+    pub fn open(log: &Path) -> Result<LogSteps, String> {
+        let f = std::fs::File::open(log).map_err(|e| format!("{}: {e}", log.display()))?;
+        let msgs = mcap::io::MessageReader::new(BufReader::with_capacity(1 << 20, f));
+        let mut s =
+            LogSteps { path: log.display().to_string(), msgs, config: None, packed: false, history: Default::default(), header: None, end: End::Reading, counts: Default::default(), messages: 0 };
+        while s.header.is_none() && s.end == End::Reading {
+            let Some((topic, d)) = s.next_message() else { break };
+            if topic == Topic::Config.name() {
+                let c: pb::RunConfig = s.decode(&topic, &d)?;
+                s.packed = c.exchange_encoding == PACKED;
+                s.config = Some(c);
+            } else if topic == Topic::Step.name() {
+                s.header = Some(s.decode(&topic, &d)?);
+            }
+        }
+        if s.config.is_none() {
+            return Err(format!("{}: no /config message before the first step{}", s.path, s.cut_note()));
+        }
+        Ok(s)
+    }
+
+    /// " (the log is cut off: ...)" when it is.
+    pub fn end_note(&self) -> String {
+        self.cut_note()
+    }
+
+    fn cut_note(&self) -> String {
+        match &self.end {
+            End::Cut(e) => format!(" (the log is cut off: {e})"),
+            _ => String::new(),
+        }
+    }
+
+    pub fn config(&self) -> &pb::RunConfig {
+        self.config.as_ref().expect("read at open")
+    }
+
+    /// The next message as (topic, data); None at the end, which `end` tells.
+    fn next_message(&mut self) -> Option<(String, Vec<u8>)> {
+        match self.msgs.next() {
+            None => {
+                if self.end == End::Reading {
+                    self.end = End::Complete;
+                }
+                None
+            }
+            Some(Err(e)) => {
+                self.end = End::Cut(e.to_string());
+                None
+            }
+            Some(Ok(m)) => {
+                self.messages += 1;
+                *self.counts.entry(m.channel.topic.clone()).or_default() += 1;
+                Some((m.channel.topic.clone(), m.data.into_owned()))
+            }
+        }
+    }
+
+    fn decode<M: Message + Default>(&self, topic: &str, d: &[u8]) -> Result<M, String> {
+        M::decode(d).map_err(|e| format!("{}: {topic}: {e}", self.path))
+    }
+
+    fn exchanged(&mut self, topic: Topic, d: Vec<u8>) -> Result<Bytes, String> {
+        if !self.packed {
+            return Ok(Bytes::from(d));
+        }
+        let k = usize::from(topic == Topic::FluidToSolid);
+        let p = pb::PackedArrays::decode(d.as_slice()).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))?;
+        packed::unpack(&p, &mut self.history[k]).map(Bytes::from).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))
+    }
+
+    /// The next step with the data logged for it, or None after the last
+    /// complete one (a step the cut left without its solid's answer is not
+    /// returned).
+    pub fn next_step(&mut self) -> Result<Option<Step>, String> {
+        let Some(header) = self.header.take() else { return Ok(None) };
+        let mut s = Step { header, ..Default::default() };
+        while let Some((topic, d)) = self.next_message() {
+            match topic.as_str() {
+                t if t == Topic::Step.name() => {
+                    self.header = Some(self.decode(t, &d)?);
+                    return Ok(Some(s));
+                }
+                t if t == Topic::SolidToFluid.name() => s.kin = Some(self.exchanged(Topic::SolidToFluid, d)?),
+                t if t == Topic::FluidToSolid.name() => s.loads = Some(self.exchanged(Topic::FluidToSolid, d)?),
+                t if t == Topic::FluidStats.name() => s.fluid_stats = Some(self.decode(t, &d)?),
+                t if t == Topic::SolidStats.name() => s.solid_stats = Some(self.decode(t, &d)?),
+                _ => {}
+            }
+        }
+        // The last step: whole if the log is, else only if every solver's answer is in.
+        let whole = self.end == End::Complete
+            || [(self.config().fluid.is_some(), s.fluid_stats.is_some()), (self.config().solid.is_some(), s.solid_stats.is_some())].iter().all(|&(needed, got)| !needed || got);
+        Ok(whole.then_some(s))
+    }
+}
