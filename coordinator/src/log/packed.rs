@@ -152,7 +152,7 @@ mod tests {
     #[test]
     fn round_trip_is_bit_exact() {
         let (mut he, mut hd) = (History::default(), History::default());
-        for step in 0..6u32 {
+        for step in 0..7u32 {
             let n = if step == 4 { 3 } else { 5 };
             let f = |k: usize, s: f64| (0..n).map(|i| (i as f64 + 1.0) * s + k as f64 * 1e-7 * step as f64).collect::<Vec<f64>>();
             let mut k = pb::SolidKinematics {
@@ -170,7 +170,7 @@ mod tests {
             k.ax = vec![f64::MIN_POSITIVE; n];
             let bytes = k.encode_to_vec();
             let p = pack(&bytes, kinematics_double, &mut he);
-            let expect_pred = [0, 1, 2, 2, 0, 1][step as usize];
+            let expect_pred = [0, 1, 2, 2, 0, 0, 1][step as usize];
             assert_eq!(p.fields[0].predictor, expect_pred, "step {step}");
             assert_eq!(p.fields.iter().find(|f| f.number == 8).unwrap().width, 1);
             let back = unpack(&pb::PackedArrays::decode(p.encode_to_vec().as_slice()).unwrap(), &mut hd).unwrap();
