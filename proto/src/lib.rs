@@ -7,6 +7,14 @@ pub mod v1 {
 
 pub use v1::*;
 
+/// The Foxglove schemas (vendored, `vendor/foxglove`) of the log's view topic.
+pub mod foxglove {
+    tonic::include_proto!("foxglove");
+}
+
+/// Encoded FileDescriptorSet of `foxglove.PointCloud` and its imports.
+pub const FOXGLOVE_POINTCLOUD_DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_pointcloud_descriptor.bin"));
+
 /// Encoded `google.protobuf.FileDescriptorSet` of `cosim.proto`.
 pub const FILE_DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/cosim_descriptor.bin"));
 

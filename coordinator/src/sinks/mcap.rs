@@ -1,12 +1,14 @@
 //! The MCAP run log, written off the solver loop by a writer thread fed
 //! through a bounded queue in batches of up to `BATCH` messages (each send
 //! may wake the writer, and on a virtual machine a wake costs tens of us of the
-//! exchange it happens in). Protobuf-encoded, with the FileDescriptorSet of
-//! `cosim.proto` as every schema, so any MCAP reader decodes it. Chunks are
-//! compressed (lz4 unless the case's `run.log_compression` says zstd or
-//! none) and closed every `FLUSH_EVERY` messages, so a crash loses
-//! at most those and the batch not yet sent; `finish` (also on drop, so on
-//! a blow-up or an error) sends the batch and writes the index.
+//! exchange it happens in). Protobuf-encoded, each schema a FileDescriptorSet
+//! (of `cosim.proto`, or of the vendored `foxglove.PointCloud` for the view
+//! topic), so any MCAP reader decodes it; the exchange topics are packed
+//! (`crate::log::packed`), which the writer does on its own thread. Chunks
+//! are compressed (lz4 unless the case's `run.log_compression` says zstd or
+//! none) and closed every `FLUSH_EVERY` messages or `FLUSH_INTERVAL`, so a
+//! crash loses only those; `finish` (also on drop, so on a blow-up or an
+//! error) sends the batch and writes the summary and index.
 
 use crate::log::packed::{self, History};
 use bytes::Bytes;
@@ -15,8 +17,9 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
-use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::mpsc::{sync_channel, RecvTimeoutError, SyncSender};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// Channels of the log.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -27,10 +30,13 @@ pub enum Topic {
     FluidToSolid,
     FluidStats,
     SolidStats,
+    /// The coupling particles with their loads as a `foxglove.PointCloud`,
+    /// for the Foxglove viewer, at the probe interval.
+    InterfacePoints,
 }
 
 impl Topic {
-    pub const ALL: [Topic; 6] = [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats];
+    pub const ALL: [Topic; 7] = [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats, Topic::InterfacePoints];
     pub fn name(self) -> &'static str {
         match self {
             Topic::Config => "/config",
@@ -39,6 +45,7 @@ impl Topic {
             Topic::FluidToSolid => "/fluid_to_solid/loads",
             Topic::FluidStats => "/fluid/stats",
             Topic::SolidStats => "/solid/stats",
+            Topic::InterfacePoints => "/interface/points",
         }
     }
     /// The statistics topic of a solver.
@@ -54,6 +61,13 @@ impl Topic {
             Topic::Step => "cosim.v1.StepHeader",
             Topic::SolidToFluid | Topic::FluidToSolid => "cosim.v1.PackedArrays",
             Topic::FluidStats | Topic::SolidStats => "cosim.v1.StepStats",
+            Topic::InterfacePoints => "foxglove.PointCloud",
+        }
+    }
+    fn descriptor_set(self) -> &'static [u8] {
+        match self {
+            Topic::InterfacePoints => cosim_proto::FOXGLOVE_POINTCLOUD_DESCRIPTOR_SET,
+            _ => cosim_proto::FILE_DESCRIPTOR_SET,
         }
     }
 }
@@ -69,7 +83,12 @@ enum Cmd {
     Finish,
 }
 
+/// The open chunk is closed (written whole, readable after a crash) every
+/// `FLUSH_EVERY` messages or `FLUSH_INTERVAL`, and a batch goes to the writer
+/// after `FLUSH_INTERVAL` at most: a killed run loses at most the messages
+/// of the last two intervals, or `FLUSH_EVERY + BATCH` messages.
 const FLUSH_EVERY: u64 = 256;
+pub const FLUSH_INTERVAL: Duration = Duration::from_secs(1);
 /// Messages (or bytes, `BATCH_BYTES`) queued before the batch goes to the writer.
 const BATCH: usize = 64;
 const BATCH_BYTES: usize = 1 << 20;
@@ -87,12 +106,15 @@ pub struct RunLog {
     tx: Option<SyncSender<Vec<Cmd>>>,
     batch: Vec<Cmd>,
     batch_bytes: usize,
+    batch_started: Instant,
     thread: Option<JoinHandle<Result<Written, String>>>,
     pub bytes_queued: u64,
 }
 
 impl RunLog {
-    pub fn create(path: &Path, compression: Option<mcap::Compression>) -> Result<RunLog, String> {
+    /// A log at `path`; the interface's point cloud every `view_interval`
+    /// of simulated time (at the step that reaches it).
+    pub fn create(path: &Path, compression: Option<mcap::Compression>, view_interval: f64) -> Result<RunLog, String> {
         let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let (tx, rx) = sync_channel::<Vec<Cmd>>(16);
         let path_s = path.display().to_string();
@@ -107,7 +129,7 @@ impl RunLog {
                 let mut w = mcap::WriteOptions::new().compression(compression).compression_threads(0).chunk_size(Some(4 << 20)).profile("cosim").create(BufWriter::new(file)).map_err(e)?;
                 let mut ids = BTreeMap::new();
                 for t in Topic::ALL {
-                    let sid = w.add_schema(t.schema(), "protobuf", cosim_proto::FILE_DESCRIPTOR_SET).map_err(e)?;
+                    let sid = w.add_schema(t.schema(), "protobuf", t.descriptor_set()).map_err(e)?;
                     let cid = w.add_channel(sid, t.name(), "protobuf", &BTreeMap::new()).map_err(e)?;
                     ids.insert(t, cid);
                 }
@@ -115,31 +137,60 @@ impl RunLog {
                 let mut count = 0u64;
                 let (mut kin, mut loads) = (History::default(), History::default());
                 let mut packed = Vec::new();
-                'batches: for cmd in rx.iter().flatten() {
-                    match cmd {
-                        Cmd::Msg { topic, time_ns, data } => {
-                            seq += 1;
-                            let data = match topic {
-                                Topic::SolidToFluid => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut kin)),
-                                Topic::FluidToSolid => pack_into(&mut packed, packed::pack(&data, packed::loads_double, &mut loads)),
-                                _ => &data[..],
-                            };
-                            w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, data).map_err(e)?;
-                            count += 1;
-                            if count.is_multiple_of(FLUSH_EVERY) {
-                                w.flush().map_err(e)?;
+                let mut view = View { every: view_interval, next: 0.0, kinematics: Bytes::new() };
+                let (mut unflushed, mut flushed_at) = (0u64, Instant::now());
+                'batches: loop {
+                    // A quiet second (a long step, a stalled solver) closes the open chunk too.
+                    let batch = match rx.recv_timeout(FLUSH_INTERVAL) {
+                        Ok(b) => b,
+                        Err(RecvTimeoutError::Timeout) => Vec::new(),
+                        Err(RecvTimeoutError::Disconnected) => break 'batches,
+                    };
+                    if unflushed > 0 && (unflushed >= FLUSH_EVERY || flushed_at.elapsed() >= FLUSH_INTERVAL) {
+                        w.flush().map_err(e)?;
+                        (unflushed, flushed_at) = (0, Instant::now());
+                    }
+                    for cmd in batch {
+                        match cmd {
+                            Cmd::Msg { topic, time_ns, data } => {
+                                seq += 1;
+                                let cloud = match topic {
+                                    Topic::SolidToFluid => {
+                                        view.kinematics = data.clone();
+                                        None
+                                    }
+                                    Topic::FluidToSolid => view.due(time_ns, &data),
+                                    _ => None,
+                                };
+                                let data = match topic {
+                                    Topic::SolidToFluid => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut kin)),
+                                    Topic::FluidToSolid => pack_into(&mut packed, packed::pack(&data, packed::loads_double, &mut loads)),
+                                    _ => &data[..],
+                                };
+                                w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, data).map_err(e)?;
+                                (count, unflushed) = (count + 1, unflushed + 1);
+                                if let Some((t_ns, cloud)) = cloud {
+                                    seq += 1;
+                                    let h = mcap::records::MessageHeader { channel_id: ids[&Topic::InterfacePoints], sequence: seq, log_time: t_ns, publish_time: t_ns };
+                                    w.write_to_known_channel(&h, &cloud).map_err(e)?;
+                                    (count, unflushed) = (count + 1, unflushed + 1);
+                                }
+                                if unflushed >= FLUSH_EVERY {
+                                    w.flush().map_err(e)?;
+                                    (unflushed, flushed_at) = (0, Instant::now());
+                                }
                             }
+                            Cmd::Metadata(name, metadata) => w.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(e)?,
+                            Cmd::Attachment(name, media_type, data) => w.attach(&mcap::Attachment { log_time: 0, create_time: 0, name, media_type, data: std::borrow::Cow::Owned(data) }).map_err(e)?,
+                            Cmd::Finish => break 'batches,
                         }
-                        Cmd::Metadata(name, metadata) => w.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(e)?,
-                        Cmd::Attachment(name, media_type, data) => w.attach(&mcap::Attachment { log_time: 0, create_time: 0, name, media_type, data: std::borrow::Cow::Owned(data) }).map_err(e)?,
-                        Cmd::Finish => break 'batches,
                     }
                 }
                 w.finish().map_err(e)?;
                 Ok(Written { messages: count, writer_cpu_seconds: crate::hostcpu::thread_cpu_seconds() })
             })
             .map_err(|e| e.to_string())?;
-        Ok(RunLog { tx: Some(tx), batch: Vec::with_capacity(BATCH), batch_bytes: 0, thread: Some(thread), bytes_queued: 0 })
+        Ok(RunLog { tx: Some(tx), batch: Vec::with_capacity(BATCH), batch_bytes: 0, batch_started: Instant::now(), thread: Some(thread), bytes_queued: 0 })
     }
 
     /// Queues a message; `t` is simulated time (log_time in ns).
@@ -163,8 +214,11 @@ impl RunLog {
     }
 
     fn queue(&mut self, cmd: Cmd) {
+        if self.batch.is_empty() {
+            self.batch_started = Instant::now();
+        }
         self.batch.push(cmd);
-        if self.batch.len() >= BATCH || self.batch_bytes >= BATCH_BYTES {
+        if self.batch.len() >= BATCH || self.batch_bytes >= BATCH_BYTES || self.batch_started.elapsed() >= FLUSH_INTERVAL {
             self.send_batch();
         }
     }
@@ -189,6 +243,53 @@ impl RunLog {
             Some(t) => t.join().map_err(|_| "MCAP writer panicked".to_string())?,
             None => Ok(Written::default()),
         }
+    }
+}
+
+/// When the interface's point cloud is next due, and the kinematics of the
+/// step its loads come from.
+struct View {
+    every: f64,
+    next: f64,
+    kinematics: Bytes,
+}
+
+impl View {
+    /// The point cloud of the step whose loads these are (logged at the
+    /// step's end, `t_ns`), if one is due.
+    fn due(&mut self, t_ns: u64, loads: &[u8]) -> Option<(u64, Vec<u8>)> {
+        let t = t_ns as f64 * 1e-9;
+        if !(self.every > 0.0) || t < self.next - 1e-12 {
+            return None;
+        }
+        self.next = (t / self.every + 1e-9).floor() * self.every + self.every;
+        let k = cosim_proto::SolidKinematics::decode(self.kinematics.as_ref()).ok()?;
+        let l = cosim_proto::FluidLoads::decode(loads).ok()?;
+        Some((t_ns, point_cloud(t_ns, &k, &l).encode_to_vec()))
+    }
+}
+
+/// The coupling particles at the start of a step, with the loads the fluid
+/// answered for them, as a `foxglove.PointCloud` (float64 fields, z = 0).
+pub fn point_cloud(t_ns: u64, k: &cosim_proto::SolidKinematics, l: &cosim_proto::FluidLoads) -> cosim_proto::foxglove::PointCloud {
+    use cosim_proto::foxglove::{packed_element_field::NumericType, PackedElementField, PointCloud, Pose, Quaternion, Vector3};
+    let names = ["x", "y", "z", "vx", "vy", "pressure", "force_x", "force_y"];
+    let stride = 8 * names.len();
+    let n = k.x.len();
+    let mut data = Vec::with_capacity(n * stride);
+    let g = |a: &[f64], i: usize| a.get(i).copied().unwrap_or(f64::NAN);
+    for i in 0..n {
+        for v in [k.x[i], g(&k.y, i), 0.0, g(&k.vx, i), g(&k.vy, i), g(&l.pressure, i), g(&l.force_x, i), g(&l.force_y, i)] {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    PointCloud {
+        timestamp: Some(prost_types::Timestamp { seconds: (t_ns / 1_000_000_000) as i64, nanos: (t_ns % 1_000_000_000) as i32 }),
+        frame_id: "world".into(),
+        pose: Some(Pose { position: Some(Vector3::default()), orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }) }),
+        point_stride: stride as u32,
+        fields: names.iter().enumerate().map(|(j, name)| PackedElementField { name: name.to_string(), offset: (8 * j) as u32, r#type: NumericType::Float64 as i32 }).collect(),
+        data,
     }
 }
 

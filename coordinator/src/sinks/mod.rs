@@ -212,7 +212,7 @@ impl Outputs {
 }
 
 fn open_log(lc: &LoadedCase, path: &Path, config: &pb::RunConfig) -> Result<RunLog, String> {
-    let mut l = RunLog::create(path, lc.case.run.log_compression.mcap())?;
+    let mut l = RunLog::create(path, lc.case.run.log_compression.mcap(), lc.case.run.probe_interval.unwrap_or(lc.case.run.output_interval))?;
     let meta = [("path", lc.path.display().to_string()), ("toml", lc.text.clone()), ("overrides", lc.overrides.join(" "))];
     l.metadata("case", meta.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>());
     l.attach("case.toml", "application/toml", lc.text.clone().into_bytes());
