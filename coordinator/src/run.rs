@@ -134,6 +134,9 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
     let case = &lc.case;
     let configured = configure(lc, s, sum).await?;
     configured.warnings.iter().for_each(|w| eprintln!("warning: {w}"));
+    if let Some(e) = log_estimate(lc, &configured).filter(|_| !quiet) {
+        eprintln!("{e}");
+    }
     let mut outputs = Outputs::open(lc, out, &configured.config)?;
     let mut stepper = Stepper::new(lc, s, configured);
     if case.run.advance_stream && s.fluid.is_some() && s.solid.is_some() {
@@ -174,6 +177,25 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
     outputs.close(&s.roles(), sum)?;
     sum.timing.coordinator_cpu = cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
     outputs.judge(lc, sum)
+}
+
+/// The log's expected size, said before a long run starts: the first
+/// step's exchanges (kinematics as the solid will send them, loads of the
+/// same length) times the steps the first stable step implies. On disk the
+/// packed, compressed log is about half of it (the shipped plate: 0.47).
+fn log_estimate(lc: &LoadedCase, c: &Configured) -> Option<String> {
+    let run = &lc.case.run;
+    let coupled = lc.case.fluid.is_some() && lc.case.solid.is_some();
+    if run.log_every == 0 || !coupled {
+        return None;
+    }
+    let dt = Scheme::from_case(&lc.case.coupling).step_size(c.stable);
+    let n = pb::SolidKinematics::decode(c.kinematics.as_ref()).map_or(0, |k| k.len()) as f64;
+    // Kinematics (less the omitted accelerations), loads, the header and both statistics.
+    let per_step = c.kinematics.len() as f64 + 3.0 * 8.0 * n + 200.0;
+    let steps = (run.end_time / dt / run.log_every as f64).ceil();
+    let mb = per_step * steps / 1e6;
+    (mb > 100.0).then(|| format!("log: about {mb:.0} MB before compression ({:.1} kB per step x {steps:.0} steps at the first stable step), about half that on disk; run.log_every = N keeps every N-th step (replay needs every step)", per_step / 1e3))
 }
 
 /// What the loop carries from step to step: the scheme, the solvers' last

@@ -19,11 +19,11 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
     let log = std::fs::read(out.join("hydrostatic_elastic_plate.mcap")).unwrap();
     let summary = mcap::Summary::read(&log).unwrap().expect("finished file has a summary");
     let topics: BTreeMap<u16, String> = summary.channels.iter().map(|(id, c)| (*id, c.topic.clone())).collect();
-    for t in ["/config", "/coupling/step", "/solid_to_fluid/kinematics", "/fluid_to_solid/loads", "/fluid/stats", "/solid/stats"] {
+    for t in ["/config", "/coupling/step", "/solid_to_fluid/kinematics", "/fluid_to_solid/loads", "/fluid/stats", "/solid/stats", "/interface/points"] {
         assert!(topics.values().any(|v| v == t), "channel {t} missing: {topics:?}");
     }
     let mut count: BTreeMap<String, usize> = BTreeMap::new();
-    let mut decoded = 0;
+    let (mut decoded, mut history) = (0, cosim::log::packed::History::default());
     for m in mcap::MessageStream::new(&log).unwrap() {
         let m = m.unwrap();
         *count.entry(m.channel.topic.clone()).or_default() += 1;
@@ -34,8 +34,12 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
         let desc = pool.get_message_by_name(&schema.name).unwrap();
         let msg = prost_reflect::DynamicMessage::decode(desc, m.data.as_ref()).unwrap();
         if m.channel.topic == "/solid_to_fluid/kinematics" {
-            let x = msg.get_field_by_name("x").unwrap();
-            assert!(!x.as_list().unwrap().is_empty());
+            // Packed: unpacked, then decoded with the schema in the file.
+            assert_eq!(schema.name, "cosim.v1.PackedArrays");
+            assert!(!msg.get_field_by_name("fields").unwrap().as_list().unwrap().is_empty());
+            let bytes = cosim::log::packed::unpack(&prost::Message::decode(m.data.as_ref()).unwrap(), &mut history).unwrap();
+            let kin = prost_reflect::DynamicMessage::decode(pool.get_message_by_name("cosim.v1.SolidKinematics").unwrap(), bytes.as_slice()).unwrap();
+            assert!(!kin.get_field_by_name("x").unwrap().as_list().unwrap().is_empty());
             decoded += 1;
         }
     }
@@ -44,6 +48,8 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
     for t in ["/solid_to_fluid/kinematics", "/fluid_to_solid/loads", "/fluid/stats", "/solid/stats"] {
         assert_eq!(count[t], steps, "one {t} per step: {count:?}");
     }
+    // The view topic at every probe time (0, 5 and 10 ms).
+    assert_eq!(count["/interface/points"], 3, "{count:?}");
     assert_eq!(count["/config"], 1);
     assert_eq!(decoded, steps);
     // The case file is stored in the log.
