@@ -57,6 +57,39 @@ impl Stop {
     }
 }
 
+/// The particles as dots coloured by `value` (blue to red over its range),
+/// the fastest one ringed: a look at a dumped state without ParaView.
+fn picture(path: &Path, title: &str, x: &[f64], y: &[f64], value: &[f64]) -> Result<(), String> {
+    use plotters::prelude::*;
+    crate::sinks::plot::ensure_font()?;
+    let finite = |v: &&f64| v.is_finite();
+    let range = |a: &[f64]| a.iter().filter(finite).fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+    let ((x0, x1), (y0, y1), (v0, v1)) = (range(x), range(y), range(value));
+    if x0 > x1 || y0 > y1 {
+        return Ok(());
+    }
+    let span = (x1 - x0).max(y1 - y0).max(1e-9) * 0.05;
+    let root = BitMapBackend::new(path, (1000, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title} {v0:.3e} (blue) to {v1:.3e} (red) m/s"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0 - span..x1 + span, y0 - span..y1 + span)
+        .map_err(|e| e.to_string())?;
+    chart.configure_mesh().x_desc("x [m]").y_desc("y [m]").draw().map_err(|e| e.to_string())?;
+    let colour = |v: f64| {
+        let u = if v1 > v0 && v.is_finite() { ((v - v0) / (v1 - v0)).clamp(0.0, 1.0) } else { 0.0 };
+        RGBColor((255.0 * u) as u8, 40, (255.0 * (1.0 - u)) as u8)
+    };
+    chart.draw_series(x.iter().zip(y).zip(value).map(|((&a, &b), &v)| Circle::new((a, b), 2, colour(v).filled()))).map_err(|e| e.to_string())?;
+    if let Some(k) = (0..value.len()).filter(|&k| value[k].is_finite()).max_by(|&a, &b| value[a].total_cmp(&value[b])) {
+        chart.draw_series(std::iter::once(Circle::new((x[k], y[k]), 9, BLACK.stroke_width(2)))).map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
 /// Writes the replayed solver's state at the start of step `h` (VTK) and the
 /// interface data the step begins with (CSV): the coupling particles the
 /// fluid receives in it and the loads the fluid answered in the step before.
@@ -65,8 +98,16 @@ async fn dump(p: &mut Participant, dir: &Path, h: &pb::StepHeader, kin: Option<&
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let side = if p.role == Role::Fluid { "fluid" } else { "solid" };
     let vtu = dir.join(format!("{side}_step{:07}.vtu", h.step));
-    crate::sinks::Snapshot::take(p, true).await?.write_vtu(&vtu, crate::case::VtkFormat::Ascii)?;
-    let mut files = vec![vtu];
+    let snap = crate::sinks::Snapshot::take(p, true).await?;
+    let png = dir.join(format!("{side}_step{:07}.png", h.step));
+    let (x, y, vx, vy) = match &snap {
+        crate::sinks::Snapshot::Fluid(s) => (&s.x, &s.y, &s.vx, &s.vy),
+        crate::sinks::Snapshot::Solid(s) => (&s.x, &s.y, &s.vx, &s.vy),
+    };
+    let speed: Vec<f64> = vx.iter().zip(vy.iter()).map(|(a, b)| a.hypot(*b)).collect();
+    picture(&png, &format!("{side} at the start of step {} (t = {:.6} s): speed", h.step, h.t), x, y, &speed)?;
+    snap.write_vtu(&vtu, crate::case::VtkFormat::Ascii)?;
+    let mut files = vec![vtu, png];
     if kin.is_some() || loads.is_some() {
         let k = kin.and_then(|b| pb::SolidKinematics::decode(b.as_ref()).ok()).unwrap_or_default();
         let l = loads.and_then(|b| pb::FluidLoads::decode(b.as_ref()).ok()).unwrap_or_default();

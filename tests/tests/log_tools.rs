@@ -7,7 +7,7 @@
 use cosim::log::{diff, info, read::LogSteps, steps};
 use cosim::replay::{replay, Stop, Which};
 use cosim_tests::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 const LOG: &str = "hydrostatic_elastic_plate.mcap";
 
@@ -96,6 +96,7 @@ fn a_blow_up_is_found_with_log_steps_and_dumped_the_step_before() {
     let fastest = speeds.iter().cloned().fold(0.0, f64::max);
     println!("{b}; in the dump at step {step}: its speed {} m/s, the fastest {fastest} m/s", speeds[k]);
     assert!(speeds[k] >= 0.5 * fastest, "the named particle is among the fastest the step before");
+    assert!(std::fs::metadata(dir.join(format!("fluid_step{step:07}.png"))).unwrap().len() > 1000);
     let csv = std::fs::read_to_string(dir.join(format!("interface_step{step:07}.csv"))).unwrap();
     assert_eq!(csv.lines().count() as u64, sum.steps.coupling_particles + 1);
     assert!(csv.starts_with("t [s],"));
@@ -156,4 +157,3 @@ fn python_reads_the_foxglove_topic_and_unpacks_the_exchanges() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("point clouds 3,"), "{}", text(&o));
 }
-

@@ -35,7 +35,7 @@ pub fn info(path: &Path) -> Result<Info, String> {
         }
     }
     if let Some(f) = &c.fluid {
-        let fc = c.fluid_configured.clone().unwrap_or_default();
+        let fc = c.fluid_configured.unwrap_or_default();
         let _ = writeln!(w, "fluid: dp {} m, {} fluid + {} wall particles, c_f {} m/s", f.dp, fc.fluid_particles, fc.wall_particles, fc.sound_speed);
     }
     if let Some(s) = &c.solid {
@@ -49,14 +49,14 @@ pub fn info(path: &Path) -> Result<Info, String> {
     let mut last_row = None;
     while let Some(s) = steps.next_step()? {
         n += 1;
-        first_step.get_or_insert(s.header.clone());
+        first_step.get_or_insert(s.header);
         dt_min = dt_min.min(s.header.dt);
         dt_max = dt_max.max(s.header.dt);
         let r = Row::of(&s);
         if blow_up.is_none() {
             blow_up = r.blow_up.clone().map(|b| format!("step {} (t = {} s): {b}", s.header.step, s.header.t));
         }
-        last = Some(s.header.clone());
+        last = Some(s.header);
         last_row = Some(r);
     }
     match (&first_step, &last) {
