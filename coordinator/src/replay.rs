@@ -181,6 +181,17 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
     let mut steps = LogSteps::open(log)?;
     let config = steps.config().clone();
     let mut p = Participant::start(role, None, Duration::from_secs(600)).await?;
+    // A log made by another solver than the built-in one this replay starts.
+    let logged_by = match role {
+        Role::Fluid => config.fluid_solver.clone(),
+        Role::Solid => config.solid_solver.clone(),
+    };
+    let other_solver = match logged_by {
+        Some(id) if !id.address.is_empty() || id.command.first().is_some_and(|c| !c.ends_with(role.builtin())) => {
+            format!("; note: the log was made by {} ({}), the replay drives the built-in {}", id.name, if id.address.is_empty() { id.command.join(" ") } else { id.address.clone() }, role.builtin())
+        }
+        _ => String::new(),
+    };
     let result = async {
         configure(&mut p, config).await?;
         let (mut checked, mut blow_up, mut last) = (0, None, None);
@@ -211,11 +222,13 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
             let Some(logged) = logged else { continue };
             let r = p.advance(AdvanceRequest { t: s.header.t, dt: s.header.dt, partner: input, probes: false }).await?;
             let differs = |what: &str| format!("step {} (t = {}): replayed {} {what} differ from the log", s.header.step, s.header.t, which.name());
-            if expected.is_some_and(|e| Some(e) != r.partner) {
-                return Err(differs(if role == Role::Fluid { "loads" } else { "kinematics" }));
+            if let Some(e) = expected.filter(|e| Some(e) != r.partner.as_ref()) {
+                let what = if role == Role::Fluid { "loads" } else { "kinematics" };
+                let first = crate::log::diff::first_value_difference(role == Role::Solid, &e, r.partner.as_deref().unwrap_or_default());
+                return Err(format!("{}: first at {}{}", differs(what), first.unwrap_or_else(|| "a field's length or encoding".into()), other_solver));
             }
             if !stats_equal(&logged, &r.stats.unwrap_or_default()) {
-                return Err(differs("statistics"));
+                return Err(format!("{}{other_solver}", differs("statistics")));
             }
             blow_up = blow_up.or(logged.blow_up.as_ref().map(|b| BlowUp::new(p.name(), b)));
             checked += 1;

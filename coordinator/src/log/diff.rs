@@ -107,6 +107,20 @@ fn compare(a: &[(&'static str, &[f64])], b: &[(&'static str, &[f64])]) -> (f64, 
     (worst, first)
 }
 
+/// The first value where two encodings of the same exchanged message
+/// differ, told as "field[particle] = a against b (N ULPs)"; for `replay`.
+pub fn first_value_difference(kinematics: bool, a: &[u8], b: &[u8]) -> Option<String> {
+    use prost::Message;
+    let (_, first) = if kinematics {
+        let (x, y) = (pb::SolidKinematics::decode(a).ok()?, pb::SolidKinematics::decode(b).ok()?);
+        compare(&kin_fields(&x), &kin_fields(&y))
+    } else {
+        let (x, y) = (pb::FluidLoads::decode(a).ok()?, pb::FluidLoads::decode(b).ok()?);
+        compare(&load_fields(&x), &load_fields(&y))
+    };
+    first.map(|(field, i, u, v, _)| format!("{field}[{i}] = {u:e} in the log, {v:e} replayed ({} ULPs)", ulps(u, v)))
+}
+
 fn step_diff(a: &Step, b: &Step) -> (Divergence, Option<FirstDifference>) {
     let h = &a.header;
     let (ka, kb) = (a.kinematics().unwrap_or_default(), b.kinematics().unwrap_or_default());
@@ -182,4 +196,29 @@ pub fn plot(path: &Path, title: &str, curve: &[Divergence]) -> Result<(), String
     }
     chart.configure_series_labels().position(SeriesLabelPosition::UpperLeft).background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use prost::Message;
+
+    #[test]
+    fn ulps_count_the_doubles_between() {
+        assert_eq!(ulps(1.0, 1.0), 0);
+        assert_eq!(ulps(1.0, f64::from_bits(1.0f64.to_bits() + 3)), 3);
+        assert_eq!(ulps(-0.0, 0.0), 0);
+        assert_eq!(ulps(f64::MIN_POSITIVE, -f64::MIN_POSITIVE), 2 * f64::MIN_POSITIVE.to_bits());
+    }
+
+    #[test]
+    fn the_first_differing_value_is_named() {
+        let a = pb::FluidLoads { pressure: vec![1.0, 2.0, 3.0], force_x: vec![0.0; 3], force_y: vec![0.0; 3] };
+        let mut b = a.clone();
+        b.pressure[2] = f64::from_bits(3.0f64.to_bits() + 1);
+        b.force_y[0] = 1.0;
+        let told = first_value_difference(false, &a.encode_to_vec(), &b.encode_to_vec()).unwrap();
+        assert!(told.starts_with("pressure[2] = 3e0 in the log") && told.ends_with("(1 ULPs)"), "{told}");
+        assert_eq!(first_value_difference(false, &a.encode_to_vec(), &a.encode_to_vec()), None);
+    }
 }
