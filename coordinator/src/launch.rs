@@ -1,11 +1,54 @@
 //! Starting solver processes (or attaching to running ones), waiting for their
-//! health, and noticing when one dies.
+//! health, and noticing when one dies. Every call to a solver carries the
+//! run's secret ([`Token`]): a launched server gets a fresh one in its
+//! environment, an attached one shares the coordinator's `COSIM_TOKEN`.
 
 use std::process::Stdio;
 use std::time::Duration;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
+use tonic::service::interceptor::InterceptedService;
 use tonic::transport::{Channel, Endpoint};
+
+/// The environment variable of a run's secret (`cosim_serve::TOKEN_ENV`).
+pub const TOKEN_ENV: &str = "COSIM_TOKEN";
+
+/// A run's secret, sent with every call as `authorization: Bearer <token>`.
+#[derive(Clone, Default)]
+pub struct Token(Option<tonic::metadata::MetadataValue<tonic::metadata::Ascii>>);
+
+impl Token {
+    /// 128 random bits from the system's generator, as hex.
+    pub fn fresh() -> Result<Token, String> {
+        use std::io::Read;
+        let mut b = [0u8; 16];
+        std::fs::File::open("/dev/urandom").and_then(|mut f| f.read_exact(&mut b)).map_err(|e| format!("/dev/urandom: {e}"))?;
+        Ok(Token::of(&b.iter().map(|x| format!("{x:02x}")).collect::<String>()))
+    }
+    /// The coordinator's own `COSIM_TOKEN` (for a solver it attaches to), if set.
+    pub fn from_env() -> Token {
+        std::env::var(TOKEN_ENV).ok().filter(|t| !t.is_empty()).map_or_else(Token::default, |t| Token::of(&t))
+    }
+    fn of(t: &str) -> Token {
+        Token(format!("Bearer {t}").parse().ok())
+    }
+    /// The secret itself, for a launched server's environment.
+    fn secret(&self) -> Option<String> {
+        self.0.as_ref().and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer ")).map(str::to_string)
+    }
+}
+
+impl tonic::service::Interceptor for Token {
+    fn call(&mut self, mut req: tonic::Request<()>) -> Result<tonic::Request<()>, tonic::Status> {
+        if let Some(v) = &self.0 {
+            req.metadata_mut().insert("authorization", v.clone());
+        }
+        Ok(req)
+    }
+}
+
+/// A connection to a solver whose every call carries the run's token.
+pub type SolverChannel = InterceptedService<Channel, Token>;
 
 /// A solver the coordinator talks to.
 pub struct SolverProcess {
@@ -13,7 +56,7 @@ pub struct SolverProcess {
     pub name: String,
     pub addr: String,
     pub child: Option<Child>,
-    pub channel: Channel,
+    pub channel: SolverChannel,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -41,8 +84,11 @@ pub fn builtin_command(name: &str) -> Vec<String> {
 /// Launches `cmd`, reads `LISTENING host:port` from its stdout, connects and
 /// waits for the gRPC health service to report `service` SERVING.
 pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverProcess, LaunchError> {
+    let token = Token::fresh().map_err(|e| LaunchError::Spawn(name.into(), e))?;
     let mut child = Command::new(&cmd[0])
         .args(&cmd[1..])
+        // The secret in the environment, not on the command line (which `ps` shows).
+        .env(TOKEN_ENV, token.secret().unwrap_or_default())
         // A pipe the child watches: if we die, it sees EOF and exits.
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -69,17 +115,17 @@ pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverP
     };
     // Keep draining stdout so the child never blocks on a full pipe.
     tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
-    let channel = connect(name, &addr, service).await?;
+    let channel = connect(name, &addr, service, token).await?;
     Ok(SolverProcess { name: name.into(), addr, child: Some(child), channel })
 }
 
 /// Connects to a solver already running at `addr`.
 pub async fn attach(name: &str, addr: &str, service: &str) -> Result<SolverProcess, LaunchError> {
-    let channel = connect(name, addr, service).await?;
+    let channel = connect(name, addr, service, Token::from_env()).await?;
     Ok(SolverProcess { name: name.into(), addr: addr.into(), child: None, channel })
 }
 
-async fn connect(name: &str, addr: &str, service: &str) -> Result<Channel, LaunchError> {
+async fn connect(name: &str, addr: &str, service: &str, token: Token) -> Result<SolverChannel, LaunchError> {
     let uri = if addr.starts_with("http") { addr.to_string() } else { format!("http://{addr}") };
     let unhealthy = |e: String| LaunchError::Unhealthy(name.into(), addr.into(), e);
     let ep = Endpoint::from_shared(uri)
@@ -92,7 +138,7 @@ async fn connect(name: &str, addr: &str, service: &str) -> Result<Channel, Launc
         .initial_connection_window_size(Some(64 << 20))
         // One DATA frame per message (as the servers take them, cosim_serve).
         .max_frame_size(Some((1 << 24) - 1));
-    let channel = ep.connect().await.map_err(|e| unhealthy(e.to_string()))?;
+    let channel = InterceptedService::new(ep.connect().await.map_err(|e| unhealthy(e.to_string()))?, token);
     let mut health = tonic_health::pb::health_client::HealthClient::new(channel.clone());
     let deadline = std::time::Instant::now() + Duration::from_secs(20);
     loop {

@@ -10,7 +10,6 @@ use cosim_proto as pb;
 use http::uri::PathAndQuery;
 use std::time::Duration;
 use tonic::client::Grpc;
-use tonic::transport::Channel;
 use tonic::{Request, Response, Status, Streaming};
 use tonic_prost::ProstCodec;
 
@@ -48,7 +47,7 @@ impl Role {
 pub struct Participant {
     pub role: Role,
     process: SolverProcess,
-    grpc: Grpc<Channel>,
+    grpc: Grpc<crate::launch::SolverChannel>,
     stream: Option<Lockstep<AdvanceRequest, AdvanceAnswer>>,
     deadline: Duration,
     /// What the run log records of it.

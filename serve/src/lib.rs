@@ -2,7 +2,9 @@
 //! bind to 127.0.0.1 (unless told otherwise) at the port given (0: any free
 //! port), print `LISTENING <addr>` on stdout for the parent, serve the solver
 //! with the standard gRPC health service and server reflection, and stop on the
-//! solver's Shutdown RPC or on SIGINT/SIGTERM.
+//! solver's Shutdown RPC or on SIGINT/SIGTERM. Launched by a coordinator,
+//! it takes the run's secret from the environment (`COSIM_TOKEN`) and
+//! refuses every call that does not carry it.
 
 mod service;
 
@@ -161,6 +163,38 @@ where
     }
 }
 
+/// The environment variable that carries a run's secret to a server (never
+/// its command line, which other users can read). Every RPC must then carry
+/// it as `authorization: Bearer <token>`, or is refused UNAUTHENTICATED.
+/// Unset (a server started by hand), calls are not checked.
+pub const TOKEN_ENV: &str = "COSIM_TOKEN";
+
+/// The check of every incoming call against the run's secret.
+#[derive(Clone)]
+struct RequireToken(Option<Arc<Vec<u8>>>);
+
+impl tonic::service::Interceptor for RequireToken {
+    fn call(&mut self, req: tonic::Request<()>) -> Result<tonic::Request<()>, Status> {
+        let Some(token) = &self.0 else { return Ok(req) };
+        let given = req.metadata().get("authorization").and_then(|v| v.as_bytes().strip_prefix(b"Bearer "));
+        // Compared in time independent of where they differ.
+        let ok = given.is_some_and(|g| g.len() == token.len() && g.iter().zip(token.iter()).fold(0u8, |acc, (a, b)| acc | (a ^ b)) == 0);
+        if ok {
+            Ok(req)
+        } else {
+            Err(Status::unauthenticated(format!("this server takes calls carrying its run's token only ({TOKEN_ENV}; metadata authorization: Bearer <token>)")))
+        }
+    }
+}
+
+/// The run's secret from the environment, removed from it so that no child
+/// of the server inherits it.
+fn take_token() -> Option<Arc<Vec<u8>>> {
+    let t = std::env::var(TOKEN_ENV).ok().filter(|t| !t.is_empty())?;
+    std::env::remove_var(TOKEN_ENV);
+    Some(Arc::new(t.into_bytes()))
+}
+
 /// The largest HTTP/2 frame the protocol allows, bytes.
 pub const MAX_FRAME: u32 = (1 << 24) - 1;
 
@@ -188,12 +222,36 @@ pub struct ServeArgs {
     pub no_advance_probes: bool,
 }
 
+/// `--watch-stdin`: a thread of its own blocks on standard input and ends
+/// the process when it closes (the parent died), at once, even in the middle
+/// of a step that holds the serving thread.
+fn watch_parent() {
+    std::thread::Builder::new()
+        .name("watch-stdin".into())
+        .spawn(|| {
+            use std::io::Read;
+            let mut buf = [0u8; 64];
+            let mut stdin = std::io::stdin();
+            while let Ok(n) = stdin.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+            }
+            eprintln!("solver server: its parent closed standard input; exiting");
+            std::process::exit(0);
+        })
+        .expect("the stdin watch thread");
+}
+
 /// Serves `svc` until `shutdown` is notified or a termination signal arrives.
 /// `routes` holds the solver service (`Routes::new(SolverServer::new(..))`),
 /// `service_name` its full gRPC name, reported SERVING by the health service.
 pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown: Arc<Notify>) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let addr = SocketAddr::new(args.host, args.port);
-    let watch = args.watch_stdin;
+    let token = RequireToken(take_token());
+    if args.watch_stdin {
+        watch_parent();
+    }
     // nodelay on each accepted stream: without it small unary calls wait ~40 ms
     // for Nagle's algorithm.
     let incoming = TcpIncoming::bind(addr)?.with_nodelay(Some(true));
@@ -219,23 +277,8 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
                 s.recv().await;
             }
         };
-        let orphaned = async {
-            if watch {
-                use tokio::io::AsyncReadExt;
-                let mut stdin = tokio::io::stdin();
-                let mut buf = [0u8; 64];
-                while let Ok(n) = stdin.read(&mut buf).await {
-                    if n == 0 {
-                        break;
-                    }
-                }
-            } else {
-                std::future::pending::<()>().await;
-            }
-        };
         tokio::select! {
             _ = shutdown.notified() => {},
-            _ = orphaned => {},
             _ = tokio::signal::ctrl_c() => {},
             _ = term => {},
         }
@@ -243,6 +286,7 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
     };
     let routes = routes.add_service(health).add_service(reflection);
     let server = tonic::transport::Server::builder()
+        .layer(tonic::service::InterceptorLayer::new(token))
         .initial_stream_window_size(Some(32 << 20))
         .initial_connection_window_size(Some(64 << 20))
         // HTTP/2's largest frame (2^24 - 1 bytes) instead of its 16 kB default:

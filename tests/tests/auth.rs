@@ -1,0 +1,95 @@
+//! A server launched with a run's secret (`COSIM_TOKEN` in its environment)
+//! refuses every RPC, health included, that does not carry it as
+//! `authorization: Bearer <token>`: no other local process can reconfigure,
+//! read, step or stop a run's solvers.
+
+use cosim_proto::fluid_solver_client::FluidSolverClient;
+use cosim_proto::solid_solver_client::SolidSolverClient;
+use cosim_proto::*;
+use cosim_tests::bin_dir;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use tonic::service::interceptor::InterceptedService;
+use tonic::transport::Channel;
+
+const SECRET: &str = "0123456789abcdef0123456789abcdef";
+
+fn start(name: &str) -> (std::process::Child, String) {
+    let mut child = Command::new(bin_dir().join(name)).args(["--port", "0"]).env("COSIM_TOKEN", SECRET).stdout(Stdio::piped()).spawn().unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    (child, format!("http://{}", line.trim().strip_prefix("LISTENING ").unwrap()))
+}
+
+/// Adds `authorization: Bearer <token>` to every call (None: no header).
+#[derive(Clone)]
+struct Bearer(Option<&'static str>);
+
+impl tonic::service::Interceptor for Bearer {
+    fn call(&mut self, mut r: tonic::Request<()>) -> Result<tonic::Request<()>, tonic::Status> {
+        if let Some(t) = self.0 {
+            r.metadata_mut().insert("authorization", format!("Bearer {t}").parse().unwrap());
+        }
+        Ok(r)
+    }
+}
+
+async fn channel(addr: &str, token: Option<&'static str>) -> InterceptedService<Channel, Bearer> {
+    let ch = tonic::transport::Endpoint::from_shared(addr.to_string()).unwrap().connect().await.unwrap();
+    InterceptedService::new(ch, Bearer(token))
+}
+
+fn refused<T: std::fmt::Debug>(what: &str, r: Result<T, tonic::Status>) {
+    match r {
+        Err(e) => assert_eq!(e.code(), tonic::Code::Unauthenticated, "{what}: {e:?}"),
+        Ok(v) => panic!("{what} answered without the token: {v:?}"),
+    }
+}
+
+#[tokio::test]
+async fn every_rpc_of_both_servers_needs_the_runs_token() {
+    let (mut fluid, fa) = start("fluid-server");
+    let (mut solid, sa) = start("solid-server");
+    for token in [None, Some("wrong"), Some("0123456789abcdef0123456789abcdee")] {
+        let (f, s) = (channel(&fa, token).await, channel(&sa, token).await);
+        let mut c = FluidSolverClient::new(f.clone());
+        refused("Fluid Describe", c.describe(FluidConfig::default()).await);
+        refused("Fluid Configure", c.configure(FluidConfig::default()).await);
+        refused("Fluid Advance", c.advance(FluidAdvanceRequest::default()).await);
+        refused("Fluid AdvanceStream", c.advance_stream(tokio_stream::iter(vec![FluidAdvanceRequest::default()])).await);
+        refused("Fluid Snapshot", c.snapshot(SnapshotRequest::default()).await);
+        refused("Fluid Shutdown", c.shutdown(ShutdownRequest {}).await);
+        let mut c = SolidSolverClient::new(s.clone());
+        refused("Solid Configure", c.configure(SolidConfig::default()).await);
+        refused("Solid Advance", c.advance(SolidAdvanceRequest::default()).await);
+        refused("Solid AdvanceStream", c.advance_stream(tokio_stream::iter(vec![SolidAdvanceRequest::default()])).await);
+        refused("Solid Snapshot", c.snapshot(SnapshotRequest::default()).await);
+        refused("Solid Shutdown", c.shutdown(ShutdownRequest {}).await);
+        for (ch, service) in [(f, "cosim.v1.FluidSolver"), (s, "cosim.v1.SolidSolver")] {
+            let mut h = tonic_health::pb::health_client::HealthClient::new(ch);
+            refused("Health Check", h.check(tonic_health::pb::HealthCheckRequest { service: service.into() }).await);
+        }
+    }
+    // With the token: served (Advance before Configure is the contract's FAILED_PRECONDITION).
+    let (f, s) = (channel(&fa, Some(SECRET)).await, channel(&sa, Some(SECRET)).await);
+    let st = tonic_health::pb::health_client::HealthClient::new(f.clone()).check(tonic_health::pb::HealthCheckRequest { service: "cosim.v1.FluidSolver".into() }).await.unwrap();
+    assert_eq!(st.into_inner().status, 1, "SERVING");
+    let e = FluidSolverClient::new(f.clone()).advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::FailedPrecondition);
+    FluidSolverClient::new(f).shutdown(ShutdownRequest {}).await.unwrap();
+    SolidSolverClient::new(s).shutdown(ShutdownRequest {}).await.unwrap();
+    assert!(fluid.wait().unwrap().success() && solid.wait().unwrap().success());
+}
+
+/// The coordinator's own runs carry a fresh token to the servers it
+/// launches: the shipped plate, coarse, runs to its end with tokens on
+/// (the servers refuse a call without it, above).
+#[test]
+fn a_run_passes_its_token_to_the_servers_it_launches() {
+    let out = cosim_tests::tmp("auth-run");
+    let o = cosim_tests::small_coupled(&out, &[]);
+    assert!(o.status.success(), "{}", cosim_tests::text(&o));
+    // The token is never on a command line: the log records the commands.
+    let log = std::fs::read(out.join("hydrostatic_elastic_plate.mcap")).unwrap();
+    assert!(!log.windows(11).any(|w| w == b"COSIM_TOKEN"), "the log names no token");
+}
