@@ -175,10 +175,12 @@ impl SolverProcess {
         }
     }
 
-    /// Stops the process: it has been asked to shut down; wait briefly, then kill.
-    pub async fn stop(&mut self) {
+    /// Stops the process: it has been asked to shut down; wait briefly
+    /// (not at all with `at_once`), then kill it.
+    pub async fn stop(&mut self, at_once: bool) {
         if let Some(mut c) = self.child.take() {
-            if tokio::time::timeout(Duration::from_secs(3), c.wait()).await.is_err() {
+            let wait = if at_once { Duration::ZERO } else { Duration::from_secs(3) };
+            if tokio::time::timeout(wait, c.wait()).await.is_err() {
                 let _ = c.kill().await;
             }
         }

@@ -12,7 +12,7 @@ use std::path::PathBuf;
     long_about = "Partitioned WC-TL SPH fluid-structure co-simulation (He, Tofighi, Yildiz, Lei, Suleman).\n\
                   `cosim run CASE.toml` launches the fluid and solid servers a case needs (found beside this binary),\n\
                   drives the coupled steps and writes the outputs under --out. The case keys: `cosim keys` (docs/cases.md).",
-    after_help = "Exit codes: 0 done, 1 an error (a server died, an output failed), 2 a bad case or command line, 3 a blow-up, 130 interrupted."
+    after_help = "Exit codes: 0 done, 1 an error (a server died, an output failed), 2 a bad case or command line, 3 a blow-up, 129/130/143 stopped by SIGHUP/SIGINT/SIGTERM."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -275,7 +275,7 @@ fn check(path: &std::path::Path, set: &[String]) -> i32 {
     }
 }
 
-/// Exit codes: 0 ran to its end, 1 an error, 2 a bad case, 3 a blow-up, 130 interrupted.
+/// Exit codes: 0 ran to its end, 1 an error, 2 a bad case, 3 a blow-up, 128 + the signal that stopped it.
 fn run_cmd(path: &std::path::Path, out: Option<PathBuf>, set: &[String], quiet: bool) -> i32 {
     let lc = match case::load(path, set) {
         Ok(lc) => lc,
@@ -288,7 +288,11 @@ fn run_cmd(path: &std::path::Path, out: Option<PathBuf>, set: &[String], quiet: 
             match sum.exit {
                 Exit::Completed => 0,
                 Exit::BlowUp => 3,
-                Exit::Interrupted => 130,
+                Exit::Interrupted => match sum.signal.as_deref() {
+                    Some("SIGHUP") => 129,
+                    Some("SIGTERM") => 143,
+                    _ => 130,
+                },
                 Exit::Error => 1,
             }
         }

@@ -163,15 +163,19 @@ impl Participant {
     }
 
     /// Asks the server to stop (briefly), then ends its process.
-    pub async fn shutdown(&mut self) {
+    /// Asks the server to shut down and stops its process; `at_once` (after a
+    /// signal) gives it 0.2 s instead of 2 s to answer and kills it without
+    /// waiting for it to exit.
+    pub async fn shutdown(&mut self, at_once: bool) {
         self.stream = None;
         let path = self.path("Shutdown");
         let mut grpc = self.grpc.clone();
-        let _ = tokio::time::timeout(Duration::from_secs(2), async move {
+        let wait = Duration::from_millis(if at_once { 200 } else { 2000 });
+        let _ = tokio::time::timeout(wait, async move {
             grpc.ready().await.map_err(|e| Status::unavailable(e.to_string()))?;
             grpc.unary::<_, pb::ShutdownResponse, _>(Request::new(pb::ShutdownRequest {}), path, ProstCodec::default()).await
         })
         .await;
-        self.process.stop().await;
+        self.process.stop(at_once).await;
     }
 }

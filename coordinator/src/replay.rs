@@ -239,6 +239,6 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
         Ok(Replayed { steps: checked, blow_up, stopped, dumped })
     }
     .await;
-    p.shutdown().await;
+    p.shutdown(false).await;
     result
 }

@@ -26,7 +26,7 @@ pub fn run(s: &RunSummary, out: &Path) {
     println!("outputs in {}", out.display());
     match (&s.exit, &s.blow_up) {
         (Exit::BlowUp, Some(b)) => eprintln!("error: run stopped: {b}"),
-        (Exit::Interrupted, _) => eprintln!("error: run stopped: interrupted (Ctrl-C or SIGTERM)"),
+        (Exit::Interrupted, _) => eprintln!("error: run stopped by {}; the log and outputs so far are closed", s.signal.as_deref().unwrap_or("a signal")),
         _ => {}
     }
 }

@@ -45,9 +45,10 @@ impl Solvers {
         self.fluid.iter().chain(self.solid.iter()).map(|p| p.role).collect()
     }
 
-    pub async fn shutdown(&mut self) {
+    /// Shuts the servers down; `at_once`: killed without waiting (a signal).
+    pub async fn shutdown(&mut self, at_once: bool) {
         for p in self.all() {
-            p.shutdown().await;
+            p.shutdown(at_once).await;
         }
     }
 }
@@ -113,12 +114,23 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     let host0 = crate::hostcpu::read();
     let mut sum = RunSummary { case: lc.path.display().to_string(), ..Default::default() };
     let mut solvers = Solvers::default();
-    let result = async {
-        solvers = Solvers::start(lc).await?;
-        drive(lc, out, quiet, &mut solvers, &mut sum).await
+    let interrupt = Interrupt::new();
+    // A signal while a solver starts or configures drops the run here (its
+    // log, if open, is finished on drop); in the loop, `drive` stops itself.
+    let result = interrupt
+        .clone()
+        .guard(async {
+            solvers = Solvers::start(lc).await?;
+            drive(lc, out, quiet, &mut solvers, &mut sum, interrupt.clone()).await
+        })
+        .await
+        .unwrap_or(Ok(()));
+    let caught = interrupt.caught();
+    if let Some(sig) = caught {
+        (sum.exit, sum.signal) = (Exit::Interrupted, Some(sig.name().to_string()));
     }
-    .await;
-    solvers.shutdown().await;
+    // After a signal the servers are not waited on (one may be hung or stopped).
+    solvers.shutdown(caught.is_some()).await;
     sum.timing.wall_seconds = wall0.elapsed().as_secs_f64();
     sum.timing.host = host0.zip(crate::hostcpu::read()).and_then(|(a, b)| crate::hostcpu::share(&a, &b));
     if let Err(e) = &result {
@@ -130,7 +142,7 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
 
 /// The run proper: configure, then from output time to output time the
 /// outputs due and a step (section 4), until the end, a blow-up or a signal.
-async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &mut RunSummary) -> Result<(), String> {
+async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &mut RunSummary, mut interrupt: Interrupt) -> Result<(), String> {
     let case = &lc.case;
     let configured = configure(lc, s, sum).await?;
     configured.warnings.iter().for_each(|w| eprintln!("warning: {w}"));
@@ -145,13 +157,17 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
             sum.solver_mut(p.role).streamed = p.streamed();
         }
     }
-    let (mut schedule, mut interrupt, progress) = (Schedule::new(&case.run), Interrupt::new(), Progress::new(case.run.end_time, quiet));
+    let (mut schedule, progress) = (Schedule::new(&case.run), Progress::new(case.run.end_time, quiet));
     let (mut t, mut step) = (0.0, 0u64);
     let (loop0, cpu0) = (Instant::now(), crate::hostcpu::process_cpu_seconds());
     loop {
         let due = schedule.due(t);
         if due.probes {
-            outputs.write(t, due, &mut s.all(), &mut stepper.answered, sum).await?;
+            let Some(written) = interrupt.guard(outputs.write(t, due, &mut s.all(), &mut stepper.answered, sum)).await else {
+                sum.exit = Exit::Interrupted;
+                break;
+            };
+            written?;
             schedule.done(t);
         }
         if schedule.finished(t) || sum.exit != Exit::Completed {

@@ -144,6 +144,9 @@ pub struct RunSummary {
     pub blow_up: Option<BlowUp>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The signal that stopped the run (SIGINT, SIGTERM or SIGHUP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signal: Option<String>,
     pub fluid: SolverReport,
     pub solid: SolverReport,
     pub steps: Steps,

@@ -1,0 +1,110 @@
+//! Signals and crashes around a running case: SIGTERM while the solid is
+//! hung stops `cosim` at once with a closed log and the signal's exit code;
+//! a SIGKILLed `cosim` leaves no server behind and a log that reads up to
+//! its last whole chunk.
+
+use cosim_tests::*;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const LOG: &str = "hydrostatic_elastic_plate.mcap";
+
+/// A long coarse plate run, started; returns once its log has data.
+fn start(name: &str) -> (Child, PathBuf) {
+    let out = tmp(name);
+    let child = cosim()
+        .arg("run")
+        .arg(case("hydrostatic_elastic_plate.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s]))
+        .args(["--set", "run.end_time=100", "--set", "run.vtk=false"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let log = out.join(LOG);
+    let t0 = Instant::now();
+    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 200_000 {
+        assert!(t0.elapsed() < Duration::from_secs(60), "log never grew");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (child, out)
+}
+
+/// The pid of `cosim`'s child server named `name`.
+fn server(parent: u32, name: &str) -> u32 {
+    let o = Command::new("pgrep").args(["-P", &parent.to_string(), "-f", name]).output().unwrap();
+    String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or_else(|| panic!("no {name} under {parent}")).trim().parse().unwrap()
+}
+
+fn signal(pid: u32, sig: &str) {
+    assert!(Command::new("kill").args([sig, &pid.to_string()]).status().unwrap().success());
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie has exited; only a live process has a state other than Z.
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).map(|s| s.split(' ').nth(2).is_some_and(|st| st != "Z")).unwrap_or(false)
+}
+
+fn wait_with_limit(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if let Some(s) = child.try_wait().unwrap() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
+/// The solid server stopped (SIGSTOP) so its Advance hangs, then SIGTERM to
+/// `cosim`: it stops within 2 s, exits 143, says SIGTERM in its summary, the
+/// log is closed with its summary, and neither server is left running.
+#[test]
+fn sigterm_during_a_hung_solid_stops_the_run_at_once_with_a_closed_log() {
+    let (mut child, out) = start("sigterm-hung");
+    let (solid, fluid) = (server(child.id(), "solid-server"), server(child.id(), "fluid-server"));
+    signal(solid, "-STOP");
+    std::thread::sleep(Duration::from_millis(300));
+    let t0 = Instant::now();
+    signal(child.id(), "-TERM");
+    let status = wait_with_limit(&mut child, Duration::from_secs(2));
+    let took = t0.elapsed();
+    let status = status.unwrap_or_else(|| {
+        let _ = child.kill();
+        panic!("cosim still running 2 s after SIGTERM")
+    });
+    println!("cosim exited {status} {took:?} after SIGTERM");
+    assert_eq!(status.code(), Some(143));
+    let sum = summary(&out);
+    assert_eq!((sum.exit, sum.signal.as_deref()), (cosim::Exit::Interrupted, Some("SIGTERM")));
+    let info = cosim::log::info::info(&out.join(LOG)).unwrap();
+    assert!(info.complete && info.steps > 0, "{}", info.text);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(!alive(solid) && !alive(fluid), "servers left running");
+}
+
+/// SIGKILL of `cosim` mid-run: its servers see their stdin close and exit
+/// within 2 s, even mid-step; the log, without its summary, reads up to its
+/// last whole chunk and replays.
+#[test]
+fn sigkill_of_cosim_leaves_no_server_and_a_readable_log() {
+    let (mut child, out) = start("sigkill");
+    let (solid, fluid) = (server(child.id(), "solid-server"), server(child.id(), "fluid-server"));
+    signal(child.id(), "-KILL");
+    let _ = child.wait();
+    let t0 = Instant::now();
+    while (alive(solid) || alive(fluid)) && t0.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    println!("servers gone {:?} after SIGKILL", t0.elapsed());
+    assert!(!alive(solid) && !alive(fluid), "a server outlived its coordinator by 2 s");
+    let log: &Path = &out.join(LOG);
+    let info = cosim::log::info::info(log).unwrap();
+    assert!(!info.complete && info.steps > 10, "{}", info.text);
+    let r = cosim::runtime().block_on(cosim::replay::replay(log, cosim::replay::Which::Fluid, &Default::default())).unwrap();
+    assert!(r.steps + 1 >= info.steps, "{} of {}", r.steps, info.steps);
+}
