@@ -98,20 +98,45 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> 
     Ok(lc)
 }
 
-/// Reads a reference curve: (time, value) pairs, scaled.
+/// The largest reference file read, bytes (the digitised curves are a few kB).
+pub const REFERENCE_MAX_BYTES: u64 = 16 << 20;
+
+/// A reference curve: (t, value) from the file's first column and
+/// `column`, each scaled. The file must lie inside the case's directory tree
+/// (no `..` or absolute path out of it), be a regular file of at most
+/// `REFERENCE_MAX_BYTES`, and every line not blank or `#` must hold numbers
+/// through `column`: anything else is an error naming the file and line.
 pub fn read_reference(dir: &Path, r: &Reference) -> Result<Vec<(f64, f64)>, String> {
     let path = dir.join(&r.file);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let shown = path.display();
+    let real = path.canonicalize().map_err(|e| format!("{shown}: {e}"))?;
+    let root = dir.canonicalize().map_err(|e| format!("{}: {e}", dir.display()))?;
+    if !real.starts_with(&root) {
+        return Err(format!("{shown}: outside the case's directory {} (a reference must lie in its tree)", root.display()));
+    }
+    let meta = std::fs::metadata(&real).map_err(|e| format!("{shown}: {e}"))?;
+    if !meta.is_file() {
+        return Err(format!("{shown}: not a regular file"));
+    }
+    if meta.len() > REFERENCE_MAX_BYTES {
+        return Err(format!("{shown}: {} bytes, more than the {REFERENCE_MAX_BYTES} a reference may have", meta.len()));
+    }
+    let text = std::fs::read_to_string(&real).map_err(|e| format!("{shown}: {e}"))?;
     let mut out = Vec::new();
-    for line in text.lines() {
+    for (n, line) in text.lines().enumerate() {
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
             continue;
         }
-        let cols: Vec<f64> = l.split_whitespace().filter_map(|v| v.parse().ok()).collect();
-        if cols.len() > r.column {
-            out.push((cols[0] * r.time_scale, cols[r.column] * r.value_scale));
-        }
+        let fields: Vec<&str> = l.split_whitespace().collect();
+        let num = |i: usize| -> Result<f64, String> {
+            let v = fields.get(i).ok_or_else(|| format!("{shown}: line {}: no column {i} ({} columns)", n + 1, fields.len()))?;
+            v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{shown}: line {}: column {i} is {v:?}, not a finite number", n + 1))
+        };
+        out.push((num(0)? * r.time_scale, num(r.column)? * r.value_scale));
+    }
+    if out.is_empty() {
+        return Err(format!("{shown}: no data lines"));
     }
     Ok(out)
 }

@@ -228,9 +228,8 @@ fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
             if rf.column == 0 {
                 return Err(err(f, &format!("probes[{k}].reference[{r}].column"), "must be at least 1 (column 0 is the time)"));
             }
-            let path = lc.dir().join(&rf.file);
-            if !path.exists() {
-                return Err(err(f, &format!("probes[{k}].reference[{r}].file"), format!("{} does not exist", path.display())));
+            if let Err(e) = super::read_reference(lc.dir(), rf) {
+                return Err(err(f, &format!("probes[{k}].reference[{r}]"), e));
             }
         }
     }
@@ -273,6 +272,19 @@ mod tests {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }
         assert!(refused("dam_break_elastic_obstacle.toml", &["probes.1.name=\"ux_top_right\""]).reason.contains("probes[0]"));
+        // References: inside the case's tree, a regular file, numbers through the column.
+        for (set, why) in [
+            ("probes.0.reference.0.file=\"../../../etc/passwd\"", "outside the case's directory"),
+            ("probes.0.reference.0.file=\"/etc/hostname\"", "outside the case's directory"),
+            ("probes.0.reference.0.file=\"reference\"", "not a regular file"),
+            ("probes.0.reference.0.file=\"reference/README.md\"", "not a finite number"),
+            ("probes.0.reference.0.column=7", "no column 7"),
+            ("probes.0.reference.0.file=\"reference/missing.tsv\"", "No such file"),
+        ] {
+            let e = refused("dam_break.toml", &[set]);
+            assert_eq!(e.key, "probes[0].reference[0]", "{set}");
+            assert!(e.reason.contains(why), "{set}: {}", e.reason);
+        }
         assert_eq!(load(&cases_dir().join("dam_break_elastic_obstacle.toml"), &[]).unwrap().case.probes[0].band, Some(0.001));
     }
 }
