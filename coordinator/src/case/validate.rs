@@ -10,6 +10,33 @@ fn rect_ok(r: &R4) -> bool {
     r.iter().all(|v| v.is_finite()) && r[2] > r[0] && r[3] > r[1]
 }
 
+/// Two rectangles share an area (more than touching: `eps` of overlap in
+/// each direction, the case's lengths being metres).
+fn overlap(a: &R4, b: &R4) -> bool {
+    let eps = 1e-9;
+    a[0].max(b[0]) + eps < a[2].min(b[2]) && a[1].max(b[1]) + eps < a[3].min(b[3])
+}
+
+/// Fluid, walls and bodies may touch but not overlap: particles of two of
+/// them on one place would double the mass or the wall there (a run would
+/// go on "clean" with the wrong answer).
+fn no_overlaps(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let mut regions: Vec<(String, R4)> = Vec::new();
+    if let Some(f) = &lc.case.fluid {
+        regions.extend(f.blocks.iter().enumerate().map(|(k, b)| (format!("fluid.blocks[{k}]"), *b)));
+        regions.extend(f.walls.iter().enumerate().map(|(k, b)| (format!("fluid.walls[{k}]"), *b)));
+    }
+    if let Some(s) = &lc.case.solid {
+        regions.extend(s.bodies.iter().enumerate().map(|(k, b)| (format!("solid.bodies[{k}].rect"), b.rect)));
+    }
+    for (i, (key, r)) in regions.iter().enumerate() {
+        if let Some((other, o)) = regions[..i].iter().find(|(_, o)| overlap(r, o)) {
+            return Err(err(ck.file, key, format!("{r:?} overlaps {other} {o:?}: fluid, walls and bodies may touch but not overlap")));
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn inside(r: &R4, d: &R4) -> bool {
     r[0] >= d[0] && r[1] >= d[1] && r[2] <= d[2] && r[3] <= d[3]
 }
@@ -86,6 +113,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     }
     fluid(&ck, lc)?;
     solid(&ck, lc)?;
+    no_overlaps(&ck, lc)?;
     probes(&ck, lc)
 }
 
@@ -197,6 +225,12 @@ fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     for (k, p) in c.probes.iter().enumerate() {
         let key = |n: &str| format!("probes[{k}].{n}");
         ck.plain_name(&key("name"), &p.name, "heads the probe's CSV column and names its plot")?;
+        let d = &c.domain;
+        for (n, v, lo, hi) in [("x", p.x, d[0], d[2]), ("y", p.y, d[1], d[3])] {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(err(f, &key(n), format!("({}, {}) must be a finite point inside the domain {d:?}", p.x, p.y)));
+            }
+        }
         // A scaled value or time is no longer the kind's quantity in the kind's unit.
         for (name, label, scale, scale_key, what) in [("label", &p.label, p.scale, "scale", "the written value"), ("time_label", &p.time_label, p.time_scale, "time_scale", "the plot's time")] {
             match label {
@@ -272,6 +306,17 @@ mod tests {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }
         assert!(refused("dam_break_elastic_obstacle.toml", &["probes.1.name=\"ux_top_right\""]).reason.contains("probes[0]"));
+        // Overlapping geometry, probes off the domain.
+        for (name, set, key) in [
+            ("dam_break.toml", "fluid.blocks=[[0.0, 0.0, 0.1143, 0.1143], [0.05, 0.05, 0.1, 0.1]]", "fluid.blocks[1]"),
+            ("hydrostatic_elastic_plate.toml", "fluid.walls=[[-0.01, 0.0, 0.0, 0.15], [0.19, 0.0, 0.21, 0.15]]", "fluid.walls[1]"),
+            ("hydrostatic_elastic_plate.toml", "solid.bodies.0.rect=[-0.01, -0.015, 0.21, 0.005]", "solid.bodies[0].rect"),
+            ("hydrostatic.toml", "probes.0.x=nan", "probes[0].x"),
+            ("hydrostatic.toml", "probes.0.y=1e9", "probes[0].y"),
+        ] {
+            let e = refused(name, &[set]);
+            assert_eq!(e.key, key, "{name} {set}: {e}");
+        }
         // References: inside the case's tree, a regular file, numbers through the column.
         for (set, why) in [
             ("probes.0.reference.0.file=\"../../../etc/passwd\"", "outside the case's directory"),
