@@ -106,7 +106,10 @@ fn probes(s: &RunSummary) {
                 None => format!("{t:.4} (ours not within 20 ms)"),
             })
             .collect();
-        let misses = if misses.is_empty() { String::new() } else { format!("; misses at {}", misses.join(", ")) };
+        let mut misses = if misses.is_empty() { String::new() } else { format!("; misses at {}", misses.join(", ")) };
+        if b.unreached > 0 {
+            misses += &format!("; {} of the times lie after the run's last probe time, not reached", b.unreached);
+        }
         println!(
             "probe {} in the band of its {} references (+-{}) at {} of {} reference times to t = {:.4} (the peak of their mean, {:.5}){misses}",
             b.probe, b.references, b.tolerance, b.inside, b.of, b.t_peak_ref, b.peak_ref

@@ -69,10 +69,12 @@ pub struct BandCheck {
     /// The peak of the references' mean: its time and value.
     pub t_peak_ref: f64,
     pub peak_ref: f64,
-    /// Reference times up to that peak within our run, and how many of them
-    /// ours lies in the band at.
+    /// Reference times from our start up to that peak, and how many of them
+    /// ours lies in the band at; those after our last time (a run that
+    /// stopped early) count against it, as `unreached`.
     pub of: usize,
     pub inside: usize,
+    pub unreached: usize,
     /// Each miss: the reference time, and the shift of our curve in time that
     /// brings it into the band there (positive: ours gets there later), or
     /// None beyond 20 ms.
@@ -96,9 +98,13 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
         }
     }
     let (t_peak_ref, peak_ref) = (at.get(kp)?.0, mean(&at[kp].1));
-    let (mut inside, mut of, mut misses, mut envelope) = (0, 0, Vec::new(), Vec::new());
-    for (t, v) in at.iter().filter(|(t, _)| *t <= t_peak_ref && *t >= t0 && *t <= t_end) {
+    let (mut inside, mut of, mut unreached, mut misses, mut envelope) = (0, 0, 0, Vec::new(), Vec::new());
+    for (t, v) in at.iter().filter(|(t, _)| *t <= t_peak_ref && *t >= t0) {
         of += 1;
+        if *t > t_end + 1e-12 {
+            unreached += 1;
+            continue;
+        }
         let lo = v.iter().cloned().fold(f64::MAX, f64::min) - tolerance;
         let hi = v.iter().cloned().fold(f64::MIN, f64::max) + tolerance;
         envelope.push((*t, lo, hi));
@@ -111,7 +117,7 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
             misses.push((*t, lag));
         }
     }
-    Some(BandCheck { probe: probe.into(), references: refs.len(), tolerance, t_peak_ref, peak_ref, of, inside, misses, envelope })
+    Some(BandCheck { probe: probe.into(), references: refs.len(), tolerance, t_peak_ref, peak_ref, of, inside, unreached, misses, envelope })
 }
 
 #[cfg(test)]
@@ -139,5 +145,10 @@ mod tests {
         let (t, lag) = c.misses[0];
         assert_eq!(t, 0.0);
         assert!((lag.unwrap() - 0.75 * ms).abs() <= 0.1 * ms, "{lag:?}"); // found in steps of 0.1 ms
+                                                                          // A run that stopped at 1.5 ms (a blow-up) is in the band where it
+                                                                          // ran, and the times after are counted against it.
+        let n = ts.iter().position(|&t| t > 1.5 * ms).unwrap();
+        let c = band("u", &ts[..n], &on[..n], &[&a, &b], 0.5).unwrap();
+        assert_eq!((c.inside, c.of, c.unreached), (2, 4, 2));
     }
 }
