@@ -237,7 +237,7 @@ fn watch_parent() {
                     break;
                 }
             }
-            eprintln!("solver server: its parent closed standard input; exiting");
+            // (Also the end of every run: waiting on a child closes its stdin.)
             std::process::exit(0);
         })
         .expect("the stdin watch thread");

@@ -108,3 +108,16 @@ fn sigkill_of_cosim_leaves_no_server_and_a_readable_log() {
     let r = cosim::runtime().block_on(cosim::replay::replay(log, cosim::replay::Which::Fluid, &Default::default())).unwrap();
     assert!(r.steps + 1 >= info.steps, "{} of {}", r.steps, info.steps);
 }
+
+/// A full disk (the log is /dev/full): the run stops with exit 1 and an error
+/// that names the log and the system's reason, not a generic I/O error.
+#[test]
+fn a_full_disk_is_named_as_such() {
+    let out = tmp("full-disk");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink("/dev/full", out.join(LOG)).unwrap();
+    let o = small_coupled(&out, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let e = summary(&out).error.unwrap_or_default();
+    assert!(e.contains(LOG) && e.contains("No space left on device"), "{e}");
+}

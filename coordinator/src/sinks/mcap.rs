@@ -121,7 +121,12 @@ impl RunLog {
         let thread = std::thread::Builder::new()
             .name("mcap-writer".into())
             .spawn(move || -> Result<Written, String> {
-                let e = |x: mcap::McapError| format!("{path_s}: {x}");
+                // mcap's I/O error hides its cause (a full disk is "I/O error
+                // from writing"): name the system's.
+                let e = |x: mcap::McapError| match x {
+                    mcap::McapError::Io(io) => format!("{path_s}: writing the log: {io}"),
+                    x => format!("{path_s}: {x}"),
+                };
                 // Compression on this thread (mcap's zstd would otherwise start a
                 // worker per physical core, which then takes every core from
                 // the solvers' pools at each chunk), so its cost is this
