@@ -93,9 +93,16 @@ pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverP
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
+        // A group of its own: a wrapper's children (`sh -c ...`) are ended
+        // with it (`kill_group`), and the terminal's Ctrl-C
+        // reaches only `cosim`, which then stops the run and its servers.
+        .process_group(0)
         .kill_on_drop(true)
         .spawn()
         .map_err(|e| LaunchError::Spawn(name.into(), format!("{}: {e}", cmd[0])))?;
+    // Until it is a SolverProcess (whose drop does the same), a failed
+    // launch ends the whole group (a wrapper's children too).
+    let mut group = Group(child.id());
     let stdout = child.stdout.take().unwrap();
     let mut lines = BufReader::new(stdout).lines();
     let wait = Duration::from_secs(30);
@@ -116,6 +123,7 @@ pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverP
     // Keep draining stdout so the child never blocks on a full pipe.
     tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
     let channel = connect(name, &addr, service, token).await?;
+    group.0 = None;
     Ok(SolverProcess { name: name.into(), addr, child: Some(child), channel })
 }
 
@@ -176,13 +184,43 @@ impl SolverProcess {
     }
 
     /// Stops the process: it has been asked to shut down; wait briefly
-    /// (not at all with `at_once`), then kill it.
+    /// (not at all with `at_once`), then kill it and what is left of its
+    /// process group (a wrapper's children).
     pub async fn stop(&mut self, at_once: bool) {
         if let Some(mut c) = self.child.take() {
+            let group = c.id();
             let wait = if at_once { Duration::ZERO } else { Duration::from_secs(3) };
             if tokio::time::timeout(wait, c.wait()).await.is_err() {
                 let _ = c.kill().await;
             }
+            kill_group(group);
         }
+    }
+}
+
+/// A launched process group, ended when dropped (unless disarmed, None).
+struct Group(Option<u32>);
+
+impl Drop for Group {
+    fn drop(&mut self) {
+        kill_group(self.0);
+    }
+}
+
+/// SIGKILL to every process of a launched solver's group (its pid: the
+/// group was made at launch, `process_group(0)`); none left is no error.
+fn kill_group(group: Option<u32>) {
+    if let Some(g) = group.and_then(|g| libc::pid_t::try_from(g).ok()).filter(|&g| g > 1) {
+        // SAFETY: kill(2) with a negative pid signals that process group and
+        // touches no memory of ours.
+        unsafe { libc::kill(-g, libc::SIGKILL) };
+    }
+}
+
+impl Drop for SolverProcess {
+    /// On every path out (an error too): the rest of the group goes with the
+    /// solver (whose own kill is `kill_on_drop`).
+    fn drop(&mut self) {
+        kill_group(self.child.as_ref().and_then(|c| c.id()));
     }
 }

@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 
 const LOG: &str = "hydrostatic_elastic_plate.mcap";
 
-/// A long coarse plate run, started; returns once its log has data.
+/// A long coarse plate run, started; returns once its log holds 20 whole
+/// steps (chunks closed, readable whatever happens next).
 fn start(name: &str) -> (Child, PathBuf) {
     let out = tmp(name);
     let child = cosim()
@@ -27,7 +28,7 @@ fn start(name: &str) -> (Child, PathBuf) {
         .unwrap();
     let log = out.join(LOG);
     let t0 = Instant::now();
-    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 200_000 {
+    while cosim::log::info::info(&log).map(|i| i.steps).unwrap_or(0) < 20 {
         assert!(t0.elapsed() < Duration::from_secs(60), "log never grew");
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -120,4 +121,37 @@ fn a_full_disk_is_named_as_such() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let e = summary(&out).error.unwrap_or_default();
     assert!(e.contains(LOG) && e.contains("No space left on device"), "{e}");
+}
+
+/// An external solver launched through a wrapper whose launch fails (it
+/// announces an address where nothing serves, and leaves a child of its own
+/// running): the run fails naming the solver, and the wrapper's whole
+/// process group is ended with it, its child too.
+#[test]
+fn a_failed_wrapped_launch_leaves_no_process_behind() {
+    let out = tmp("wrapped");
+    std::fs::create_dir_all(&out).unwrap();
+    let pid_file = out.join("child.pid");
+    let script = format!("sleep 600 & echo $! > {}; echo LISTENING 127.0.0.1:9; wait", pid_file.display());
+    let external = format!("external.solid.command=[\"sh\", \"-c\", {script:?}]");
+    // Output to files: a pipe would be held open by the leftover child and
+    // make the wait hang instead of the test fail.
+    let err = out.join("stderr.txt");
+    let mut c = cosim();
+    c.arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet");
+    for s in COARSE_PLATE.iter().chain(&["run.end_time=0.01", external.as_str()]) {
+        c.arg("--set").arg(s);
+    }
+    let mut child = c.stdout(Stdio::null()).stderr(std::fs::File::create(&err).unwrap()).spawn().unwrap();
+    let status = wait_with_limit(&mut child, Duration::from_secs(60)).expect("cosim ends");
+    assert_eq!(status.code(), Some(1));
+    let stderr = std::fs::read_to_string(&err).unwrap();
+    assert!(stderr.contains("not healthy at 127.0.0.1:9"), "{stderr}");
+    let sleeper: u32 = std::fs::read_to_string(&pid_file).unwrap().trim().parse().unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    let left = alive(sleeper);
+    if left {
+        signal(sleeper, "-KILL");
+    }
+    assert!(!left, "the wrapper's child {sleeper} outlived the failed launch");
 }
