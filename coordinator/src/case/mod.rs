@@ -4,6 +4,8 @@
 //! Configure messages (`contract`).
 
 pub mod contract;
+#[cfg(test)]
+mod fuzz;
 pub mod geometry;
 pub mod keys;
 pub mod schema;
@@ -79,12 +81,26 @@ pub fn apply_override(table: &mut toml::Table, spec: &str, file: &Path) -> Resul
     Ok(())
 }
 
+/// The first number that is NaN or infinite, with its dotted key (TOML
+/// reads `nan` and `inf` as floats; no key of a case takes one).
+fn first_non_finite(v: &toml::Value, at: String) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Some((at, *x)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| first_non_finite(v, if at.is_empty() { k.clone() } else { format!("{at}.{k}") })),
+        toml::Value::Array(a) => a.iter().enumerate().find_map(|(i, v)| first_non_finite(v, format!("{at}[{i}]"))),
+        _ => None,
+    }
+}
+
 /// Reads, overrides, parses and validates a case file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> {
     let text = std::fs::read_to_string(path).map_err(|e| err(path, "-", format!("cannot read: {e}")))?;
     let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| err(path, "-", e.to_string().trim().replace('\n', " ")))?;
     for o in overrides {
         apply_override(&mut table, o, path)?;
+    }
+    if let Some((key, v)) = first_non_finite(&toml::Value::Table(table.clone()), String::new()) {
+        return Err(err(path, &key, format!("must be a finite number, got {v}")));
     }
     // The dotted key of the offending field (serde's own error names only the
     // table it was found in).
