@@ -73,3 +73,9 @@ impl Interrupt {
         }
     }
 }
+
+impl Default for Interrupt {
+    fn default() -> Self {
+        Self::new()
+    }
+}
