@@ -75,3 +75,27 @@ pub fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<I
 pub fn small_coupled(out: &std::path::Path, extra: &[&str]) -> Output {
     run_case("hydrostatic_elastic_plate.toml", out, COARSE_PLATE.iter().chain(&["run.end_time=0.01", "run.output_interval=0.005", "run.probe_interval=0.005"]).chain(extra))
 }
+
+/// The plate case, coarse, for 100 s (far longer than any test waits),
+/// started in the background with its output piped; returns once its log
+/// holds `steps` whole steps (chunks closed: readable whatever happens next).
+pub fn spawn_long_plate(out: &std::path::Path, steps: u64) -> std::process::Child {
+    let child = cosim()
+        .arg("run")
+        .arg(case("hydrostatic_elastic_plate.toml"))
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s]))
+        .args(["--set", "run.end_time=100", "--set", "run.vtk=false"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (log, t0) = (out.join("hydrostatic_elastic_plate.mcap"), std::time::Instant::now());
+    while cosim::log::info::info(&log).map(|i| i.steps).unwrap_or(0) < steps {
+        assert!(t0.elapsed() < std::time::Duration::from_secs(60), "the log never held {steps} steps");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child
+}

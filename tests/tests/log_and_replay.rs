@@ -60,25 +60,9 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
 #[test]
 fn killed_server_is_named_and_the_log_stays_readable() {
     let out = tmp("kill");
-    let child = cosim()
-        .arg("run")
-        .arg(case("hydrostatic_elastic_plate.toml"))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s]))
-        .args(["--set", "run.end_time=100"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Wait until the solid server runs and the log has data, then kill it.
+    // Once the solid server runs and the log has data, kill the server.
+    let child = spawn_long_plate(&out, 20);
     let log = out.join("hydrostatic_elastic_plate.mcap");
-    let t0 = Instant::now();
-    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 200_000 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "log never grew");
-        std::thread::sleep(Duration::from_millis(100));
-    }
     // Only this run's solid server (other tests run servers in parallel).
     let st = std::process::Command::new("pkill").args(["-9", "-P", &child.id().to_string(), "-f", "solid-server"]).status().unwrap();
     assert!(st.success());

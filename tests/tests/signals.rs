@@ -10,29 +10,9 @@ use std::time::{Duration, Instant};
 
 const LOG: &str = "hydrostatic_elastic_plate.mcap";
 
-/// A long coarse plate run, started; returns once its log holds 20 whole
-/// steps (chunks closed, readable whatever happens next).
 fn start(name: &str) -> (Child, PathBuf) {
     let out = tmp(name);
-    let child = cosim()
-        .arg("run")
-        .arg(case("hydrostatic_elastic_plate.toml"))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s]))
-        .args(["--set", "run.end_time=100", "--set", "run.vtk=false"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let log = out.join(LOG);
-    let t0 = Instant::now();
-    while cosim::log::info::info(&log).map(|i| i.steps).unwrap_or(0) < 20 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "log never grew");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    (child, out)
+    (spawn_long_plate(&out, 20), out)
 }
 
 /// The pid of `cosim`'s child server named `name`.

@@ -6,7 +6,6 @@
 //! bytes the solver sent, bit for bit.
 
 use cosim_proto as pb;
-use prost::Message;
 use std::collections::BTreeMap;
 
 /// The two last bit patterns of each field of one topic, for prediction.
@@ -136,16 +135,10 @@ pub fn loads_double(_: u32) -> bool {
     true
 }
 
-/// Decodes a packed message into the exchanged message it stands for.
-pub fn decode<M: Message + Default>(data: &[u8], h: &mut History) -> Result<(M, Vec<u8>), String> {
-    let p = pb::PackedArrays::decode(data).map_err(|e| e.to_string())?;
-    let bytes = unpack(&p, h)?;
-    Ok((M::decode(bytes.as_slice()).map_err(|e| e.to_string())?, bytes))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use prost::Message;
 
     /// A run of kinematics messages packs and unpacks to the same bytes,
     /// through all three predictors, a length change and NaN/inf/-0 values.

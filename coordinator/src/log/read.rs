@@ -55,7 +55,6 @@ pub struct LogSteps {
     pub end: End,
     /// Messages per topic read so far.
     pub counts: std::collections::BTreeMap<String, u64>,
-    pub messages: u64,
 }
 
 impl LogSteps {
@@ -63,8 +62,7 @@ impl LogSteps {
     pub fn open(log: &Path) -> Result<LogSteps, String> {
         let f = std::fs::File::open(log).map_err(|e| format!("{}: {e}", log.display()))?;
         let msgs = mcap::io::MessageReader::new(BufReader::with_capacity(1 << 20, f));
-        let mut s =
-            LogSteps { path: log.display().to_string(), msgs, config: None, packed: false, history: Default::default(), header: None, end: End::Reading, counts: Default::default(), messages: 0 };
+        let mut s = LogSteps { path: log.display().to_string(), msgs, config: None, packed: false, history: Default::default(), header: None, end: End::Reading, counts: Default::default() };
         while s.header.is_none() && s.end == End::Reading {
             let Some((topic, d)) = s.next_message() else { break };
             if topic == Topic::Config.name() {
@@ -76,17 +74,13 @@ impl LogSteps {
             }
         }
         if s.config.is_none() {
-            return Err(format!("{}: no /config message before the first step{}", s.path, s.cut_note()));
+            return Err(format!("{}: no /config message before the first step{}", s.path, s.end_note()));
         }
         Ok(s)
     }
 
     /// " (the log is cut off: ...)" when it is.
     pub fn end_note(&self) -> String {
-        self.cut_note()
-    }
-
-    fn cut_note(&self) -> String {
         match &self.end {
             End::Cut(e) => format!(" (the log is cut off: {e})"),
             _ => String::new(),
@@ -111,7 +105,6 @@ impl LogSteps {
                 None
             }
             Some(Ok(m)) => {
-                self.messages += 1;
                 *self.counts.entry(m.channel.topic.clone()).or_default() += 1;
                 Some((m.channel.topic.clone(), m.data.into_owned()))
             }
