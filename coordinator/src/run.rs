@@ -114,17 +114,17 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     let host0 = crate::hostcpu::read();
     let mut sum = RunSummary { case: lc.path.display().to_string(), ..Default::default() };
     let mut solvers = Solvers::default();
-    let interrupt = Interrupt::new();
-    // A signal while a solver starts or configures drops the run here (its
-    // log, if open, is finished on drop); in the loop, `drive` stops itself.
-    let result = interrupt
-        .clone()
-        .guard(async {
-            solvers = Solvers::start(lc).await?;
+    let mut interrupt = Interrupt::new();
+    // Each wait on a solver is raced against the signals (here its start,
+    // in `drive` its Configure and every call of the loop).
+    let result = match interrupt.guard(Solvers::start(lc)).await {
+        Some(Ok(s)) => {
+            solvers = s;
             drive(lc, out, quiet, &mut solvers, &mut sum, interrupt.clone()).await
-        })
-        .await
-        .unwrap_or(Ok(()));
+        }
+        Some(Err(e)) => Err(e),
+        None => Ok(()),
+    };
     let caught = interrupt.caught();
     if let Some(sig) = caught {
         (sum.exit, sum.signal) = (Exit::Interrupted, Some(sig.name().to_string()));
@@ -144,7 +144,8 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
 /// outputs due and a step (section 4), until the end, a blow-up or a signal.
 async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &mut RunSummary, mut interrupt: Interrupt) -> Result<(), String> {
     let case = &lc.case;
-    let configured = configure(lc, s, sum).await?;
+    let Some(configured) = interrupt.guard(configure(lc, s, sum)).await else { return Ok(()) };
+    let configured = configured?;
     configured.warnings.iter().for_each(|w| eprintln!("warning: {w}"));
     if let Some(e) = log_estimate(lc, &configured).filter(|_| !quiet) {
         eprintln!("{e}");
@@ -153,7 +154,8 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
     let mut stepper = Stepper::new(lc, s, configured);
     if case.run.advance_stream && s.fluid.is_some() && s.solid.is_some() {
         for p in s.all() {
-            p.open_stream().await?;
+            let Some(opened) = interrupt.guard(p.open_stream()).await else { return Ok(()) };
+            opened?;
             sum.solver_mut(p.role).streamed = p.streamed();
         }
     }
