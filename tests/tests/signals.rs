@@ -90,6 +90,20 @@ fn sigkill_of_cosim_leaves_no_server_and_a_readable_log() {
     assert!(r.steps + 1 >= info.steps, "{} of {}", r.steps, info.steps);
 }
 
+/// A plot that cannot be written (a directory stands where the PNG goes)
+/// fails the run with exit 1 naming the file, after the other outputs.
+#[test]
+fn a_plot_that_cannot_be_written_fails_the_run() {
+    let out = tmp("plot-fails");
+    let png = out.join("hydrostatic_elastic_plate_w_mid.png");
+    std::fs::create_dir_all(&png).unwrap();
+    let o = small_coupled(&out, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let e = summary(&out).error.unwrap_or_default();
+    assert!(e.starts_with("plot not written: ") && e.contains("w_mid.png"), "{e}");
+    assert!(out.join("hydrostatic_elastic_plate_probes.csv").exists());
+}
+
 /// A full disk (the log is /dev/full): the run stops with exit 1 and an error
 /// that names the log and the system's reason, not a generic I/O error.
 #[test]

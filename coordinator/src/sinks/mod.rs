@@ -180,6 +180,7 @@ impl Outputs {
     /// comparisons, bands and errors in the summary, and a plot of each.
     pub fn judge(self, lc: &LoadedCase, sum: &mut RunSummary) -> Result<(), String> {
         let t = self.probes;
+        let mut failed = Vec::new();
         for (k, p) in t.specs.iter().enumerate() {
             let ts: Vec<f64> = t.times.iter().map(|t| t * p.time_scale).collect();
             let mut refs = Vec::new();
@@ -197,7 +198,7 @@ impl Outputs {
                 let path = self.out.join(format!("{}_{}.png", self.stem, p.name));
                 let axes = plot::Axes { x: p.time_quantity(), y: p.quantity() };
                 if let Err(e) = plot::plot(&path, &format!("{}: {}", self.stem, p.name), &axes, &ts, &t.series[k], &refs, checked.as_ref(), p.expect) {
-                    eprintln!("warning: plot of {} skipped: {e}", p.name);
+                    failed.push(format!("{}: {e}", path.display()));
                 }
             }
             sum.probes.bands.extend(checked);
@@ -207,7 +208,11 @@ impl Outputs {
         sum.probes.series = t.series;
         sum.probes.times = t.times;
         sum.probes.errors = errors::errors(lc, sum);
-        Ok(())
+        // An output that failed fails the run (exit 1), after all the others are written.
+        match failed.is_empty() {
+            true => Ok(()),
+            false => Err(format!("plot not written: {}", failed.join("; "))),
+        }
     }
 }
 
