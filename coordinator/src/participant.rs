@@ -125,9 +125,13 @@ impl Participant {
     {
         let path = self.path(method);
         let mut grpc = self.grpc.clone();
+        // The deadline goes with the call too (`grpc-timeout`): a solver
+        // stops a long Advance between substeps once it has passed.
+        let mut req = Request::new(req);
+        req.set_timeout(self.deadline);
         self.within(method, async move {
             grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
-            grpc.unary(Request::new(req), path, ProstCodec::default()).await
+            grpc.unary(req, path, ProstCodec::default()).await
         })
         .await
     }

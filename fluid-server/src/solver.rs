@@ -67,6 +67,9 @@ pub enum FluidError {
     Config(String),
     #[error("invalid request: {0}")]
     Request(String),
+    /// As `SolidError::Deadline`.
+    #[error("{0}")]
+    Deadline(String),
 }
 
 /// Re-sort fluid storage into cell order every this many steps.
@@ -110,6 +113,9 @@ pub struct FluidSolver {
     /// solid dummy of the last evaluation (kept to spare an allocation per step).
     reaction: Vec<[f64; 2]>,
     blow_up: Option<BlowUp>,
+    /// As the solid's: the Advance's deadline, and why it stopped.
+    deadline: Option<Instant>,
+    halted: Option<String>,
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
     solid_exchange: (f64, Vec<[f64; 6]>),
@@ -141,6 +147,11 @@ impl FluidSolver {
     }
     pub fn p0(&self) -> f64 {
         self.eos.p0
+    }
+
+    /// The deadline of the next Advance (None: none), checked between its substeps.
+    pub fn set_deadline(&mut self, d: Option<Instant>) {
+        self.deadline = d;
     }
 
     /// Takes the solid's coupling particles (the solid at step n) as dummies.
@@ -476,6 +487,9 @@ impl FluidSolver {
     /// Advances from `t` to `t + dt` in substeps no larger than the stable step,
     /// with the solid's coupling particles (step n) as dummies.
     pub fn advance(&mut self, t: f64, dt: f64, solid: Option<&SolidKinematics>) -> Result<(FluidLoads, f64, StepStats), FluidError> {
+        if let Some(h) = &self.halted {
+            return Err(FluidError::Deadline(h.clone()));
+        }
         cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(FluidError::Request)?;
         if let Some(s) = solid {
             if !(s.is_empty() && self.parts.n_solid == 0) {
@@ -497,6 +511,10 @@ impl FluidSolver {
             // a run exceeds 1e-12 of the step.)
             let n = (left / self.stable_dt() * (1.0 - 1e-6)).ceil().max(1.0);
             let h = if n == 1.0 { left } else { left / n };
+            if let Some(why) = cosim_proto::past_deadline(self.deadline, substeps, substeps + n as u64, self.t) {
+                self.halted = Some(why.clone());
+                return Err(FluidError::Deadline(why));
+            }
             if substeps > 0 {
                 self.extrapolate_solid();
             }

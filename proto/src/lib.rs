@@ -40,6 +40,32 @@ pub fn check_advance(t: f64, dt: f64, now: f64, blown_up: Option<&BlowUp>) -> Re
     }
 }
 
+/// Why an Advance stops before substep `k` of `n` at time `t`: its deadline
+/// has passed (None: go on). A solver checks between substeps, so a huge dt
+/// cannot make it deaf past its caller's deadline.
+pub fn past_deadline(deadline: Option<std::time::Instant>, k: u64, n: u64, t: f64) -> Option<String> {
+    let d = deadline?;
+    (std::time::Instant::now() > d).then(|| format!("the call's deadline passed after {k} of {n} substeps, at t = {t}: the step is abandoned and the solver takes no further one"))
+}
+
+/// The deadline a gRPC call carries in its `grpc-timeout` header ("100m",
+/// "30S": an integer of at most 8 digits and a unit H, M, S, m, u or n).
+pub fn grpc_deadline(header: Option<&str>) -> Option<std::time::Instant> {
+    let h = header?;
+    let (n, unit) = h.split_at(h.len().checked_sub(1)?);
+    let n: u64 = n.parse().ok().filter(|_| n.len() <= 8)?;
+    let d = match unit {
+        "H" => std::time::Duration::from_secs(n * 3600),
+        "M" => std::time::Duration::from_secs(n * 60),
+        "S" => std::time::Duration::from_secs(n),
+        "m" => std::time::Duration::from_millis(n),
+        "u" => std::time::Duration::from_micros(n),
+        "n" => std::time::Duration::from_nanos(n),
+        _ => return None,
+    };
+    std::time::Instant::now().checked_add(d)
+}
+
 impl SolidKinematics {
     /// Number of coupling particles.
     pub fn len(&self) -> usize {

@@ -11,7 +11,7 @@
 /// - Snapshot and Shutdown.
 ///
 /// `$error` is the solver's error type (`Config(String) | Request(String)`,
-/// both INVALID_ARGUMENT). Further methods of the service (the fluid's
+/// both INVALID_ARGUMENT, and `Deadline(String)`, DEADLINE_EXCEEDED). Further methods of the service (the fluid's
 /// Describe) follow in `{ ... }`.
 #[macro_export]
 macro_rules! solver_service {
@@ -38,12 +38,20 @@ macro_rules! solver_service {
         fn status(e: $error) -> ::tonic::Status {
             match e {
                 $error::Config(m) | $error::Request(m) => ::tonic::Status::invalid_argument(m),
+                $error::Deadline(m) => ::tonic::Status::deadline_exceeded(m),
             }
         }
 
-        /// One Advance, unary or streamed: the step inside the solver's pool.
+        /// One Advance streamed: the step inside the solver's pool.
         fn advance(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool) -> Result<$response, ::tonic::Status> {
+            advance_by(solver, r, answer_probes, None)
+        }
+
+        /// One Advance; a unary call's deadline (`grpc-timeout`) is checked
+        /// between the substeps.
+        fn advance_by(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool, deadline: Option<::std::time::Instant>) -> Result<$response, ::tonic::Status> {
             solver.step(|s| {
+                s.set_deadline(deadline);
                 let (sent, stable_dt, stats) = s.advance(r.t, r.dt, r.$partner.as_ref()).map_err(status)?;
                 let probes = (r.probes && answer_probes).then(|| cosim_proto::ProbeValues { values: s.probe_values() });
                 Ok($response { $sent: Some(sent), stable_dt, stats: Some(stats), probes })
@@ -62,7 +70,8 @@ macro_rules! solver_service {
             }
 
             async fn advance(&self, req: ::tonic::Request<$request>) -> Result<::tonic::Response<$response>, ::tonic::Status> {
-                advance(&self.solver, req.into_inner(), self.host.advance_probes).map(::tonic::Response::new)
+                let deadline = cosim_proto::grpc_deadline(req.metadata().get("grpc-timeout").and_then(|v| v.to_str().ok()));
+                advance_by(&self.solver, req.into_inner(), self.host.advance_probes, deadline).map(::tonic::Response::new)
             }
 
             type AdvanceStreamStream = $crate::LockstepStream<$response>;

@@ -24,6 +24,10 @@ pub enum SolidError {
     Config(String),
     #[error("invalid request: {0}")]
     Request(String),
+    /// The call's deadline passed between substeps: the step is abandoned
+    /// half done, and the solver takes no further one.
+    #[error("{0}")]
+    Deadline(String),
 }
 
 /// Eq. 25-26: transverse velocity of the first bending mode of a clamped-free
@@ -79,6 +83,10 @@ pub struct SolidSolver {
     pub step: u64,
     domain: Rect,
     blow_up: Option<BlowUp>,
+    /// When the Advance in progress must stop (the call's deadline), and
+    /// why the solver stopped if one did.
+    deadline: Option<Instant>,
+    halted: Option<String>,
     /// Step bound from the discrete stiffness (second-order gradient or
     /// mirror clamp only).
     dt_eigen: Option<f64>,
@@ -326,6 +334,9 @@ impl SolidSolver {
     /// Advances from t to t + dt in equal substeps no larger than the stable
     /// step, with the fluid loads held fixed.
     pub fn advance(&mut self, t: f64, dt: f64, loads: Option<&FluidLoads>) -> Result<(SolidKinematics, f64, StepStats), SolidError> {
+        if let Some(h) = &self.halted {
+            return Err(SolidError::Deadline(h.clone()));
+        }
         cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(SolidError::Request)?;
         if let Some(l) = loads {
             if !(l.pressure.is_empty() && l.force_x.is_empty() && self.coupling.is_empty()) {
@@ -338,6 +349,10 @@ impl SolidSolver {
         let t0 = self.t;
         let mut taken = 0;
         for k in 0..sub {
+            if let Some(why) = cosim_proto::past_deadline(self.deadline, k, sub, self.t) {
+                self.halted = Some(why.clone());
+                return Err(SolidError::Deadline(why));
+            }
             let bad = self.substep(h);
             taken += 1;
             if let Some(b) = self.check_blow_up(bad) {
@@ -355,6 +370,11 @@ impl SolidSolver {
         stats.compute_seconds = start.elapsed().as_secs_f64();
         stats.blow_up = self.blow_up.clone();
         Ok((self.kinematics(), self.stable_dt(), stats))
+    }
+
+    /// The deadline of the next Advance (None: none), checked between its substeps.
+    pub fn set_deadline(&mut self, d: Option<Instant>) {
+        self.deadline = d;
     }
 
     fn mass(&self, i: usize) -> f64 {

@@ -59,6 +59,35 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     assert!(status.success());
 }
 
+/// A huge step (Advance with dt = 1e3 s) under a 0.3 s deadline: the
+/// server stops between substeps once the deadline has passed, so it
+/// answers health checks again within a second, and refuses any further
+/// step with DEADLINE_EXCEEDED saying why.
+#[tokio::test]
+async fn a_huge_advance_stops_at_its_deadline_and_the_server_stays_responsive() {
+    let (mut child, addr) = start("solid-server");
+    let mut c = SolidSolverClient::connect(addr.clone()).await.unwrap();
+    let body = SolidBody { rect: rect(0.0, 0.0, 0.1, 0.01), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 };
+    let cfg = SolidConfig { contract_version: CONTRACT_VERSION, dp: 0.002, h_factor: 1.33, cfl: 0.8, bodies: vec![body], domain: rect(-1.0, -1.0, 1.0, 1.0), ..Default::default() };
+    c.configure(cfg).await.unwrap();
+    let mut req = tonic::Request::new(SolidAdvanceRequest { t: 0.0, dt: 1e3, loads: None, probes: false });
+    req.set_timeout(std::time::Duration::from_millis(300));
+    let t0 = std::time::Instant::now();
+    // The client's own timer ends the call (tonic: CANCELLED, "Timeout expired").
+    let e = c.advance(req).await.unwrap_err();
+    assert!(matches!(e.code(), tonic::Code::Cancelled | tonic::Code::DeadlineExceeded), "{e:?}");
+    let mut h = tonic_health_client(addr).await;
+    let st = h.check(tonic_health_req("cosim.v1.SolidSolver")).await.unwrap().into_inner().status;
+    let answered = t0.elapsed();
+    println!("health answered {answered:?} after the huge Advance began");
+    assert!(st == 1 && answered < std::time::Duration::from_millis(1300), "{answered:?}");
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: None, probes: false }).await.unwrap_err();
+    assert_eq!(e.code(), tonic::Code::DeadlineExceeded, "{e:?}");
+    assert!(e.message().contains("deadline passed after"), "{}", e.message());
+    c.shutdown(ShutdownRequest {}).await.unwrap();
+    assert!(child.wait().unwrap().success());
+}
+
 #[tokio::test]
 async fn solid_server_rejects_malformed_requests_with_status_codes() {
     let (mut child, addr) = start("solid-server");

@@ -125,10 +125,22 @@ pub const REFERENCE_MAX_BYTES: u64 = 16 << 20;
 pub fn read_reference(dir: &Path, r: &Reference) -> Result<Vec<(f64, f64)>, String> {
     let path = dir.join(&r.file);
     let shown = path.display();
+    let outside = || format!("{shown}: outside the case's directory {} (a reference must lie in its tree)", dir.display());
+    // By its name first (an absolute path, or `..` above the case's
+    // directory, whether or not it exists), then as resolved (a symlink out).
+    let mut depth = 0i32;
+    for c in std::path::Path::new(&r.file).components() {
+        match c {
+            std::path::Component::Normal(_) => depth += 1,
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir if depth > 0 => depth -= 1,
+            _ => return Err(outside()),
+        }
+    }
     let real = path.canonicalize().map_err(|e| format!("{shown}: {e}"))?;
     let root = dir.canonicalize().map_err(|e| format!("{}: {e}", dir.display()))?;
     if !real.starts_with(&root) {
-        return Err(format!("{shown}: outside the case's directory {} (a reference must lie in its tree)", root.display()));
+        return Err(outside());
     }
     let meta = std::fs::metadata(&real).map_err(|e| format!("{shown}: {e}"))?;
     if !meta.is_file() {

@@ -201,6 +201,8 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
         wall_reaction: [0.0; 2],
         reaction: Vec::new(),
         blow_up: None,
+        deadline: None,
+        halted: None,
         solid_exchange: (0.0, Vec::new()),
         mass_by_id,
         escaped_mass: 0.0,

@@ -355,6 +355,8 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
         step: 0,
         domain,
         blow_up: None,
+        deadline: None,
+        halted: None,
         dt_eigen: None,
         ghost_acc: vec![V2::zeros(); ghosts.len()],
         ghosts,
