@@ -36,6 +36,7 @@ use std::time::Instant;
 
 mod observe;
 mod setup;
+mod state;
 pub use setup::describe;
 
 /// The pair loop's view of the particle arrays (`no_wall_attraction`: no
@@ -70,6 +71,9 @@ pub enum FluidError {
     /// As `SolidError::Deadline`.
     #[error("{0}")]
     Deadline(String),
+    /// A state RestoreState cannot take (another format or configuration).
+    #[error("{0}")]
+    State(String),
 }
 
 /// Re-sort fluid storage into cell order every this many steps.
@@ -249,6 +253,12 @@ impl FluidSolver {
         if self.step.is_multiple_of(RESORT_EVERY) {
             self.resort();
         }
+        self.evaluate_in_place();
+    }
+
+    /// The pipeline from the cell grid on, the particles where they are (a
+    /// restored state rebuilds its grid and pair caches with it).
+    fn evaluate_in_place(&mut self) {
         let p = &mut self.parts;
         let (nf, nd) = (p.n_fluid, p.n_dummy());
         // Fluid first in each cell: the dummies' sums walk the fluid alone.

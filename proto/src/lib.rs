@@ -187,3 +187,64 @@ impl SolidConfig {
         SolidConfig { contract_version: CONTRACT_VERSION, dp, h_factor: H_FACTOR, alpha: ALPHA, cfl: CFL_SOLID, ..Default::default() }
     }
 }
+
+/// A 64-bit FNV-1a digest of a message's encoding: `SolverState.config_digest`.
+pub fn digest(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+impl StateArrays {
+    /// Adds an array of doubles.
+    pub fn put(&mut self, name: &str, values: impl IntoIterator<Item = f64>) -> &mut Self {
+        self.arrays.push(NamedArray { name: name.into(), values: values.into_iter().collect(), integers: Vec::new() });
+        self
+    }
+
+    /// Adds an array of integers.
+    pub fn put_integers(&mut self, name: &str, integers: impl IntoIterator<Item = u64>) -> &mut Self {
+        self.arrays.push(NamedArray { name: name.into(), values: Vec::new(), integers: integers.into_iter().collect() });
+        self
+    }
+
+    fn named(&self, name: &str) -> Result<&NamedArray, String> {
+        self.arrays.iter().find(|a| a.name == name).ok_or_else(|| format!("the state has no array `{name}`"))
+    }
+
+    /// The doubles named `name`; `len`: the length they must have.
+    pub fn values(&self, name: &str, len: Option<usize>) -> Result<&[f64], String> {
+        let v = &self.named(name)?.values;
+        match len {
+            Some(n) if v.len() != n => Err(format!("the state's `{name}` has {} values, {n} expected", v.len())),
+            _ => Ok(v),
+        }
+    }
+
+    /// The integers named `name`; `len` as for `values`.
+    pub fn integers(&self, name: &str, len: Option<usize>) -> Result<&[u64], String> {
+        let v = &self.named(name)?.integers;
+        match len {
+            Some(n) if v.len() != n => Err(format!("the state's `{name}` has {} integers, {n} expected", v.len())),
+            _ => Ok(v),
+        }
+    }
+
+    /// The one double named `name`.
+    pub fn scalar(&self, name: &str) -> Result<f64, String> {
+        Ok(self.values(name, Some(1))?[0])
+    }
+}
+
+impl SolverState {
+    /// Checks a state is of `format` at `version`, saved under the
+    /// configuration of digest `config`, and decodes its arrays.
+    pub fn arrays(&self, format: &str, version: u32, config: u64) -> Result<StateArrays, String> {
+        use prost::Message;
+        if self.format != format || self.version != version {
+            return Err(format!("state of format `{}` version {}; this solver reads `{format}` version {version}", self.format, self.version));
+        }
+        if self.config_digest != config {
+            return Err("the state was saved under another configuration (Configure must be sent as for the run that saved it)".into());
+        }
+        StateArrays::decode(self.data.as_slice()).map_err(|e| format!("the state does not decode: {e}"))
+    }
+}

@@ -8,11 +8,12 @@
 ///   answers `$configured(&solver)`;
 /// - Advance and AdvanceStream step it inside its pool with the request's
 ///   `$partner` field and answer `$sent` (and the probes when asked);
-/// - Snapshot and Shutdown.
+/// - Snapshot, SaveState, RestoreState and Shutdown.
 ///
 /// `$error` is the solver's error type (`Config(String) | Request(String)`,
-/// both INVALID_ARGUMENT, and `Deadline(String)`, DEADLINE_EXCEEDED). Further methods of the service (the fluid's
-/// Describe) follow in `{ ... }`.
+/// both INVALID_ARGUMENT, `Deadline(String)`, DEADLINE_EXCEEDED, and
+/// `State(String)`, FAILED_PRECONDITION). Further methods of the service (the
+/// fluid's Describe) follow in `{ ... }`.
 #[macro_export]
 macro_rules! solver_service {
     (
@@ -39,6 +40,7 @@ macro_rules! solver_service {
             match e {
                 $error::Config(m) | $error::Request(m) => ::tonic::Status::invalid_argument(m),
                 $error::Deadline(m) => ::tonic::Status::deadline_exceeded(m),
+                $error::State(m) => ::tonic::Status::failed_precondition(m),
             }
         }
 
@@ -83,6 +85,16 @@ macro_rules! solver_service {
             async fn snapshot(&self, req: ::tonic::Request<cosim_proto::SnapshotRequest>) -> Result<::tonic::Response<$snapshot>, ::tonic::Status> {
                 let particles = req.into_inner().particles;
                 self.solver.read(|s| s.snapshot(particles)).map(::tonic::Response::new)
+            }
+
+            async fn save_state(&self, _req: ::tonic::Request<cosim_proto::SaveStateRequest>) -> Result<::tonic::Response<cosim_proto::SolverState>, ::tonic::Status> {
+                self.solver.read(|s| s.save_state()).map(::tonic::Response::new)
+            }
+
+            async fn restore_state(&self, req: ::tonic::Request<cosim_proto::SolverState>) -> Result<::tonic::Response<cosim_proto::RestoreStateResponse>, ::tonic::Status> {
+                let state = req.into_inner();
+                let stable_dt = self.solver.step(|s| s.restore_state(&state).map_err(status))?;
+                Ok(::tonic::Response::new(cosim_proto::RestoreStateResponse { stable_dt }))
             }
 
             async fn shutdown(&self, _req: ::tonic::Request<cosim_proto::ShutdownRequest>) -> Result<::tonic::Response<cosim_proto::ShutdownResponse>, ::tonic::Status> {

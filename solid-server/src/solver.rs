@@ -17,6 +17,7 @@ use sph::{fill_rect, CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
 mod setup;
+mod state;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SolidError {
@@ -28,6 +29,9 @@ pub enum SolidError {
     /// half done, and the solver takes no further one.
     #[error("{0}")]
     Deadline(String),
+    /// A state RestoreState cannot take (another format or configuration).
+    #[error("{0}")]
+    State(String),
 }
 
 /// Eq. 25-26: transverse velocity of the first bending mode of a clamped-free
