@@ -10,6 +10,7 @@
 //! - `run`: the loop; `replay`, `sweep`: the other commands
 
 pub mod case;
+pub mod checkpoint;
 pub mod hostcpu;
 pub mod interrupt;
 pub mod launch;

@@ -29,7 +29,13 @@ enum Cmd {
     /// ended, its figures).
     Run {
         /// The case file (TOML; see `cosim keys`).
-        case: PathBuf,
+        #[arg(required_unless_present = "resume")]
+        case: Option<PathBuf>,
+        /// Go on from the checkpoint in DIR (the OUT of a run with
+        /// run.checkpoint_interval that was stopped or killed), with the
+        /// case and overrides it recorded.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["case", "out", "set"])]
+        resume: Option<PathBuf>,
         /// Output directory (default: runs/<case file's stem>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -177,7 +183,7 @@ fn main() {
                 Err(e) => fail(2, e),
             }
         }
-        Cmd::Run { case, out, set, quiet } => run_cmd(&case, out, &set, quiet),
+        Cmd::Run { case, out, set, quiet, resume } => run_cmd(case.as_deref(), out, &set, quiet, resume),
     };
     std::process::exit(code);
 }
@@ -232,6 +238,9 @@ fn log_cmd(cmd: LogCmd) -> i32 {
         LogCmd::Diff { a, b, out } => match diff::diff(&a, &b) {
             Ok(d) => {
                 println!("compared {} steps", d.steps_compared);
+                if d.skipped > 0 {
+                    println!("skipped {} steps before the later log's first (a resumed run's)", d.skipped);
+                }
                 if d.extra != (0, 0) {
                     println!("steps past the other's end: {} in {}, {} in {}", d.extra.0, a.display(), d.extra.1, b.display());
                 }
@@ -276,13 +285,22 @@ fn check(path: &std::path::Path, set: &[String]) -> i32 {
 }
 
 /// Exit codes: 0 ran to its end, 1 an error, 2 a bad case, 3 a blow-up, 128 + the signal that stopped it.
-fn run_cmd(path: &std::path::Path, out: Option<PathBuf>, set: &[String], quiet: bool) -> i32 {
-    let lc = match case::load(path, set) {
-        Ok(lc) => lc,
-        Err(e) => return fail(2, e),
+fn run_cmd(path: Option<&std::path::Path>, out: Option<PathBuf>, set: &[String], quiet: bool, resume: Option<PathBuf>) -> i32 {
+    let (lc, out, checkpoint) = match (path, resume) {
+        (_, Some(dir)) => match cosim::checkpoint::read(&dir) {
+            Ok((ck, lc)) => (lc, dir, Some(ck)),
+            Err(e) => return fail(2, e),
+        },
+        (Some(path), None) => match case::load(path, set) {
+            Ok(lc) => {
+                let out = out.unwrap_or_else(|| PathBuf::from("runs").join(lc.path.file_stem().unwrap_or_default()));
+                (lc, out, None)
+            }
+            Err(e) => return fail(2, e),
+        },
+        (None, None) => return fail(2, "a case file or --resume DIR"),
     };
-    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(lc.path.file_stem().unwrap_or_default()));
-    match cosim::runtime().block_on(run::run_case(&lc, &out, quiet)) {
+    match cosim::runtime().block_on(run::run_case(&lc, &out, quiet, checkpoint)) {
         Ok(sum) => {
             report::run(&sum, &out);
             match sum.exit {

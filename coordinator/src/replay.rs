@@ -192,8 +192,15 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
         }
         _ => String::new(),
     };
+    let resumed_from = steps.resumed_from.take();
     let result = async {
         configure(&mut p, config).await?;
+        // A resumed run's log starts at its checkpoint: the solver is restored there.
+        if let Some(ck) = resumed_from {
+            let state = if role == Role::Fluid { ck.fluid } else { ck.solid };
+            let state = state.ok_or_else(|| format!("{}: the checkpoint it resumed from holds no {} state", log.display(), which.name()))?;
+            let _: pb::RestoreStateResponse = p.call("RestoreState", state).await?;
+        }
         let (mut checked, mut blow_up, mut last) = (0, None, None);
         let (mut stopped, mut dumped, mut prev_loads) = (None, Vec::new(), None);
         let mut next = steps.next_step()?;

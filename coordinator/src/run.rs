@@ -2,12 +2,13 @@
 //! coupling loop of the paper's section 4, write the outputs, shut down.
 
 use crate::case::{contract, geometry, LoadedCase};
+use crate::checkpoint::{self, Checkpoints};
 use crate::interrupt::Interrupt;
 use crate::participant::{Participant, Role};
 use crate::schedule::{self, Schedule};
 use crate::scheme::{timed_advance, Coupled, Scheme, Stable};
 use crate::sinks::mcap::Topic;
-use crate::sinks::summary::{BlowUp, Exit, RunSummary};
+use crate::sinks::summary::{BlowUp, Exit, Resumed, RunSummary};
 use crate::sinks::{AnsweredProbes, Outputs};
 use crate::wire::AdvanceRequest;
 use bytes::Bytes;
@@ -107,8 +108,9 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
 }
 
 /// Runs a loaded case with its outputs in `out`; `summary.json` is written
-/// there whatever the run's end.
-pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSummary, String> {
+/// there whatever the run's end. `resume`: go on from this checkpoint (of
+/// the same case, in the same `out`).
+pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool, resume: Option<pb::Checkpoint>) -> Result<RunSummary, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let wall0 = Instant::now();
     let host0 = crate::hostcpu::read();
@@ -120,7 +122,7 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     let result = match interrupt.guard(Solvers::start(lc)).await {
         Some(Ok(s)) => {
             solvers = s;
-            drive(lc, out, quiet, &mut solvers, &mut sum, interrupt.clone()).await
+            drive(lc, out, quiet, &mut solvers, &mut sum, interrupt.clone(), resume).await
         }
         Some(Err(e)) => Err(e),
         None => Ok(()),
@@ -140,17 +142,30 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool) -> Result<RunSum
     result.map(|()| sum)
 }
 
-/// The run proper: configure, then from output time to output time the
-/// outputs due and a step (section 4), until the end, a blow-up or a signal.
-async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &mut RunSummary, mut interrupt: Interrupt) -> Result<(), String> {
+/// The run proper: configure (and restore a checkpoint's states), then from
+/// output time to output time the outputs due, a checkpoint when due, and a
+/// step (section 4), until the end, a blow-up or a signal.
+async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &mut RunSummary, mut interrupt: Interrupt, resume: Option<pb::Checkpoint>) -> Result<(), String> {
     let case = &lc.case;
     let Some(configured) = interrupt.guard(configure(lc, s, sum)).await else { return Ok(()) };
     let configured = configured?;
     configured.warnings.iter().for_each(|w| eprintln!("warning: {w}"));
-    if let Some(e) = log_estimate(lc, &configured).filter(|_| !quiet) {
+    if let Some(ck) = &resume {
+        checkpoint::same_configuration(&ck.config.clone().unwrap_or_default(), &configured.config)?;
+        let Some(restored) = interrupt.guard(restore_states(s, ck)).await else { return Ok(()) };
+        restored?;
+        *sum = serde_json::from_str(&ck.summary_json).map_err(|e| format!("the checkpoint's summary: {e}"))?;
+        sum.resumed_from = Some(Resumed { step: ck.step, t: ck.t });
+    }
+    if let Some(e) = log_estimate(lc, &configured).filter(|_| !quiet && resume.is_none()) {
         eprintln!("{e}");
     }
-    let mut outputs = Outputs::open(lc, out, &configured.config)?;
+    if resume.is_none() {
+        // A checkpoint left by an earlier run in `out` is not this run's.
+        let _ = std::fs::remove_file(checkpoint::file(out, &lc.stem()));
+    }
+    let mut outputs = Outputs::open(lc, out, &configured.config, resume.as_ref())?;
+    let config = configured.config.clone();
     let mut stepper = Stepper::new(lc, s, configured);
     if case.run.advance_stream && s.fluid.is_some() && s.solid.is_some() {
         for p in s.all() {
@@ -160,7 +175,15 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
         }
     }
     let (mut schedule, progress) = (Schedule::new(&case.run), Progress::new(case.run.end_time, quiet));
-    let (mut t, mut step) = (0.0, 0u64);
+    let mut checkpoints = Checkpoints::new(&case.run);
+    let (mut t, mut step, mut loop_before) = (0.0, 0u64, 0.0);
+    if let Some(ck) = &resume {
+        schedule.resume_at(ck.next_probe, ck.next_vtk);
+        checkpoints.next = ck.next_checkpoint;
+        stepper.stable = Stable { fluid: ck.stable_fluid, solid: ck.stable_solid };
+        stepper.kinematics = Bytes::from(ck.kinematics.clone());
+        (t, step, loop_before) = (ck.t, ck.step, sum.timing.loop_seconds);
+    }
     let (loop0, cpu0) = (Instant::now(), crate::hostcpu::process_cpu_seconds());
     loop {
         let due = schedule.due(t);
@@ -171,6 +194,17 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
             };
             written?;
             schedule.done(t);
+            if checkpoints.due(t, case.run.end_time) && sum.exit == Exit::Completed {
+                checkpoints.done(t);
+                sum.checkpoints += 1;
+                sum.timing.loop_seconds = loop_before + loop0.elapsed().as_secs_f64();
+                let at = Saved { step, t, schedule: &schedule, next_checkpoint: checkpoints.next, stepper: &stepper, config: &config };
+                let Some(saved) = interrupt.guard(save_checkpoint(lc, out, s, &mut outputs, sum, at)).await else {
+                    sum.exit = Exit::Interrupted;
+                    break;
+                };
+                saved?;
+            }
         }
         if schedule.finished(t) || sum.exit != Exit::Completed {
             break;
@@ -191,10 +225,67 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
     }
     progress.done();
     sum.steps.coupled = step;
-    sum.set_loop_time(loop0.elapsed().as_secs_f64());
+    sum.set_loop_time(loop_before + loop0.elapsed().as_secs_f64());
     outputs.close(&s.roles(), sum)?;
     sum.timing.coordinator_cpu = cpu0.zip(crate::hostcpu::process_cpu_seconds()).map(|(a, b)| b - a);
     outputs.judge(lc, sum)
+}
+
+/// Where a checkpoint is taken: the coordinator's side of it.
+struct Saved<'a> {
+    step: u64,
+    t: f64,
+    schedule: &'a Schedule,
+    next_checkpoint: f64,
+    stepper: &'a Stepper,
+    config: &'a pb::RunConfig,
+}
+
+/// Asks each solver for its state and writes the checkpoint (see `checkpoint`).
+async fn save_checkpoint(lc: &LoadedCase, out: &Path, s: &mut Solvers, outputs: &mut Outputs, sum: &RunSummary, at: Saved<'_>) -> Result<(), String> {
+    let (next_probe, next_vtk) = at.schedule.next_times();
+    let mut ck = pb::Checkpoint {
+        version: checkpoint::VERSION,
+        case_path: lc.path.display().to_string(),
+        case_toml: lc.text.clone(),
+        overrides: lc.overrides.clone(),
+        step: at.step,
+        t: at.t,
+        next_probe,
+        next_vtk,
+        next_checkpoint: at.next_checkpoint,
+        stable_fluid: at.stepper.stable.fluid,
+        stable_solid: at.stepper.stable.solid,
+        kinematics: at.stepper.kinematics.to_vec(),
+        summary_json: serde_json::to_string(sum).map_err(|e| e.to_string())?,
+        config: Some(at.config.clone()),
+        ..Default::default()
+    };
+    for p in s.all() {
+        let state: pb::SolverState = p.call("SaveState", pb::SaveStateRequest {}).await.map_err(|e| format!("checkpoint at t = {} s: {e}", at.t))?;
+        if (state.t - at.t).abs() > 1e-9 * (1.0 + at.t.abs()) {
+            return Err(format!("checkpoint at t = {} s: {} saved its state at t = {}", at.t, p.name(), state.t));
+        }
+        match p.role {
+            Role::Fluid => ck.fluid = Some(state),
+            Role::Solid => ck.solid = Some(state),
+        }
+    }
+    outputs.save_into(&mut ck)?;
+    checkpoint::write(&checkpoint::file(out, &lc.stem()), &ck)
+}
+
+/// Sends each solver the state its side of the checkpoint holds.
+async fn restore_states(s: &mut Solvers, ck: &pb::Checkpoint) -> Result<(), String> {
+    for p in s.all() {
+        let state = match p.role {
+            Role::Fluid => ck.fluid.clone(),
+            Role::Solid => ck.solid.clone(),
+        };
+        let state = state.ok_or_else(|| format!("the checkpoint holds no state for {}", p.name()))?;
+        let _: pb::RestoreStateResponse = p.call("RestoreState", state).await.map_err(|e| format!("resuming at t = {} s: {e}", ck.t))?;
+    }
+    Ok(())
 }
 
 /// The log's expected size, said before a long run starts: the first

@@ -30,6 +30,16 @@ impl Schedule {
         Schedule { probe_dt: run.probe_interval.unwrap_or(run.output_interval), vtk_dt: run.output_interval, end: run.end_time, vtk: run.vtk, next_probe: 0.0, next_vtk: 0.0 }
     }
 
+    /// The next probe and VTK times (a checkpoint keeps them).
+    pub fn next_times(&self) -> (f64, f64) {
+        (self.next_probe, self.next_vtk)
+    }
+
+    /// Goes on from a checkpoint's next probe and VTK times.
+    pub fn resume_at(&mut self, next_probe: f64, next_vtk: f64) {
+        (self.next_probe, self.next_vtk) = (next_probe, next_vtk);
+    }
+
     pub fn finished(&self, t: f64) -> bool {
         t >= self.end - EPS
     }

@@ -115,7 +115,7 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, r
         for (k, (c, lc)) in combos.iter().zip(&loaded).enumerate() {
             bar.set_message(if repeat > 1 { format!("{} (repeat {}/{repeat})", c.join(" "), r + 1) } else { c.join(" ") });
             let dir = if repeat == 1 { out.join(format!("run_{k:03}")) } else { out.join(format!("run_{k:03}_{}", r + 1)) };
-            let summary = run_case(lc, &dir, true).await;
+            let summary = run_case(lc, &dir, true, None).await;
             rows[k].add(r, summary, &mut runs_csv);
             // Written after every run, so a sweep stopped part-way keeps what ran.
             if repeat > 1 {

@@ -63,6 +63,7 @@ pub const NOTES: &[Note] = &[
     n("run.log_compression", "", "", "", Run),
     n("run.rpc_timeout", "s", "> 0, <= 1e6", "", Run),
     n("run.advance_stream", "", "", "", Run),
+    n("run.checkpoint_interval", "s", "> 0", "", Run),
     n("fluid.dp", "m", "> 0", "§2.2", Scene),
     n("fluid.h_factor", "dp", "> 0", "§5 (h = 1.33 dp)", Paper),
     n("fluid.rho0", "kg/m³", "> 0", "Eq. 3", Scene),

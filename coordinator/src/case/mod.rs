@@ -95,6 +95,12 @@ fn first_non_finite(v: &toml::Value, at: String) -> Option<(String, f64)> {
 /// Reads, overrides, parses and validates a case file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> {
     let text = std::fs::read_to_string(path).map_err(|e| err(path, "-", format!("cannot read: {e}")))?;
+    parse(path, text, overrides)
+}
+
+/// Overrides, parses and validates a case's text, read from `path` (a
+/// checkpoint's copy: `cosim run --resume`).
+pub fn parse(path: &Path, text: String, overrides: &[String]) -> Result<LoadedCase, CaseError> {
     let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| err(path, "-", e.to_string().trim().replace('\n', " ")))?;
     for o in overrides {
         apply_override(&mut table, o, path)?;

@@ -67,6 +67,10 @@ pub struct Run {
     /// The MCAP log's chunk compression.
     #[serde(default)]
     pub log_compression: LogCompression,
+    /// Write a checkpoint (NAME.checkpoint: both solvers' state and the
+    /// coordinator's) at the first probe time after every this much simulated
+    /// time; `cosim run --resume OUT` goes on from the last one. Unset: none.
+    pub checkpoint_interval: Option<f64>,
 }
 
 /// How the `.vtu` files hold their numbers.

@@ -125,6 +125,9 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         ck.positive("run.probe_interval", p)?;
     }
     ck.positive("run.rpc_timeout", r.rpc_timeout)?;
+    if let Some(c) = r.checkpoint_interval {
+        ck.positive("run.checkpoint_interval", c)?;
+    }
     if r.rpc_timeout > 1e6 {
         return Err(err(ck.file, "run.rpc_timeout", format!("must be at most 1e6 s, got {}", r.rpc_timeout)));
     }

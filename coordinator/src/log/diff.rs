@@ -49,6 +49,8 @@ pub struct Diff {
     pub steps_compared: u64,
     /// Steps one log has past the other's end, (a, b).
     pub extra: (u64, u64),
+    /// Steps of one log before the other's first (a resumed run's log).
+    pub skipped: u64,
 }
 
 /// Distance between two doubles in units in the last place (0 for equal
@@ -141,11 +143,29 @@ fn step_diff(a: &Step, b: &Step) -> (Divergence, Option<FirstDifference>) {
     (Divergence { step: h.step, t: h.t, kinematics: dk, loads: dl }, first)
 }
 
+/// Compares two logs step by step. A log that starts later (a resumed
+/// run's, NAME.from_step_K.mcap) is met at its first step: the other's
+/// steps before it are skipped (`skipped`).
 pub fn diff(a: &Path, b: &Path) -> Result<Diff, String> {
     let (mut la, mut lb) = (LogSteps::open(a)?, LogSteps::open(b)?);
-    let mut d = Diff { first: None, curve: Vec::new(), steps_compared: 0, extra: (0, 0) };
+    let mut d = Diff { first: None, curve: Vec::new(), steps_compared: 0, extra: (0, 0), skipped: 0 };
+    let (mut x, mut y) = (la.next_step()?, lb.next_step()?);
     loop {
-        match (la.next_step()?, lb.next_step()?) {
+        match (&x, &y) {
+            (Some(p), Some(q)) if d.steps_compared == 0 && p.header.step != q.header.step => {
+                if p.header.step < q.header.step {
+                    x = la.next_step()?;
+                } else {
+                    y = lb.next_step()?;
+                }
+                d.skipped += 1;
+                continue;
+            }
+            _ => {}
+        }
+        let (cur_x, cur_y) = (x.take(), y.take());
+        (x, y) = (la.next_step()?, lb.next_step()?);
+        match (cur_x, cur_y) {
             (Some(x), Some(y)) => {
                 if x.header.step != y.header.step {
                     return Err(format!("step {} of {} meets step {} of {}: the logs keep different steps (run.log_every)", x.header.step, a.display(), y.header.step, b.display()));

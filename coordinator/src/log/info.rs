@@ -42,6 +42,9 @@ pub fn info(path: &Path) -> Result<Info, String> {
         let sc = c.solid_configured.clone().unwrap_or_default();
         let _ = writeln!(w, "solid: dp {} m, {} particles, {} coupling", s.dp, sc.solid_particles, sc.coupling.map_or(0, |k| k.x.len()));
     }
+    if let Some(ck) = &steps.resumed_from {
+        let _ = writeln!(w, "resumed: from the checkpoint at step {}, t = {} s (`cosim replay` restores the solver there)", ck.step, ck.t);
+    }
     let _ = writeln!(w, "exchange encoding: {}", if c.exchange_encoding.is_empty() { "protobuf" } else { &c.exchange_encoding });
     let (mut n, mut first_step, mut last) = (0u64, None, None);
     let (mut dt_min, mut dt_max) = (f64::INFINITY, 0.0f64);

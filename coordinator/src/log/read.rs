@@ -48,6 +48,8 @@ pub struct LogSteps {
     pub path: String,
     msgs: mcap::io::MessageReader<BufReader<std::fs::File>>,
     pub config: Option<pb::RunConfig>,
+    /// A resumed run's log: the checkpoint it started from.
+    pub resumed_from: Option<pb::Checkpoint>,
     packed: bool,
     history: [History; 2],
     /// The header of the next step, read ahead.
@@ -62,13 +64,25 @@ impl LogSteps {
     pub fn open(log: &Path) -> Result<LogSteps, String> {
         let f = std::fs::File::open(log).map_err(|e| format!("{}: {e}", log.display()))?;
         let msgs = mcap::io::MessageReader::new(BufReader::with_capacity(1 << 20, f));
-        let mut s = LogSteps { path: log.display().to_string(), msgs, config: None, packed: false, history: Default::default(), header: None, end: End::Reading, counts: Default::default() };
+        let mut s = LogSteps {
+            path: log.display().to_string(),
+            msgs,
+            config: None,
+            resumed_from: None,
+            packed: false,
+            history: Default::default(),
+            header: None,
+            end: End::Reading,
+            counts: Default::default(),
+        };
         while s.header.is_none() && s.end == End::Reading {
             let Some((topic, d)) = s.next_message() else { break };
             if topic == Topic::Config.name() {
                 let c: pb::RunConfig = s.decode(&topic, &d)?;
                 s.packed = c.exchange_encoding == PACKED;
                 s.config = Some(c);
+            } else if topic == Topic::ResumedFrom.name() {
+                s.resumed_from = Some(s.decode(&topic, &d)?);
             } else if topic == Topic::Step.name() {
                 s.header = Some(s.decode(&topic, &d)?);
             }

@@ -33,13 +33,17 @@ pub enum Topic {
     /// The coupling particles with their loads as a `foxglove.PointCloud`,
     /// for the Foxglove viewer, at the probe interval.
     InterfacePoints,
+    /// A resumed run's log: the checkpoint it went on from, before its
+    /// first step (so that `cosim replay` can restore a solver there).
+    ResumedFrom,
 }
 
 impl Topic {
-    pub const ALL: [Topic; 7] = [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats, Topic::InterfacePoints];
+    pub const ALL: [Topic; 8] = [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats, Topic::InterfacePoints, Topic::ResumedFrom];
     pub fn name(self) -> &'static str {
         match self {
             Topic::Config => "/config",
+            Topic::ResumedFrom => "/coupling/resumed_from",
             Topic::Step => "/coupling/step",
             Topic::SolidToFluid => "/solid_to_fluid/kinematics",
             Topic::FluidToSolid => "/fluid_to_solid/loads",
@@ -58,6 +62,7 @@ impl Topic {
     pub fn schema(self) -> &'static str {
         match self {
             Topic::Config => "cosim.v1.RunConfig",
+            Topic::ResumedFrom => "cosim.v1.Checkpoint",
             Topic::Step => "cosim.v1.StepHeader",
             Topic::SolidToFluid | Topic::FluidToSolid => "cosim.v1.PackedArrays",
             Topic::FluidStats | Topic::SolidStats => "cosim.v1.StepStats",

@@ -107,18 +107,56 @@ pub struct Outputs {
 
 impl Outputs {
     /// Opens the probe CSV, the VTK writer and the log (with the case and the
-    /// configurations the solvers got as its first messages).
-    pub fn open(lc: &LoadedCase, out: &Path, config: &pb::RunConfig) -> Result<Outputs, String> {
+    /// configurations the solvers got as its first messages). Resuming from
+    /// a checkpoint: the CSV is cut where the checkpoint left it and goes on,
+    /// the probe table and the VTK series are the checkpoint's, and the log
+    /// is a new file, NAME.from_step_K.mcap.
+    pub fn open(lc: &LoadedCase, out: &Path, config: &pb::RunConfig, resume: Option<&pb::Checkpoint>) -> Result<Outputs, String> {
         let (case, stem) = (&lc.case, lc.stem());
         let specs = case.probes.clone();
         let columns = [Side::Fluid, Side::Solid].map(|side| (0..specs.len()).filter(|&k| specs[k].kind.side() == side).collect());
         let headers: Vec<String> = specs.iter().map(ProbeSpec::header).collect();
-        let csv = if specs.is_empty() { None } else { Some(ProbeCsv::create(&out.join(format!("{stem}_probes.csv")), &headers).map_err(|e| e.to_string())?) };
+        let csv_path = out.join(format!("{stem}_probes.csv"));
+        let csv = match (specs.is_empty(), resume) {
+            (true, _) => None,
+            (false, None) => Some(ProbeCsv::create(&csv_path, &headers).map_err(|e| format!("{}: {e}", csv_path.display()))?),
+            (false, Some(ck)) => Some(ProbeCsv::append(&csv_path, ck.csv_bytes).map_err(|e| format!("{}: {e}", csv_path.display()))?),
+        };
         let n = specs.len();
-        let probes = ProbeTable { specs, columns, csv, series: vec![Vec::new(); n], times: Vec::new() };
-        let log = if case.run.log_every > 0 { Some(open_log(lc, &out.join(format!("{stem}.mcap")), config)?) } else { None };
+        let mut probes = ProbeTable { specs, columns, csv, series: vec![Vec::new(); n], times: Vec::new() };
+        let (mut pvd, mut vtk_count) = (<[Pvd; 2]>::default(), 0);
+        let mut log_name = format!("{stem}.mcap");
+        if let Some(ck) = resume {
+            if ck.probe_series.len() != n || ck.probe_series.iter().any(|s| s.values.len() != ck.probe_times.len()) {
+                return Err(format!("the checkpoint's probe table does not fit the case's {n} probes"));
+            }
+            probes.times = ck.probe_times.clone();
+            probes.series = ck.probe_series.iter().map(|s| s.values.clone()).collect();
+            for e in &ck.pvd {
+                if let [role, t] = e.values[..] {
+                    pvd[(role as usize).min(1)].push(t, &e.name);
+                }
+            }
+            vtk_count = ck.vtk_count as usize;
+            log_name = format!("{stem}.from_step_{}.mcap", ck.step);
+        }
+        let log = if case.run.log_every > 0 { Some(open_log(lc, &out.join(log_name), config, resume)?) } else { None };
         let vtk = if case.run.vtk { Some(VtkWriter::new()?) } else { None };
-        Ok(Outputs { out: out.to_path_buf(), stem, probes, vtk, vtk_format: case.run.vtk_format, pvd: Default::default(), vtk_count: 0, log })
+        Ok(Outputs { out: out.to_path_buf(), stem, probes, vtk, vtk_format: case.run.vtk_format, pvd, vtk_count, log })
+    }
+
+    /// The outputs' part of a checkpoint: the CSV's length on disk, the
+    /// probe table, the VTK series.
+    pub fn save_into(&mut self, ck: &mut pb::Checkpoint) -> Result<(), String> {
+        let t = &mut self.probes;
+        if let Some(c) = t.csv.as_mut() {
+            ck.csv_bytes = c.synced_len().map_err(|e| format!("{}: {e}", c.path.display()))?;
+        }
+        ck.probe_times = t.times.clone();
+        ck.probe_series = t.specs.iter().zip(&t.series).map(|(p, s)| pb::NamedArray { name: p.name.clone(), values: s.clone(), integers: Vec::new() }).collect();
+        ck.vtk_count = self.vtk_count as u64;
+        ck.pvd = (0..2).flat_map(|r| self.pvd[r].entries().iter().map(move |(t, f)| pb::NamedArray { name: f.clone(), values: vec![r as f64, *t], integers: Vec::new() })).collect();
+        Ok(())
     }
 
     /// The outputs due at t: a probe row (from the Advance answers or a
@@ -216,11 +254,18 @@ impl Outputs {
     }
 }
 
-fn open_log(lc: &LoadedCase, path: &Path, config: &pb::RunConfig) -> Result<RunLog, String> {
+fn open_log(lc: &LoadedCase, path: &Path, config: &pb::RunConfig, resume: Option<&pb::Checkpoint>) -> Result<RunLog, String> {
     let mut l = RunLog::create(path, lc.case.run.log_compression.mcap(), lc.case.run.probe_interval.unwrap_or(lc.case.run.output_interval))?;
     let meta = [("path", lc.path.display().to_string()), ("toml", lc.text.clone()), ("overrides", lc.overrides.join(" "))];
     l.metadata("case", meta.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>());
+    if let Some(ck) = resume {
+        let meta = [("step", ck.step.to_string()), ("t", ck.t.to_string())];
+        l.metadata("resumed_from", meta.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>());
+    }
     l.attach("case.toml", "application/toml", lc.text.clone().into_bytes());
     l.write(Topic::Config, 0.0, config);
+    if let Some(ck) = resume {
+        l.write(Topic::ResumedFrom, ck.t, ck);
+    }
     Ok(l)
 }

@@ -153,6 +153,19 @@ pub struct RunSummary {
     pub timing: Timing,
     pub log: LogReport,
     pub probes: ProbeReport,
+    /// Checkpoints written (`run.checkpoint_interval`).
+    #[serde(default)]
+    pub checkpoints: u64,
+    /// The checkpoint a resumed run went on from (`cosim run --resume`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resumed_from: Option<Resumed>,
+}
+
+/// Where a resumed run took over.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Resumed {
+    pub step: u64,
+    pub t: f64,
 }
 
 impl RunSummary {

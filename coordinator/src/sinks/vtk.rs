@@ -176,6 +176,9 @@ pub struct Pvd {
 }
 
 impl Pvd {
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
     pub fn push(&mut self, t: f64, file: &str) {
         self.entries.push((t, file.to_string()));
     }
