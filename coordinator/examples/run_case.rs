@@ -18,7 +18,7 @@ fn main() {
         std::process::exit(2);
     });
     let out = std::env::temp_dir().join(format!("cosim-example-{}", lc.stem()));
-    match cosim::runtime().block_on(cosim::run_case(&lc, &out, true)) {
+    match cosim::runtime().block_on(cosim::run_case(&lc, &out, true, None)) {
         Ok(s) => {
             println!("{}: {:?} after {} steps in {:.2} s ({:.3e} particle-steps/s)", lc.stem(), s.exit, s.steps.coupled, s.timing.wall_seconds, s.particle_steps_per_second());
             for e in &s.probes.errors {

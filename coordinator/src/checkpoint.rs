@@ -54,13 +54,15 @@ impl Checkpoints {
 }
 
 /// Writes `ck` to `path` so that a kill leaves either the old file or the
-/// new one whole.
-pub fn write(path: &Path, ck: &pb::Checkpoint) -> Result<(), String> {
+/// new one whole; its size.
+pub fn write(path: &Path, ck: &pb::Checkpoint) -> Result<u64, String> {
     let tmp = path.with_extension("checkpoint.partial");
     let err = |p: &Path, e: std::io::Error| format!("{}: writing the checkpoint: {e}", p.display());
+    let bytes = ck.encode_to_vec();
     let mut f = std::fs::File::create(&tmp).map_err(|e| err(&tmp, e))?;
-    f.write_all(&ck.encode_to_vec()).and_then(|_| f.sync_all()).map_err(|e| err(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| err(path, e))
+    f.write_all(&bytes).and_then(|_| f.sync_all()).map_err(|e| err(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| err(path, e))?;
+    Ok(bytes.len() as u64)
 }
 
 /// The checkpoint in a run's output directory, and the case it was made of.

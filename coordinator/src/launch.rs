@@ -8,7 +8,7 @@ use std::time::Duration;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, Command};
 use tonic::service::interceptor::InterceptedService;
-use tonic::transport::{Channel, Endpoint};
+use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint};
 
 /// The environment variable of a run's secret (`cosim_serve::TOKEN_ENV`).
 pub const TOKEN_ENV: &str = "COSIM_TOKEN";
@@ -122,21 +122,29 @@ pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverP
     };
     // Keep draining stdout so the child never blocks on a full pipe.
     tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
-    let channel = connect(name, &addr, service, token).await?;
+    let channel = connect(name, &addr, service, token, None).await?;
     group.0 = None;
     Ok(SolverProcess { name: name.into(), addr, child: Some(child), channel })
 }
 
-/// Connects to a solver already running at `addr`.
-pub async fn attach(name: &str, addr: &str, service: &str) -> Result<SolverProcess, LaunchError> {
-    let channel = connect(name, addr, service, Token::from_env()).await?;
+/// TLS to an attached solver (on another host): the CA certificate that
+/// signed its certificate, and the name that certificate is for.
+pub struct Tls {
+    pub ca_pem: Vec<u8>,
+    pub domain: Option<String>,
+}
+
+/// Connects to a solver already running at `addr`, over TLS if given.
+pub async fn attach(name: &str, addr: &str, service: &str, tls: Option<&Tls>) -> Result<SolverProcess, LaunchError> {
+    let channel = connect(name, addr, service, Token::from_env(), tls).await?;
     Ok(SolverProcess { name: name.into(), addr: addr.into(), child: None, channel })
 }
 
-async fn connect(name: &str, addr: &str, service: &str, token: Token) -> Result<SolverChannel, LaunchError> {
-    let uri = if addr.starts_with("http") { addr.to_string() } else { format!("http://{addr}") };
+async fn connect(name: &str, addr: &str, service: &str, token: Token, tls: Option<&Tls>) -> Result<SolverChannel, LaunchError> {
+    let scheme = if tls.is_some() { "https" } else { "http" };
+    let uri = if addr.contains("://") { addr.to_string() } else { format!("{scheme}://{addr}") };
     let unhealthy = |e: String| LaunchError::Unhealthy(name.into(), addr.into(), e);
-    let ep = Endpoint::from_shared(uri)
+    let mut ep = Endpoint::from_shared(uri)
         .map_err(|e| unhealthy(e.to_string()))?
         .tcp_nodelay(true)
         .connect_timeout(Duration::from_secs(10))
@@ -146,9 +154,18 @@ async fn connect(name: &str, addr: &str, service: &str, token: Token) -> Result<
         .initial_connection_window_size(Some(64 << 20))
         // One DATA frame per message (as the servers take them, cosim_serve).
         .max_frame_size(Some((1 << 24) - 1));
-    let channel = InterceptedService::new(ep.connect().await.map_err(|e| unhealthy(e.to_string()))?, token);
+    if let Some(t) = tls {
+        let mut cfg = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(&t.ca_pem));
+        if let Some(d) = &t.domain {
+            cfg = cfg.domain_name(d.clone());
+        }
+        ep = ep.tls_config(cfg).map_err(|e| unhealthy(format!("TLS: {e}")))?;
+    }
+    // The transport's error alone is "transport error": its source says why.
+    let channel = ep.connect().await.map_err(|e| unhealthy(error_chain(&e)))?;
+    let channel = InterceptedService::new(channel, token);
     let mut health = tonic_health::pb::health_client::HealthClient::new(channel.clone());
-    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    let (started, deadline) = (std::time::Instant::now(), std::time::Instant::now() + Duration::from_secs(20));
     loop {
         let req = tonic_health::pb::HealthCheckRequest { service: service.into() };
         match tokio::time::timeout(Duration::from_secs(5), health.check(req)).await {
@@ -159,8 +176,14 @@ async fn connect(name: &str, addr: &str, service: &str, token: Token) -> Result<
                 }
             }
             Ok(Err(e)) => {
-                if std::time::Instant::now() > deadline {
-                    return Err(unhealthy(e.message().to_string()));
+                // A transport failure (TLS against plain text, say) does not
+                // mend itself: 2 s of it is enough.
+                let transport = e.message().starts_with("transport error");
+                if std::time::Instant::now() > deadline || (transport && started.elapsed() > Duration::from_secs(2)) {
+                    let hint = if transport && tls.is_none() { " (a solver serving TLS needs `ca` in its [external] entry)" } else { "" };
+                    let why = std::error::Error::source(&e).map(error_chain).filter(|w| w != e.message());
+                    let why = why.map(|w| w.strip_prefix(e.message()).map_or(format!(": {w}"), str::to_string)).unwrap_or_default();
+                    return Err(unhealthy(format!("{}{why}{hint}", e.message())));
                 }
             }
             Err(_) => return Err(unhealthy("health check timed out".into())),
@@ -223,4 +246,19 @@ impl Drop for SolverProcess {
     fn drop(&mut self) {
         kill_group(self.child.as_ref().and_then(|c| c.id()));
     }
+}
+
+/// An error and its sources, "a: b: c" (a source that repeats the one
+/// before it said once).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut parts = vec![e.to_string()];
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let p = c.to_string();
+        if parts.last() != Some(&p) {
+            parts.push(p);
+        }
+        cur = c.source();
+    }
+    parts.join(": ")
 }

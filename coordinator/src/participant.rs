@@ -3,7 +3,7 @@
 //! call, and gRPC errors told as messages that name the server.
 
 use crate::case::ExternalSolver;
-use crate::launch::{attach, builtin_command, launch, SolverProcess};
+use crate::launch::{attach, builtin_command, launch, SolverProcess, Tls};
 use crate::lockstep::Lockstep;
 use crate::wire::{AdvanceAnswer, AdvanceRequest};
 use cosim_proto as pb;
@@ -57,13 +57,22 @@ pub struct Participant {
 impl Participant {
     /// Starts the built-in server, launches the case's external command, or
     /// attaches to the external address; waits until it is healthy.
-    pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration) -> Result<Participant, String> {
+    /// `case_dir`: where an external solver's `ca` file is read from.
+    pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration, case_dir: &std::path::Path) -> Result<Participant, String> {
         let name = role.builtin();
         let mut identity = pb::SolverIdentity::default();
         let process = match external {
-            Some(ExternalSolver { address: Some(a), .. }) => {
+            Some(ExternalSolver { address: Some(a), ca, domain, .. }) => {
                 identity.address = a.clone();
-                attach(name, a, role.service()).await
+                let tls = match ca {
+                    Some(ca) => {
+                        let path = case_dir.join(ca);
+                        let ca_pem = std::fs::read(&path).map_err(|e| format!("external {name}: ca {}: {e}", path.display()))?;
+                        Some(Tls { ca_pem, domain: domain.clone() })
+                    }
+                    None => None,
+                };
+                attach(name, a, role.service(), tls.as_ref()).await
             }
             Some(ExternalSolver { command: Some(cmd), .. }) => {
                 let first = cmd.first().ok_or_else(|| format!("external {name}: empty command"))?;

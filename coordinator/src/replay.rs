@@ -180,7 +180,7 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
     let role = which.role();
     let mut steps = LogSteps::open(log)?;
     let config = steps.config().clone();
-    let mut p = Participant::start(role, None, Duration::from_secs(600)).await?;
+    let mut p = Participant::start(role, None, Duration::from_secs(600), Path::new(".")).await?;
     // A log made by another solver than the built-in one this replay starts.
     let logged_by = match role {
         Role::Fluid => config.fluid_solver.clone(),

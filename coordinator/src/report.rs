@@ -23,6 +23,13 @@ pub fn run(s: &RunSummary, out: &Path) {
     if s.steps.penetrations > 0 {
         println!("fluid inside the solid at the end of {} of {} coupled steps", s.steps.penetrations, s.steps.coupled);
     }
+    let c = &s.checkpoints;
+    if c.written > 0 {
+        println!("checkpoints: {} written, {:.3} s in all, the last {} bytes", c.written, c.seconds, c.bytes);
+    }
+    if let Some(r) = &s.resumed_from {
+        println!("resumed from the checkpoint at step {}, t = {} s", r.step, r.t);
+    }
     println!("outputs in {}", out.display());
     match (&s.exit, &s.blow_up) {
         (Exit::BlowUp, Some(b)) => eprintln!("error: run stopped: {b}"),

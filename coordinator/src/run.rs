@@ -29,10 +29,10 @@ impl Solvers {
         let (case, deadline) = (&lc.case, Duration::from_secs_f64(lc.case.run.rpc_timeout));
         let mut s = Solvers::default();
         if case.solid.is_some() {
-            s.solid = Some(Participant::start(Role::Solid, case.external.solid.as_ref(), deadline).await?);
+            s.solid = Some(Participant::start(Role::Solid, case.external.solid.as_ref(), deadline, lc.dir()).await?);
         }
         if case.fluid.is_some() {
-            s.fluid = Some(Participant::start(Role::Fluid, case.external.fluid.as_ref(), deadline).await?);
+            s.fluid = Some(Participant::start(Role::Fluid, case.external.fluid.as_ref(), deadline, lc.dir()).await?);
         }
         Ok(s)
     }
@@ -196,14 +196,16 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
             schedule.done(t);
             if checkpoints.due(t, case.run.end_time) && sum.exit == Exit::Completed {
                 checkpoints.done(t);
-                sum.checkpoints += 1;
+                sum.checkpoints.written += 1;
                 sum.timing.loop_seconds = loop_before + loop0.elapsed().as_secs_f64();
+                let ck0 = Instant::now();
                 let at = Saved { step, t, schedule: &schedule, next_checkpoint: checkpoints.next, stepper: &stepper, config: &config };
                 let Some(saved) = interrupt.guard(save_checkpoint(lc, out, s, &mut outputs, sum, at)).await else {
                     sum.exit = Exit::Interrupted;
                     break;
                 };
-                saved?;
+                sum.checkpoints.bytes = saved?;
+                sum.checkpoints.seconds += ck0.elapsed().as_secs_f64();
             }
         }
         if schedule.finished(t) || sum.exit != Exit::Completed {
@@ -242,7 +244,8 @@ struct Saved<'a> {
 }
 
 /// Asks each solver for its state and writes the checkpoint (see `checkpoint`).
-async fn save_checkpoint(lc: &LoadedCase, out: &Path, s: &mut Solvers, outputs: &mut Outputs, sum: &RunSummary, at: Saved<'_>) -> Result<(), String> {
+/// Returns its size in bytes.
+async fn save_checkpoint(lc: &LoadedCase, out: &Path, s: &mut Solvers, outputs: &mut Outputs, sum: &RunSummary, at: Saved<'_>) -> Result<u64, String> {
     let (next_probe, next_vtk) = at.schedule.next_times();
     let mut ck = pb::Checkpoint {
         version: checkpoint::VERSION,

@@ -204,9 +204,17 @@ pub struct ServeArgs {
     /// TCP port; 0 takes a free one and prints it.
     #[arg(long, default_value_t = 0)]
     pub port: u16,
-    /// Address to bind.
+    /// Address to bind (another than loopback for a coordinator on another
+    /// host: then serve TLS, --tls-cert and --tls-key, and set COSIM_TOKEN).
     #[arg(long, default_value = "127.0.0.1")]
     pub host: std::net::IpAddr,
+    /// Serve TLS with this certificate chain (PEM), with --tls-key; the
+    /// coordinator names the CA that signed it (`[external] ... ca`).
+    #[arg(long, value_name = "PEM", requires = "tls_key")]
+    pub tls_cert: Option<std::path::PathBuf>,
+    /// The private key (PEM) of --tls-cert.
+    #[arg(long, value_name = "PEM", requires = "tls_cert")]
+    pub tls_key: Option<std::path::PathBuf>,
     /// Exit when standard input closes: a launching parent keeps a pipe open,
     /// so the server cannot outlive it even if the parent is killed.
     #[arg(long)]
@@ -285,7 +293,13 @@ pub async fn serve(args: ServeArgs, routes: Routes, service_name: &str, shutdown
         let _ = stopped_tx.send(());
     };
     let routes = routes.add_service(health).add_service(reflection);
-    let server = tonic::transport::Server::builder()
+    let mut builder = tonic::transport::Server::builder();
+    if let (Some(cert), Some(key)) = (&args.tls_cert, &args.tls_key) {
+        let read = |p: &std::path::Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+        let identity = tonic::transport::Identity::from_pem(read(cert)?, read(key)?);
+        builder = builder.tls_config(tonic::transport::ServerTlsConfig::new().identity(identity)).map_err(|e| format!("--tls-cert {} / --tls-key {}: {e}", cert.display(), key.display()))?;
+    }
+    let server = builder
         .layer(tonic::service::InterceptorLayer::new(token))
         .initial_stream_window_size(Some(32 << 20))
         .initial_connection_window_size(Some(64 << 20))

@@ -28,7 +28,12 @@ fn a_run_killed_at_half_and_resumed_gives_the_uninterrupted_probes_and_exchanges
     let full = tmp("checkpoint-full");
     let o = plate(&full).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
-    assert_eq!(summary(&full).checkpoints, 14, "checkpoints every 0.02 s before the end at {END}");
+    assert_eq!(summary(&full).checkpoints.written, 14, "checkpoints every 0.02 s before the end at {END}");
+    // Taking checkpoints changes nothing in the run.
+    let plain = tmp("checkpoint-plain");
+    let o = plate(&plain).args(["--set", "run.checkpoint_interval=1e9"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(summary(&plain).checkpoints.written, 0);
 
     let cut = tmp("checkpoint-cut");
     let mut child = plate(&cut).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
@@ -50,6 +55,7 @@ fn a_run_killed_at_half_and_resumed_gives_the_uninterrupted_probes_and_exchanges
     assert_eq!(s.resumed_from.as_ref().map(|r| r.t), Some(at));
     let csv = |d: &Path| std::fs::read(d.join("hydrostatic_elastic_plate_probes.csv")).unwrap();
     assert!(csv(&full) == csv(&cut), "the resumed run's probe CSV differs from the uninterrupted run's");
+    assert!(csv(&full) == csv(&plain), "a run with checkpoints differs from one without");
     assert_eq!(s.steps.coupled, summary(&full).steps.coupled);
 
     let resumed = std::fs::read_dir(&cut).unwrap().map(|e| e.unwrap().path()).find(|p| p.to_string_lossy().contains(".from_step_")).expect("the resumed run's log");

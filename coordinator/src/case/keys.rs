@@ -143,8 +143,12 @@ pub const NOTES: &[Note] = &[
     n("probes[].band", "the probe's", ">= 0; needs 2+ references", "", Scene),
     n("external.fluid.command", "", "", "", Run),
     n("external.fluid.address", "", "", "", Run),
+    n("external.fluid.ca", "", "a PEM file; with address", "", Run),
+    n("external.fluid.domain", "", "with ca", "", Run),
     n("external.solid.command", "", "", "", Run),
     n("external.solid.address", "", "", "", Run),
+    n("external.solid.ca", "", "a PEM file; with address", "", Run),
+    n("external.solid.domain", "", "with ca", "", Run),
 ];
 
 /// One key as the schema describes it.

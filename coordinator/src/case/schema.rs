@@ -610,6 +610,10 @@ pub struct ExternalSolver {
     pub command: Option<Vec<String>>,
     /// host:port of a solver already running.
     pub address: Option<String>,
+    /// With `address`: the CA certificate (PEM file, relative to the case's directory) that signed the solver's TLS certificate; the connection is then TLS.
+    pub ca: Option<String>,
+    /// With `ca`: the name the solver's certificate was issued for (default: the address's host).
+    pub domain: Option<String>,
 }
 
 /// Each default of a key, in one place (the paper's from `cosim_proto::paper`).

@@ -114,7 +114,37 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     fluid(&ck, lc)?;
     solid(&ck, lc)?;
     no_overlaps(&ck, lc)?;
+    external(lc)?;
     probes(&ck, lc)
+}
+
+/// An external solver is a command or an address, not both; TLS (`ca`,
+/// `domain`) is for an address, and its CA file must be readable.
+fn external(lc: &LoadedCase) -> Result<(), CaseError> {
+    for (side, e) in [("fluid", &lc.case.external.fluid), ("solid", &lc.case.external.solid)] {
+        let Some(e) = e else { continue };
+        let key = |k: &str| format!("external.{side}.{k}");
+        match (&e.command, &e.address) {
+            (Some(_), Some(_)) => return Err(err(&lc.path, &key("address"), "give a command to launch or an address to attach to, not both")),
+            (None, None) => return Err(err(&lc.path, &key("command"), "give a command to launch or an address to attach to")),
+            (Some(c), None) if c.first().is_none_or(|p| p.is_empty()) => return Err(err(&lc.path, &key("command"), "is empty: it needs the program to launch")),
+            _ => {}
+        }
+        if e.ca.is_some() && e.address.is_none() {
+            return Err(err(&lc.path, &key("ca"), "TLS is for a solver attached by address (a launched one is on this host's loopback)"));
+        }
+        if e.domain.is_some() && e.ca.is_none() {
+            return Err(err(&lc.path, &key("domain"), "names the certificate of a TLS connection: give its ca too"));
+        }
+        if let Some(ca) = &e.ca {
+            let path = lc.dir().join(ca);
+            let pem = std::fs::read_to_string(&path).map_err(|x| err(&lc.path, &key("ca"), format!("{}: {x}", path.display())))?;
+            if !pem.contains("-----BEGIN CERTIFICATE-----") {
+                return Err(err(&lc.path, &key("ca"), format!("{}: not a PEM certificate", path.display())));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {

@@ -155,10 +155,20 @@ pub struct RunSummary {
     pub probes: ProbeReport,
     /// Checkpoints written (`run.checkpoint_interval`).
     #[serde(default)]
-    pub checkpoints: u64,
+    pub checkpoints: CheckpointReport,
     /// The checkpoint a resumed run went on from (`cosim run --resume`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resumed_from: Option<Resumed>,
+}
+
+/// The checkpoints a run wrote and what they cost.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct CheckpointReport {
+    pub written: u64,
+    /// Wall time of all of them (SaveState calls and the file), s.
+    pub seconds: f64,
+    /// The last one's size.
+    pub bytes: u64,
 }
 
 /// Where a resumed run took over.
