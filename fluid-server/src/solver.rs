@@ -161,6 +161,15 @@ impl FluidSolver {
     /// Takes the solid's coupling particles (the solid at step n) as dummies.
     pub fn set_solid(&mut self, s: &SolidKinematics, initial: bool) -> Result<(), FluidError> {
         s.validate().map_err(FluidError::Request)?;
+        // Inside the domain, with a volume within four decades of a fluid
+        // particle's either way (the solid's spacing is of the fluid's order).
+        let (d, cell) = (&self.domain, self.cfg.dp * self.cfg.dp);
+        if let Some(k) = (0..s.len()).find(|&k| !d.contains(s.x[k], s.y[k]) || !(s.volume[k] >= 1e-4 * cell && s.volume[k] <= 1e4 * cell)) {
+            return Err(FluidError::Request(format!(
+                "SolidKinematics particle {k} at ({}, {}) with volume {}: outside the domain, or a volume not within 1e-4..1e4 dp^2",
+                s.x[k], s.y[k], s.volume[k]
+            )));
+        }
         let use_a = !self.cfg.ignore_solid_acceleration;
         if use_a && s.ax.is_empty() && !s.is_empty() {
             return Err(FluidError::Request("SolidKinematics.ax and ay are empty, but Eq. 8 uses the solid's acceleration (ignore_solid_acceleration is off)".into()));

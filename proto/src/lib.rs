@@ -248,3 +248,71 @@ impl SolverState {
         StateArrays::decode(self.data.as_slice()).map_err(|e| format!("the state does not decode: {e}"))
     }
 }
+
+/// The ranges the built-in solvers accept in Configure (a value outside is
+/// INVALID_ARGUMENT naming the field): physical and generous, and closed so
+/// that no value makes a run that never ends or fills the memory (a step
+/// factor of 1e-300, a sound speed of 1e300 m/s). `cosim check` holds the
+/// case keys that set these fields to the same ranges.
+pub mod bounds {
+    pub type Range = std::ops::RangeInclusive<f64>;
+    /// |g|, m/s^2.
+    pub const GRAVITY: f64 = 1e3;
+    /// h / dp.
+    pub const H_FACTOR: Range = 0.5..=4.0;
+    /// rho0 of the fluid and of a solid body, kg/m^3.
+    pub const DENSITY: Range = 1e-3..=1e5;
+    /// The fluid's reference depth H of c_f = k sqrt(g H), m.
+    pub const DEPTH: Range = 1e-6..=1e4;
+    /// k of c_f = k sqrt(g H).
+    pub const SOUND_SPEED_FACTOR: Range = 1.0..=1e3;
+    /// Artificial viscosity alpha (Eq. 6, 17).
+    pub const ALPHA: Range = 0.0..=10.0;
+    /// Tait's gamma (Eq. 3).
+    pub const GAMMA: Range = 1.0..=20.0;
+    /// delta-SPH's delta.
+    pub const DENSITY_DIFFUSION: Range = 0.0..=1.0;
+    /// The step factors of Eq. 24.
+    pub const CFL: Range = 1e-3..=2.0;
+    /// Young's modulus, Pa.
+    pub const YOUNGS_MODULUS: Range = 1e-3..=1e13;
+    /// The solid's hourglass coefficient.
+    pub const HOURGLASS: Range = 0.0..=100.0;
+    /// The solid's damping rate, 1/s.
+    pub const DAMPING: Range = 0.0..=1e6;
+    /// Any coordinate or length, m (a plane-stress thickness, a coupling reach).
+    pub const LENGTH: f64 = 1e6;
+
+    /// `v` finite and in `r`, or why not, naming `name`.
+    pub fn check(name: &str, v: f64, r: Range) -> Result<(), String> {
+        if v.is_finite() && r.contains(&v) {
+            Ok(())
+        } else {
+            Err(format!("{name} must be in [{}, {}], got {}", shown(*r.start()), shown(*r.end()), shown(v)))
+        }
+    }
+
+    /// A number as a person writes it: 0.25, 1e-300, 1e13.
+    pub fn shown(v: f64) -> String {
+        if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+            format!("{v}")
+        } else {
+            format!("{v:e}")
+        }
+    }
+
+    /// `v` finite with |v| <= LENGTH.
+    pub fn length(name: &str, v: f64) -> Result<(), String> {
+        check(name, v, -LENGTH..=LENGTH)
+    }
+
+    /// |(gx, gy)| finite and at most GRAVITY.
+    pub fn gravity(gx: f64, gy: f64) -> Result<(), String> {
+        let n = gx.hypot(gy);
+        if n.is_finite() && n <= GRAVITY {
+            Ok(())
+        } else {
+            Err(format!("gravity ({gx}, {gy}) must be finite with |g| <= {GRAVITY:e} m/s^2"))
+        }
+    }
+}

@@ -61,6 +61,27 @@ fn solid_fields() -> Vec<(&'static str, fn(&mut SolidConfig, f64))> {
     ]
 }
 
+/// The hostile values (of `BAD`) each field may take, in the order tried.
+const LEGITIMATE: &[(&str, &[f64])] = &[
+    ("fluid gravity_y", &[0.0, -1.0, 1e-300]),
+    ("fluid alpha", &[0.0, 1e-300]),
+    ("fluid density_diffusion", &[0.0, 1e-300]),
+    ("fluid still_water_level", &[0.0, -1.0, 1e-300]),
+    ("fluid wall_blocks[0].y0", &[0.0, -1.0, 1e-300]),
+    ("fluid probes[0].x", &[0.0, 1e-300]),
+    ("fluid solid.x[0]", &[0.0, 1e-300]),
+    ("solid gravity_y", &[0.0, -1.0, 1e-300]),
+    ("solid bodies[0].poisson_ratio", &[0.0, 1e-300]),
+    ("solid bodies[0].thickness", &[0.0, 1e-300]),
+    ("solid clamps[0].x0", &[-1.0]),
+    ("solid alpha", &[0.0, 1e-300]),
+    ("solid hourglass", &[0.0, 1e-300]),
+    ("solid damping", &[0.0, 1e-300]),
+    ("solid coupling_reach", &[0.0, 1e-300]),
+    ("solid domain.y0", &[-1.0]),
+    ("solid probes[0].y", &[0.0, 1e-300]),
+];
+
 /// Runs `f` and fails the test if it panics; returns whether it answered Ok.
 fn survives<T, E: std::fmt::Display>(what: &str, f: impl FnOnce() -> Result<T, E>) -> bool {
     match catch_unwind(AssertUnwindSafe(f)) {
@@ -73,7 +94,7 @@ fn survives<T, E: std::fmt::Display>(what: &str, f: impl FnOnce() -> Result<T, E
 fn hostile_configure_and_advance_calls_never_panic() {
     let (mut fc0, sc0) = plate();
     fc0.solid = Some(SolidSolver::new(sc0.clone()).unwrap().kinematics());
-    let (mut calls, mut refused) = (0, 0);
+    let (mut calls, mut refused, mut accepted) = (0, 0, Vec::new());
     for (name, set) in fluid_fields() {
         for v in BAD {
             let mut c = fc0.clone();
@@ -81,6 +102,8 @@ fn hostile_configure_and_advance_calls_never_panic() {
             calls += 1;
             if !survives(&format!("fluid Configure with {name} = {v}"), || FluidSolver::new(c)) {
                 refused += 1;
+            } else {
+                accepted.push(format!("fluid {name} = {v:e}"));
             }
         }
     }
@@ -91,9 +114,16 @@ fn hostile_configure_and_advance_calls_never_panic() {
             calls += 1;
             if !survives(&format!("solid Configure with {name} = {v}"), || SolidSolver::new(c)) {
                 refused += 1;
+            } else {
+                accepted.push(format!("solid {name} = {v:e}"));
             }
         }
     }
+    // The hostile values a solver takes are legitimate ones (no gravity, no
+    // viscosity, a wall or clamp further out, a probe at 0 inside the
+    // domain); every other is refused.
+    let legitimate: Vec<String> = LEGITIMATE.iter().flat_map(|(field, values)| values.iter().map(move |v| format!("{field} = {v:e}"))).collect();
+    assert_eq!(accepted, legitimate, "Configure values taken (left) against those that are legitimate (right)");
     // Advance: hostile t and dt, then partner data of the wrong length or not finite.
     let (mut f, mut s, kin) = common::solvers(plate());
     let loads = FluidLoads { pressure: vec![0.0; kin.len()], force_x: vec![0.0; kin.len()], force_y: vec![0.0; kin.len()] };

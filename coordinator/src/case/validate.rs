@@ -54,6 +54,10 @@ impl Checks<'_> {
             Err(err(self.file, key, format!("must be > 0, got {v}")))
         }
     }
+    /// Within the range the built-in solvers take (`cosim_proto::bounds`).
+    fn within(&self, key: &str, v: f64, r: cosim_proto::bounds::Range) -> Result<(), CaseError> {
+        cosim_proto::bounds::check("it", v, r).map_err(|e| err(self.file, key, e.trim_start_matches("it ").to_string()))
+    }
     fn non_negative(&self, key: &str, v: f64) -> Result<(), CaseError> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
@@ -183,11 +187,21 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
 
 fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(fl) = &lc.case.fluid else { return Ok(()) };
-    for (key, v) in [("dp", fl.dp), ("h_factor", fl.h_factor), ("rho0", fl.rho0), ("depth", fl.depth), ("sound_speed_factor", fl.sound_speed_factor), ("gamma", fl.gamma), ("cfl", fl.cfl)] {
-        ck.positive(&format!("fluid.{key}"), v)?;
+    ck.positive("fluid.dp", fl.dp)?;
+    use cosim_proto::bounds::*;
+    let ranges = [
+        ("h_factor", fl.h_factor, H_FACTOR),
+        ("rho0", fl.rho0, DENSITY),
+        ("depth", fl.depth, DEPTH),
+        ("sound_speed_factor", fl.sound_speed_factor, SOUND_SPEED_FACTOR),
+        ("alpha", fl.alpha, ALPHA),
+        ("gamma", fl.gamma, GAMMA),
+        ("density_diffusion", fl.density_diffusion, DENSITY_DIFFUSION),
+        ("cfl", fl.cfl, CFL),
+    ];
+    for (key, v, r) in ranges {
+        ck.within(&format!("fluid.{key}"), v, r)?;
     }
-    ck.non_negative("fluid.alpha", fl.alpha)?;
-    ck.non_negative("fluid.density_diffusion", fl.density_diffusion)?;
     if fl.kernel_correction && fl.pair_sweep != PairSweep::Symmetric {
         return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
     }
@@ -223,19 +237,18 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
 fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(s) = &lc.case.solid else { return Ok(()) };
     ck.positive("solid.dp", s.dp)?;
-    ck.positive("solid.h_factor", s.h_factor)?;
-    ck.positive("solid.cfl", s.cfl)?;
-    ck.non_negative("solid.alpha", s.alpha)?;
-    ck.non_negative("solid.hourglass", s.hourglass)?;
-    ck.non_negative("solid.damping", s.damping)?;
+    use cosim_proto::bounds::*;
+    for (key, v, r) in [("h_factor", s.h_factor, H_FACTOR), ("cfl", s.cfl, CFL), ("alpha", s.alpha, ALPHA), ("hourglass", s.hourglass, HOURGLASS), ("damping", s.damping, DAMPING)] {
+        ck.within(&format!("solid.{key}"), v, r)?;
+    }
     if s.bodies.is_empty() {
         return Err(err(ck.file, "solid.bodies", "needs at least one body"));
     }
     for (k, b) in s.bodies.iter().enumerate() {
         let key = |n: &str| format!("solid.bodies[{k}].{n}");
         ck.rect_in_domain(&key("rect"), &b.rect, &lc.case.domain)?;
-        ck.positive(&key("rho0"), b.rho0)?;
-        ck.positive(&key("youngs_modulus"), b.youngs_modulus)?;
+        ck.within(&key("rho0"), b.rho0, DENSITY)?;
+        ck.within(&key("youngs_modulus"), b.youngs_modulus, YOUNGS_MODULUS)?;
         if !(b.poisson_ratio > -1.0 && b.poisson_ratio < 0.5) {
             return Err(err(ck.file, &key("poisson_ratio"), format!("must lie in (-1, 0.5), got {}", b.poisson_ratio)));
         }

@@ -44,17 +44,33 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
     if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
         return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
     }
-    for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("rho0", cfg.rho0), ("depth", cfg.depth), ("sound_speed_factor", cfg.sound_speed_factor), ("gamma", cfg.gamma), ("cfl", cfg.cfl)] {
-        if !(v.is_finite() && v > 0.0) {
-            return bad(format!("{name} must be positive and finite, got {v}"));
-        }
+    if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
+        return bad(format!("dp must be positive and finite, got {}", cfg.dp));
     }
-    if !(cfg.alpha.is_finite() && cfg.alpha >= 0.0) || !(cfg.density_diffusion.is_finite() && cfg.density_diffusion >= 0.0) {
-        return bad("alpha and density_diffusion must be >= 0".into());
+    use cosim_proto::bounds::{self, *};
+    let ranges = [
+        ("h_factor", cfg.h_factor, H_FACTOR),
+        ("rho0", cfg.rho0, DENSITY),
+        ("depth", cfg.depth, DEPTH),
+        ("sound_speed_factor", cfg.sound_speed_factor, SOUND_SPEED_FACTOR),
+        ("alpha", cfg.alpha, ALPHA),
+        ("gamma", cfg.gamma, GAMMA),
+        ("density_diffusion", cfg.density_diffusion, DENSITY_DIFFUSION),
+        ("cfl", cfg.cfl, CFL),
+    ];
+    for (name, v, r) in ranges {
+        bounds::check(name, v, r).map_err(FluidError::Config)?;
     }
+    bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(FluidError::Config)?;
+    bounds::length("still_water_level", cfg.still_water_level).map_err(FluidError::Config)?;
     let domain = rect(&cfg.domain).ok_or_else(|| FluidError::Config("domain missing".into()))?;
     if !(domain.width() > 0.0 && domain.height() > 0.0) {
         return bad("domain must have positive width and height".into());
+    }
+    for (k, p) in cfg.probes.iter().enumerate() {
+        if !domain.contains(p.x, p.y) {
+            return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
+        }
     }
     let filled: Vec<Rect> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
     sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;

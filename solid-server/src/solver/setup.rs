@@ -8,14 +8,26 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
     if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
         return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
     }
-    for (name, v) in [("dp", cfg.dp), ("h_factor", cfg.h_factor), ("cfl", cfg.cfl)] {
-        if !(v.is_finite() && v > 0.0) {
-            return bad(format!("{name} must be positive and finite, got {v}"));
-        }
+    if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
+        return bad(format!("dp must be positive and finite, got {}", cfg.dp));
     }
-    for (name, v) in [("alpha", cfg.alpha), ("hourglass", cfg.hourglass), ("damping", cfg.damping), ("coupling_reach", cfg.coupling_reach)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return bad(format!("{name} must be >= 0, got {v}"));
+    use cosim_proto::bounds::{self, *};
+    let ranges = [
+        ("h_factor", cfg.h_factor, H_FACTOR),
+        ("cfl", cfg.cfl, CFL),
+        ("alpha", cfg.alpha, ALPHA),
+        ("hourglass", cfg.hourglass, HOURGLASS),
+        ("damping", cfg.damping, DAMPING),
+        ("coupling_reach", cfg.coupling_reach, 0.0..=LENGTH),
+    ];
+    for (name, v, r) in ranges {
+        bounds::check(name, v, r).map_err(SolidError::Config)?;
+    }
+    bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(SolidError::Config)?;
+    for (k, c) in cfg.clamps.iter().enumerate() {
+        let r = c.region.unwrap_or_default();
+        for v in [r.x0, r.y0, r.x1, r.y1] {
+            bounds::length(&format!("clamps[{k}]"), v).map_err(SolidError::Config)?;
         }
     }
     if cfg.bodies.is_empty() {
@@ -25,6 +37,11 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
         return bad(format!("unknown stress_model {}", cfg.stress_model));
     }
     let domain = rect(&cfg.domain).ok_or_else(|| SolidError::Config("domain missing".into()))?;
+    for (k, p) in cfg.probes.iter().enumerate() {
+        if !domain.contains(p.x, p.y) {
+            return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
+        }
+    }
     let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| rect(&b.rect)).collect();
     sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(SolidError::Config)?;
     let kind = match ProtoKernel::try_from(cfg.kernel) {
@@ -51,12 +68,11 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
     let mut lay = Layout { bodies: Vec::new(), x0: Vec::new(), body_of: Vec::new(), vol0: Vec::new(), rings: Vec::new() };
     for (b, sb) in cfg.bodies.iter().enumerate() {
         let m = sb.material.unwrap_or_default();
-        if !(m.youngs_modulus > 0.0 && m.youngs_modulus.is_finite()) {
-            return bad(format!("bodies[{b}].youngs_modulus must be > 0, got {}", m.youngs_modulus));
-        }
-        if !(m.rho0 > 0.0 && m.rho0.is_finite()) {
-            return bad(format!("bodies[{b}].rho0 must be > 0, got {}", m.rho0));
-        }
+        use cosim_proto::bounds;
+        bounds::check(&format!("bodies[{b}].youngs_modulus"), m.youngs_modulus, bounds::YOUNGS_MODULUS).map_err(SolidError::Config)?;
+        bounds::check(&format!("bodies[{b}].rho0"), m.rho0, bounds::DENSITY).map_err(SolidError::Config)?;
+        // 0 (unset) is a unit thickness.
+        bounds::check(&format!("bodies[{b}].thickness"), sb.thickness, 0.0..=bounds::LENGTH).map_err(SolidError::Config)?;
         if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
             return bad(format!("bodies[{b}].poisson_ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
         }
