@@ -427,7 +427,9 @@ impl SolidSolver {
                 k.ax.push(self.a[i].x);
                 k.ay.push(self.a[i].y);
             }
-            k.volume.push(self.vol0[i] * self.f[i].determinant());
+            // A clamped particle is wall: its F (the mirror clamp's image of
+            // the root's, which inverts under a large rotation) is no volume change.
+            k.volume.push(if self.clamped[i] { self.vol0[i] } else { self.vol0[i] * self.f[i].determinant() });
         }
         for &(c, node, ci) in &self.iface {
             let (ds, n) = interface_segment(&self.chains[c], node, &self.x);

@@ -58,12 +58,16 @@ async fn every_rpc_of_both_servers_needs_the_runs_token() {
         refused("Fluid Advance", c.advance(FluidAdvanceRequest::default()).await);
         refused("Fluid AdvanceStream", c.advance_stream(tokio_stream::iter(vec![FluidAdvanceRequest::default()])).await);
         refused("Fluid Snapshot", c.snapshot(SnapshotRequest::default()).await);
+        refused("Fluid SaveState", c.save_state(SaveStateRequest {}).await);
+        refused("Fluid RestoreState", c.restore_state(SolverState::default()).await);
         refused("Fluid Shutdown", c.shutdown(ShutdownRequest {}).await);
         let mut c = SolidSolverClient::new(s.clone());
         refused("Solid Configure", c.configure(SolidConfig::default()).await);
         refused("Solid Advance", c.advance(SolidAdvanceRequest::default()).await);
         refused("Solid AdvanceStream", c.advance_stream(tokio_stream::iter(vec![SolidAdvanceRequest::default()])).await);
         refused("Solid Snapshot", c.snapshot(SnapshotRequest::default()).await);
+        refused("Solid SaveState", c.save_state(SaveStateRequest {}).await);
+        refused("Solid RestoreState", c.restore_state(SolverState::default()).await);
         refused("Solid Shutdown", c.shutdown(ShutdownRequest {}).await);
         for (ch, service) in [(f, "cosim.v1.FluidSolver"), (s, "cosim.v1.SolidSolver")] {
             let mut h = tonic_health::pb::health_client::HealthClient::new(ch);
@@ -89,7 +93,14 @@ fn a_run_passes_its_token_to_the_servers_it_launches() {
     let out = cosim_tests::tmp("auth-run");
     let o = cosim_tests::small_coupled(&out, &[]);
     assert!(o.status.success(), "{}", cosim_tests::text(&o));
-    // The token is never on a command line: the log records the commands.
-    let log = std::fs::read(out.join("hydrostatic_elastic_plate.mcap")).unwrap();
-    assert!(!log.windows(11).any(|w| w == b"COSIM_TOKEN"), "the log names no token");
+    // The token is never on a command line: the log records the commands
+    // (a token is 32 hex digits).
+    let st = cosim::log::read::LogSteps::open(&out.join("hydrostatic_elastic_plate.mcap")).unwrap();
+    let c = st.config();
+    let args = c.command_line.iter().chain(c.fluid_solver.iter().chain(&c.solid_solver).flat_map(|s| &s.command));
+    for a in args {
+        let hex_run = a.chars().fold((0, 0), |(run, best), ch| if ch.is_ascii_hexdigit() { (run + 1, best.max(run + 1)) } else { (0, best) }).1;
+        assert!(!a.contains("COSIM_TOKEN") && hex_run < 32, "a command line holds a token: {a}");
+    }
+    assert!(c.fluid_solver.as_ref().is_some_and(|s| !s.command.is_empty()), "the log records the commands");
 }
