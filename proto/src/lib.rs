@@ -188,6 +188,40 @@ impl SolidConfig {
     }
 }
 
+impl FluidConfig {
+    /// Each bounded number of the configuration, its name and its range
+    /// (`bounds`): what the built-in fluid takes, and `cosim check` holds
+    /// the case keys of the same names to.
+    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 8] {
+        use bounds::*;
+        [
+            ("h_factor", self.h_factor, H_FACTOR),
+            ("rho0", self.rho0, DENSITY),
+            ("depth", self.depth, DEPTH),
+            ("sound_speed_factor", self.sound_speed_factor, SOUND_SPEED_FACTOR),
+            ("alpha", self.alpha, ALPHA),
+            ("gamma", self.gamma, GAMMA),
+            ("density_diffusion", self.density_diffusion, DENSITY_DIFFUSION),
+            ("cfl", self.cfl, CFL),
+        ]
+    }
+}
+
+impl SolidConfig {
+    /// As `FluidConfig::ranges`, for the solid.
+    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 6] {
+        use bounds::*;
+        [
+            ("h_factor", self.h_factor, H_FACTOR),
+            ("cfl", self.cfl, CFL),
+            ("alpha", self.alpha, ALPHA),
+            ("hourglass", self.hourglass, HOURGLASS),
+            ("damping", self.damping, DAMPING),
+            ("coupling_reach", self.coupling_reach, 0.0..=LENGTH),
+        ]
+    }
+}
+
 /// A 64-bit FNV-1a digest of a message's encoding: `SolverState.config_digest`.
 pub fn digest(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))

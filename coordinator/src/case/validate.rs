@@ -188,19 +188,11 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
 fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(fl) = &lc.case.fluid else { return Ok(()) };
     ck.positive("fluid.dp", fl.dp)?;
-    use cosim_proto::bounds::*;
-    let ranges = [
-        ("h_factor", fl.h_factor, H_FACTOR),
-        ("rho0", fl.rho0, DENSITY),
-        ("depth", fl.depth, DEPTH),
-        ("sound_speed_factor", fl.sound_speed_factor, SOUND_SPEED_FACTOR),
-        ("alpha", fl.alpha, ALPHA),
-        ("gamma", fl.gamma, GAMMA),
-        ("density_diffusion", fl.density_diffusion, DENSITY_DIFFUSION),
-        ("cfl", fl.cfl, CFL),
-    ];
-    for (key, v, r) in ranges {
-        ck.within(&format!("fluid.{key}"), v, r)?;
+    // The numbers the fluid bounds, by the case keys of the same names.
+    if let Some(cfg) = super::contract::fluid_config(&lc.case, None) {
+        for (key, v, r) in cfg.ranges() {
+            ck.within(&format!("fluid.{key}"), v, r)?;
+        }
     }
     if fl.kernel_correction && fl.pair_sweep != PairSweep::Symmetric {
         return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
@@ -238,8 +230,12 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(s) = &lc.case.solid else { return Ok(()) };
     ck.positive("solid.dp", s.dp)?;
     use cosim_proto::bounds::*;
-    for (key, v, r) in [("h_factor", s.h_factor, H_FACTOR), ("cfl", s.cfl, CFL), ("alpha", s.alpha, ALPHA), ("hourglass", s.hourglass, HOURGLASS), ("damping", s.damping, DAMPING)] {
-        ck.within(&format!("solid.{key}"), v, r)?;
+    // The numbers the solid bounds, by the case keys of the same names (its
+    // coupling reach comes from the fluid, not the case).
+    if let Some(cfg) = super::contract::solid_config(&lc.case, 0.0) {
+        for (key, v, r) in cfg.ranges().into_iter().filter(|(k, ..)| *k != "coupling_reach") {
+            ck.within(&format!("solid.{key}"), v, r)?;
+        }
     }
     if s.bodies.is_empty() {
         return Err(err(ck.file, "solid.bodies", "needs at least one body"));

@@ -47,18 +47,8 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
     if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
         return bad(format!("dp must be positive and finite, got {}", cfg.dp));
     }
-    use cosim_proto::bounds::{self, *};
-    let ranges = [
-        ("h_factor", cfg.h_factor, H_FACTOR),
-        ("rho0", cfg.rho0, DENSITY),
-        ("depth", cfg.depth, DEPTH),
-        ("sound_speed_factor", cfg.sound_speed_factor, SOUND_SPEED_FACTOR),
-        ("alpha", cfg.alpha, ALPHA),
-        ("gamma", cfg.gamma, GAMMA),
-        ("density_diffusion", cfg.density_diffusion, DENSITY_DIFFUSION),
-        ("cfl", cfg.cfl, CFL),
-    ];
-    for (name, v, r) in ranges {
+    use cosim_proto::bounds;
+    for (name, v, r) in cfg.ranges() {
         bounds::check(name, v, r).map_err(FluidError::Config)?;
     }
     bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(FluidError::Config)?;

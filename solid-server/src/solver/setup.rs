@@ -11,16 +11,8 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
     if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
         return bad(format!("dp must be positive and finite, got {}", cfg.dp));
     }
-    use cosim_proto::bounds::{self, *};
-    let ranges = [
-        ("h_factor", cfg.h_factor, H_FACTOR),
-        ("cfl", cfg.cfl, CFL),
-        ("alpha", cfg.alpha, ALPHA),
-        ("hourglass", cfg.hourglass, HOURGLASS),
-        ("damping", cfg.damping, DAMPING),
-        ("coupling_reach", cfg.coupling_reach, 0.0..=LENGTH),
-    ];
-    for (name, v, r) in ranges {
+    use cosim_proto::bounds;
+    for (name, v, r) in cfg.ranges() {
         bounds::check(name, v, r).map_err(SolidError::Config)?;
     }
     bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(SolidError::Config)?;
