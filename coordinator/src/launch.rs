@@ -81,11 +81,40 @@ pub fn builtin_command(name: &str) -> Vec<String> {
     vec![path, "--port".into(), "0".into(), "--watch-stdin".into()]
 }
 
+/// Where `program` is: a path (with a `/`) taken from `dir`, a bare name
+/// looked up on the PATH; None if there is no such file.
+pub fn resolve_program(program: &str, dir: &std::path::Path) -> Option<std::path::PathBuf> {
+    if program.contains('/') {
+        let p = dir.join(program);
+        return p.is_file().then_some(p);
+    }
+    std::env::var_os("PATH").and_then(|paths| std::env::split_paths(&paths).map(|d| d.join(program)).find(|p| p.is_file()))
+}
+
+/// The name a launched command goes by: its program's file name, or after
+/// an interpreter (python3 solver.py) its script's.
+pub fn command_name(cmd: &[String]) -> String {
+    let stem = |s: &str| std::path::Path::new(s).file_name().map_or(s.to_string(), |f| f.to_string_lossy().into_owned());
+    let first = cmd.first().map_or(String::new(), |c| stem(c));
+    let interpreter = ["python", "python3", "sh", "bash", "node", "ruby", "perl", "env", "julia", "uv"]
+        .iter()
+        .any(|i| first == *i || first.strip_prefix(i).is_some_and(|v| v.chars().all(|c| c.is_ascii_digit() || c == '.')));
+    match cmd.iter().skip(1).find(|a| !a.starts_with('-')) {
+        Some(script) if interpreter => stem(script),
+        _ => first,
+    }
+}
+
 /// Launches `cmd`, reads `LISTENING host:port` from its stdout, connects and
-/// waits for the gRPC health service to report `service` SERVING.
-pub async fn launch(name: &str, cmd: &[String], service: &str) -> Result<SolverProcess, LaunchError> {
+/// waits for the gRPC health service to report `service` SERVING. `dir`:
+/// its working directory (an external command runs in its case's).
+pub async fn launch(name: &str, cmd: &[String], service: &str, dir: Option<&std::path::Path>) -> Result<SolverProcess, LaunchError> {
     let token = Token::fresh().map_err(|e| LaunchError::Spawn(name.into(), e))?;
-    let mut child = Command::new(&cmd[0])
+    let mut command = Command::new(&cmd[0]);
+    if let Some(d) = dir {
+        command.current_dir(d);
+    }
+    let mut child = command
         .args(&cmd[1..])
         // The secret in the environment, not on the command line (which `ps` shows).
         .env(TOKEN_ENV, token.secret().unwrap_or_default())
@@ -196,8 +225,16 @@ impl SolverProcess {
     /// Why an RPC failed: if the process has exited, say so by name.
     pub fn explain(&mut self, what: &str, status: &tonic::Status) -> String {
         if let Some(c) = self.child.as_mut() {
-            if let Ok(Some(st)) = c.try_wait() {
-                return format!("{} died during {what} ({st})", self.name);
+            // A broken connection may come before the exit is seen: give a
+            // dying process 0.3 s to be reaped, so that it is told as died.
+            let broken = matches!(status.code(), tonic::Code::Unavailable | tonic::Code::Unknown | tonic::Code::Cancelled | tonic::Code::Internal);
+            for _ in 0..if broken { 30 } else { 1 } {
+                if let Ok(Some(st)) = c.try_wait() {
+                    return format!("{} died during {what} ({st})", self.name);
+                }
+                if broken {
+                    std::thread::sleep(Duration::from_millis(10));
+                }
             }
         }
         match status.code() {

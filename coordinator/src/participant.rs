@@ -3,7 +3,7 @@
 //! call, and gRPC errors told as messages that name the server.
 
 use crate::case::ExternalSolver;
-use crate::launch::{attach, builtin_command, launch, SolverProcess, Tls};
+use crate::launch::{attach, builtin_command, command_name, launch, SolverProcess, Tls};
 use crate::lockstep::Lockstep;
 use crate::wire::{AdvanceAnswer, AdvanceRequest};
 use cosim_proto as pb;
@@ -52,6 +52,8 @@ pub struct Participant {
     deadline: Duration,
     /// What the run log records of it.
     pub identity: pb::SolverIdentity,
+    /// Shutdown is sent at the end (not to an attached solver, unless its case asks).
+    send_shutdown: bool,
 }
 
 impl Participant {
@@ -60,9 +62,20 @@ impl Participant {
     /// `case_dir`: where an external solver's `ca` file is read from.
     pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration, case_dir: &std::path::Path) -> Result<Participant, String> {
         let name = role.builtin();
+        let side = if role == Role::Fluid { "fluid" } else { "solid" };
+        // The name every message gives it: the case's, else the program's
+        // (or, attached, its address).
+        let given = external.and_then(|e| e.name.clone());
+        let shown = match external {
+            Some(ExternalSolver { address: Some(a), .. }) => given.clone().unwrap_or_else(|| format!("{side} solver at {a}")),
+            Some(ExternalSolver { command: Some(cmd), .. }) => given.clone().unwrap_or_else(|| command_name(cmd)),
+            _ => name.to_string(),
+        };
         let mut identity = pb::SolverIdentity::default();
+        let mut send_shutdown = true;
         let process = match external {
-            Some(ExternalSolver { address: Some(a), ca, domain, .. }) => {
+            Some(ExternalSolver { address: Some(a), ca, domain, shutdown, .. }) => {
+                send_shutdown = *shutdown;
                 identity.address = a.clone();
                 let tls = match ca {
                     Some(ca) => {
@@ -72,20 +85,23 @@ impl Participant {
                     }
                     None => None,
                 };
-                attach(name, a, role.service(), tls.as_ref()).await
+                attach(&shown, a, role.service(), tls.as_ref()).await
             }
             Some(ExternalSolver { command: Some(cmd), .. }) => {
-                let first = cmd.first().ok_or_else(|| format!("external {name}: empty command"))?;
+                if cmd.first().is_none() {
+                    return Err(format!("external {name}: empty command"));
+                }
                 identity.command = cmd.clone();
-                launch(first, cmd, role.service()).await
+                launch(&shown, cmd, role.service(), Some(case_dir)).await
             }
             _ => {
                 identity.command = builtin_command(name);
-                launch(name, &identity.command, role.service()).await
+                launch(name, &identity.command, role.service(), None).await
             }
         }
         .map_err(|e| e.to_string())?;
         let mut p = Self::over(role, process, deadline);
+        p.send_shutdown = send_shutdown;
         identity.name = p.name().to_string();
         p.identity = identity;
         Ok(p)
@@ -95,7 +111,7 @@ impl Participant {
     pub fn over(role: Role, process: SolverProcess, deadline: Duration) -> Participant {
         let grpc = Grpc::new(process.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
         let identity = pb::SolverIdentity { name: process.name.clone(), address: process.addr.clone(), command: Vec::new() };
-        Participant { role, process, grpc, stream: None, deadline, identity }
+        Participant { role, process, grpc, stream: None, deadline, identity, send_shutdown: true }
     }
 
     pub fn name(&self) -> &str {
@@ -181,6 +197,9 @@ impl Participant {
     /// waiting for it to exit.
     pub async fn shutdown(&mut self, at_once: bool) {
         self.stream = None;
+        if !self.send_shutdown {
+            return;
+        }
         let path = self.path("Shutdown");
         let mut grpc = self.grpc.clone();
         let wait = Duration::from_millis(if at_once { 200 } else { 2000 });

@@ -340,7 +340,8 @@ impl Stepper {
         // Eq. 24 (or the scheme's multiple of it), cut to end at the next output time.
         let dt = schedule::fit_step(t, self.scheme.step_size(self.stable), target);
         let probes = schedule::ends_at(t, dt, target);
-        let mut c = Coupled { fluid, solid, kinematics: self.kinematics.clone(), log: outputs.log.as_mut(), log_every: self.log_every, summary: sum };
+        let n_coupling = sum.steps.coupling_particles as usize;
+        let mut c = Coupled { fluid, solid, kinematics: self.kinematics.clone(), log: outputs.log.as_mut(), log_every: self.log_every, summary: sum, n_coupling };
         let answers = self.scheme.step(&mut c, step, t, dt, probes).await?;
         self.kinematics = c.kinematics;
         self.stable.fluid = answers.fluid.stable_dt;

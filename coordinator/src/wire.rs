@@ -42,6 +42,24 @@ pub struct AdvanceAnswer {
     pub probes: Option<ProbeValues>,
 }
 
+/// What a solver sent for its partner, checked before it is forwarded (the
+/// contract's lengths and finiteness, and `n` coupling particles), so that a
+/// bad answer is blamed on its sender, not on the partner that refuses it.
+pub fn check_partner_data(kinematics: bool, data: &[u8], n: usize) -> Result<(), String> {
+    use prost::Message;
+    if kinematics {
+        let k = cosim_proto::SolidKinematics::decode(data).map_err(|e| format!("SolidKinematics does not decode: {e}"))?;
+        k.validate()?;
+        if k.len() != n {
+            return Err(format!("SolidKinematics has {} coupling particles, Configure answered {n}", k.len()));
+        }
+        Ok(())
+    } else {
+        let l = cosim_proto::FluidLoads::decode(data).map_err(|e| format!("FluidLoads does not decode: {e}"))?;
+        l.validate(n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -58,6 +76,18 @@ mod tests {
 
     fn stats() -> pb::StepStats {
         pb::StepStats { substeps: 3, compute_seconds: 0.25, ..Default::default() }
+    }
+
+    #[test]
+    fn partner_data_is_checked_for_length_and_finiteness() {
+        let k = pb::SolidKinematics { x: vec![0.1, 0.2], y: vec![0.3, 0.4], vx: vec![0.0; 2], vy: vec![0.0; 2], volume: vec![1e-4; 2], ..Default::default() };
+        assert_eq!(check_partner_data(true, &k.encode_to_vec(), 2), Ok(()));
+        assert!(check_partner_data(true, &k.encode_to_vec(), 3).unwrap_err().contains("2 coupling particles"));
+        let mut bad = k.clone();
+        bad.vy[1] = f64::NAN;
+        assert!(check_partner_data(true, &bad.encode_to_vec(), 2).is_err());
+        assert_eq!(check_partner_data(false, &loads().encode_to_vec(), 2), Ok(()));
+        assert!(check_partner_data(false, &loads().encode_to_vec(), 3).unwrap_err().contains("expected 3"));
     }
 
     /// Each twin writes the bytes its contract messages write, and reads them back.

@@ -62,7 +62,7 @@ fn an_attached_solver_over_tls_runs_and_a_wrong_or_missing_ca_is_refused() {
     let o = run_attached(&dir, &addr, ", ca = \"other_ca.pem\", domain = \"localhost\"", token);
     println!("another CA: {}", text(&o).trim());
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(text(&o).contains("solid-server") && text(&o).to_lowercase().contains("certificate"), "another CA: {}", text(&o));
+    assert!(text(&o).contains("solid solver at 127.0.0.1") && text(&o).to_lowercase().contains("certificate"), "another CA: {}", text(&o));
     let o = run_attached(&dir, &addr, "", token);
     println!("without TLS: {}", text(&o).trim());
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));

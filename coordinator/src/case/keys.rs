@@ -145,10 +145,14 @@ pub const NOTES: &[Note] = &[
     n("external.fluid.address", "", "", "", Run),
     n("external.fluid.ca", "", "a PEM file; with address", "", Run),
     n("external.fluid.domain", "", "with ca", "", Run),
+    n("external.fluid.name", "", "", "", Run),
+    n("external.fluid.shutdown", "", "with address", "", Run),
     n("external.solid.command", "", "", "", Run),
     n("external.solid.address", "", "", "", Run),
     n("external.solid.ca", "", "a PEM file; with address", "", Run),
     n("external.solid.domain", "", "with ca", "", Run),
+    n("external.solid.name", "", "", "", Run),
+    n("external.solid.shutdown", "", "with address", "", Run),
 ];
 
 /// One key as the schema describes it.

@@ -614,6 +614,11 @@ pub struct ExternalSolver {
     pub ca: Option<String>,
     /// With `ca`: the name the solver's certificate was issued for (default: the address's host).
     pub domain: Option<String>,
+    /// The name messages give the solver (default: the launched program's, after an interpreter such as python3; for an address, "solid solver at ADDR").
+    pub name: Option<String>,
+    /// With `address`: send the solver Shutdown at the end of the run (default: leave it serving, for the next run).
+    #[serde(default)]
+    pub shutdown: bool,
 }
 
 /// Each default of a key, in one place (the paper's from `cosim_proto::paper`).

@@ -134,6 +134,14 @@ fn external(lc: &LoadedCase) -> Result<(), CaseError> {
             (Some(c), None) if c.first().is_none_or(|p| p.is_empty()) => return Err(err(&lc.path, &key("command"), "is empty: it needs the program to launch")),
             _ => {}
         }
+        if let Some(program) = e.command.as_ref().and_then(|c| c.first()) {
+            if crate::launch::resolve_program(program, lc.dir()).is_none() {
+                return Err(err(&lc.path, &key("command"), format!("{program}: no such program (a path is taken from the case's directory, a bare name from the PATH)")));
+            }
+        }
+        if e.shutdown && e.address.is_none() {
+            return Err(err(&lc.path, &key("shutdown"), "is for a solver attached by address (a launched one is always stopped)"));
+        }
         if e.ca.is_some() && e.address.is_none() {
             return Err(err(&lc.path, &key("ca"), "TLS is for a solver attached by address (a launched one is on this host's loopback)"));
         }

@@ -7,7 +7,7 @@
 use crate::participant::{Participant, Role};
 use crate::sinks::mcap::{RunLog, Topic};
 use crate::sinks::summary::RunSummary;
-use crate::wire::{AdvanceAnswer, AdvanceRequest};
+use crate::wire::{check_partner_data, AdvanceAnswer, AdvanceRequest};
 use bytes::Bytes;
 use cosim_proto as pb;
 use std::time::Instant;
@@ -22,6 +22,8 @@ pub struct Coupled<'a> {
     pub log: Option<&'a mut RunLog>,
     pub log_every: u64,
     pub summary: &'a mut RunSummary,
+    /// The coupling particles (the solid's Configure answer).
+    pub n_coupling: usize,
 }
 
 /// A solver's answer to one Advance.
@@ -64,6 +66,9 @@ pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64,
     }
     let req = AdvanceRequest { t, dt, partner: Some(c.kinematics.clone()), probes };
     let (loads, fluid) = timed_advance(c.fluid, c.summary, req).await?;
+    if fluid.stats.blow_up.is_none() {
+        check_partner_data(false, &loads, c.n_coupling).map_err(|e| format!("{} sent bad loads at step {step}, t = {t} s: {e}", c.fluid.name()))?;
+    }
     if let Some(l) = log.as_mut() {
         l.write_encoded(Topic::FluidToSolid, t + dt, loads.clone());
         l.write(Topic::stats(Role::Fluid), t + dt, &fluid.stats);
@@ -74,6 +79,9 @@ pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64,
     }
     let req = AdvanceRequest { t, dt, partner: Some(loads), probes };
     let (kinematics, solid) = timed_advance(c.solid, c.summary, req).await?;
+    if solid.stats.blow_up.is_none() {
+        check_partner_data(true, &kinematics, c.n_coupling).map_err(|e| format!("{} sent bad kinematics at step {step}, t = {} s: {e}", c.solid.name(), t + dt))?;
+    }
     c.kinematics = kinematics;
     if let Some(l) = log.as_mut() {
         l.write(Topic::stats(Role::Solid), t + dt, &solid.stats);

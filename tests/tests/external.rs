@@ -1,0 +1,67 @@
+//! An external solver as a third party would give one: attached by address
+//! (left serving after a run, so that a second run can use it), launched
+//! from the case's directory under a name of its own, and a missing program
+//! refused by `cosim check`.
+use cosim_tests::*;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+fn plate_with(dir: &Path, external: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(case("hydrostatic_elastic_plate.toml")).unwrap();
+    let path = dir.join("plate.toml");
+    std::fs::write(&path, format!("{text}\n[external]\nsolid = {external}\n")).unwrap();
+    path
+}
+
+fn run(case: &Path, out: &Path) -> std::process::Output {
+    let mut c = cosim();
+    c.arg("run").arg(case).arg("--out").arg(out).arg("--quiet");
+    c.args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s])).args(["--set", "run.end_time=0.005", "--set", "run.vtk=false", "--set", "run.rpc_timeout=30"]);
+    c.output().unwrap()
+}
+
+#[test]
+fn an_attached_solver_serves_two_runs_and_is_named_by_its_address() {
+    let dir = tmp("attached");
+    let mut solid = Command::new(bin_dir().join("solid-server")).args(["--port", "0"]).env_remove("COSIM_TOKEN").stdout(Stdio::piped()).spawn().unwrap();
+    let mut line = String::new();
+    BufReader::new(solid.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("LISTENING ").unwrap().to_string();
+    let case = plate_with(&dir, &format!("{{ address = \"{addr}\" }}"));
+    for k in 0..2 {
+        let o = run(&case, &dir.join(format!("out{k}")));
+        assert!(o.status.success(), "run {k} against the attached solver: {}", text(&o));
+    }
+    assert!(solid.try_wait().unwrap().is_none(), "the attached solver was shut down");
+    let info = cosim().args(["log", "info"]).arg(dir.join("out1/hydrostatic_elastic_plate.mcap")).output().unwrap();
+    assert!(text(&info).contains(&format!("solid solver: solid solver at {addr} (attached at {addr})")), "{}", text(&info));
+    let _ = solid.kill();
+    let _ = solid.wait();
+}
+
+#[test]
+fn a_launched_solver_runs_in_its_cases_directory_under_its_name() {
+    let dir = tmp("launched");
+    std::os::unix::fs::symlink(bin_dir().join("solid-server"), dir.join("my-beam")).unwrap();
+    let case = plate_with(&dir, "{ command = [\"./my-beam\", \"--port\", \"0\", \"--watch-stdin\"] }");
+    let o = run(&case, &dir.join("out"));
+    assert!(o.status.success(), "{}", text(&o));
+    let info = cosim().args(["log", "info"]).arg(dir.join("out/hydrostatic_elastic_plate.mcap")).output().unwrap();
+    assert!(text(&info).contains("solid solver: my-beam (launched as ./my-beam"), "{}", text(&info));
+    // Its name in a blow-up: the solid stopped at once by a huge load.
+    let named = plate_with(&dir, "{ command = [\"./my-beam\", \"--port\", \"0\", \"--watch-stdin\"], name = \"the beam\" }");
+    let mut c = cosim();
+    c.arg("run").arg(&named).arg("--out").arg(dir.join("blow")).arg("--quiet");
+    c.args(COARSE_PLATE.iter().flat_map(|s| ["--set", *s])).args(["--set", "run.end_time=0.01", "--set", "run.vtk=false", "--set", "solid.bodies.0.youngs_modulus=1e-3"]);
+    let o = c.output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(text(&o).contains("blow-up in the beam at step"), "{}", text(&o));
+
+    let missing = plate_with(&dir, "{ command = [\"./no-such-solver\"] }");
+    let o = cosim().arg("check").arg(&missing).output().unwrap();
+    assert!(o.status.code() == Some(2) && text(&o).contains("external.solid.command") && text(&o).contains("no such program"), "{}", text(&o));
+    let both = plate_with(&dir, "{ command = [\"./my-beam\"], address = \"127.0.0.1:1\" }");
+    let o = cosim().arg("check").arg(&both).output().unwrap();
+    assert!(o.status.code() == Some(2) && text(&o).contains("not both"), "{}", text(&o));
+}
