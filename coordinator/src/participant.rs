@@ -88,7 +88,7 @@ impl Participant {
                 attach(&shown, a, role.service(), tls.as_ref()).await
             }
             Some(ExternalSolver { command: Some(cmd), .. }) => {
-                if cmd.first().is_none() {
+                if cmd.is_empty() {
                     return Err(format!("external {name}: empty command"));
                 }
                 identity.command = cmd.clone();
