@@ -4,7 +4,7 @@
 
 use crate::case::ExternalSolver;
 use crate::launch::{attach, builtin_command, command_name, launch, SolverProcess, Tls};
-use crate::lockstep::Lockstep;
+use crate::lockstep::{Called, Lockstep};
 use crate::wire::{AdvanceAnswer, AdvanceRequest};
 use cosim_proto as pb;
 use http::uri::PathAndQuery;
@@ -161,33 +161,42 @@ impl Participant {
         .await
     }
 
-    /// Opens the lockstep Advance stream; a solver that does not serve it
-    /// (UNIMPLEMENTED) stays on unary calls.
-    pub async fn open_stream(&mut self) -> Result<(), String> {
+    /// Starts the lockstep Advance stream; it opens with the first Advance,
+    /// and a solver that does not serve it (UNIMPLEMENTED) is then driven
+    /// with unary calls.
+    pub fn open_stream(&mut self) {
         let path = self.path("AdvanceStream");
         let mut grpc = self.grpc.clone();
-        let open = Lockstep::open(|rx| async move {
+        self.stream = Some(Lockstep::open(|rx| async move {
             grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
             let r: Result<Response<Streaming<AdvanceAnswer>>, Status> = grpc.streaming(Request::new(rx), path, ProstCodec::default()).await;
             r
-        });
-        self.stream = match tokio::time::timeout(self.deadline, open).await {
-            Ok(Ok(l)) => l,
-            Ok(Err(status)) => return Err(self.explain("AdvanceStream", &status)),
-            Err(_) => return Err(format!("{}: AdvanceStream exceeded its deadline of {:?}", self.name(), self.deadline)),
-        };
-        Ok(())
+        }));
     }
 
     /// One Advance, over the stream if open.
     pub async fn advance(&mut self, req: AdvanceRequest) -> Result<AdvanceAnswer, String> {
         match self.stream.take() {
             Some(mut l) => {
-                let r = self.within("Advance", l.call(req)).await;
-                self.stream = Some(l);
-                r
+                let called = self.within_stream(l.call(req.clone())).await?;
+                match called {
+                    Called::Answer(a) => {
+                        self.stream = Some(l);
+                        Ok(a.into_inner())
+                    }
+                    Called::Unimplemented => self.call("Advance", req).await,
+                }
             }
             None => self.call("Advance", req).await,
+        }
+    }
+
+    /// Awaits a stream call within the deadline; its error names the server.
+    async fn within_stream<T>(&mut self, call: impl std::future::Future<Output = Result<T, Status>>) -> Result<T, String> {
+        match tokio::time::timeout(self.deadline, call).await {
+            Ok(Ok(r)) => Ok(r),
+            Ok(Err(status)) => Err(self.explain("Advance", &status)),
+            Err(_) => Err(format!("{}: Advance exceeded its deadline of {:?}", self.name(), self.deadline)),
         }
     }
 

@@ -168,11 +168,7 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
     let config = configured.config.clone();
     let mut stepper = Stepper::new(lc, s, configured);
     if case.run.advance_stream && s.fluid.is_some() && s.solid.is_some() {
-        for p in s.all() {
-            let Some(opened) = interrupt.guard(p.open_stream()).await else { return Ok(()) };
-            opened?;
-            sum.solver_mut(p.role).streamed = p.streamed();
-        }
+        s.all().into_iter().for_each(Participant::open_stream);
     }
     let (mut schedule, progress) = (Schedule::new(&case.run), Progress::new(case.run.end_time, quiet));
     let mut checkpoints = Checkpoints::new(&case.run);
@@ -226,6 +222,9 @@ async fn drive(lc: &LoadedCase, out: &Path, quiet: bool, s: &mut Solvers, sum: &
         progress.show(t, sum, loop0);
     }
     progress.done();
+    for p in s.all() {
+        sum.solver_mut(p.role).streamed = p.streamed();
+    }
     sum.steps.coupled = step;
     sum.set_loop_time(loop_before + loop0.elapsed().as_secs_f64());
     outputs.close(&s.roles(), sum)?;

@@ -112,12 +112,21 @@ pub struct Host {
     pub advance_stream: bool,
     /// Answer the probes an Advance asks for (`probes`).
     pub advance_probes: bool,
+    /// Send AdvanceStream's response headers only with its first answer.
+    pub late_stream_headers: bool,
 }
 
 impl Host {
     /// AdvanceStream: each request through `advance(solver, request,
     /// answer_probes)`, or UNIMPLEMENTED with `--no-advance-stream`.
-    pub fn lockstep<S, Req, Resp>(&self, solver: &Hosted<S>, inbound: tonic::Streaming<Req>, advance: fn(&Hosted<S>, Req, bool) -> Result<Resp, Status>) -> Result<LockstepStream<Resp>, Status>
+    /// With `--late-stream-headers` the first answer is computed before the
+    /// response (and its headers) is returned, as Python's grpc does.
+    pub async fn lockstep<S, Req, Resp>(
+        &self,
+        solver: &Hosted<S>,
+        mut inbound: tonic::Streaming<Req>,
+        advance: fn(&Hosted<S>, Req, bool) -> Result<Resp, Status>,
+    ) -> Result<LockstepStream<Resp>, Status>
     where
         S: Send + 'static,
         Req: Send + 'static,
@@ -127,7 +136,14 @@ impl Host {
             return Err(Status::unimplemented("AdvanceStream is off (--no-advance-stream)"));
         }
         let (solver, answer_probes) = (solver.clone(), self.advance_probes);
-        Ok(lockstep(inbound, move |r| advance(&solver, r, answer_probes)))
+        let step = move |r| advance(&solver, r, answer_probes);
+        if self.late_stream_headers {
+            use futures_util::StreamExt;
+            let Some(first) = inbound.message().await? else { return Ok(Box::pin(futures_util::stream::empty())) };
+            let first = step(first)?;
+            return Ok(Box::pin(futures_util::stream::once(async move { Ok(first) }).chain(lockstep(inbound, step))));
+        }
+        Ok(lockstep(inbound, step))
     }
 
     /// Shutdown: the binary stops serving.
@@ -156,7 +172,7 @@ where
     use clap::{CommandFactory, FromArgMatches};
     let args = ServeArgs::from_arg_matches(&ServeArgs::command().name(program).about(about).get_matches()).unwrap_or_else(|e| e.exit());
     let shutdown = Arc::new(Notify::new());
-    let host = Host { shutdown: shutdown.clone(), advance_stream: !args.no_advance_stream, advance_probes: !args.no_advance_probes };
+    let host = Host { shutdown: shutdown.clone(), advance_stream: !args.no_advance_stream, advance_probes: !args.no_advance_probes, late_stream_headers: args.late_stream_headers };
     if let Err(e) = serve(args, Routes::new(service(host)), Svc::NAME, shutdown).await {
         eprintln!("{program}: {e}");
         std::process::exit(1);
@@ -228,6 +244,11 @@ pub struct ServeArgs {
     /// fallback).
     #[arg(long)]
     pub no_advance_probes: bool,
+    /// Send AdvanceStream's response headers with its first answer, not when
+    /// the stream opens, as Python's grpc does (to exercise a coordinator
+    /// that must send the first request before it sees any headers).
+    #[arg(long)]
+    pub late_stream_headers: bool,
 }
 
 /// `--watch-stdin`: a thread of its own blocks on standard input and ends

@@ -79,7 +79,7 @@ macro_rules! solver_service {
             type AdvanceStreamStream = $crate::LockstepStream<$response>;
 
             async fn advance_stream(&self, req: ::tonic::Request<::tonic::Streaming<$request>>) -> Result<::tonic::Response<Self::AdvanceStreamStream>, ::tonic::Status> {
-                self.host.lockstep(&self.solver, req.into_inner(), advance).map(::tonic::Response::new)
+                self.host.lockstep(&self.solver, req.into_inner(), advance).await.map(::tonic::Response::new)
             }
 
             async fn snapshot(&self, req: ::tonic::Request<cosim_proto::SnapshotRequest>) -> Result<::tonic::Response<$snapshot>, ::tonic::Status> {

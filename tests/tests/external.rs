@@ -65,3 +65,18 @@ fn a_launched_solver_runs_in_its_cases_directory_under_its_name() {
     let o = cosim().arg("check").arg(&both).output().unwrap();
     assert!(o.status.code() == Some(2) && text(&o).contains("not both"), "{}", text(&o));
 }
+
+/// A solver that sends AdvanceStream's response headers only with its first
+/// answer (as Python's grpc does) is driven over the stream: the coordinator
+/// sends the first request without waiting for headers.
+#[test]
+fn a_stream_whose_headers_come_with_the_first_answer_is_driven() {
+    let dir = tmp("late-headers");
+    let solid = bin_dir().join("solid-server");
+    let case = plate_with(&dir, &format!("{{ command = [{solid:?}, \"--port\", \"0\", \"--watch-stdin\", \"--late-stream-headers\"] }}"));
+    let t0 = std::time::Instant::now();
+    let o = run(&case, &dir.join("out"));
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(t0.elapsed() < std::time::Duration::from_secs(20), "the run waited for headers");
+    assert!(summary(&dir.join("out")).solid.streamed, "the solid was not driven over its stream");
+}
