@@ -204,6 +204,12 @@ async fn connect(name: &str, addr: &str, service: &str, token: Token, tls: Optio
                     return Err(unhealthy(format!("health status {}", r.get_ref().status)));
                 }
             }
+            Ok(Err(e)) if e.code() == tonic::Code::NotFound => {
+                return Err(unhealthy(format!("its health service does not know `{service}`: a solver must report that service SERVING (grpc.health.v1.Health)")));
+            }
+            Ok(Err(e)) if e.code() == tonic::Code::Unimplemented => {
+                return Err(unhealthy(format!("it serves no health service (grpc.health.v1.Health, which must report `{service}` SERVING)")));
+            }
             Ok(Err(e)) => {
                 // A transport failure (TLS against plain text, say) does not
                 // mend itself: 2 s of it is enough.

@@ -80,3 +80,21 @@ fn a_stream_whose_headers_come_with_the_first_answer_is_driven() {
     assert!(t0.elapsed() < std::time::Duration::from_secs(20), "the run waited for headers");
     assert!(summary(&dir.join("out")).solid.streamed, "the solid was not driven over its stream");
 }
+
+/// A server whose health service does not report the solid's service (here a
+/// fluid server given as the solid) is refused at once, saying what is missing.
+#[test]
+fn a_server_that_is_not_a_solid_solver_is_refused_with_the_reason() {
+    let dir = tmp("not-a-solid");
+    let mut fluid = Command::new(bin_dir().join("fluid-server")).args(["--port", "0"]).env_remove("COSIM_TOKEN").stdout(Stdio::piped()).spawn().unwrap();
+    let mut line = String::new();
+    BufReader::new(fluid.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("LISTENING ").unwrap().to_string();
+    let t0 = std::time::Instant::now();
+    let o = run(&plate_with(&dir, &format!("{{ address = \"{addr}\" }}")), &dir.join("out"));
+    let _ = fluid.kill();
+    let _ = fluid.wait();
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("does not know `cosim.v1.SolidSolver`"), "{}", text(&o));
+    assert!(t0.elapsed() < std::time::Duration::from_secs(5), "took {:?}", t0.elapsed());
+}
