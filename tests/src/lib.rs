@@ -99,3 +99,21 @@ pub fn spawn_long_plate(out: &std::path::Path, steps: u64) -> std::process::Chil
     }
     child
 }
+
+/// Starts the built-in server `name` on a free port with `args` and, in its
+/// environment, `token` (None: none, even if the test's has one); returns
+/// the child and the `host:port` it announced.
+pub fn start_server(name: &str, args: &[&std::ffi::OsStr], token: Option<&str>) -> (std::process::Child, String) {
+    use std::io::BufRead;
+    let mut c = Command::new(bin_dir().join(name));
+    c.args(["--port", "0"]).args(args).stdout(std::process::Stdio::piped());
+    match token {
+        Some(t) => c.env("COSIM_TOKEN", t),
+        None => c.env_remove("COSIM_TOKEN"),
+    };
+    let mut child = c.spawn().unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("LISTENING ").unwrap_or_else(|| panic!("{name} announced no address: {line:?}")).to_string();
+    (child, addr)
+}

@@ -6,19 +6,14 @@
 use cosim_proto::fluid_solver_client::FluidSolverClient;
 use cosim_proto::solid_solver_client::SolidSolverClient;
 use cosim_proto::*;
-use cosim_tests::bin_dir;
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Channel;
 
 const SECRET: &str = "0123456789abcdef0123456789abcdef";
 
 fn start(name: &str) -> (std::process::Child, String) {
-    let mut child = Command::new(bin_dir().join(name)).args(["--port", "0"]).env("COSIM_TOKEN", SECRET).stdout(Stdio::piped()).spawn().unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    (child, format!("http://{}", line.trim().strip_prefix("LISTENING ").unwrap()))
+    let (child, addr) = cosim_tests::start_server(name, &[], Some(SECRET));
+    (child, format!("http://{addr}"))
 }
 
 /// Adds `authorization: Bearer <token>` to every call (None: no header).

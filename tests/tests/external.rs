@@ -3,9 +3,7 @@
 //! from the case's directory under a name of its own, and a missing program
 //! refused by `cosim check`.
 use cosim_tests::*;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Command, Stdio};
 
 fn plate_with(dir: &Path, external: &str) -> std::path::PathBuf {
     let text = std::fs::read_to_string(case("hydrostatic_elastic_plate.toml")).unwrap();
@@ -24,10 +22,7 @@ fn run(case: &Path, out: &Path) -> std::process::Output {
 #[test]
 fn an_attached_solver_serves_two_runs_and_is_named_by_its_address() {
     let dir = tmp("attached");
-    let mut solid = Command::new(bin_dir().join("solid-server")).args(["--port", "0"]).env_remove("COSIM_TOKEN").stdout(Stdio::piped()).spawn().unwrap();
-    let mut line = String::new();
-    BufReader::new(solid.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("LISTENING ").unwrap().to_string();
+    let (mut solid, addr) = start_server("solid-server", &[], None);
     let case = plate_with(&dir, &format!("{{ address = \"{addr}\" }}"));
     for k in 0..2 {
         let o = run(&case, &dir.join(format!("out{k}")));
@@ -86,10 +81,7 @@ fn a_stream_whose_headers_come_with_the_first_answer_is_driven() {
 #[test]
 fn a_server_that_is_not_a_solid_solver_is_refused_with_the_reason() {
     let dir = tmp("not-a-solid");
-    let mut fluid = Command::new(bin_dir().join("fluid-server")).args(["--port", "0"]).env_remove("COSIM_TOKEN").stdout(Stdio::piped()).spawn().unwrap();
-    let mut line = String::new();
-    BufReader::new(fluid.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("LISTENING ").unwrap().to_string();
+    let (mut fluid, addr) = start_server("fluid-server", &[], None);
     let t0 = std::time::Instant::now();
     let o = run(&plate_with(&dir, &format!("{{ address = \"{addr}\" }}")), &dir.join("out"));
     let _ = fluid.kill();

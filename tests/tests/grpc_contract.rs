@@ -4,9 +4,7 @@
 use cosim_proto::fluid_solver_client::FluidSolverClient;
 use cosim_proto::solid_solver_client::SolidSolverClient;
 use cosim_proto::*;
-use cosim_tests::{bin_dir, paper_fluid};
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use cosim_tests::paper_fluid;
 use tokio_stream::StreamExt;
 
 /// Starts a server binary on a free port; returns the child and its address.
@@ -15,10 +13,8 @@ fn start(name: &str) -> (std::process::Child, String) {
 }
 
 fn start_with(name: &str, flags: &[&str]) -> (std::process::Child, String) {
-    let mut child = Command::new(bin_dir().join(name)).args(["--port", "0"]).args(flags).stdout(Stdio::piped()).spawn().unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("LISTENING ").expect("announces its address").to_string();
+    let flags: Vec<&std::ffi::OsStr> = flags.iter().map(|f| f.as_ref()).collect();
+    let (child, addr) = cosim_tests::start_server(name, &flags, None);
     assert!(addr.starts_with("127.0.0.1:"), "binds loopback: {addr}");
     (child, format!("http://{addr}"))
 }

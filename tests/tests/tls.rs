@@ -3,9 +3,8 @@
 //! run's token; without TLS, or with another CA, the solver is refused by
 //! name with the reason.
 use cosim_tests::*;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 
 /// A CA and a certificate it signed for `localhost`: (ca.pem, cert.pem, key.pem).
 fn certificates() -> (String, String, String) {
@@ -21,19 +20,8 @@ fn certificates() -> (String, String, String) {
 
 /// solid-server serving TLS on loopback with the run's token; its address.
 fn tls_solid(dir: &Path, token: &str) -> (Child, String) {
-    let mut child = Command::new(bin_dir().join("solid-server"))
-        .args(["--port", "0", "--tls-cert"])
-        .arg(dir.join("solid.pem"))
-        .arg("--tls-key")
-        .arg(dir.join("solid.key"))
-        .env("COSIM_TOKEN", token)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("LISTENING ").unwrap_or_else(|| panic!("{line}")).to_string();
-    (child, addr)
+    let (cert, key) = (dir.join("solid.pem"), dir.join("solid.key"));
+    start_server("solid-server", &["--tls-cert".as_ref(), cert.as_os_str(), "--tls-key".as_ref(), key.as_os_str()], Some(token))
 }
 
 /// The coarse plate, its solid attached at `addr` with `tls` in its
