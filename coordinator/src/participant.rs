@@ -35,6 +35,13 @@ impl Role {
             Role::Solid => "solid-server",
         }
     }
+    /// "fluid" or "solid", as file names and messages say it.
+    pub fn side(self) -> &'static str {
+        match self {
+            Role::Fluid => "fluid",
+            Role::Solid => "solid",
+        }
+    }
     /// The case section its configuration comes from.
     pub fn section(self) -> &'static str {
         match self {
@@ -62,7 +69,7 @@ impl Participant {
     /// `case_dir`: where an external solver's `ca` file is read from.
     pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration, case_dir: &std::path::Path) -> Result<Participant, String> {
         let name = role.builtin();
-        let side = if role == Role::Fluid { "fluid" } else { "solid" };
+        let side = role.side();
         // The name every message gives it: the case's, else the program's
         // (or, attached, its address).
         let given = external.and_then(|e| e.name.clone());

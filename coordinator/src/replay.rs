@@ -96,7 +96,7 @@ fn picture(path: &Path, title: &str, x: &[f64], y: &[f64], value: &[f64]) -> Res
 async fn dump(p: &mut Participant, dir: &Path, h: &pb::StepHeader, kin: Option<&bytes::Bytes>, loads: Option<&bytes::Bytes>) -> Result<Vec<std::path::PathBuf>, String> {
     use prost::Message;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let side = if p.role == Role::Fluid { "fluid" } else { "solid" };
+    let side = p.role.side();
     let vtu = dir.join(format!("{side}_step{:07}.vtu", h.step));
     let snap = crate::sinks::Snapshot::take(p, true).await?;
     let png = dir.join(format!("{side}_step{:07}.png", h.step));

@@ -82,6 +82,22 @@ const LEGITIMATE: &[(&str, &[f64])] = &[
     ("solid probes[0].y", &[0.0, 1e-300]),
 ];
 
+/// Configure `build` with `base` and each field set to each of `BAD` in
+/// turn; fails the test on a panic. Returns the "side field = value" taken.
+fn configure_with_each<C: Clone, E: std::fmt::Display>(base: &C, side: &str, fields: Vec<(&'static str, fn(&mut C, f64))>, build: impl Fn(C) -> Result<(), E>) -> Vec<String> {
+    let mut accepted = Vec::new();
+    for (name, set) in fields {
+        for v in BAD {
+            let mut c = base.clone();
+            set(&mut c, v);
+            if survives(&format!("{side} Configure with {name} = {v}"), || build(c)) {
+                accepted.push(format!("{side} {name} = {v:e}"));
+            }
+        }
+    }
+    accepted
+}
+
 /// Runs `f` and fails the test if it panics; returns whether it answered Ok.
 fn survives<T, E: std::fmt::Display>(what: &str, f: impl FnOnce() -> Result<T, E>) -> bool {
     match catch_unwind(AssertUnwindSafe(f)) {
@@ -94,31 +110,10 @@ fn survives<T, E: std::fmt::Display>(what: &str, f: impl FnOnce() -> Result<T, E
 fn hostile_configure_and_advance_calls_never_panic() {
     let (mut fc0, sc0) = plate();
     fc0.solid = Some(SolidSolver::new(sc0.clone()).unwrap().kinematics());
-    let (mut calls, mut refused, mut accepted) = (0, 0, Vec::new());
-    for (name, set) in fluid_fields() {
-        for v in BAD {
-            let mut c = fc0.clone();
-            set(&mut c, v);
-            calls += 1;
-            if !survives(&format!("fluid Configure with {name} = {v}"), || FluidSolver::new(c)) {
-                refused += 1;
-            } else {
-                accepted.push(format!("fluid {name} = {v:e}"));
-            }
-        }
-    }
-    for (name, set) in solid_fields() {
-        for v in BAD {
-            let mut c = sc0.clone();
-            set(&mut c, v);
-            calls += 1;
-            if !survives(&format!("solid Configure with {name} = {v}"), || SolidSolver::new(c)) {
-                refused += 1;
-            } else {
-                accepted.push(format!("solid {name} = {v:e}"));
-            }
-        }
-    }
+    let mut accepted = configure_with_each(&fc0, "fluid", fluid_fields(), |c| FluidSolver::new(c).map(|_| ()));
+    accepted.extend(configure_with_each(&sc0, "solid", solid_fields(), |c| SolidSolver::new(c).map(|_| ())));
+    let mut calls = BAD.len() * (fluid_fields().len() + solid_fields().len());
+    let mut refused = calls - accepted.len();
     // The hostile values a solver takes are legitimate ones (no gravity, no
     // viscosity, a wall or clamp further out, a probe at 0 inside the
     // domain); every other is refused.

@@ -175,7 +175,7 @@ impl Outputs {
                 row[i] = snap.probe_values().get(k).copied().unwrap_or(f64::NAN);
             }
             if let Some(vtk) = self.vtk.as_mut().filter(|_| due.vtk) {
-                let side = if p.role == Role::Fluid { "fluid" } else { "solid" };
+                let side = p.role.side();
                 let file = format!("{}_{side}_{:05}.vtu", self.stem, self.vtk_count);
                 let (path, format) = (self.out.join(&file), self.vtk_format);
                 vtk.write(move || snap.write_vtu(&path, format))?;
@@ -207,7 +207,7 @@ impl Outputs {
         if let Some(mut vtk) = self.vtk.take() {
             vtk.finish()?;
             for &r in roles {
-                let side = if r == Role::Fluid { "fluid" } else { "solid" };
+                let side = r.side();
                 self.pvd[r as usize].write(&self.out.join(format!("{}_{side}.pvd", self.stem))).map_err(|e| e.to_string())?;
             }
         }
