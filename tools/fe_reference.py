@@ -27,7 +27,7 @@ moving, and prints them:
                to cases/reference/fe_q9_obstacle_root_step_ux.tsv.
 
 Needs numpy and scipy (pip install numpy scipy), from the repository root:
-  python3 tools/fe_reference.py [cantilever|plate|sag|root_step|large[-neo|-svk|-paper]]
+  python3 tools/fe_reference.py [cantilever|plate|sag|root_step|large[-neo|-svk|-paper]|water_plate[-dead|-hydrostatic][-paper|-svk]]
 """
 import sys
 
@@ -254,32 +254,74 @@ def pk1(f, law, mu, lam):
     return np.linalg.det(f)[..., None, None] * sig @ fit
 
 
+class TotalLagrangian:
+    """Static total-Lagrangian finite elements on a Q9 mesh: internal forces
+    and their tangent (Newton, with a finite-difference material tangent)
+    for the solver's constitutive laws (pk1)."""
+
+    def __init__(self, mesh, law, mu, lam):
+        self.mesh, self.law, self.mu, self.lam = mesh, law, mu, lam
+        ne = len(mesh.conn)
+        self.dofs = np.stack([2 * mesh.conn, 2 * mesh.conn + 1], axis=2).reshape(ne, 18)
+        self.rows = np.repeat(self.dofs, 18, axis=1).ravel()
+        self.cols = np.tile(self.dofs, (1, 18)).ravel()
+        # G maps the 18 element dofs to the 4 entries of grad u (row-major) at each Gauss point.
+        self.gs, self.ws = [], []
+        for gi, wi in zip(*GAUSS):
+            for gj, wj in zip(*GAUSS):
+                nx_, dnx = lagrange3(gi)
+                ny_, dny = lagrange3(gj)
+                dndx = np.outer(dnx, ny_).ravel() * 2 / mesh.hx
+                dndy = np.outer(nx_, dny).ravel() * 2 / mesh.hy
+                g = np.zeros((4, 18))
+                g[0, 0::2], g[1, 0::2], g[2, 1::2], g[3, 1::2] = dndx, dndy, dndx, dndy
+                self.gs.append(g)
+                self.ws.append(wi * wj * mesh.hx * mesh.hy / 4)
+
+    def internal(self, u):
+        """Internal nodal forces at displacement u and their tangent."""
+        ne, n = len(self.dofs), 2 * self.mesh.n
+        ue = u[self.dofs]
+        fint = np.zeros((ne, 18))
+        kel = np.zeros((ne, 18, 18))
+        for g, w in zip(self.gs, self.ws):
+            f = np.eye(2) + (ue @ g.T).reshape(ne, 2, 2)
+            p = pk1(f, self.law, self.mu, self.lam)
+            fint += w * p.reshape(ne, 4) @ g
+            eps = 1e-7
+            a = np.zeros((ne, 4, 4))
+            for m in range(4):
+                d = np.zeros(4)
+                d[m] = eps
+                a[:, :, m] = (pk1(f + d.reshape(2, 2), self.law, self.mu, self.lam) - pk1(f - d.reshape(2, 2), self.law, self.mu, self.lam)).reshape(ne, 4) / (2 * eps)
+            kel += w * np.einsum("ai,eab,bj->eij", g, a, g)
+        r = np.zeros(n)
+        np.add.at(r, self.dofs.ravel(), fint.ravel())
+        return r, sp.csr_matrix((kel.ravel(), (self.rows, self.cols)), shape=(n, n))
+
+    def solve(self, u, fext, free, scale):
+        """Newton to equilibrium with the external forces fext(u) (a follower
+        load is refreshed every iteration, its own tangent left out)."""
+        for _ in range(60):
+            fint, kk = self.internal(u)
+            r = fext(u) - fint
+            du = np.zeros_like(u)
+            du[free] = spla.spsolve(kk[free][:, free].tocsc(), r[free])
+            u = u + du
+            if np.abs(du).max() < 1e-11 * scale:
+                return u
+        raise RuntimeError("Newton did not converge")
+
+
 def large_deflection(refine, alpha=10.0, law="neo", steps=40):
     """Paper 5.3: L = 0.1, H = 0.01, plane stress, nu = 0.3, a dead tip load
     F L^2 / (E I) = alpha spread evenly over the end face; total Lagrangian,
     Newton with a finite-difference material tangent. Returns (u_x, u_y) / L
     at (L, 0)."""
     l, h, e, nu = 0.1, 0.01, 1.0e6, 0.3
-    mu, lam = e / (2 * (1 + nu)), e * nu / (1 - nu * nu)
     mesh = Mesh(0.0, -h / 2, l, h, 10 * refine, refine)
-    ne = len(mesh.conn)
-    dofs = np.stack([2 * mesh.conn, 2 * mesh.conn + 1], axis=2).reshape(ne, 18)
-    rows = np.repeat(dofs, 18, axis=1).ravel()
-    cols = np.tile(dofs, (1, 18)).ravel()
-    # G maps the 18 element dofs to the 4 entries of grad u (row-major) at each Gauss point.
-    gs, ws = [], []
-    for gi, wi in zip(*GAUSS):
-        for gj, wj in zip(*GAUSS):
-            nx_, dnx = lagrange3(gi)
-            ny_, dny = lagrange3(gj)
-            dndx = np.outer(dnx, ny_).ravel() * 2 / mesh.hx
-            dndy = np.outer(nx_, dny).ravel() * 2 / mesh.hy
-            g = np.zeros((4, 18))
-            g[0, 0::2], g[1, 0::2], g[2, 1::2], g[3, 1::2] = dndx, dndy, dndx, dndy
-            gs.append(g)
-            ws.append(wi * wj * mesh.hx * mesh.hy / 4)
-    fixed = clamped_dofs(mesh, 0.0)
-    free = np.setdiff1d(np.arange(2 * mesh.n), fixed)
+    tl = TotalLagrangian(mesh, law, e / (2 * (1 + nu)), e * nu / (1 - nu * nu))
+    free = np.setdiff1d(np.arange(2 * mesh.n), clamped_dofs(mesh, 0.0))
     end = np.where(np.abs(mesh.x - l) < 1e-12)[0]
     p_total = alpha * e * h ** 3 / 12 / l ** 2
     f_unit = np.zeros(2 * mesh.n)
@@ -287,31 +329,56 @@ def large_deflection(refine, alpha=10.0, law="neo", steps=40):
     u = np.zeros(2 * mesh.n)
     tip = mesh.node(l, 0.0)
     for k in range(1, steps + 1):
-        fext = f_unit * p_total * k / steps
-        for it in range(30):
-            ue = u[dofs]
-            fint = np.zeros((ne, 18))
-            kel = np.zeros((ne, 18, 18))
-            for g, w in zip(gs, ws):
-                f = np.eye(2) + (ue @ g.T).reshape(ne, 2, 2)
-                p = pk1(f, law, mu, lam)
-                fint += w * p.reshape(ne, 4) @ g
-                eps = 1e-7
-                a = np.zeros((ne, 4, 4))
-                for m in range(4):
-                    d = np.zeros(4)
-                    d[m] = eps
-                    a[:, :, m] = (pk1(f + d.reshape(2, 2), law, mu, lam) - pk1(f - d.reshape(2, 2), law, mu, lam)).reshape(ne, 4) / (2 * eps)
-                kel += w * np.einsum("ai,eab,bj->eij", g, a, g)
-            r = fext.copy()
-            np.add.at(r, dofs.ravel(), -fint.ravel())
-            kk = sp.csr_matrix((kel.ravel(), (rows, cols)), shape=(2 * mesh.n, 2 * mesh.n))
-            du = np.zeros(2 * mesh.n)
-            du[free] = spla.spsolve(kk[free][:, free].tocsc(), r[free])
-            u += du
-            if np.abs(du).max() < 1e-10 * l:
-                break
+        u = tl.solve(u, lambda _u, k=k: f_unit * p_total * k / steps, free, l)
     return u[2 * tip] / l, u[2 * tip + 1] / l
+
+
+def water_plate(refine, law="paper", load="hydrostatic", steps=5, e=3.3e6):
+    """cases/hydrostatic_elastic_plate.toml: a plate 0.2 x 0.015 m (E = 3.3 MPa,
+    nu = 0, rho 1000; nu = 0 makes plane strain and plane stress one) clamped
+    on its end faces x = 0 and 0.2, under its own weight and 0.1 m of water,
+    geometrically nonlinear (total Lagrangian). load = "dead": the water as a
+    uniform vertical traction rho_w g h on the top face (the linear beam's
+    load); "hydrostatic": the water's pressure rho_w g (h + s - mean s) on
+    the deformed top face, along its normal, where s is the face's sag (the
+    water deepens over the sag, and its surface falls by the sag's mean).
+    Returns the sag at mid-span, mid-thickness (0.1, -0.0075)."""
+    l, t, rho, rho_w, h, g = 0.2, 0.015, 1000.0, 1000.0, 0.1, 9.81
+    mesh = Mesh(0.0, -t, l, t, 14 * refine, refine)
+    tl = TotalLagrangian(mesh, law, e / 2, 0.0)
+    _, m = mesh.assemble(d_matrix(e, 0.0, True), rho)
+    weight = np.zeros(2 * mesh.n)
+    weight[1::2] = -g * (m @ np.tile([0.0, 1.0], mesh.n))[1::2]
+    free = np.setdiff1d(np.arange(2 * mesh.n), np.concatenate([clamped_dofs(mesh, 0.0), clamped_dofs(mesh, l)]))
+    nx = (mesh.nnx - 1) // 2
+    top = [[(2 * i + a) * mesh.nny + mesh.nny - 1 for a in range(3)] for i in range(nx)]
+
+    def water(u):
+        f = np.zeros(2 * mesh.n)
+        ux, uy = u[0::2], u[1::2]
+        quad = []
+        for nodes in top:
+            for gp, wg in zip(*GAUSS):
+                nn, dn = lagrange3(gp)
+                sag = -nn @ uy[nodes]
+                quad.append((nodes, nn, dn, wg, sag))
+        mean_sag = sum(wg * mesh.hx / 2 * sag for _, _, _, wg, sag in quad) / l
+        for nodes, nn, dn, wg, sag in quad:
+            if load == "dead":
+                f[2 * np.array(nodes) + 1] -= wg * mesh.hx / 2 * nn * rho_w * g * h
+                continue
+            p = rho_w * g * (h + sag - mean_sag)
+            dx = dn @ (mesh.x[nodes] + ux[nodes])
+            dy = dn @ (mesh.y[nodes] + uy[nodes])
+            # -p n ds with n ds = (-dy, dx) dxi on a face run in +x with the solid below.
+            f[2 * np.array(nodes)] += wg * nn * p * dy
+            f[2 * np.array(nodes) + 1] -= wg * nn * p * dx
+        return f
+
+    u = np.zeros(2 * mesh.n)
+    for k in range(1, steps + 1):
+        u = tl.solve(u, lambda v, k=k: (weight + water(v)) * k / steps, free, l)
+    return -u[2 * mesh.node(l / 2, -t / 2) + 1]
 
 
 def main():
@@ -322,6 +389,15 @@ def main():
             for refine in (2, 4, 8):
                 ux, uy = large_deflection(refine, law=law)
                 print(f"large deflection ({law}) elements through the thickness {refine:3d}: u_x/L = {ux:.4f}, u_y/L = {uy:.4f}", flush=True)
+            continue
+        if name.startswith("water_plate"):
+            # water_plate[-dead|-hydrostatic][-paper|-svk]
+            parts = name.split("-")[1:]
+            load = next((q for q in parts if q in ("dead", "hydrostatic")), "hydrostatic")
+            law = next((q for q in parts if q in ("paper", "svk", "neo")), "paper")
+            for refine in (2, 4, 8):
+                w = water_plate(refine, law=law, load=load)
+                print(f"water_plate ({load}, {law}) elements through the thickness {refine:3d}: w_mid = {w * 1e3:.4f} mm", flush=True)
             continue
         if name == "root_step":
             for refine in (1, 2, 4):

@@ -92,7 +92,7 @@ fn cost(s: &RunSummary) {
 fn probes(s: &RunSummary) {
     for c in &s.probes.comparisons {
         println!(
-            "probe {} vs {}: peak {:.5} at t = {:.4} (reference {:.5} at {:.4}, {:+.2} %), RMS difference {:.5} ({:.1} % of reference peak)",
+            "probe {} vs {}: peak {:.5} at t = {:.4} (reference {:.5} at {:.4}, {:+.2} %; ours the extremum of the same sign in the reference's lobe {:.3}-{:.3} s), RMS difference {:.5} ({:.1} % of reference peak)",
             c.probe,
             c.reference,
             c.peak,
@@ -100,6 +100,8 @@ fn probes(s: &RunSummary) {
             c.peak_ref,
             c.t_peak_ref,
             100.0 * (c.peak - c.peak_ref) / c.peak_ref.abs().max(1e-300),
+            c.window.0,
+            c.window.1,
             c.rms,
             100.0 * c.rms / c.peak_ref.abs().max(1e-300)
         );

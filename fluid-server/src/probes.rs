@@ -52,3 +52,27 @@ pub fn pressure_at(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel)
         0.0
     }
 }
+
+/// Pressure at a point by a linear moving-least-squares fit over the fluid
+/// particles within the kernel's support (`Probe.interpolate`): exact for a
+/// pressure linear in space, so a hydrostatic pressure is read without the
+/// Shepard average's one-sided bias at a wall or a bed. The wall's dummy
+/// particles are left out (their pressure is itself extrapolated from the
+/// fluid, Eq. 8), so at a wall the value is extrapolated from the fluid's
+/// side. Where the fluid particles do not fix a plane (in air, a thin
+/// sheet), the Shepard average.
+pub fn pressure_fitted(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
+    let (mut nb, mut ids) = (Vec::new(), Vec::new());
+    grid.for_each_neighbour_below(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
+        if j < p.n_fluid {
+            nb.push((p.x[j] - px, p.y[j] - py, p.mass[j] / p.rho[j] * k.w_r2(r2)));
+            ids.push(j);
+        }
+    });
+    let mut w = Vec::new();
+    if !sph::mls::linear_weights(&nb, k.h, &mut w) {
+        return pressure_at(px, py, p, grid, k);
+    }
+    // In neighbour-visit order, which the cell list fixes: thread-count independent.
+    ids.iter().zip(&w).map(|(&j, wj)| wj * p.p[j]).sum()
+}

@@ -24,5 +24,5 @@ pub fn with_tank(mut c: FluidConfig, w: f64, ht: f64) -> FluidConfig {
 }
 
 pub fn probe(name: &str, kind: ProbeKind, x: f64, y: f64) -> Probe {
-    Probe { name: name.into(), kind: kind as i32, x, y }
+    Probe { name: name.into(), kind: kind as i32, x, y, interpolate: false }
 }

@@ -10,7 +10,7 @@
 use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, Motion, RefPair, Stress, V2};
 use crate::interface::{interface_segment, Chain};
 use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
-use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, Probe, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
+use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, CellGrid, Kernel, KernelKind, Rect};
@@ -97,8 +97,11 @@ pub struct SolidSolver {
     /// Mirror clamp (option): (ghost, image) pairs, the ghost a clamped
     /// particle that takes minus its image's displacement; and a buffer for
     /// the ghosts' elastic accelerations.
-    ghosts: Vec<(usize, usize)>,
+    ghosts: Vec<setup::Ghost>,
     ghost_acc: Vec<V2>,
+    /// Per probe, the weights of its material point (`Probe.interpolate`),
+    /// or None: the nearest particle.
+    probe_points: Vec<Option<Vec<(usize, f64)>>>,
 }
 
 /// Fraction of the Verlet stability limit 2 / omega_max used with the
@@ -211,8 +214,11 @@ impl SolidSolver {
             u.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, u)| *u = x[i] - x0[i]);
             // Mirror clamp: the ghost's displacement is minus its image's, so
             // the displacement field is odd about the clamp face and vanishes on it.
-            for &(g, m) in &self.ghosts {
-                u[g] = -u[m];
+            for (g, image) in &self.ghosts {
+                u[*g] = match image.as_slice() {
+                    [(m, w)] if *w == 1.0 => -u[*m],
+                    _ => -image.iter().fold(V2::zeros(), |s, &(m, w)| s + u[m] * w),
+                };
             }
         }
         let (bonds, u, bodies, body_of) = (&self.bonds, &self.u, &self.bodies, &self.body_of);
@@ -268,9 +274,12 @@ impl SolidSolver {
                 let prm = MomentumParams { rho0: b.rho0, h, alpha: 0.0, c: b.c, hourglass: 0.0, youngs: b.youngs };
                 *ag = internal_acceleration(g, bonds.row(g), &inp, &prm);
             });
-            for (k, &(g, m)) in ghosts.iter().enumerate() {
-                let ratio = bodies[body_of[g] as usize].rho0 * vol0[g] / (bodies[body_of[m] as usize].rho0 * vol0[m]);
-                self.a[m] -= self.ghost_acc[k] * ratio;
+            // With the image a fit, u_ghost = -sum_m w_m u_m: each m takes its weight's share.
+            for (k, (g, image)) in ghosts.iter().enumerate() {
+                for &(m, w) in image {
+                    let ratio = bodies[body_of[*g] as usize].rho0 * vol0[*g] / (bodies[body_of[m] as usize].rho0 * vol0[m]);
+                    self.a[m] -= self.ghost_acc[k] * (ratio * w);
+                }
             }
         }
         for &(i, acc, ramp_time) in &self.load_particles {
@@ -473,9 +482,21 @@ impl SolidSolver {
         })
     }
 
-    pub fn probe(&self, pr: &Probe) -> f64 {
+    pub fn probe(&self, k: usize) -> f64 {
+        let pr = &self.cfg.probes[k];
         let i = self.nearest(pr.x, pr.y);
         let b = &self.bodies[self.body_of[i] as usize];
+        if let Some(w) = &self.probe_points[k] {
+            let at = |f: &dyn Fn(usize) -> f64| w.iter().map(|&(j, wj)| wj * f(j)).sum::<f64>();
+            let sigma = || M2::from_fn(|r, c| at(&|j| self.state[j].sigma[(r, c)]));
+            return match ProbeKind::try_from(pr.kind) {
+                Ok(ProbeKind::ProbeDisplacementX) => at(&|j| self.x[j].x - self.x0[j].x),
+                Ok(ProbeKind::ProbeDisplacementY) => at(&|j| self.x[j].y - self.x0[j].y),
+                Ok(ProbeKind::ProbeStressYy) => sigma()[(1, 1)],
+                Ok(ProbeKind::ProbeVonMises) => von_mises(&sigma(), b.plane_strain, b.nu),
+                _ => f64::NAN,
+            };
+        }
         match ProbeKind::try_from(pr.kind) {
             Ok(ProbeKind::ProbeDisplacementX) => self.x[i].x - self.x0[i].x,
             Ok(ProbeKind::ProbeDisplacementY) => self.x[i].y - self.x0[i].y,
@@ -489,7 +510,7 @@ impl SolidSolver {
     }
 
     pub fn probe_values(&self) -> Vec<f64> {
-        self.cfg.probes.iter().map(|p| self.probe(p)).collect()
+        (0..self.cfg.probes.len()).map(|k| self.probe(k)).collect()
     }
 
     pub fn snapshot(&self, particles: bool) -> SolidSnapshot {

@@ -7,7 +7,7 @@ pub fn prect(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
 }
 
 pub fn probe(name: &str, kind: ProbeKind, x: f64, y: f64) -> Probe {
-    Probe { name: name.into(), kind: kind as i32, x, y }
+    Probe { name: name.into(), kind: kind as i32, x, y, interpolate: false }
 }
 
 /// The paper's solid scheme (`cosim_proto::paper`).
@@ -20,7 +20,7 @@ pub fn paper_solid(dp: f64) -> SolidConfig {
 pub fn beam(mut c: SolidConfig, l: f64, hh: f64, clamp_layers: usize, mat: SolidMaterial, plane_strain: bool, thickness: f64) -> SolidConfig {
     let cl = clamp_layers as f64 * c.dp;
     c.bodies.push(SolidBody { rect: Some(prect(-cl, -hh / 2.0, l, hh / 2.0)), material: Some(mat), plane_strain, thickness });
-    c.clamps.push(Clamp { region: Some(prect(-cl - 1.0, -1.0, 0.0, 1.0)) });
+    c.clamps.push(Clamp { region: Some(prect(-cl - 1.0, -1.0, 0.0, 1.0)), shape: None });
     c.domain = Some(prect(-cl - l, -2.0 * l, 2.0 * l, 2.0 * l));
     c
 }

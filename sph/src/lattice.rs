@@ -105,12 +105,12 @@ pub fn tile_rect(r: &Rect, dp: f64) -> (Vec<[f64; 2]>, f64) {
 /// support (a case's fixed 0.0096 m at a finer dp) are trimmed to it this way,
 /// exactly: the region is found by a flood fill on cells of dp / 2 and the
 /// reach widened by dp / 2 to cover the cells' size.
-pub fn walls_within_reach(fluid: &[[f64; 2]], blocks: &[Rect], wall: &[[f64; 2]], reach: f64, dp: f64) -> Vec<bool> {
+pub fn walls_within_reach(fluid: &[[f64; 2]], blocks: &[crate::Shape], wall: &[[f64; 2]], reach: f64, dp: f64) -> Vec<bool> {
     if blocks.is_empty() {
         return vec![true; wall.len()];
     }
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for b in blocks {
+    for b in blocks.iter().map(|b| b.bounds()) {
         (x0, y0, x1, y1) = (x0.min(b.x0), y0.min(b.y0), x1.max(b.x1), y1.max(b.y1));
     }
     let cs = 0.5 * dp;
@@ -205,7 +205,8 @@ mod tests {
         let blocks = [Rect::new(-0.0096, -0.0096, 0.0, 0.584), Rect::new(0.584, -0.0096, 0.5936, 0.584), Rect::new(0.0, -0.0096, 0.292, 0.0), Rect::new(0.304, -0.0096, 0.584, 0.0)];
         let fluid = fill_rect(&Rect::new(0.0, 0.0, 0.146, 0.292), dp);
         let wall: Vec<[f64; 2]> = blocks.iter().flat_map(|b| tile_rect(b, dp).0).collect();
-        let keep = walls_within_reach(&fluid, &blocks, &wall, 3.0 * 1.33 * dp, dp);
+        let shapes: Vec<crate::Shape> = blocks.iter().map(|&b| crate::Shape::Rect(b)).collect();
+        let keep = walls_within_reach(&fluid, &shapes, &wall, 3.0 * 1.33 * dp, dp);
         let depth = |p: &[f64; 2]| {
             // distance to the tank's inside (x in [0, 0.584], y >= 0) or to the gap
             let dx = (-p[0]).max(p[0] - 0.584).max(0.0);

@@ -3,11 +3,14 @@
 
 pub mod kernel;
 pub mod lattice;
+pub mod mls;
 pub mod neighbours;
 pub mod reduce;
+pub mod shape;
 pub mod viscosity;
 
 pub use kernel::{Kernel, KernelKind};
 pub use lattice::{check_lattice_size, fill_rect, tank_walls, tile_rect, wall_layers, walls_within_reach, Rect};
 pub use neighbours::{CellGrid, PairVisitor};
+pub use shape::Shape;
 pub use viscosity::{ArtificialViscosity, ConstantDensityViscosity};

@@ -121,16 +121,16 @@ fn probes_come_with_the_advance_answers_or_from_snapshots_alike() {
     assert!(csv == csv_novtk);
 }
 
-/// The elastic gate (paper 5.4, the experiment's rubber) at the paper's coarsest
-/// spacing through the three processes to t = 0.14 s, past its first peak
-/// (at t = 0.116 s): the free end moves
-/// downstream and its peak horizontal displacement is within 25 % of the
-/// experiment's (Antoci et al. 2007: 46.0 mm at t = 0.16 s), and no fluid
-/// particle enters the gate (the run would stop on it). Measured: 36.4 mm at
-/// t = 0.116 s, -20.8 % (the 12 MPa gate opens less than the experiment at
-/// every dp).
+/// The elastic gate (paper 5.4, the experiment's rubber, plane stress as the
+/// published 2-D solutions) at the paper's coarsest spacing through the three
+/// processes to t = 0.14 s, past its first peak (at t = 0.118 s): the free
+/// end moves downstream and its peak horizontal displacement lies within the
+/// spread of the two published numerical solutions of the same gate (Yang et
+/// al., SPH-FEM: 35.5 mm; Antoci et al. 2007, SPH: 50.1 mm), and no fluid
+/// particle enters the gate (the run would stop on it). Measured: 38.9 mm
+/// (the experiment's 46.0 mm, reached at 0.16 s, is above every 2-D solution).
 #[test]
-fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
+fn coarse_elastic_gate_deflects_downstream_within_the_published_solutions() {
     let out = tmp("gate");
     let o = run_case("elastic_gate.toml", &out, &["run.end_time=0.14", "run.log_every=0", "run.vtk=false"]);
     assert!(o.status.success(), "{}", text(&o));
@@ -138,14 +138,17 @@ fn coarse_elastic_gate_deflects_downstream_like_the_experiment() {
     let ux = csv_column(&csv, 1);
     let peak = ux.iter().cloned().fold(f64::MIN, f64::max);
     let min = ux.iter().cloned().fold(f64::MAX, f64::min);
-    println!("gate peak ux {peak:.5} m (experiment 0.04602), most negative {min:.5}");
+    println!("gate peak ux {peak:.5} m (Yang et al. 0.03546, Antoci et al. SPH 0.05014), most negative {min:.5}");
     assert!(min > -0.002, "the gate moved upstream: {min}");
-    assert!((peak - 0.04602).abs() < 0.25 * 0.04602, "peak {peak}");
+    assert!((0.03546..=0.05014).contains(&peak), "peak {peak} outside the published solutions' spread");
     assert!(out.join("elastic_gate_ux.png").exists());
 }
 
+/// The obstacle's spacing in CI (the shipped case is at the paper's 0.0012).
+const AT_0_0024: [&str; 2] = ["fluid.dp=0.0024", "solid.dp=0.0024"];
+
 /// The multi-rate option against the paper's one exchange per fluid step, on
-/// the shipped obstacle (dp 0.0024) to t = 0.2 s, where the wave has bent it
+/// the obstacle with the paper's fluid at dp 0.0024 to t = 0.2 s, where the wave has bent it
 /// about 36 mm: with k = 3 fluid steps per exchange the top corner's
 /// displacement stays within 5 % of the peak in RMS over the run (measured:
 /// 2.5 %; the steep rising flank lags up to 2.5 ms, 2.8 mm at t = 0.192 s),
@@ -160,6 +163,8 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
             .arg("--out")
             .arg(&out)
             .args(["--set", "run.end_time=0.2", "--set", "run.log_every=0", "--set", "run.vtk=false"])
+            .args(AT_0_0024.iter().flat_map(|s| ["--set", s]))
+            .args(["--set", "fluid.kernel=gaussian", "--set", "fluid.kernel_correction=false", "--set", "fluid.density_diffusion=0", "--set", "fluid.cfl=0.25"])
             .arg("--set")
             .arg(format!("coupling.fluid_substeps={k}"))
             .output()
@@ -179,7 +184,7 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
     assert!(n3 * 5 < n1 * 2, "exchanges {n3} vs {n1}");
 }
 
-/// Issue 5's goal for the obstacle, checked at the shipped dp 0.0024: the top
+/// Issue 5's goal for the obstacle, checked at dp 0.0024: the top
 /// corner's displacement lies in the band of the two references (Meduri et
 /// al. 2017, Ryzhakov et al. 2010; +-1 mm of digitisation) up to the first
 /// peak of their mean, and ours peaks within 5 % of that mean. Run with the
@@ -191,8 +196,8 @@ fn multi_rate_exchange_matches_one_exchange_per_step() {
 #[test]
 fn obstacle_with_density_diffusion_stays_in_the_references_band() {
     let out = tmp("obstacle-band");
-    let fast = ["fluid.kernel=wendland_c2", "coupling.fluid_substeps=3", "fluid.cfl=0.5", "fluid.density_diffusion=0.1"];
-    let o = run_case("dam_break_elastic_obstacle.toml", &out, ["run.end_time=0.27", "run.log_every=0", "run.vtk=false"].iter().chain(&fast));
+    let fast = ["fluid.kernel=wendland_c2", "coupling.fluid_substeps=3", "fluid.cfl=0.5", "fluid.density_diffusion=0.1", "fluid.kernel_correction=false"];
+    let o = run_case("dam_break_elastic_obstacle.toml", &out, ["run.end_time=0.27", "run.log_every=0", "run.vtk=false"].iter().chain(&AT_0_0024).chain(&fast));
     assert!(o.status.success(), "{}", text(&o));
     // The coordinator's count (`band` on the case's probe, `sinks::compare::band`).
     let sum = summary(&out);

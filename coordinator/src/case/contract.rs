@@ -13,7 +13,7 @@ pub fn probes_of(case: &Case, side: Side) -> Vec<pb::Probe> {
 }
 
 fn probe(p: &ProbeSpec) -> pb::Probe {
-    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y }
+    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y, interpolate: p.interpolate }
 }
 
 /// The fluid's Configure. `described`: the fluid's own description of its
@@ -22,7 +22,8 @@ fn probe(p: &ProbeSpec) -> pb::Probe {
 /// run once the solid is configured.
 pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Option<pb::FluidConfig> {
     let f = case.fluid.as_ref()?;
-    let mut walls: Vec<pb::Rect> = f.walls.iter().map(rect).collect();
+    let mut walls: Vec<pb::Rect> = f.walls.iter().filter_map(|w| w.rect()).map(rect).collect();
+    let wall_shapes: Vec<pb::Shape> = f.walls.iter().filter(|w| w.rect().is_none()).map(|w| w.pb()).collect();
     if let (Some(t), Some(d)) = (&f.tank, described) {
         walls.extend(super::geometry::tank_walls(t, f.dp, t.layers.map_or(d.wall_layers, |l| l as u32)));
     }
@@ -49,6 +50,7 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         cfl: f.cfl,
         fluid_blocks: f.blocks.iter().map(rect).collect(),
         wall_blocks: walls,
+        wall_shapes,
         wall_motion: f.motion.as_ref().map(|m| pb::WallMotion { amplitude: m.amplitude, period: m.period, axis: m.axis as u32 }),
         domain: Some(rect(&case.domain)),
         probes: probes_of(case, Side::Fluid),
@@ -82,7 +84,7 @@ pub fn solid_config(case: &Case, coupling_reach: f64) -> Option<pb::SolidConfig>
                 thickness: b.thickness,
             })
             .collect(),
-        clamps: s.clamps.iter().map(|r| pb::Clamp { region: Some(rect(r)) }).collect(),
+        clamps: s.clamps.iter().map(|c| match c.rect() { Some(r) => pb::Clamp { region: Some(rect(r)), shape: None }, None => pb::Clamp { region: None, shape: Some(c.pb()) } }).collect(),
         loads: s.loads.iter().map(|l| pb::Load { region: Some(rect(&l.rect)), fx: l.fx, fy: l.fy, ramp_time: l.ramp_time }).collect(),
         initial_velocity: s.initial_velocity.as_ref().map(|p| pb::PlateModeVelocity { x_clamp: p.x_clamp, length: p.length, kl: p.kl, v_tip: p.v_tip }),
         alpha: s.alpha,

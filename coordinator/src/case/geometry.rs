@@ -28,6 +28,7 @@ pub fn warnings(lc: &LoadedCase, d: &pb::FluidDescription) -> Vec<String> {
         .iter()
         .enumerate()
         .filter_map(|(k, w)| {
+            let w = w.rect()?;
             let thick = (w[2] - w[0]).min(w[3] - w[1]);
             (thick < support * (1.0 - 1e-6)).then(|| {
                 format!(

@@ -17,6 +17,43 @@ use serde::{Deserialize, Serialize};
 /// [x0, y0, x1, y1], m.
 pub type R4 = [f64; 4];
 
+/// A wall or a clamp: a rectangle `[x0, y0, x1, y1]`, a circle
+/// `{ circle = [cx, cy, r] }` or a polygon `{ polygon = [[x, y], ...] }`
+/// (vertices in order, either sense), m.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(untagged, expecting = "a rectangle [x0, y0, x1, y1], { circle = [cx, cy, r] } or { polygon = [[x, y], ...] }")]
+pub enum Region {
+    Rect(R4),
+    Circle { circle: [f64; 3] },
+    Polygon { polygon: Vec<[f64; 2]> },
+}
+
+impl Region {
+    pub fn rect(&self) -> Option<&R4> {
+        match self {
+            Region::Rect(r) => Some(r),
+            _ => None,
+        }
+    }
+    pub fn shape(&self) -> sph::Shape {
+        match self {
+            Region::Rect(r) => sph::Shape::Rect(sph::Rect::new(r[0], r[1], r[2], r[3])),
+            Region::Circle { circle: [cx, cy, r] } => sph::Shape::Circle { cx: *cx, cy: *cy, r: *r },
+            Region::Polygon { polygon } => sph::Shape::Polygon(polygon.clone()),
+        }
+    }
+    /// The contract's shape (a rectangle goes as a `Rect` where one is taken).
+    pub fn pb(&self) -> pb::Shape {
+        use pb::shape::Kind;
+        let kind = match self {
+            Region::Rect(r) => Kind::Rect(pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }),
+            Region::Circle { circle: [cx, cy, r] } => Kind::Circle(pb::Circle { cx: *cx, cy: *cy, r: *r }),
+            Region::Polygon { polygon } => Kind::Polygon(pb::Polygon { x: polygon.iter().map(|p| p[0]).collect(), y: polygon.iter().map(|p| p[1]).collect() }),
+        };
+        pb::Shape { kind: Some(kind) }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
@@ -274,9 +311,9 @@ pub struct Fluid {
     /// Rectangles of fluid [x0, y0, x1, y1].
     pub blocks: Vec<R4>,
     pub tank: Option<Tank>,
-    /// Extra wall rectangles, filled with dummy particles.
+    /// Extra walls (rectangles, circles, polygons), filled with dummy particles.
     #[serde(default)]
-    pub walls: Vec<R4>,
+    pub walls: Vec<Region>,
     pub motion: Option<Motion>,
     /// Height of the free surface for the initial hydrostatic pressure (0: each block's top).
     #[serde(default)]
@@ -396,9 +433,9 @@ pub struct Solid {
     #[serde(default)]
     pub damping: f64,
     pub bodies: Vec<Body>,
-    /// Rectangles whose particles are held fixed.
+    /// Regions (rectangles, circles, polygons) whose particles are held fixed.
     #[serde(default)]
-    pub clamps: Vec<R4>,
+    pub clamps: Vec<Region>,
     /// Loads on the bodies.
     #[serde(default)]
     pub loads: Vec<Load>,
@@ -538,6 +575,15 @@ pub struct ProbeSpec {
     /// y of the probe point.
     #[serde(default)]
     pub y: f64,
+    /// Read the field at the point itself by a linear moving-least-squares
+    /// fit over the particles within the kernel's support, exact for a
+    /// linear field: for the solid's displacement and stress at the material
+    /// point (reference coordinates, on a surface or between rows, at any
+    /// spacing); for the fluid's pressure from the fluid particles (next to
+    /// a wall extrapolated from the fluid side, the dummies left out).
+    /// false: the nearest particle (solid), the Shepard average (pressure).
+    #[serde(default)]
+    pub interpolate: bool,
     /// Subtracted from the solver's value (e.g. the still-water level for an elevation).
     #[serde(default)]
     pub offset: f64,

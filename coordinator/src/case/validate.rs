@@ -24,7 +24,7 @@ fn no_overlaps(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let mut regions: Vec<(String, R4)> = Vec::new();
     if let Some(f) = &lc.case.fluid {
         regions.extend(f.blocks.iter().enumerate().map(|(k, b)| (format!("fluid.blocks[{k}]"), *b)));
-        regions.extend(f.walls.iter().enumerate().map(|(k, b)| (format!("fluid.walls[{k}]"), *b)));
+        regions.extend(f.walls.iter().enumerate().filter_map(|(k, b)| Some((format!("fluid.walls[{k}]"), *b.rect()?))));
     }
     if let Some(s) = &lc.case.solid {
         regions.extend(s.bodies.iter().enumerate().map(|(k, b)| (format!("solid.bodies[{k}].rect"), b.rect)));
@@ -89,6 +89,22 @@ impl Checks<'_> {
             Ok(())
         } else {
             Err(err(self.file, key, "must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0"))
+        }
+    }
+    /// A rectangle as `rect`; a circle or polygon that is a region, its
+    /// bounds inside the domain.
+    fn region(&self, key: &str, r: &super::Region, domain: Option<&R4>) -> Result<(), CaseError> {
+        if let Some(r) = r.rect() {
+            return self.rect(key, r);
+        }
+        let shape = r.shape();
+        if let Some(why) = shape.invalid() {
+            return Err(err(self.file, key, why));
+        }
+        let b = shape.bounds();
+        match domain {
+            Some(d) if !inside(&[b.x0, b.y0, b.x1, b.y1], d) => Err(err(self.file, key, format!("reaches outside the domain {d:?}"))),
+            _ => Ok(()),
         }
     }
     fn rect_in_domain(&self, key: &str, r: &R4, domain: &R4) -> Result<(), CaseError> {
@@ -219,7 +235,17 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         }
     }
     for (k, b) in fl.walls.iter().enumerate() {
-        ck.rect(&format!("fluid.walls[{k}]"), b)?;
+        ck.region(&format!("fluid.walls[{k}]"), b, Some(&lc.case.domain))?;
+    }
+    // A wall that is not a rectangle may not cover fluid: no fluid lattice
+    // point of a block inside it.
+    for (k, w) in fl.walls.iter().enumerate().filter(|(_, w)| w.rect().is_none()) {
+        let shape = w.shape();
+        for (b, r) in fl.blocks.iter().enumerate() {
+            if sph::fill_rect(&sph::Rect::new(r[0], r[1], r[2], r[3]), fl.dp).iter().any(|p| shape.contains(p[0], p[1])) {
+                return Err(err(ck.file, &format!("fluid.walls[{k}]"), format!("covers fluid of fluid.blocks[{b}] {r:?}: fluid and walls may touch but not overlap")));
+            }
+        }
     }
     if let Some(t) = &fl.tank {
         ck.positive("fluid.tank.width", t.width)?;
@@ -261,7 +287,8 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         }
     }
     for (k, r) in s.clamps.iter().enumerate() {
-        ck.rect(&format!("solid.clamps[{k}]"), r)?;
+        // A clamp may reach past the domain: it only selects particles.
+        ck.region(&format!("solid.clamps[{k}]"), r, None)?;
     }
     for (k, l) in s.loads.iter().enumerate() {
         ck.rect(&format!("solid.loads[{k}].rect"), &l.rect)?;
@@ -288,6 +315,10 @@ fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
                 None if scale != 1.0 => return Err(err(f, &key(name), format!("is needed with {scale_key} = {scale}: say what {what} is, with its unit"))),
                 None => {}
             }
+        }
+        use super::ProbeKind as K;
+        if p.interpolate && !matches!(p.kind, K::Pressure | K::DisplacementX | K::DisplacementY | K::StressYy | K::VonMises) {
+            return Err(err(f, &key("interpolate"), format!("a {} probe does not interpolate (only pressure, displacement and stress probes read the field at their point)", p.kind.name())));
         }
         if let Some(first) = c.probes[..k].iter().position(|q| q.name == p.name) {
             return Err(err(f, &key("name"), format!("{:?} is already the name of probes[{first}] (names head the CSV columns and name the plots)", p.name)));
@@ -349,6 +380,10 @@ mod tests {
             ("hydrostatic.toml", &["name=\"../x\""], "name"),
             ("hydrostatic.toml", &["name=\"/tmp/x\""], "name"),
             ("hydrostatic.toml", &["probes.0.name=\"p,bed\""], "probes[0].name"),
+            ("dam_break.toml", &["probes.0.interpolate=true"], "probes[0].interpolate"),
+            ("dam_break_elastic_obstacle.toml", &["solid.clamps=[{circle=[0.298, -0.5, 0]}]"], "solid.clamps[0]"),
+            ("dam_break_elastic_obstacle.toml", &["fluid.walls=[{polygon=[[0.05, 0.1], [0.1, 0.1], [0.07, 0.2]]}]"], "fluid.walls[0]"),
+            ("dam_break_elastic_obstacle.toml", &["fluid.walls=[{polygon=[[0.4, 0.1], [0.5, 0.1]]}]"], "fluid.walls[0]"),
             ("dam_break.toml", &["probes.0.label=\"Z, x / a\""], "probes[0].label"),
             ("hydrostatic.toml", &["probes.0.scale=2"], "probes[0].label"),
             ("hydrostatic.toml", &["probes.0.time_scale=2"], "probes[0].time_label"),

@@ -23,11 +23,17 @@ pub fn interp(ts: &[f64], vs: &[f64], t: f64) -> f64 {
 pub struct Comparison {
     pub probe: String,
     pub reference: String,
-    /// Largest |value| of ours and of the reference over the reference's time span.
+    /// The reference's largest |value| over its time span, and ours at the
+    /// same extremum: the largest value of the same sign within the lobe
+    /// around the reference's (the times, between sign changes of the
+    /// reference, at which it keeps that sign), so that a crest is compared
+    /// with the same crest, not with one a cycle away.
     pub peak: f64,
     pub peak_ref: f64,
     pub t_peak: f64,
     pub t_peak_ref: f64,
+    /// The lobe searched for ours.
+    pub window: (f64, f64),
     /// RMS of (ours - reference) at the reference's times within our run.
     pub rms: f64,
 }
@@ -38,23 +44,32 @@ pub fn compare(probe: &str, label: &str, ts: &[f64], vs: &[f64], reference: &[(f
     if refs.is_empty() {
         return None;
     }
-    let (t0, t1) = (refs[0].0, refs.last().unwrap().0);
-    let (mut peak, mut t_peak) = (0.0f64, 0.0);
+    let mut kp = 0;
+    for (k, &(_, v)) in refs.iter().enumerate() {
+        if v.abs() > refs[kp].1.abs() {
+            kp = k;
+        }
+    }
+    let (t_peak_ref, peak_ref) = refs[kp];
+    let sign = if peak_ref < 0.0 { -1.0 } else { 1.0 };
+    // The lobe: out to the first reference sample on either side that has
+    // left the peak's sign (or the reference's ends).
+    let a = refs[..kp].iter().rposition(|&(_, v)| v * sign <= 0.0).unwrap_or(0);
+    let b = refs[kp..].iter().position(|&(_, v)| v * sign <= 0.0).map_or(refs.len() - 1, |k| kp + k);
+    let window = (refs[a].0, refs[b].0);
+    let (mut peak, mut t_peak) = (f64::NAN, f64::NAN);
     for (t, v) in ts.iter().zip(vs) {
-        if *t >= t0 && *t <= t1 && v.abs() > peak.abs() {
+        if *t >= window.0 && *t <= window.1 && (peak.is_nan() || v * sign > peak * sign) {
             peak = *v;
             t_peak = *t;
         }
     }
-    let (mut peak_ref, mut t_peak_ref) = (0.0f64, 0.0);
-    for &(t, v) in &refs {
-        if v.abs() > peak_ref.abs() {
-            peak_ref = v;
-            t_peak_ref = t;
-        }
+    if peak.is_nan() {
+        // No sample of ours in the lobe (a coarse probe interval): ours at the reference's peak.
+        (peak, t_peak) = (interp(ts, vs, t_peak_ref), t_peak_ref);
     }
     let rms = (refs.iter().map(|&(t, v)| (interp(ts, vs, t) - v).powi(2)).sum::<f64>() / refs.len() as f64).sqrt();
-    Some(Comparison { probe: probe.into(), reference: label.into(), peak, peak_ref, t_peak, t_peak_ref, rms })
+    Some(Comparison { probe: probe.into(), reference: label.into(), peak, peak_ref, t_peak, t_peak_ref, window, rms })
 }
 
 /// Where a probe lies against the band of two or more reference curves
@@ -123,6 +138,24 @@ pub fn band(probe: &str, ts: &[f64], vs: &[f64], refs: &[&[(f64, f64)]], toleran
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A wave whose largest crest is the second (t = 3.5) in the reference
+    /// but the first (t = 1.5) in ours: the comparison pairs the reference's
+    /// crest with ours in the same lobe (between the zero crossings at 3 and
+    /// 4), not with our larger crest a cycle earlier.
+    #[test]
+    fn peak_is_compared_with_the_same_crest() {
+        // -sin(pi t): crests at t = 1.5 (height a1) and 3.5 (a2).
+        let wave = |t: f64, a1: f64, a2: f64| -(std::f64::consts::PI * t).sin() * if t < 2.5 { a1 } else { a2 };
+        let ts: Vec<f64> = (0..=400).map(|k| k as f64 * 0.01).collect();
+        let reference: Vec<(f64, f64)> = ts.iter().step_by(5).map(|&t| (t, wave(t, 1.0, 1.2))).collect();
+        let ours: Vec<f64> = ts.iter().map(|&t| wave(t, 1.5, 1.1)).collect();
+        let c = compare("eta", "r", &ts, &ours, &reference).unwrap();
+        assert!((c.t_peak_ref - 3.5).abs() < 1e-9 && (c.peak_ref - 1.2).abs() < 1e-9, "{c:?}");
+        assert!((c.t_peak - 3.5).abs() < 1e-9 && (c.peak - 1.1).abs() < 1e-9, "{c:?}");
+        // The lobe ends at the samples next to the crossings (a sample exactly at one may round to either sign).
+        assert!((c.window.0 - 3.0).abs() <= 0.051 && (c.window.1 - 4.0).abs() <= 0.051, "{c:?}");
+    }
 
     /// Two references, 0 and 2 u / ms, to a peak of their mean 3 at t = 3 ms
     /// (then falling), tolerance 0.5: a curve at their mean is in the band at

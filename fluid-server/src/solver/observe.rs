@@ -155,6 +155,7 @@ impl FluidSolver {
         let (px, py) = (pr.x + shift[0], pr.y + shift[1]);
         match ProbeKind::try_from(pr.kind) {
             Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, self.grid_fluid(), &self.kernel, self.domain) - shift[1],
+            Ok(ProbeKind::ProbePressure) if pr.interpolate => crate::probes::pressure_fitted(px, py, &self.parts, self.grid_fluid(), &self.kernel),
             Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, self.grid_fluid(), &self.kernel),
             Ok(ProbeKind::ProbeFrontX) => {
                 let p = &self.parts;

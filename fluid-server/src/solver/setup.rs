@@ -142,8 +142,22 @@ fn wall_particles(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles) -> 
         wall_area.extend(std::iter::repeat_n(area, pts.len()));
         wall_at.extend(pts);
     }
+    let mut shapes: Vec<sph::Shape> = blocks.iter().map(|&r| sph::Shape::Rect(r)).collect();
+    for (k, s) in cfg.wall_shapes.iter().enumerate() {
+        let shape = s.kind.as_ref().map(crate::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
+        if let Some(why) = shape.invalid() {
+            return Err(FluidError::Config(format!("wall_shapes[{k}]: {why}")));
+        }
+        let pts = shape.fill(dp);
+        if pts.is_empty() {
+            return Err(FluidError::Config(format!("wall_shapes[{k}] holds no lattice point at dp = {dp}")));
+        }
+        wall_area.extend(std::iter::repeat_n(dp * dp, pts.len()));
+        wall_at.extend(pts);
+        shapes.push(shape);
+    }
     let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
-    let keep = walls_within_reach(&fluid_at, &blocks, &wall_at, kernel.support(), dp);
+    let keep = walls_within_reach(&fluid_at, &shapes, &wall_at, kernel.support(), dp);
     for (([x, y], area), _) in wall_at.into_iter().zip(wall_area).zip(keep).filter(|(_, k)| *k) {
         parts.x.push(x);
         parts.y.push(y);

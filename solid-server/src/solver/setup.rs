@@ -1,6 +1,7 @@
 //! Setting up a [`SolidSolver`] from its configuration, in named stages.
 
 use super::*;
+use sph::Shape;
 
 /// What the contract allows, checked; the domain and the kernel.
 fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
@@ -118,12 +119,23 @@ fn outer_ring(first: usize, nx: usize, ny: usize) -> (Vec<usize>, [usize; 4]) {
     (ring, [id(0, 0), id(nx - 1, 0), id(nx - 1, ny - 1), id(0, ny - 1)])
 }
 
+/// A clamp's region: its shape (contract 1.3) or its rectangle.
+fn clamp_shape(c: &cosim_proto::Clamp) -> Option<Shape> {
+    match c.shape.as_ref().and_then(|s| s.kind.as_ref()) {
+        Some(k) => Some(crate::shape(k)),
+        None => rect(&c.region).map(Shape::Rect),
+    }
+}
+
 /// Which particles the clamps hold; a clamp that holds none is refused.
 fn clamp(cfg: &SolidConfig, x0: &[V2]) -> Result<Vec<bool>, SolidError> {
     let n = x0.len();
     let mut clamped = vec![false; n];
     for (c, cl) in cfg.clamps.iter().enumerate() {
-        let r = rect(&cl.region).ok_or_else(|| SolidError::Config(format!("clamps[{c}].region missing")))?;
+        let r = clamp_shape(cl).ok_or_else(|| SolidError::Config(format!("clamps[{c}]: region or shape missing")))?;
+        if let Some(why) = r.invalid() {
+            return Err(SolidError::Config(format!("clamps[{c}]: {why}")));
+        }
         let mut any = false;
         for i in 0..n {
             if r.contains(x0[i].x, x0[i].y) {
@@ -327,15 +339,16 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
     let mut reference = reference_pairs(&kernel, &lay.x0, &lay.body_of, &lay.vol0);
     gradient_weights(&cfg, h, &mut reference)?;
     let ghosts = if cfg.mirror_clamp {
-        let regions: Vec<Rect> = cfg.clamps.iter().filter_map(|c| rect(&c.region)).collect();
+        let regions: Vec<Shape> = cfg.clamps.iter().filter_map(clamp_shape).collect();
         let r = &reference;
-        mirror_ghosts(&regions, &lay.x0, &lay.body_of, &clamped, &r.grid, &r.xs, &r.ys, kernel.support(), dp)?
+        mirror_ghosts(&regions, &lay.x0, &lay.body_of, &clamped, &r.grid, &r.xs, &r.ys, &kernel, dp)?
     } else {
         Vec::new()
     };
     let v = initial_velocity(&cfg, &lay.x0, &clamped)?;
     let load_particles = load_particles(&cfg, &lay, &clamped)?;
     let (coupling, iface) = coupling_set(&cfg, &lay.x0, &lay.body_of, &chains);
+    let probe_points = material_points(&cfg, &kernel, &lay.x0, &lay.body_of)?;
     let mut solver = SolidSolver {
         bodies: lay.bodies,
         body_of: lay.body_of,
@@ -368,6 +381,7 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
         dt_eigen: None,
         ghost_acc: vec![V2::zeros(); ghosts.len()],
         ghosts,
+        probe_points,
         cfg,
     };
     if let Some(i) = solver.accelerations() {
@@ -381,59 +395,127 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
     Ok(solver)
 }
 
-/// (ghost, image) pairs of the mirror clamp. A clamp's faces are the edges of
-/// its region with free particles of the same body just beyond them; each
-/// clamped particle within the kernel support of a face is paired with the
-/// free particle at its mirror image across the nearest face. The image must
-/// be a particle: the face has to lie midway between two particle rows.
+/// The interpolation weights of each probe at a material point
+/// (`Probe.interpolate`): a linear moving-least-squares fit over the
+/// particles of the nearest particle's body within the kernel's support of
+/// the point, in the reference configuration, so they are fixed for the run.
+fn material_points(cfg: &SolidConfig, kernel: &Kernel, x0: &[V2], body_of: &[u16]) -> Result<Vec<Option<Vec<(usize, f64)>>>, SolidError> {
+    let reach2 = kernel.support() * kernel.support();
+    let mut w = Vec::new();
+    let mut out = Vec::with_capacity(cfg.probes.len());
+    for (k, p) in cfg.probes.iter().enumerate() {
+        let fitted = matches!(ProbeKind::try_from(p.kind), Ok(ProbeKind::ProbeDisplacementX | ProbeKind::ProbeDisplacementY | ProbeKind::ProbeStressYy | ProbeKind::ProbeVonMises));
+        if !(p.interpolate && fitted) {
+            out.push(None);
+            continue;
+        }
+        let at = V2::new(p.x, p.y);
+        let nearest = (0..x0.len()).min_by(|&a, &b| (x0[a] - at).norm_squared().total_cmp(&(x0[b] - at).norm_squared())).unwrap_or(0);
+        let ids: Vec<usize> = (0..x0.len()).filter(|&j| body_of[j] == body_of[nearest] && (x0[j] - at).norm_squared() < reach2).collect();
+        let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&j| (x0[j].x - at.x, x0[j].y - at.y, kernel.w_r2((x0[j] - at).norm_squared()))).collect();
+        if !sph::mls::linear_weights(&nb, kernel.h, &mut w) {
+            return Err(SolidError::Config(format!("probes[{k}] ({}, {}): interpolate needs three particles of a body, not on one line, within the kernel's support {} m of the point; it has {}", p.x, p.y, kernel.support(), ids.len())));
+        }
+        out.push(Some(ids.into_iter().zip(w.iter().copied()).collect()));
+    }
+    Ok(out)
+}
+
+/// A mirror ghost: a clamped particle and the weights of its image, the
+/// point whose displacement it takes with the sign flipped: one weight of 1
+/// where a free particle sits at the image, else the linear fit there.
+pub(super) type Ghost = (usize, Vec<(usize, f64)>);
+
+/// The mirror clamp's ghosts. A rectangular clamp's faces are the edges of
+/// its region with free particles of the same body just beyond them, and
+/// each clamped particle within the kernel support of a face is mirrored
+/// across the nearest face. A circle or polygon clamp mirrors each clamped
+/// particle within the support of its boundary across the boundary's nearest
+/// point, where free particles of the body lie beyond it. The image's
+/// displacement is a particle's where one sits there (a face midway between
+/// two rows), else the linear moving-least-squares fit over the body's free
+/// particles within the kernel's support of the image.
 #[allow(clippy::too_many_arguments)]
-fn mirror_ghosts(clamps: &[Rect], x0: &[V2], body_of: &[u16], clamped: &[bool], grid: &CellGrid, xs: &[f64], ys: &[f64], support: f64, dp: f64) -> Result<Vec<(usize, usize)>, SolidError> {
+fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clamped: &[bool], grid: &CellGrid, xs: &[f64], ys: &[f64], kernel: &Kernel, dp: f64) -> Result<Vec<Ghost>, SolidError> {
     let n = x0.len();
+    let support = kernel.support();
     let coord = |p: &V2, axis: usize| if axis == 0 { p.x } else { p.y };
     let mut taken = vec![false; n];
     let mut out = Vec::new();
-    for (c, r) in clamps.iter().enumerate() {
-        let across = |p: &V2, axis: usize| if axis == 0 { p.y >= r.y0 && p.y <= r.y1 } else { p.x >= r.x0 && p.x <= r.x1 };
-        // (axis, coordinate of the edge, outward sign)
-        let faces: Vec<(usize, f64, f64)> = [(0, r.x0, -1.0), (0, r.x1, 1.0), (1, r.y0, -1.0), (1, r.y1, 1.0)]
-            .into_iter()
-            .filter(|&(axis, e, sgn)| {
-                (0..n).any(|i| {
-                    let d = (coord(&x0[i], axis) - e) * sgn;
-                    !clamped[i] && d > 0.0 && d < dp && across(&x0[i], axis)
-                })
-            })
-            .collect();
-        for j in 0..n {
-            if !clamped[j] || taken[j] || !r.contains(x0[j].x, x0[j].y) {
-                continue;
-            }
-            let Some(&(axis, e, _)) =
-                faces.iter().filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support).min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
-            else {
-                continue;
-            };
-            let mut m = x0[j];
-            if axis == 0 {
-                m.x = 2.0 * e - m.x;
-            } else {
-                m.y = 2.0 * e - m.y;
-            }
-            let mut image = None;
-            grid.for_each_neighbour(m.x, m.y, (1e-3 * dp).powi(2), xs, ys, |k, _, _, _| {
-                if !clamped[k] && body_of[k] == body_of[j] {
-                    image = Some(k);
+    let mut w = Vec::new();
+    // The image's weights: a free particle of the body at m, or the fit.
+    let mut image_of = |j: usize, m: V2| -> Option<Vec<(usize, f64)>> {
+        let (mut exact, mut ids) = (None, Vec::new());
+        grid.for_each_neighbour(m.x, m.y, support * support, xs, ys, |k, _, _, r2| {
+            if !clamped[k] && body_of[k] == body_of[j] {
+                if r2 <= (1e-3 * dp).powi(2) {
+                    exact = Some(k);
                 }
-            });
-            let Some(k) = image else {
-                let name = if axis == 0 { "x" } else { "y" };
-                return Err(SolidError::Config(format!(
-                    "clamps[{c}]: mirror_clamp finds no free particle at ({:.6}, {:.6}), the image of clamped particle {j} across the face {name} = {e}: put the clamp face midway between two particle rows",
-                    m.x, m.y
-                )));
-            };
-            taken[j] = true;
-            out.push((j, k));
+                ids.push(k);
+            }
+        });
+        if let Some(k) = exact {
+            return Some(vec![(k, 1.0)]);
+        }
+        ids.sort_unstable();
+        let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&k| (x0[k].x - m.x, x0[k].y - m.y, kernel.w_r2((x0[k] - m).norm_squared()))).collect();
+        // The image must lie among free particles, not beyond the body.
+        let near = ids.iter().any(|&k| (x0[k] - m).norm() < dp);
+        (near && sph::mls::linear_weights(&nb, kernel.h, &mut w)).then(|| ids.iter().copied().zip(w.iter().copied()).collect())
+    };
+    for (c, shape) in clamps.iter().enumerate() {
+        if let Shape::Rect(r) = shape {
+            let across = |p: &V2, axis: usize| if axis == 0 { p.y >= r.y0 && p.y <= r.y1 } else { p.x >= r.x0 && p.x <= r.x1 };
+            // (axis, coordinate of the edge, outward sign)
+            let faces: Vec<(usize, f64, f64)> = [(0, r.x0, -1.0), (0, r.x1, 1.0), (1, r.y0, -1.0), (1, r.y1, 1.0)]
+                .into_iter()
+                .filter(|&(axis, e, sgn)| {
+                    (0..n).any(|i| {
+                        let d = (coord(&x0[i], axis) - e) * sgn;
+                        !clamped[i] && d > 0.0 && d < dp && across(&x0[i], axis)
+                    })
+                })
+                .collect();
+            for j in 0..n {
+                if !clamped[j] || taken[j] || !r.contains(x0[j].x, x0[j].y) {
+                    continue;
+                }
+                let Some(&(axis, e, _)) =
+                    faces.iter().filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support).min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
+                else {
+                    continue;
+                };
+                let mut m = x0[j];
+                if axis == 0 {
+                    m.x = 2.0 * e - m.x;
+                } else {
+                    m.y = 2.0 * e - m.y;
+                }
+                let Some(img) = image_of(j, m) else {
+                    let name = if axis == 0 { "x" } else { "y" };
+                    return Err(SolidError::Config(format!(
+                        "clamps[{c}]: mirror_clamp cannot read the body at ({:.6}, {:.6}), the image of clamped particle {j} across the face {name} = {e}: the free particles there do not fix a plane",
+                        m.x, m.y
+                    )));
+                };
+                taken[j] = true;
+                out.push((j, img));
+            }
+            continue;
+        }
+        for j in 0..n {
+            if !clamped[j] || taken[j] || !shape.contains(x0[j].x, x0[j].y) {
+                continue;
+            }
+            let (q, d) = shape.nearest_boundary(x0[j].x, x0[j].y);
+            if d >= support {
+                continue;
+            }
+            // Boundary facing no free particle of the body: the particle stays held.
+            if let Some(img) = image_of(j, V2::new(2.0 * q[0] - x0[j].x, 2.0 * q[1] - x0[j].y)) {
+                taken[j] = true;
+                out.push((j, img));
+            }
         }
     }
     Ok(out)
