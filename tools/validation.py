@@ -4,6 +4,7 @@
 Usage (from the repository root, after `cargo build --release --workspace`):
   python3 tools/validation.py [CASE ...]       (default: every case in cases/ but the benchmarks below)
   python3 tools/validation.py --table-only     (the table from the runs already made)
+  python3 tools/validation.py --per-reference  (also RESULTS.md's table: one row per probe and reference)
 
 Each case runs with `./target/release/cosim run cases/CASE.toml --out
 runs/validation/CASE --quiet`, one after the other; the table comes from each
@@ -49,7 +50,7 @@ def measures(s):
         for tag, what in ((" vs expected ", ""), (" period err vs ", " period"), (" amplitude err vs ", " amplitude")):
             if tag in m:
                 probe, target = m.split(tag)
-                out.append(f"{probe}{what} {100 * e['value']:.2f} % off the analytical {target}")
+                out.append(f"{probe}{what} {100 * e['value']:.2f} % off the target {target}")
     return out
 
 
@@ -83,6 +84,28 @@ def table(cases):
         print(f"| `{r['case']}` | {r['particles']} | {r['steps']} | {r['errors']} | {r['wall_s']} ({r['steal_percent']} %) | {r['exit']} |")
 
 
+def per_reference(cases):
+    """One row per probe and reference (peaks like with like: ours is the
+    extremum in the reference's lobe, `sinks::compare`), and one per
+    analytical target, with the case's wall time."""
+    print("| case | probe | reference | ours | reference's | peak error | RMS / peak | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for case in cases:
+        path = os.path.join(OUT, case, "summary.json")
+        if not os.path.exists(path):
+            continue
+        s = json.load(open(path))
+        wall = f"{s['timing']['wall_seconds']:.0f}"
+        for c in s["probes"]["comparisons"]:
+            peak = (c["peak"] - c["peak_ref"]) / abs(c["peak_ref"])
+            print(f"| `{case}` | {c['probe']} | {c['reference']} | {c['peak']:.5g} at {c['t_peak']:.3f} s | {c['peak_ref']:.5g} at {c['t_peak_ref']:.3f} s | {pct(peak)} | {100 * c['rms'] / abs(c['peak_ref']):.1f} % | {wall} |")
+        for e in s["probes"]["errors"]:
+            m = e["measure"]
+            if " vs expected " in m:
+                probe, target = m.split(" vs expected ")
+                print(f"| `{case}` | {probe} | {target} (target) | | | {100 * e['value']:.2f} % off | | {wall} |")
+
+
 def main():
     args = sys.argv[1:]
     table_only = "--table-only" in args
@@ -94,6 +117,9 @@ def main():
         for c in cases:
             run(c)
     table(cases)
+    if "--per-reference" in args:
+        print()
+        per_reference(cases)
 
 
 if __name__ == "__main__":

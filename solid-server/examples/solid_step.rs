@@ -21,8 +21,9 @@ fn main() {
             material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1.998e6, poisson_ratio: 0.3975 }),
             plane_strain: true,
             thickness: 1.0,
+            shape: None,
         }],
-        clamps: vec![Clamp { region: Some(Rect { x0: -1.0, y0: -1.0, x1: 0.0, y1: 1.0 }) }],
+        clamps: vec![Clamp { region: Some(Rect { x0: -1.0, y0: -1.0, x1: 0.0, y1: 1.0 }), shape: None }],
         initial_velocity: Some(PlateModeVelocity { x_clamp: 0.0, length: 0.2, kl: 1.875, v_tip: 0.57 }),
         domain: Some(Rect { x0: -1.0, y0: -1.0, x1: 1.0, y1: 1.0 }),
         ..Default::default()

@@ -13,7 +13,7 @@ use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_m
 use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
-use sph::{fill_rect, CellGrid, Kernel, KernelKind, Rect};
+use sph::{CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
 mod setup;

@@ -27,6 +27,7 @@ fn sag_between(dp: f64, second_order: bool, mirror: bool, a: f64, clamp: impl Fn
         material: Some(SolidMaterial { rho0: rho, youngs_modulus: e, poisson_ratio: 0.0 }),
         plane_strain: true,
         thickness: 1.0,
+        shape: None,
     });
     c.clamps.push(clamp(a, true));
     c.clamps.push(clamp(l0 - a, false));
@@ -97,7 +98,12 @@ fn mirror_clamp_faces_may_lie_anywhere_and_be_arcs() {
     let fixed = rel(sag_between(dp, true, false, a, rect));
     let mirror = rel(sag_between(dp, true, true, a, rect));
     let arc = rel(sag_between(dp, true, true, a, circle));
-    println!("faces 0.3 dp past the rows, sag against beam theory over the span between them: fixed particles {:+.2} %, mirror {:+.2} %, mirror with arcs {:+.2} %", fixed * 100.0, mirror * 100.0, arc * 100.0);
+    println!(
+        "faces 0.3 dp past the rows, sag against beam theory over the span between them: fixed particles {:+.2} %, mirror {:+.2} %, mirror with arcs {:+.2} %",
+        fixed * 100.0,
+        mirror * 100.0,
+        arc * 100.0
+    );
     assert!(mirror > 0.0 && mirror < 0.5 * fixed, "{mirror} vs fixed {fixed}");
     assert!((arc - mirror).abs() < 0.01, "arc {arc} vs straight {mirror}");
 }

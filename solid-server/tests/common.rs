@@ -19,7 +19,7 @@ pub fn paper_solid(dp: f64) -> SolidConfig {
 /// a clamp of `clamp_layers` particle rows extending into the wall at x < 0.
 pub fn beam(mut c: SolidConfig, l: f64, hh: f64, clamp_layers: usize, mat: SolidMaterial, plane_strain: bool, thickness: f64) -> SolidConfig {
     let cl = clamp_layers as f64 * c.dp;
-    c.bodies.push(SolidBody { rect: Some(prect(-cl, -hh / 2.0, l, hh / 2.0)), material: Some(mat), plane_strain, thickness });
+    c.bodies.push(SolidBody { rect: Some(prect(-cl, -hh / 2.0, l, hh / 2.0)), material: Some(mat), plane_strain, thickness, shape: None });
     c.clamps.push(Clamp { region: Some(prect(-cl - 1.0, -1.0, 0.0, 1.0)), shape: None });
     c.domain = Some(prect(-cl - l, -2.0 * l, 2.0 * l, 2.0 * l));
     c

@@ -16,6 +16,7 @@ fn block_with(correction: bool, second_order: bool) -> SolidSolver {
         material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }),
         plane_strain: true,
         thickness: 1.0,
+        shape: None,
     });
     c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
     SolidSolver::new(c).unwrap()

@@ -19,7 +19,7 @@ const H: f64 = 1.0;
 fn block(interface_corners: bool) -> SolidSolver {
     let mut c = paper_solid(DP);
     let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 };
-    c.bodies.push(SolidBody { rect: Some(prect(0.0, 0.0, NX as f64 * DP, NY as f64 * DP)), material: Some(mat), plane_strain: true, thickness: 1.0 });
+    c.bodies.push(SolidBody { rect: Some(prect(0.0, 0.0, NX as f64 * DP, NY as f64 * DP)), material: Some(mat), plane_strain: true, thickness: 1.0, shape: None });
     c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
     c.coupling_reach = 1.0;
     c.interface_corners = interface_corners;
@@ -87,7 +87,7 @@ fn fluid_force_probes_read_the_total_load_on_the_body() {
 fn coupling_set_is_the_particles_within_reach_of_the_surface() {
     let mut c = paper_solid(DP);
     let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 };
-    c.bodies.push(SolidBody { rect: Some(prect(0.0, 0.0, 20.0 * DP, 20.0 * DP)), material: Some(mat), plane_strain: true, thickness: 1.0 });
+    c.bodies.push(SolidBody { rect: Some(prect(0.0, 0.0, 20.0 * DP, 20.0 * DP)), material: Some(mat), plane_strain: true, thickness: 1.0, shape: None });
     c.domain = Some(prect(-1.0, -1.0, 1.0, 1.0));
     c.coupling_reach = 4.0 * DP;
     let s = SolidSolver::new(c).unwrap();

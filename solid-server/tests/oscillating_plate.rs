@@ -122,11 +122,13 @@ fn plate_period_and_amplitude() {
 
 /// The mirror clamp keeps the scheme the derivative of an energy: the plate
 /// (H/dp = 10, second order, artificial viscosity off) swings for two periods
-/// with kinetic plus strain energy of the free material constant within 0.1 %.
-/// A clamp face that does not lie midway between particle rows is refused at
-/// set-up with an error naming the clamp.
+/// with kinetic plus strain energy of the free material constant within 0.1 %,
+/// with its clamp face midway between particle rows (each ghost mirrors a
+/// particle) and 0.3 dp past a row (each ghost mirrors the linear fit at its
+/// image, and its force goes back to the fit's particles by the fit's
+/// weights, the chain rule of the constraint).
 #[test]
-fn mirror_clamp_conserves_energy_and_needs_a_face_between_rows() {
+fn mirror_clamp_conserves_energy_with_its_face_anywhere() {
     let plate = oscillating_plate(10.0, |dp| {
         let mut c = paper_solid(dp);
         c.second_order_gradient = true;
@@ -135,19 +137,18 @@ fn mirror_clamp_conserves_energy_and_needs_a_face_between_rows() {
         c
     });
     let t_an = 72.39 * plate.l / plate.c0;
-    let mut s = SolidSolver::new(plate.cfg.clone()).unwrap();
-    let e0 = s.stats().kinetic_energy + s.stats().strain_energy;
-    let mut worst: f64 = 0.0;
-    while s.t < 2.0 * t_an {
-        let (_, _, st) = s.advance(s.t, t_an / 50.0, None).unwrap();
-        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
-        worst = worst.max(((st.kinetic_energy + st.strain_energy) / e0 - 1.0).abs());
+    let mut off_row = plate.cfg.clone();
+    off_row.clamps[0].region.as_mut().unwrap().x1 = 0.3 * off_row.dp;
+    for (name, cfg) in [("midway", plate.cfg.clone()), ("0.3 dp past a row", off_row)] {
+        let mut s = SolidSolver::new(cfg).unwrap();
+        let e0 = s.stats().kinetic_energy + s.stats().strain_energy;
+        let mut worst: f64 = 0.0;
+        while s.t < 2.0 * t_an {
+            let (_, _, st) = s.advance(s.t, t_an / 50.0, None).unwrap();
+            assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+            worst = worst.max(((st.kinetic_energy + st.strain_energy) / e0 - 1.0).abs());
+        }
+        println!("mirror clamp, face {name}, alpha 0: worst energy error over two periods {:.4} %", worst * 100.0);
+        assert!(worst < 1e-3, "face {name}: energy error {worst}");
     }
-    println!("mirror clamp, alpha 0: worst energy error over two periods {:.4} %", worst * 100.0);
-    assert!(worst < 1e-3, "energy error {worst}");
-
-    let mut cfg = plate.cfg;
-    cfg.clamps[0].region.as_mut().unwrap().x1 = 0.3 * cfg.dp;
-    let err = SolidSolver::new(cfg).err().expect("a face across a particle row must be refused").to_string();
-    assert!(err.contains("clamps[0]") && err.contains("midway"), "{err}");
 }

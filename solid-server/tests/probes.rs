@@ -10,7 +10,13 @@ use tlsph::SolidSolver;
 
 fn body(dp: f64, points: &[(f64, f64)]) -> SolidConfig {
     let mut c = paper_solid(dp);
-    c.bodies.push(cosim_proto::SolidBody { rect: Some(prect(0.0, 0.0, 0.05, 0.02)), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0 });
+    c.bodies.push(cosim_proto::SolidBody {
+        rect: Some(prect(0.0, 0.0, 0.05, 0.02)),
+        material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }),
+        plane_strain: true,
+        thickness: 1.0,
+        shape: None,
+    });
     c.domain = Some(prect(-0.1, -0.1, 0.2, 0.2));
     for (k, &(x, y)) in points.iter().enumerate() {
         for kind in [ProbeKind::ProbeDisplacementX, ProbeKind::ProbeDisplacementY] {

@@ -38,6 +38,7 @@ fn root_step(dp: f64) -> Vec<(f64, f64)> {
         material: Some(SolidMaterial { rho0: 2500.0, youngs_modulus: 1.0e6, poisson_ratio: 0.0 }),
         plane_strain: true,
         thickness: 1.0,
+        shape: None,
     });
     c.clamps.push(Clamp { region: Some(prect(0.28, -0.02, 0.31, 0.0)), shape: None });
     c.loads.push(Load { region: Some(prect(0.2915, 0.0, 0.2945, 0.012)), fx: 300.0, fy: 0.0, ramp_time: 0.0 });

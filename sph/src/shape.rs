@@ -6,7 +6,11 @@ use crate::lattice::{fill_rect, Rect};
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     Rect(Rect),
-    Circle { cx: f64, cy: f64, r: f64 },
+    Circle {
+        cx: f64,
+        cy: f64,
+        r: f64,
+    },
     /// A simple polygon, its vertices in order (either sense), closed implicitly.
     Polygon(Vec<[f64; 2]>),
 }

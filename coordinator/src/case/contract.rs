@@ -78,13 +78,21 @@ pub fn solid_config(case: &Case, coupling_reach: f64) -> Option<pb::SolidConfig>
             .bodies
             .iter()
             .map(|b| pb::SolidBody {
-                rect: Some(rect(&b.rect)),
+                rect: b.region().rect().map(rect),
+                shape: b.region().rect().is_none().then(|| b.region().pb()),
                 material: Some(pb::SolidMaterial { rho0: b.rho0, youngs_modulus: b.youngs_modulus, poisson_ratio: b.poisson_ratio }),
                 plane_strain: b.plane_strain,
                 thickness: b.thickness,
             })
             .collect(),
-        clamps: s.clamps.iter().map(|c| match c.rect() { Some(r) => pb::Clamp { region: Some(rect(r)), shape: None }, None => pb::Clamp { region: None, shape: Some(c.pb()) } }).collect(),
+        clamps: s
+            .clamps
+            .iter()
+            .map(|c| match c.rect() {
+                Some(r) => pb::Clamp { region: Some(rect(r)), shape: None },
+                None => pb::Clamp { region: None, shape: Some(c.pb()) },
+            })
+            .collect(),
         loads: s.loads.iter().map(|l| pb::Load { region: Some(rect(&l.rect)), fx: l.fx, fy: l.fy, ramp_time: l.ramp_time }).collect(),
         initial_velocity: s.initial_velocity.as_ref().map(|p| pb::PlateModeVelocity { x_clamp: p.x_clamp, length: p.length, kl: p.kl, v_tip: p.v_tip }),
         alpha: s.alpha,

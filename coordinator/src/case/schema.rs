@@ -323,8 +323,12 @@ pub struct Fluid {
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
-    /// The body's rectangle [x0, y0, x1, y1], filled at solid.dp.
-    pub rect: R4,
+    /// The body's rectangle [x0, y0, x1, y1], filled at solid.dp (or `circle`, or `polygon`).
+    pub rect: Option<R4>,
+    /// A disk body [cx, cy, r] instead of `rect`.
+    pub circle: Option<[f64; 3]>,
+    /// A polygon body [[x, y], ...] (vertices in order) instead of `rect`.
+    pub polygon: Option<Vec<[f64; 2]>>,
     /// Density in the reference configuration.
     pub rho0: f64,
     /// Young's modulus E.
@@ -337,6 +341,19 @@ pub struct Body {
     /// Out-of-plane thickness in plane stress: point loads in N become N/m.
     #[serde(default)]
     pub thickness: f64,
+}
+
+impl Body {
+    /// The body's region: the one of `rect`, `circle`, `polygon` given
+    /// (validation refuses none or several).
+    pub fn region(&self) -> Region {
+        match (&self.rect, &self.circle, &self.polygon) {
+            (Some(r), _, _) => Region::Rect(*r),
+            (None, Some(c), _) => Region::Circle { circle: *c },
+            (None, None, Some(p)) => Region::Polygon { polygon: p.clone() },
+            (None, None, None) => Region::Rect([0.0; 4]),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, JsonSchema)]

@@ -27,7 +27,7 @@ fn no_overlaps(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         regions.extend(f.walls.iter().enumerate().filter_map(|(k, b)| Some((format!("fluid.walls[{k}]"), *b.rect()?))));
     }
     if let Some(s) = &lc.case.solid {
-        regions.extend(s.bodies.iter().enumerate().map(|(k, b)| (format!("solid.bodies[{k}].rect"), b.rect)));
+        regions.extend(s.bodies.iter().enumerate().filter_map(|(k, b)| Some((format!("solid.bodies[{k}].rect"), *b.region().rect()?))));
     }
     for (i, (key, r)) in regions.iter().enumerate() {
         if let Some((other, o)) = regions[..i].iter().find(|(_, o)| overlap(r, o)) {
@@ -237,13 +237,15 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     for (k, b) in fl.walls.iter().enumerate() {
         ck.region(&format!("fluid.walls[{k}]"), b, Some(&lc.case.domain))?;
     }
-    // A wall that is not a rectangle may not cover fluid: no fluid lattice
-    // point of a block inside it.
-    for (k, w) in fl.walls.iter().enumerate().filter(|(_, w)| w.rect().is_none()) {
+    // A wall or body that is not a rectangle may not cover fluid: no fluid
+    // lattice point of a block inside it.
+    let bodies: Vec<(String, super::Region)> = lc.case.solid.iter().flat_map(|s| s.bodies.iter().enumerate().map(|(k, b)| (format!("solid.bodies[{k}]"), b.region()))).collect();
+    let walls = fl.walls.iter().enumerate().map(|(k, w)| (format!("fluid.walls[{k}]"), w.clone()));
+    for (key, w) in walls.chain(bodies).filter(|(_, w)| w.rect().is_none()) {
         let shape = w.shape();
         for (b, r) in fl.blocks.iter().enumerate() {
             if sph::fill_rect(&sph::Rect::new(r[0], r[1], r[2], r[3]), fl.dp).iter().any(|p| shape.contains(p[0], p[1])) {
-                return Err(err(ck.file, &format!("fluid.walls[{k}]"), format!("covers fluid of fluid.blocks[{b}] {r:?}: fluid and walls may touch but not overlap")));
+                return Err(err(ck.file, &key, format!("covers fluid of fluid.blocks[{b}] {r:?}: fluid, walls and bodies may touch but not overlap")));
             }
         }
     }
@@ -276,7 +278,14 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     }
     for (k, b) in s.bodies.iter().enumerate() {
         let key = |n: &str| format!("solid.bodies[{k}].{n}");
-        ck.rect_in_domain(&key("rect"), &b.rect, &lc.case.domain)?;
+        let given = [b.rect.is_some(), b.circle.is_some(), b.polygon.is_some()].iter().filter(|&&g| g).count();
+        if given != 1 {
+            return Err(err(ck.file, &format!("solid.bodies[{k}]"), format!("needs exactly one of rect, circle, polygon (got {given})")));
+        }
+        match b.region().rect() {
+            Some(r) => ck.rect_in_domain(&key("rect"), r, &lc.case.domain)?,
+            None => ck.region(&format!("solid.bodies[{k}]"), &b.region(), Some(&lc.case.domain))?,
+        }
         ck.within(&key("rho0"), b.rho0, DENSITY)?;
         ck.within(&key("youngs_modulus"), b.youngs_modulus, YOUNGS_MODULUS)?;
         if !(b.poisson_ratio > -1.0 && b.poisson_ratio < 0.5) {

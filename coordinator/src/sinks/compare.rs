@@ -145,8 +145,15 @@ mod tests {
     /// 4), not with our larger crest a cycle earlier.
     #[test]
     fn peak_is_compared_with_the_same_crest() {
-        // -sin(pi t): crests at t = 1.5 (height a1) and 3.5 (a2).
-        let wave = |t: f64, a1: f64, a2: f64| -(std::f64::consts::PI * t).sin() * if t < 2.5 { a1 } else { a2 };
+        // -sin(pi t): crests at t = 1.5 (height a1) and 3.5 (a2), troughs of 0.5.
+        let wave = |t: f64, a1: f64, a2: f64| {
+            let s = -(std::f64::consts::PI * t).sin();
+            if s > 0.0 {
+                s * if t < 2.5 { a1 } else { a2 }
+            } else {
+                0.5 * s
+            }
+        };
         let ts: Vec<f64> = (0..=400).map(|k| k as f64 * 0.01).collect();
         let reference: Vec<(f64, f64)> = ts.iter().step_by(5).map(|&t| (t, wave(t, 1.0, 1.2))).collect();
         let ours: Vec<f64> = ts.iter().map(|&t| wave(t, 1.5, 1.1)).collect();

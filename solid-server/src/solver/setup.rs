@@ -35,7 +35,7 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
             return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
         }
     }
-    let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| rect(&b.rect)).collect();
+    let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| body_shape(b).map(|s| s.bounds())).collect();
     sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(SolidError::Config)?;
     let kind = match ProtoKernel::try_from(cfg.kernel) {
         Ok(ProtoKernel::Gaussian) => KernelKind::Gaussian,
@@ -52,7 +52,7 @@ struct Layout {
     body_of: Vec<u16>,
     vol0: Vec<f64>,
     /// Per body: its outer layer counter-clockwise, and its four corners.
-    rings: Vec<(Vec<usize>, [usize; 4])>,
+    rings: Vec<(Vec<usize>, Vec<usize>)>,
 }
 
 fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
@@ -69,28 +69,40 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
         if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
             return bad(format!("bodies[{b}].poisson_ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
         }
-        let r = rect(&sb.rect).ok_or_else(|| SolidError::Config(format!("bodies[{b}].rect missing")))?;
+        let shape = body_shape(sb).ok_or_else(|| SolidError::Config(format!("bodies[{b}]: rect or shape missing")))?;
+        if let Some(why) = shape.invalid() {
+            return bad(format!("bodies[{b}]: {why}"));
+        }
+        let r = shape.bounds();
         if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
             return bad(format!("bodies[{b}] {r:?} lies outside the domain {domain:?}"));
         }
         let hooke = Hooke2D::new(m.youngs_modulus, m.poisson_ratio, sb.plane_strain);
         lay.bodies.push(Body { rho0: m.rho0, youngs: m.youngs_modulus, nu: m.poisson_ratio, plane_strain: sb.plane_strain, hooke, c: (m.youngs_modulus / m.rho0).sqrt() });
         let first = lay.x0.len();
-        let pts = fill_rect(&r, dp);
+        let pts = shape.fill(dp);
         if pts.is_empty() {
             return bad(format!("bodies[{b}] holds no particle at dp = {dp}"));
         }
-        let nx = sph::lattice::cells_across(r.width(), dp);
-        let ny = sph::lattice::cells_across(r.height(), dp);
-        if cfg.second_order_gradient && nx.min(ny) < 3 {
-            return bad(format!("bodies[{b}] is {} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or kernel_correction instead)", nx.min(ny)));
+        let (ring, thick) = match &shape {
+            Shape::Rect(_) => {
+                let nx = sph::lattice::cells_across(r.width(), dp);
+                let ny = sph::lattice::cells_across(r.height(), dp);
+                let (ring, corners) = outer_ring(first, nx, ny);
+                ((ring, corners.to_vec()), nx.min(ny))
+            }
+            // A thin part of a shape shows as a singular second-order gradient there.
+            _ => (traced_ring(&shape, &pts, first, dp), usize::MAX),
+        };
+        if cfg.second_order_gradient && thick < 3 {
+            return bad(format!("bodies[{b}] is {thick} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or kernel_correction instead)"));
         }
         for p in pts {
             lay.x0.push(V2::new(p[0], p[1]));
             lay.body_of.push(b as u16);
             lay.vol0.push(dp * dp);
         }
-        lay.rings.push(outer_ring(first, nx, ny));
+        lay.rings.push(ring);
     }
     Ok(lay)
 }
@@ -117,6 +129,91 @@ fn outer_ring(first: usize, nx: usize, ny: usize) -> (Vec<usize>, [usize; 4]) {
         }
     }
     (ring, [id(0, 0), id(nx - 1, 0), id(nx - 1, ny - 1), id(0, ny - 1)])
+}
+
+/// A body's region: its shape (contract 1.3) or its rectangle.
+pub(super) fn body_shape(b: &cosim_proto::SolidBody) -> Option<Shape> {
+    match b.shape.as_ref().and_then(|s| s.kind.as_ref()) {
+        Some(k) => Some(crate::shape(k)),
+        None => rect(&b.rect).map(Shape::Rect),
+    }
+}
+
+/// The outer layer of a body of any shape filled on the lattice `pts`
+/// (first particle `first`), counter-clockwise as `outer_ring`'s, found by
+/// walking the boundary edges of its lattice cells with the body on the
+/// left: each edge's cell in turn, repeats dropped. Its corners are
+/// `polygon_corners` (a circle has none).
+fn traced_ring(shape: &Shape, pts: &[[f64; 2]], first: usize, dp: f64) -> (Vec<usize>, Vec<usize>) {
+    use std::collections::HashMap;
+    let b = shape.bounds();
+    let cell = |p: &[f64; 2]| (((p[0] - b.x0) / dp).floor() as i64, ((p[1] - b.y0) / dp).floor() as i64);
+    let index: HashMap<(i64, i64), usize> = pts.iter().enumerate().map(|(k, p)| (cell(p), k)).collect();
+    let filled = |c: (i64, i64)| index.contains_key(&c);
+    // Directed boundary edges, counter-clockwise around each cell: from a
+    // lattice vertex to the next, with the cell that owns the edge.
+    let mut next: HashMap<(i64, i64), ((i64, i64), usize)> = HashMap::new();
+    for (k, p) in pts.iter().enumerate() {
+        let (i, j) = cell(p);
+        for ((di, dj), from, to) in [((0, -1), (i, j), (i + 1, j)), ((1, 0), (i + 1, j), (i + 1, j + 1)), ((0, 1), (i + 1, j + 1), (i, j + 1)), ((-1, 0), (i, j + 1), (i, j))] {
+            if !filled((i + di, j + dj)) {
+                next.entry(from).or_insert((to, k));
+            }
+        }
+    }
+    // Start at the lower-left cell's bottom edge, as outer_ring does.
+    let start = pts.iter().enumerate().map(|(k, p)| (cell(p), k)).min_by_key(|&((i, j), _)| (j, i)).map(|((i, j), _)| (i, j)).unwrap_or((0, 0));
+    let mut ring: Vec<usize> = Vec::new();
+    let mut seen = vec![false; pts.len()];
+    let mut at = start;
+    for _ in 0..next.len() {
+        let Some(&(to, k)) = next.get(&at) else { break };
+        if !seen[k] {
+            seen[k] = true;
+            ring.push(k);
+        }
+        at = to;
+        if at == start {
+            break;
+        }
+    }
+    let corners: Vec<usize> = polygon_corners(shape, pts, &ring);
+    // The walk visits every cell of a staircase step; its outer cell, whose
+    // neighbours along the walk are diagonal to each other, is dropped, so
+    // that a slope or an arc is an 8-connected layer whose chords and
+    // segment lengths follow it (the body's corners stay).
+    let m = ring.len();
+    let mut kept: Vec<usize> = Vec::with_capacity(m);
+    for q in 0..m {
+        let (a, c) = (cell(&pts[*kept.last().unwrap_or(&ring[m - 1])]), cell(&pts[ring[(q + 1) % m]]));
+        let diagonal = (a.0 - c.0).abs() == 1 && (a.1 - c.1).abs() == 1;
+        if m < 8 || q == 0 || corners.contains(&ring[q]) || !diagonal {
+            kept.push(ring[q]);
+        }
+    }
+    let ring = kept;
+    (ring.into_iter().map(|k| first + k).collect(), corners.into_iter().map(|k| first + k).collect())
+}
+
+/// The particles of the outer layer `ring` nearest a polygon's vertices
+/// that turn by more than 45 degrees.
+fn polygon_corners(shape: &Shape, pts: &[[f64; 2]], ring: &[usize]) -> Vec<usize> {
+    match shape {
+        Shape::Polygon(v) => (0..v.len())
+            .filter(|&q| {
+                let (a, o, c) = (v[(q + v.len() - 1) % v.len()], v[q], v[(q + 1) % v.len()]);
+                let (e1, e2) = ([o[0] - a[0], o[1] - a[1]], [c[0] - o[0], c[1] - o[1]]);
+                let cos = (e1[0] * e2[0] + e1[1] * e2[1]) / ((e1[0].hypot(e1[1])) * (e2[0].hypot(e2[1])));
+                cos < std::f64::consts::FRAC_1_SQRT_2
+            })
+            .filter_map(|q| ring.iter().copied().min_by(|&x, &y| dist2(&pts[x], &v[q]).total_cmp(&dist2(&pts[y], &v[q]))))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+fn dist2(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
 }
 
 /// A clamp's region: its shape (contract 1.3) or its rectangle.
@@ -152,7 +249,7 @@ fn clamp(cfg: &SolidConfig, x0: &[V2]) -> Result<Vec<bool>, SolidError> {
 
 /// The outer rings split at clamped particles into open chains (the
 /// interface of Eq. 23 runs along them).
-fn open_chains(rings: Vec<(Vec<usize>, [usize; 4])>, clamped: &[bool]) -> Vec<Chain> {
+fn open_chains(rings: Vec<(Vec<usize>, Vec<usize>)>, clamped: &[bool]) -> Vec<Chain> {
     let mut out_chains = Vec::new();
     for (ring, corners) in rings {
         let free: Vec<bool> = ring.iter().map(|&i| !clamped[i]).collect();
@@ -305,8 +402,11 @@ fn coupling_set(cfg: &SolidConfig, x0: &[V2], body_of: &[u16], chains: &[Chain])
     let mut coupling = Vec::new();
     if cfg.coupling_reach > 0.0 {
         for i in 0..n {
-            let r = rect(&cfg.bodies[body_of[i] as usize].rect).unwrap();
-            let d = (x0[i].x - r.x0).min(r.x1 - x0[i].x).min(x0[i].y - r.y0).min(r.y1 - x0[i].y);
+            let d = match body_shape(&cfg.bodies[body_of[i] as usize]) {
+                Some(Shape::Rect(r)) => (x0[i].x - r.x0).min(r.x1 - x0[i].x).min(x0[i].y - r.y0).min(r.y1 - x0[i].y),
+                Some(s) => s.nearest_boundary(x0[i].x, x0[i].y).1,
+                None => f64::INFINITY,
+            };
             if d < cfg.coupling_reach {
                 coupling.push(i);
             }
@@ -414,7 +514,13 @@ fn material_points(cfg: &SolidConfig, kernel: &Kernel, x0: &[V2], body_of: &[u16
         let ids: Vec<usize> = (0..x0.len()).filter(|&j| body_of[j] == body_of[nearest] && (x0[j] - at).norm_squared() < reach2).collect();
         let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&j| (x0[j].x - at.x, x0[j].y - at.y, kernel.w_r2((x0[j] - at).norm_squared()))).collect();
         if !sph::mls::linear_weights(&nb, kernel.h, &mut w) {
-            return Err(SolidError::Config(format!("probes[{k}] ({}, {}): interpolate needs three particles of a body, not on one line, within the kernel's support {} m of the point; it has {}", p.x, p.y, kernel.support(), ids.len())));
+            return Err(SolidError::Config(format!(
+                "probes[{k}] ({}, {}): interpolate needs three particles of a body, not on one line, within the kernel's support {} m of the point; it has {}",
+                p.x,
+                p.y,
+                kernel.support(),
+                ids.len()
+            )));
         }
         out.push(Some(ids.into_iter().zip(w.iter().copied()).collect()));
     }
