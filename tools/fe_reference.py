@@ -25,6 +25,12 @@ moving, and prints them:
                u_x over 0.04 s, by Newmark's average acceleration (no numerical
                damping); prints its extremes and writes the finest run's curve
                to cases/reference/fe_q9_obstacle_root_step_ux.tsv.
+  water_plate  cases/hydrostatic_elastic_plate.toml's plate (0.2 x 0.015,
+               E = 3.3 MPa, nu = 0, clamped end faces) under its weight and
+               0.1 m of water, geometrically nonlinear (total Lagrangian,
+               Newton): the mid-span sag at mid-thickness; -dead: the water
+               as a dead uniform load (the linear beam's), -hydrostatic (the
+               default): its pressure on the sagging face.
 
 Needs numpy and scipy (pip install numpy scipy), from the repository root:
   python3 tools/fe_reference.py [cantilever|plate|sag|root_step|large[-neo|-svk|-paper]|water_plate[-dead|-hydrostatic][-paper|-svk]]

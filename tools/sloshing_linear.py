@@ -21,6 +21,8 @@ import sys
 
 import numpy as np
 
+from sloshing_crests import crests
+
 L, H, A, T, G, X = 1.73, 0.6, 0.032, 1.3, 9.81, 0.05
 
 
@@ -34,15 +36,6 @@ def eta(t, modes=401):
         f = -(wn**2 / G) * bn * (-A * w**2)
         out += f * (np.cos(w * t) - np.cos(wn * t)) / (wn**2 - w**2) * np.cos(k * X)
     return out
-
-
-def crests(t, y, floor=0.03, gap=0.6):
-    idx = [k for k in range(1, len(y) - 1) if y[k] > floor and y[k] >= y[k - 1] and y[k] >= y[k + 1]]
-    out = []
-    for k in sorted(idx, key=lambda k: -y[k]):
-        if all(abs(t[k] - t[j]) > gap for j in out):
-            out.append(k)
-    return sorted(out)
 
 
 def main():
