@@ -19,14 +19,3 @@ pub mod stress;
 
 pub use cosim_proto::{FluidLoads, SolidConfig, SolidKinematics};
 pub use solver::{SolidError, SolidSolver};
-
-/// A contract shape as the lattice code's (a polygon's vertices paired up to
-/// the shorter of its two coordinate lists).
-pub fn shape(k: &cosim_proto::shape::Kind) -> sph::Shape {
-    use cosim_proto::shape::Kind;
-    match k {
-        Kind::Rect(r) => sph::Shape::Rect(sph::Rect::new(r.x0, r.y0, r.x1, r.y1)),
-        Kind::Circle(c) => sph::Shape::Circle { cx: c.cx, cy: c.cy, r: c.r },
-        Kind::Polygon(p) => sph::Shape::Polygon(p.x.iter().zip(&p.y).map(|(&x, &y)| [x, y]).collect()),
-    }
-}

@@ -16,6 +16,8 @@ use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{CellGrid, Kernel, KernelKind, Rect};
 use std::time::Instant;
 
+mod mirror;
+mod outline;
 mod setup;
 mod state;
 
@@ -97,7 +99,7 @@ pub struct SolidSolver {
     /// Mirror clamp (option): (ghost, image) pairs, the ghost a clamped
     /// particle that takes minus its image's displacement; and a buffer for
     /// the ghosts' elastic accelerations.
-    ghosts: Vec<setup::Ghost>,
+    ghosts: Vec<mirror::Ghost>,
     ghost_acc: Vec<V2>,
     /// Per probe, the weights of its material point (`Probe.interpolate`),
     /// or None: the nearest particle.

@@ -1,9 +1,49 @@
-//! What a case's geometry makes once the fluid has said how far its kernel
-//! reaches (`FluidDescription`, the fluid's Describe answer): a tank's wall
+//! A case's regions (rectangles, circles, polygons), and what its geometry
+//! makes once the fluid has said how far its kernel reaches
+//! (`FluidDescription`, the fluid's Describe answer): a tank's wall
 //! rectangles, and the walls too thin for that reach.
 
-use super::{LoadedCase, Tank};
+use super::{LoadedCase, Tank, R4};
 use cosim_proto as pb;
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+/// A wall or a clamp: a rectangle `[x0, y0, x1, y1]`, a circle
+/// `{ circle = [cx, cy, r] }` or a polygon `{ polygon = [[x, y], ...] }`
+/// (vertices in order, either sense), m.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(untagged, expecting = "a rectangle [x0, y0, x1, y1], { circle = [cx, cy, r] } or { polygon = [[x, y], ...] }")]
+pub enum Region {
+    Rect(R4),
+    Circle { circle: [f64; 3] },
+    Polygon { polygon: Vec<[f64; 2]> },
+}
+
+impl Region {
+    pub fn rect(&self) -> Option<&R4> {
+        match self {
+            Region::Rect(r) => Some(r),
+            _ => None,
+        }
+    }
+    pub fn shape(&self) -> sph::Shape {
+        match self {
+            Region::Rect(r) => sph::Shape::Rect(sph::Rect::new(r[0], r[1], r[2], r[3])),
+            Region::Circle { circle: [cx, cy, r] } => sph::Shape::Circle { cx: *cx, cy: *cy, r: *r },
+            Region::Polygon { polygon } => sph::Shape::Polygon(polygon.clone()),
+        }
+    }
+    /// The contract's shape (a rectangle goes as a `Rect` where one is taken).
+    pub fn pb(&self) -> pb::Shape {
+        use pb::shape::Kind;
+        let kind = match self {
+            Region::Rect(r) => Kind::Rect(pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }),
+            Region::Circle { circle: [cx, cy, r] } => Kind::Circle(pb::Circle { cx: *cx, cy: *cy, r: *r }),
+            Region::Polygon { polygon } => Kind::Polygon(pb::Polygon { x: polygon.iter().map(|p| p[0]).collect(), y: polygon.iter().map(|p| p[1]).collect() }),
+        };
+        pb::Shape { kind: Some(kind) }
+    }
+}
 
 /// The three walls of an open tank (left, right, floor), `layers` particle
 /// rows thick at spacing dp, outside its interior.

@@ -8,6 +8,7 @@ pub mod contract;
 mod fuzz;
 pub mod geometry;
 pub mod keys;
+pub mod probe;
 pub mod schema;
 pub mod validate;
 

@@ -144,7 +144,7 @@ fn wall_particles(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles) -> 
     }
     let mut shapes: Vec<sph::Shape> = blocks.iter().map(|&r| sph::Shape::Rect(r)).collect();
     for (k, s) in cfg.wall_shapes.iter().enumerate() {
-        let shape = s.kind.as_ref().map(crate::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
+        let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
         if let Some(why) = shape.invalid() {
             return Err(FluidError::Config(format!("wall_shapes[{k}]: {why}")));
         }
