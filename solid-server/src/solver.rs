@@ -486,9 +486,9 @@ impl SolidSolver {
 
     pub fn probe(&self, k: usize) -> f64 {
         let pr = &self.cfg.probes[k];
-        let i = self.nearest(pr.x, pr.y);
-        let b = &self.bodies[self.body_of[i] as usize];
         if let Some(w) = &self.probe_points[k] {
+            // The weights are all of one body's particles.
+            let b = &self.bodies[w.first().map_or(0, |&(j, _)| self.body_of[j] as usize)];
             let at = |f: &dyn Fn(usize) -> f64| w.iter().map(|&(j, wj)| wj * f(j)).sum::<f64>();
             let sigma = || M2::from_fn(|r, c| at(&|j| self.state[j].sigma[(r, c)]));
             return match ProbeKind::try_from(pr.kind) {
@@ -499,6 +499,8 @@ impl SolidSolver {
                 _ => f64::NAN,
             };
         }
+        let i = self.nearest(pr.x, pr.y);
+        let b = &self.bodies[self.body_of[i] as usize];
         match ProbeKind::try_from(pr.kind) {
             Ok(ProbeKind::ProbeDisplacementX) => self.x[i].x - self.x0[i].x,
             Ok(ProbeKind::ProbeDisplacementY) => self.x[i].y - self.x0[i].y,
