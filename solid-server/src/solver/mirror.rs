@@ -25,9 +25,8 @@ pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clampe
     let coord = |p: &V2, axis: usize| if axis == 0 { p.x } else { p.y };
     let mut taken = vec![false; n];
     let mut out = Vec::new();
-    let mut w = Vec::new();
     // The image's weights: a free particle of the body at m, or the fit.
-    let mut image_of = |j: usize, m: V2| -> Option<Vec<(usize, f64)>> {
+    let image_of = |j: usize, m: V2| -> Option<Vec<(usize, f64)>> {
         let (mut exact, mut ids) = (None, Vec::new());
         grid.for_each_neighbour(m.x, m.y, support * support, xs, ys, |k, _, _, r2| {
             if !clamped[k] && body_of[k] == body_of[j] {
@@ -41,10 +40,13 @@ pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clampe
             return Some(vec![(k, 1.0)]);
         }
         ids.sort_unstable();
-        let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&k| (x0[k].x - m.x, x0[k].y - m.y, kernel.w_r2((x0[k] - m).norm_squared()))).collect();
         // The image must lie among free particles, not beyond the body.
         let near = ids.iter().any(|&k| (x0[k] - m).norm() < dp);
-        (near && sph::mls::linear_weights(&nb, kernel.h, &mut w)).then(|| ids.iter().copied().zip(w.iter().copied()).collect())
+        if near {
+            super::setup::linear_fit_at(m, ids, x0, kernel)
+        } else {
+            None
+        }
     };
     for (c, shape) in clamps.iter().enumerate() {
         if let Shape::Rect(r) = shape {

@@ -333,7 +333,6 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
 /// the point, in the reference configuration, so they are fixed for the run.
 fn material_points(cfg: &SolidConfig, kernel: &Kernel, x0: &[V2], body_of: &[u16]) -> Result<Vec<Option<Vec<(usize, f64)>>>, SolidError> {
     let reach2 = kernel.support() * kernel.support();
-    let mut w = Vec::new();
     let mut out = Vec::with_capacity(cfg.probes.len());
     for (k, p) in cfg.probes.iter().enumerate() {
         let fitted = matches!(ProbeKind::try_from(p.kind), Ok(ProbeKind::ProbeDisplacementX | ProbeKind::ProbeDisplacementY | ProbeKind::ProbeStressYy | ProbeKind::ProbeVonMises));
@@ -344,17 +343,27 @@ fn material_points(cfg: &SolidConfig, kernel: &Kernel, x0: &[V2], body_of: &[u16
         let at = V2::new(p.x, p.y);
         let nearest = (0..x0.len()).min_by(|&a, &b| (x0[a] - at).norm_squared().total_cmp(&(x0[b] - at).norm_squared())).unwrap_or(0);
         let ids: Vec<usize> = (0..x0.len()).filter(|&j| body_of[j] == body_of[nearest] && (x0[j] - at).norm_squared() < reach2).collect();
-        let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&j| (x0[j].x - at.x, x0[j].y - at.y, kernel.w_r2((x0[j] - at).norm_squared()))).collect();
-        if !sph::mls::linear_weights(&nb, kernel.h, &mut w) {
+        let count = ids.len();
+        let Some(weights) = linear_fit_at(at, ids, x0, kernel) else {
             return Err(SolidError::Config(format!(
                 "probes[{k}] ({}, {}): interpolate needs three particles of a body, not on one line, within the kernel's support {} m of the point; it has {}",
                 p.x,
                 p.y,
                 kernel.support(),
-                ids.len()
+                count
             )));
-        }
-        out.push(Some(ids.into_iter().zip(w.iter().copied()).collect()));
+        };
+        out.push(Some(weights));
     }
     Ok(out)
+}
+
+/// The weights, paired with the particles `ids` of the reference lattice
+/// `x0`, of the linear moving-least-squares fit at `at` with kernel
+/// weights (`sph::mls::linear_weights`), or None where they fix no plane:
+/// the probes' material points and the mirror clamp's images.
+pub(super) fn linear_fit_at(at: V2, ids: Vec<usize>, x0: &[V2], kernel: &Kernel) -> Option<Vec<(usize, f64)>> {
+    let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&j| (x0[j].x - at.x, x0[j].y - at.y, kernel.w_r2((x0[j] - at).norm_squared()))).collect();
+    let mut w = Vec::new();
+    sph::mls::linear_weights(&nb, kernel.h, &mut w).then(|| ids.into_iter().zip(w).collect())
 }
