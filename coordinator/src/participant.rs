@@ -61,14 +61,17 @@ pub struct Participant {
     pub identity: pb::SolverIdentity,
     /// Shutdown is sent at the end (not to an attached solver, unless its case asks).
     send_shutdown: bool,
+    /// The case gave its name (`external.*.name`), which the solver's own does not replace.
+    named_by_case: bool,
 }
 
 impl Participant {
     /// Starts the built-in server, launches the case's external command, or
     /// attaches to the external address; waits until it is healthy.
     /// `case_dir`: where an external solver's `ca` file is read from.
-    pub async fn start(role: Role, external: Option<&ExternalSolver>, deadline: Duration, case_dir: &std::path::Path) -> Result<Participant, String> {
-        let name = role.builtin();
+    /// `builtin`: the binary run when there is no external solver.
+    pub async fn start(role: Role, external: Option<&ExternalSolver>, builtin: &'static str, deadline: Duration, case_dir: &std::path::Path) -> Result<Participant, String> {
+        let name = builtin;
         let side = role.side();
         // The name every message gives it: the case's, else the program's
         // (or, attached, its address).
@@ -109,6 +112,7 @@ impl Participant {
         .map_err(|e| e.to_string())?;
         let mut p = Self::over(role, process, deadline);
         p.send_shutdown = send_shutdown;
+        p.named_by_case = given.is_some();
         identity.name = p.name().to_string();
         p.identity = identity;
         Ok(p)
@@ -117,12 +121,20 @@ impl Participant {
     /// The participant over a started process.
     pub fn over(role: Role, process: SolverProcess, deadline: Duration) -> Participant {
         let grpc = Grpc::new(process.channel.clone()).max_decoding_message_size(pb::MAX_MESSAGE_BYTES).max_encoding_message_size(pb::MAX_MESSAGE_BYTES);
-        let identity = pb::SolverIdentity { name: process.name.clone(), address: process.addr.clone(), command: Vec::new() };
-        Participant { role, process, grpc, stream: None, deadline, identity, send_shutdown: true }
+        let identity = pb::SolverIdentity { name: process.name.clone(), address: process.addr.clone(), command: Vec::new(), version: String::new() };
+        Participant { role, process, grpc, stream: None, deadline, identity, send_shutdown: true, named_by_case: false }
     }
 
     pub fn name(&self) -> &str {
         &self.process.name
+    }
+
+    /// The name the solver gives itself (its Describe), unless the case named it.
+    pub fn adopt_name(&mut self, name: &str) {
+        if !self.named_by_case && !name.trim().is_empty() {
+            self.process.name = name.trim().to_string();
+            self.identity.name = self.process.name.clone();
+        }
     }
 
     /// Advance goes over the lockstep stream (not unary calls).
@@ -166,6 +178,28 @@ impl Participant {
             grpc.unary(req, path, ProstCodec::default()).await
         })
         .await
+    }
+
+    /// One unary call of an optional method: None if the solver answers UNIMPLEMENTED.
+    pub async fn call_if_served<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Option<Resp>, String>
+    where
+        Req: prost::Message + Send + Sync + 'static,
+        Resp: prost::Message + Default + Send + Sync + 'static,
+    {
+        let path = self.path(method);
+        let mut grpc = self.grpc.clone();
+        let mut req = Request::new(req);
+        req.set_timeout(self.deadline);
+        let call = async move {
+            grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
+            grpc.unary(req, path, ProstCodec::default()).await
+        };
+        match tokio::time::timeout(self.deadline, call).await {
+            Ok(Ok(r)) => Ok(Some(r.into_inner())),
+            Ok(Err(status)) if status.code() == tonic::Code::Unimplemented => Ok(None),
+            Ok(Err(status)) => Err(self.explain(method, &status)),
+            Err(_) => Err(format!("{}: {method} exceeded its deadline of {:?}", self.name(), self.deadline)),
+        }
     }
 
     /// Starts the lockstep Advance stream; it opens with the first Advance,

@@ -180,18 +180,25 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
     let role = which.role();
     let mut steps = LogSteps::open(log)?;
     let config = steps.config().clone();
-    let mut p = Participant::start(role, None, Duration::from_secs(600), Path::new(".")).await?;
-    // A log made by another solver than the built-in one this replay starts.
     let logged_by = match role {
         Role::Fluid => config.fluid_solver.clone(),
         Role::Solid => config.solid_solver.clone(),
     };
-    let other_solver = match logged_by {
-        Some(id) if !id.address.is_empty() || id.command.first().is_some_and(|c| !c.ends_with(role.builtin())) => {
-            format!("; note: the log was made by {} ({}), the replay drives the built-in {}", id.name, if id.address.is_empty() { id.command.join(" ") } else { id.address.clone() }, role.builtin())
-        }
+    // The built-in server that made the log (the solid has two), else the
+    // role's own, with a note that the log came from another solver.
+    let builtins: &[&'static str] = if role == Role::Solid { &["solid-server", "fe-solid-server"] } else { &["fluid-server"] };
+    let program = logged_by.as_ref().filter(|id| id.address.is_empty()).and_then(|id| id.command.first().cloned()).unwrap_or_default();
+    let same = builtins.iter().copied().find(|b| Path::new(&program).file_name().is_some_and(|f| f == *b));
+    let builtin = same.unwrap_or(role.builtin());
+    let other_solver = match (&logged_by, same) {
+        (Some(id), None) => format!(
+            "; note: the log was made by {} ({}), which is not a built-in solver: the replay drives the built-in {builtin}",
+            id.name,
+            if id.address.is_empty() { id.command.join(" ") } else { id.address.clone() }
+        ),
         _ => String::new(),
     };
+    let mut p = Participant::start(role, None, builtin, Duration::from_secs(600), Path::new(".")).await?;
     let resumed_from = steps.resumed_from.take();
     let result = async {
         configure(&mut p, config).await?;

@@ -1,7 +1,7 @@
 //! `cosim run`: start the solvers a scene needs, configure them, drive the
 //! coupling loop of the paper's section 4, write the outputs, shut down.
 
-use crate::case::{contract, geometry, LoadedCase};
+use crate::case::{capabilities, contract, geometry, LoadedCase};
 use crate::checkpoint::{self, Checkpoints};
 use crate::interrupt::Interrupt;
 use crate::participant::{Participant, Role};
@@ -28,11 +28,11 @@ impl Solvers {
     pub async fn start(lc: &LoadedCase) -> Result<Solvers, String> {
         let (case, deadline) = (&lc.case, Duration::from_secs_f64(lc.case.run.rpc_timeout));
         let mut s = Solvers::default();
-        if case.solid.is_some() {
-            s.solid = Some(Participant::start(Role::Solid, case.external.solid.as_ref(), deadline, lc.dir()).await?);
+        if let Some(solid) = &case.solid {
+            s.solid = Some(Participant::start(Role::Solid, case.external.solid.as_ref(), solid.solver.binary(), deadline, lc.dir()).await?);
         }
         if case.fluid.is_some() {
-            s.fluid = Some(Participant::start(Role::Fluid, case.external.fluid.as_ref(), deadline, lc.dir()).await?);
+            s.fluid = Some(Participant::start(Role::Fluid, case.external.fluid.as_ref(), Role::Fluid.builtin(), deadline, lc.dir()).await?);
         }
         Ok(s)
     }
@@ -63,8 +63,9 @@ pub struct Configured {
     pub warnings: Vec<String>,
 }
 
-/// Describe the fluid, then configure the solid (its coupling set sized by
-/// the fluid's kernel reach, and sent to the fluid), then the fluid.
+/// Describe both solvers, the solid against the case's needs; then
+/// configure the solid (its coupling set sized by the fluid's kernel reach,
+/// and sent to the fluid), then the fluid.
 pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -> Result<Configured, String> {
     let case = &lc.case;
     let refused = |role: Role| move |e: String| format!("{}: {}: {e}", lc.path.display(), role.section());
@@ -72,8 +73,20 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
         (Some(p), Some(cfg)) => Some(p.call::<_, pb::FluidDescription>("Describe", cfg).await.map_err(refused(Role::Fluid))?),
         _ => None,
     };
+    let mut negotiated = capabilities::Negotiated::default();
+    if let Some(p) = s.solid.as_mut() {
+        let d: Option<pb::SolidDescription> = p.call_if_served("Describe", pb::DescribeRequest { contract_version: pb::CONTRACT_VERSION }).await.map_err(refused(Role::Solid))?;
+        if let Some(d) = &d {
+            p.adopt_name(&d.name);
+            p.identity.version = d.version.clone();
+        }
+        negotiated = capabilities::negotiate(case, d.as_ref(), p.name()).map_err(|(key, reason)| format!("{}: {key}: {reason}", lc.path.display()))?;
+    }
     let mut stable = Stable { fluid: f64::INFINITY, solid: f64::INFINITY };
-    let solid_cfg = contract::solid_config(case, described.as_ref().map_or(0.0, |d| d.kernel_support));
+    let solid_cfg = contract::solid_config(case, described.as_ref().map_or(0.0, |d| d.kernel_support), negotiated.tlsph).map(|mut c| {
+        c.omit_acceleration &= negotiated.omit_acceleration;
+        c
+    });
     let mut solid_configured = None;
     if let (Some(p), Some(cfg)) = (s.solid.as_mut(), solid_cfg.clone()) {
         let r: pb::SolidConfigureResponse = p.call("Configure", cfg).await.map_err(refused(Role::Solid))?;
@@ -103,7 +116,8 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
         exchange_encoding: crate::sinks::mcap::PACKED.to_string(),
         fluid_configured,
     };
-    let warnings = described.map(|d| geometry::warnings(lc, &d)).unwrap_or_default();
+    let mut warnings = described.map(|d| geometry::warnings(lc, &d)).unwrap_or_default();
+    warnings.extend(negotiated.warnings);
     Ok(Configured { config, stable, kinematics: Bytes::from(kin.encode_to_vec()), warnings })
 }
 

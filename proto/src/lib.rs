@@ -66,6 +66,19 @@ pub fn grpc_deadline(header: Option<&str>) -> Option<std::time::Instant> {
     std::time::Instant::now().checked_add(d)
 }
 
+impl ProbeKind {
+    /// The kinds a solid solver answers.
+    pub const SOLID: [ProbeKind; 7] = [
+        ProbeKind::ProbeDisplacementX,
+        ProbeKind::ProbeDisplacementY,
+        ProbeKind::ProbeStressYy,
+        ProbeKind::ProbeVonMises,
+        ProbeKind::ProbeFluidForceX,
+        ProbeKind::ProbeFluidForceY,
+        ProbeKind::ProbeFluidMoment,
+    ];
+}
+
 impl SolidKinematics {
     /// Number of coupling particles.
     pub fn len(&self) -> usize {
@@ -184,7 +197,18 @@ impl SolidConfig {
     /// gravity; the caller adds bodies, clamps and the domain.
     pub fn paper(dp: f64) -> Self {
         use paper::*;
-        SolidConfig { contract_version: CONTRACT_VERSION, dp, h_factor: H_FACTOR, alpha: ALPHA, cfl: CFL_SOLID, ..Default::default() }
+        let tlsph = Some(TlsphOptions { h_factor: H_FACTOR, alpha: ALPHA, ..Default::default() });
+        SolidConfig { contract_version: CONTRACT_VERSION, dp, cfl: CFL_SOLID, tlsph, ..Default::default() }
+    }
+
+    /// The TLSPH options as sent (zeros if absent).
+    pub fn tlsph_options(&self) -> TlsphOptions {
+        self.tlsph.unwrap_or_default()
+    }
+
+    /// The TLSPH options, set (to zeros) if absent.
+    pub fn tlsph_mut(&mut self) -> &mut TlsphOptions {
+        self.tlsph.get_or_insert_with(Default::default)
     }
 }
 
@@ -209,16 +233,17 @@ impl FluidConfig {
 
 impl SolidConfig {
     /// As `FluidConfig::ranges`, for the solid.
-    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 6] {
+    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 3] {
         use bounds::*;
-        [
-            ("h_factor", self.h_factor, H_FACTOR),
-            ("cfl", self.cfl, CFL),
-            ("alpha", self.alpha, ALPHA),
-            ("hourglass", self.hourglass, HOURGLASS),
-            ("damping", self.damping, DAMPING),
-            ("coupling_reach", self.coupling_reach, 0.0..=LENGTH),
-        ]
+        [("cfl", self.cfl, CFL), ("damping", self.damping, DAMPING), ("coupling_reach", self.coupling_reach, 0.0..=LENGTH)]
+    }
+}
+
+impl TlsphOptions {
+    /// As `SolidConfig::ranges`, for the TLSPH options.
+    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 3] {
+        use bounds::*;
+        [("h_factor", self.h_factor, H_FACTOR), ("alpha", self.alpha, ALPHA), ("hourglass", self.hourglass, HOURGLASS)]
     }
 }
 

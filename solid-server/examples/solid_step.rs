@@ -12,10 +12,8 @@ fn main() {
     let cfg = SolidConfig {
         contract_version: CONTRACT_VERSION,
         dp,
-        h_factor: 1.33,
-        alpha: 0.1,
+        tlsph: Some(cosim_proto::TlsphOptions { h_factor: 1.33, alpha: 0.1, kernel_correction: corrected, ..Default::default() }),
         cfl: 0.8,
-        kernel_correction: corrected,
         bodies: vec![SolidBody {
             rect: Some(Rect { x0: -cl, y0: -0.01, x1: 0.2, y1: 0.01 }),
             material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1.998e6, poisson_ratio: 0.3975 }),

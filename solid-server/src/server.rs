@@ -21,5 +21,24 @@ cosim_serve::solver_service! {
     Configure(SolidConfig) -> SolidConfigureResponse = configured,
     Advance(SolidAdvanceRequest.loads) -> SolidAdvanceResponse.kinematics,
     Snapshot -> SolidSnapshot,
-    {}
+    {
+        async fn describe(&self, _req: ::tonic::Request<DescribeRequest>) -> Result<::tonic::Response<SolidDescription>, ::tonic::Status> {
+            Ok(::tonic::Response::new(description()))
+        }
+    }
+}
+
+/// Everything the contract's SolidConfig offers: this solver is the one it was written for.
+pub fn description() -> SolidDescription {
+    let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state"];
+    SolidDescription {
+        name: "solid-server".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        method: "total-Lagrangian SPH (He et al., section 3)".into(),
+        options: options.map(String::from).to_vec(),
+        probe_kinds: ProbeKind::SOLID.iter().map(|&k| k as i32).collect(),
+        stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
+        plane_stress: true,
+        plane_strain: true,
+    }
 }

@@ -224,7 +224,8 @@ impl SolidSolver {
             }
         }
         let (bonds, u, bodies, body_of) = (&self.bonds, &self.u, &self.bodies, &self.body_of);
-        let ghost_wall = |i: usize| self.cfg.mirror_clamp && self.clamped[i];
+        let mirror = self.cfg.tlsph_options().mirror_clamp;
+        let ghost_wall = |i: usize| mirror && self.clamped[i];
         self.f.par_iter_mut().zip(self.state.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (f, st))| {
             *f = deformation_gradient(i, bonds.row(i), u);
             if ghost_wall(i) {
@@ -261,7 +262,7 @@ impl SolidSolver {
                 return;
             }
             let b = &bodies[body_of[i] as usize];
-            let prm = MomentumParams { rho0: b.rho0, h, alpha: cfg.alpha, c: b.c, hourglass: cfg.hourglass, youngs: b.youngs };
+            let prm = MomentumParams { rho0: b.rho0, h, alpha: cfg.tlsph_options().alpha, c: b.c, hourglass: cfg.tlsph_options().hourglass, youngs: b.youngs };
             *a = internal_acceleration(i, bonds.row(i), &inp, &prm) + g + fluid[i] - v[i] * damping;
         });
         if !self.ghosts.is_empty() {

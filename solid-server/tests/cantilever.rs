@@ -60,10 +60,10 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool, hourgla
     let p = alpha * e * i / (l * l);
     let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: e, poisson_ratio: 0.3 };
     let mut c = paper_solid(dp);
-    c.kernel_correction = correction;
-    c.second_order_gradient = second_order;
-    c.mirror_clamp = true;
-    c.hourglass = hourglass;
+    c.tlsph_mut().kernel_correction = correction;
+    c.tlsph_mut().second_order_gradient = second_order;
+    c.tlsph_mut().mirror_clamp = true;
+    c.tlsph_mut().hourglass = hourglass;
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);
     let mut c = beam(c, l, hh, layers, mat, false, b);
     // first bending period of this beam: 2 pi / (3.516 sqrt(E H^2 / (12 rho L^4)))

@@ -18,9 +18,9 @@ fn sag_between(dp: f64, second_order: bool, mirror: bool, a: f64, clamp: impl Fn
     let l = l0 - 2.0 * a;
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp) as f64 * dp;
     let mut c = paper_solid(dp);
-    c.kernel_correction = !second_order;
-    c.second_order_gradient = second_order;
-    c.mirror_clamp = mirror;
+    c.tlsph_mut().kernel_correction = !second_order;
+    c.tlsph_mut().second_order_gradient = second_order;
+    c.tlsph_mut().mirror_clamp = mirror;
     c.gravity_y = -9.8;
     c.bodies.push(SolidBody {
         rect: Some(prect(-layers, -t, l0 + layers, 0.0)),

@@ -9,8 +9,8 @@ fn block(correction: bool) -> SolidSolver {
 
 fn block_with(correction: bool, second_order: bool) -> SolidSolver {
     let mut c = paper_solid(0.01);
-    c.kernel_correction = correction;
-    c.second_order_gradient = second_order;
+    c.tlsph_mut().kernel_correction = correction;
+    c.tlsph_mut().second_order_gradient = second_order;
     c.bodies.push(cosim_proto::SolidBody {
         rect: Some(prect(0.0, 0.0, 0.2, 0.1)),
         material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }),
@@ -110,10 +110,10 @@ fn free_vibration_keeps_its_energy() {
     for (hg, second) in [(0.0, false), (0.05, false), (0.0, true)] {
         let mut plate = oscillating_plate(8.0, |dp| {
             let mut c = paper_solid(dp);
-            c.alpha = 0.0;
-            c.kernel_correction = !second;
-            c.second_order_gradient = second;
-            c.hourglass = hg;
+            c.tlsph_mut().alpha = 0.0;
+            c.tlsph_mut().kernel_correction = !second;
+            c.tlsph_mut().second_order_gradient = second;
+            c.tlsph_mut().hourglass = hg;
             c
         });
         plate.cfg.initial_velocity.as_mut().unwrap().v_tip *= 0.2;

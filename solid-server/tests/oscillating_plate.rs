@@ -65,7 +65,7 @@ fn plate_period_and_amplitude() {
     let (pc, ac, _) = run(
         oscillating_plate(hdp, |dp| {
             let mut c = paper_solid(dp);
-            c.kernel_correction = true;
+            c.tlsph_mut().kernel_correction = true;
             c
         }),
         2.2,
@@ -76,7 +76,7 @@ fn plate_period_and_amplitude() {
     let (p2, a2, steps2) = run(
         oscillating_plate(hdp, |dp| {
             let mut c = paper_solid(dp);
-            c.second_order_gradient = true;
+            c.tlsph_mut().second_order_gradient = true;
             c
         }),
         2.2,
@@ -87,8 +87,8 @@ fn plate_period_and_amplitude() {
     let (pm, am, stepsm) = run(
         oscillating_plate(hdp, |dp| {
             let mut c = paper_solid(dp);
-            c.second_order_gradient = true;
-            c.mirror_clamp = true;
+            c.tlsph_mut().second_order_gradient = true;
+            c.tlsph_mut().mirror_clamp = true;
             c
         }),
         2.2,
@@ -102,9 +102,9 @@ fn plate_period_and_amplitude() {
     let (ph, ah, _) = run(
         oscillating_plate(hdp, |dp| {
             let mut c = paper_solid(dp);
-            c.second_order_gradient = true;
-            c.mirror_clamp = true;
-            c.hourglass = 0.1;
+            c.tlsph_mut().second_order_gradient = true;
+            c.tlsph_mut().mirror_clamp = true;
+            c.tlsph_mut().hourglass = 0.1;
             c
         }),
         2.2,
@@ -131,9 +131,9 @@ fn plate_period_and_amplitude() {
 fn mirror_clamp_conserves_energy_with_its_face_anywhere() {
     let plate = oscillating_plate(10.0, |dp| {
         let mut c = paper_solid(dp);
-        c.second_order_gradient = true;
-        c.mirror_clamp = true;
-        c.alpha = 0.0;
+        c.tlsph_mut().second_order_gradient = true;
+        c.tlsph_mut().mirror_clamp = true;
+        c.tlsph_mut().alpha = 0.0;
         c
     });
     let t_an = 72.39 * plate.l / plate.c0;

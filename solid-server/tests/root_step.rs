@@ -31,8 +31,8 @@ fn interp(c: &[(f64, f64)], t: f64) -> f64 {
 /// every 0.5 ms to 0.04 s.
 fn root_step(dp: f64) -> Vec<(f64, f64)> {
     let mut c = paper_solid(dp);
-    c.second_order_gradient = true;
-    c.mirror_clamp = true;
+    c.tlsph_mut().second_order_gradient = true;
+    c.tlsph_mut().mirror_clamp = true;
     c.bodies.push(SolidBody {
         rect: Some(prect(0.292, -0.0096, 0.304, 0.08)),
         material: Some(SolidMaterial { rho0: 2500.0, youngs_modulus: 1.0e6, poisson_ratio: 0.0 }),

@@ -13,7 +13,7 @@ use tlsph::SolidSolver;
 
 fn body(dp: f64, rect: Option<cosim_proto::Rect>, shape: Option<Kind>) -> SolidConfig {
     let mut c = paper_solid(dp);
-    c.second_order_gradient = true;
+    c.tlsph_mut().second_order_gradient = true;
     c.gravity_y = -9.8;
     c.coupling_reach = 3.0 * 1.33 * dp;
     c.bodies.push(SolidBody {

@@ -43,7 +43,7 @@ fn fluid_fields() -> Vec<(&'static str, fn(&mut FluidConfig, f64))> {
 fn solid_fields() -> Vec<(&'static str, fn(&mut SolidConfig, f64))> {
     vec![
         ("dp", |c, v| c.dp = v),
-        ("h_factor", |c, v| c.h_factor = v),
+        ("h_factor", |c, v| c.tlsph_mut().h_factor = v),
         ("gravity_y", |c, v| c.gravity_y = v),
         ("bodies[0].rect.x1", |c, v| c.bodies[0].rect.as_mut().unwrap().x1 = v),
         ("bodies[0].rho0", |c, v| c.bodies[0].material.as_mut().unwrap().rho0 = v),
@@ -51,9 +51,9 @@ fn solid_fields() -> Vec<(&'static str, fn(&mut SolidConfig, f64))> {
         ("bodies[0].poisson_ratio", |c, v| c.bodies[0].material.as_mut().unwrap().poisson_ratio = v),
         ("bodies[0].thickness", |c, v| c.bodies[0].thickness = v),
         ("clamps[0].x0", |c, v| c.clamps[0].region.as_mut().unwrap().x0 = v),
-        ("alpha", |c, v| c.alpha = v),
+        ("alpha", |c, v| c.tlsph_mut().alpha = v),
         ("cfl", |c, v| c.cfl = v),
-        ("hourglass", |c, v| c.hourglass = v),
+        ("hourglass", |c, v| c.tlsph_mut().hourglass = v),
         ("damping", |c, v| c.damping = v),
         ("coupling_reach", |c, v| c.coupling_reach = v),
         ("domain.y0", |c, v| c.domain.as_mut().unwrap().y0 = v),

@@ -64,14 +64,14 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
 }
 
 /// The solid's Configure; `coupling_reach`: the fluid kernel's support (0
-/// without a fluid), how deep below its surface the solid's coupling set goes.
-pub fn solid_config(case: &Case, coupling_reach: f64) -> Option<pb::SolidConfig> {
+/// without a fluid), how deep below its surface the solid's coupling set
+/// goes; `tlsph`: the solver takes the TLSPH options (its Describe lists them).
+pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb::SolidConfig> {
     let s = case.solid.as_ref()?;
     Some(pb::SolidConfig {
         contract_version: pb::CONTRACT_VERSION,
         dp: s.dp,
-        h_factor: s.h_factor,
-        kernel: s.kernel.pb() as i32,
+        tlsph: tlsph.then(|| tlsph_options(s)),
         gravity_x: case.gravity[0],
         gravity_y: case.gravity[1],
         bodies: s
@@ -95,19 +95,27 @@ pub fn solid_config(case: &Case, coupling_reach: f64) -> Option<pb::SolidConfig>
             .collect(),
         loads: s.loads.iter().map(|l| pb::Load { region: Some(rect(&l.rect)), fx: l.fx, fy: l.fy, ramp_time: l.ramp_time }).collect(),
         initial_velocity: s.initial_velocity.as_ref().map(|p| pb::PlateModeVelocity { x_clamp: p.x_clamp, length: p.length, kl: p.kl, v_tip: p.v_tip }),
-        alpha: s.alpha,
         cfl: s.cfl,
-        kernel_correction: s.kernel_correction,
-        second_order_gradient: s.second_order_gradient,
-        mirror_clamp: s.mirror_clamp,
         interface_corners: s.interface_corners,
         // The fluid without a_s (Eq. 8 as the shipped coupled cases run it).
         omit_acceleration: case.coupling.ignore_solid_acceleration && case.fluid.is_some(),
-        hourglass: s.hourglass,
         stress_model: s.stress_model.pb() as i32,
         damping: s.damping,
         coupling_reach,
         probes: probes_of(case, Side::Solid),
         domain: Some(rect(&case.domain)),
     })
+}
+
+/// The case's TLSPH numerics.
+pub fn tlsph_options(s: &super::Solid) -> pb::TlsphOptions {
+    pb::TlsphOptions {
+        h_factor: s.h_factor,
+        kernel: s.kernel.pb() as i32,
+        alpha: s.alpha,
+        kernel_correction: s.kernel_correction,
+        hourglass: s.hourglass,
+        second_order_gradient: s.second_order_gradient,
+        mirror_clamp: s.mirror_clamp,
+    }
 }

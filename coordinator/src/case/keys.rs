@@ -90,6 +90,7 @@ pub const NOTES: &[Note] = &[
     n("fluid.motion.period", "s", "> 0", "§5.1", Scene),
     n("fluid.motion.axis", "", "0 or 1", "§5.1", Scene),
     n("fluid.still_water_level", "m", "", "Eq. 3 (initial hydrostatic pressure)", Scene),
+    n("solid.solver", "", "tlsph or fe", "§3 (TLSPH); fe: an independent check", Opt),
     n("solid.dp", "m", "> 0", "§3.2", Scene),
     n("solid.h_factor", "dp", "0.5 to 4", "§5 (h = 1.33 dp)", Paper),
     n("solid.kernel", "", "", "§3.2", Paper),

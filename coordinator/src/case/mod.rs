@@ -3,6 +3,7 @@
 //! and what is allowed but likely not meant (`geometry`), and the solvers'
 //! Configure messages (`contract`).
 
+pub mod capabilities;
 pub mod contract;
 #[cfg(test)]
 mod fuzz;

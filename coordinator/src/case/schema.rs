@@ -372,10 +372,34 @@ impl StressModel {
     }
 }
 
+/// A built-in solid solver.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SolidMethod {
+    /// Total-Lagrangian SPH (paper section 3): `solid-server`.
+    #[default]
+    Tlsph,
+    /// Total-Lagrangian Q4 finite elements, nodes on the particles' lattice: `fe-solid-server`.
+    Fe,
+}
+
+impl SolidMethod {
+    /// Its server's binary.
+    pub fn binary(self) -> &'static str {
+        match self {
+            SolidMethod::Tlsph => "solid-server",
+            SolidMethod::Fe => "fe-solid-server",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Solid {
-    /// Particle spacing of the bodies.
+    /// The built-in solid solver: `tlsph` (solid-server, the paper's total-Lagrangian SPH) or `fe` (fe-solid-server, Q4 finite elements on the same lattice). An `[external.solid]` solver replaces either.
+    #[serde(default)]
+    pub solver: SolidMethod,
+    /// Particle spacing of the bodies (the FE solver's node spacing).
     pub dp: f64,
     /// Smoothing length h = h_factor dp.
     #[serde(default = "default::h_factor")]

@@ -155,6 +155,9 @@ fn external(lc: &LoadedCase) -> Result<(), CaseError> {
                 return Err(err(&lc.path, &key("command"), format!("{program}: no such program (a path is taken from the case's directory, a bare name from the PATH)")));
             }
         }
+        if side == "solid" && lc.case.solid.as_ref().is_some_and(|s| s.solver != super::SolidMethod::default()) {
+            return Err(err(&lc.path, "solid.solver", "chooses a built-in solid solver, which [external.solid] replaces: give one or the other"));
+        }
         if e.shutdown && e.address.is_none() {
             return Err(err(&lc.path, &key("shutdown"), "is for a solver attached by address (a launched one is always stopped)"));
         }
@@ -268,8 +271,8 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     use cosim_proto::bounds::*;
     // The numbers the solid bounds, by the case keys of the same names (its
     // coupling reach comes from the fluid, not the case).
-    if let Some(cfg) = super::contract::solid_config(&lc.case, 0.0) {
-        for (key, v, r) in cfg.ranges().into_iter().filter(|(k, ..)| *k != "coupling_reach") {
+    if let Some(cfg) = super::contract::solid_config(&lc.case, 0.0, true) {
+        for (key, v, r) in cfg.ranges().into_iter().filter(|(k, ..)| *k != "coupling_reach").chain(cfg.tlsph_options().ranges()) {
             ck.within(&format!("solid.{key}"), v, r)?;
         }
     }

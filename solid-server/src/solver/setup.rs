@@ -15,7 +15,10 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
         return bad(format!("dp must be positive and finite, got {}", cfg.dp));
     }
     use cosim_proto::bounds;
-    for (name, v, r) in cfg.ranges() {
+    let Some(tlsph) = cfg.tlsph else {
+        return bad("tlsph (the TLSPH options) missing: this solver lists \"tlsph\" in its Describe".into());
+    };
+    for (name, v, r) in cfg.ranges().into_iter().chain(tlsph.ranges()) {
         bounds::check(name, v, r).map_err(SolidError::Config)?;
     }
     bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(SolidError::Config)?;
@@ -39,12 +42,12 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
     }
     let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| body_shape(b).map(|s| s.bounds())).collect();
     sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(SolidError::Config)?;
-    let kind = match ProtoKernel::try_from(cfg.kernel) {
+    let kind = match ProtoKernel::try_from(cfg.tlsph_options().kernel) {
         Ok(ProtoKernel::Gaussian) => KernelKind::Gaussian,
         Ok(ProtoKernel::WendlandC2) => KernelKind::WendlandC2,
-        Err(_) => return bad(format!("unknown kernel {}", cfg.kernel)),
+        Err(_) => return bad(format!("unknown kernel {}", cfg.tlsph_options().kernel)),
     };
-    Ok((domain, Kernel::new(kind, cfg.h_factor * cfg.dp)))
+    Ok((domain, Kernel::new(kind, cfg.tlsph_options().h_factor * cfg.dp)))
 }
 
 /// The bodies' particles on their lattices, and each body's outer layer.
@@ -96,7 +99,7 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
             // A thin part of a shape shows as a singular second-order gradient there.
             _ => (traced_ring(&shape, &pts, first, dp), usize::MAX),
         };
-        if cfg.second_order_gradient && thick < 3 {
+        if cfg.tlsph_options().second_order_gradient && thick < 3 {
             return bad(format!("bodies[{b}] is {thick} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or kernel_correction instead)"));
         }
         for p in pts {
@@ -150,7 +153,7 @@ fn reference_pairs(kernel: &Kernel, x0: &[V2], body_of: &[u16], vol0: &[f64]) ->
 fn gradient_weights(cfg: &SolidConfig, h: f64, r: &mut Reference) -> Result<(), SolidError> {
     let (start, pairs) = (&r.start, &mut r.pairs);
     let n = start.len() - 1;
-    if cfg.second_order_gradient {
+    if cfg.tlsph_options().second_order_gradient {
         for i in 0..n {
             let list = &mut pairs[start[i]..start[i + 1]];
             let g = crate::forces::quadratic_gradient_weights(list, h).ok_or_else(|| SolidError::Config(format!("second-order gradient singular at particle {i} (too few neighbours)")))?;
@@ -158,7 +161,7 @@ fn gradient_weights(cfg: &SolidConfig, h: f64, r: &mut Reference) -> Result<(), 
                 q.gi = g;
             }
         }
-    } else if cfg.kernel_correction {
+    } else if cfg.tlsph_options().kernel_correction {
         for i in 0..n {
             let list = &mut pairs[start[i]..start[i + 1]];
             let mut m = M2::zeros();
@@ -171,7 +174,7 @@ fn gradient_weights(cfg: &SolidConfig, h: f64, r: &mut Reference) -> Result<(), 
             }
         }
     }
-    if cfg.second_order_gradient || cfg.kernel_correction {
+    if cfg.tlsph_options().second_order_gradient || cfg.tlsph_options().kernel_correction {
         let gij: Vec<V2> = pairs.iter().map(|q| q.gi).collect();
         for i in 0..n {
             for k in start[i]..start[i + 1] {
@@ -270,7 +273,7 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
     let chains = open_chains(std::mem::take(&mut lay.rings), &clamped);
     let mut reference = reference_pairs(&kernel, &lay.x0, &lay.body_of, &lay.vol0);
     gradient_weights(&cfg, h, &mut reference)?;
-    let ghosts = if cfg.mirror_clamp {
+    let ghosts = if cfg.tlsph_options().mirror_clamp {
         let regions: Vec<Shape> = cfg.clamps.iter().filter_map(clamp_shape).collect();
         let r = &reference;
         mirror_ghosts(&regions, &lay.x0, &lay.body_of, &clamped, &r.grid, &r.xs, &r.ys, &kernel, dp)?
@@ -291,7 +294,7 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
         x0: lay.x0,
         vol0: lay.vol0,
         clamped,
-        bonds: Bonds::new(reference.start, &reference.pairs, cfg.hourglass > 0.0),
+        bonds: Bonds::new(reference.start, &reference.pairs, cfg.tlsph_options().hourglass > 0.0),
         f: vec![M2::identity(); n],
         pk1: vec![M2::zeros(); n],
         jfit: vec![M2::identity(); n],
@@ -319,7 +322,7 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
     if let Some(i) = solver.accelerations() {
         return Err(SolidError::Config(format!("deformation gradient singular at particle {i} in the reference state")));
     }
-    if solver.cfg.second_order_gradient || solver.cfg.mirror_clamp {
+    if solver.cfg.tlsph_options().second_order_gradient || solver.cfg.tlsph_options().mirror_clamp {
         let w2 = solver.largest_stiffness_eigenvalue(200);
         // No free particle (or no stiffness): the cfl bound stands alone.
         solver.dt_eigen = (w2.is_finite() && w2 > 0.0).then(|| EIGEN_SAFETY * 2.0 / w2.sqrt());

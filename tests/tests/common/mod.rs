@@ -16,7 +16,7 @@ pub fn scene(name: &str, sets: &[&str]) -> (FluidConfig, SolidConfig) {
     let lc = cosim::load(&case(name), &sets).unwrap_or_else(|e| panic!("{e}"));
     let described = wcsph::solver::describe(&contract::fluid_config(&lc.case, None).expect("a [fluid] section")).unwrap();
     let fluid = contract::fluid_config(&lc.case, Some(&described)).unwrap();
-    let solid = contract::solid_config(&lc.case, described.kernel_support).expect("a [solid] section");
+    let solid = contract::solid_config(&lc.case, described.kernel_support, true).expect("a [solid] section");
     (fluid, solid)
 }
 
