@@ -1,5 +1,6 @@
 //! The solid's interface with the fluid: the outer layer of each body as a
-//! chain of particles, their outward normals and segment lengths (Eq. 23).
+//! chain of particles (a rectangle's outer ring, split into open chains at
+//! the clamps), their outward normals and segment lengths (Eq. 23).
 
 use crate::forces::V2;
 
@@ -85,4 +86,58 @@ pub fn interface_segment(chain: &Chain, k: usize, x: &[V2]) -> (f64, V2) {
     } else {
         segment_and_normal(chain, k, x)
     }
+}
+
+/// The outer layer of an nx x ny lattice whose first particle is `first`,
+/// counter-clockwise (bottom, right, top, left), and its corners.
+pub fn outer_ring(first: usize, nx: usize, ny: usize) -> (Vec<usize>, [usize; 4]) {
+    let id = |i: usize, j: usize| first + j * nx + i;
+    let mut ring = Vec::new();
+    for i in 0..nx {
+        ring.push(id(i, 0));
+    }
+    for j in 1..ny {
+        ring.push(id(nx - 1, j));
+    }
+    if ny > 1 {
+        for i in (0..nx.saturating_sub(1)).rev() {
+            ring.push(id(i, ny - 1));
+        }
+    }
+    if nx > 1 {
+        for j in (1..ny.saturating_sub(1)).rev() {
+            ring.push(id(0, j));
+        }
+    }
+    (ring, [id(0, 0), id(nx - 1, 0), id(nx - 1, ny - 1), id(0, ny - 1)])
+}
+
+/// The outer rings split at clamped particles into open chains (the
+/// interface of Eq. 23 runs along them).
+pub fn open_chains(rings: Vec<(Vec<usize>, Vec<usize>)>, clamped: &[bool]) -> Vec<Chain> {
+    let mut out_chains = Vec::new();
+    for (ring, corners) in rings {
+        let free: Vec<bool> = ring.iter().map(|&i| !clamped[i]).collect();
+        let mk = |nodes: Vec<usize>, closed| Chain { corner: nodes.iter().map(|i| corners.contains(i)).collect(), nodes, closed };
+        if free.iter().all(|&f| f) {
+            out_chains.push(mk(ring, true));
+            continue;
+        }
+        // Start just after a clamped node so that chains do not wrap.
+        let m = ring.len();
+        let s0 = (0..m).find(|&k| !free[k]).unwrap();
+        let mut cur = Vec::new();
+        for d in 1..=m {
+            let k = (s0 + d) % m;
+            if free[k] {
+                cur.push(ring[k]);
+            } else if !cur.is_empty() {
+                out_chains.push(mk(std::mem::take(&mut cur), false));
+            }
+        }
+        if !cur.is_empty() {
+            out_chains.push(mk(cur, false));
+        }
+    }
+    out_chains
 }

@@ -64,7 +64,15 @@ async fn a_huge_advance_stops_at_its_deadline_and_the_server_stays_responsive() 
     let (mut child, addr) = start("solid-server");
     let mut c = SolidSolverClient::connect(addr.clone()).await.unwrap();
     let body = SolidBody { rect: rect(0.0, 0.0, 0.1, 0.01), material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }), plane_strain: true, thickness: 1.0, shape: None };
-    let cfg = SolidConfig { contract_version: CONTRACT_VERSION, dp: 0.002, tlsph: Some(TlsphOptions { h_factor: 1.33, ..Default::default() }), cfl: 0.8, bodies: vec![body], domain: rect(-1.0, -1.0, 1.0, 1.0), ..Default::default() };
+    let cfg = SolidConfig {
+        contract_version: CONTRACT_VERSION,
+        dp: 0.002,
+        tlsph: Some(TlsphOptions { h_factor: 1.33, ..Default::default() }),
+        cfl: 0.8,
+        bodies: vec![body],
+        domain: rect(-1.0, -1.0, 1.0, 1.0),
+        ..Default::default()
+    };
     c.configure(cfg).await.unwrap();
     let mut req = tonic::Request::new(SolidAdvanceRequest { t: 0.0, dt: 1e3, loads: None, probes: false });
     req.set_timeout(std::time::Duration::from_millis(300));

@@ -44,7 +44,14 @@ pub fn negotiate(case: &Case, d: Option<&pb::SolidDescription>, name: &str) -> R
     }
     let model = s.stress_model.pb();
     if !d.stress_models.contains(&(model as i32)) {
-        return Err(("solid.stress_model".into(), format!("{name} does not have the stress model {:?} (it has {:?})", s.stress_model, d.stress_models.iter().filter_map(|&m| pb::StressModel::try_from(m).ok()).map(|m| m.as_str_name()).collect::<Vec<_>>())));
+        return Err((
+            "solid.stress_model".into(),
+            format!(
+                "{name} does not have the stress model {:?} (it has {:?})",
+                s.stress_model,
+                d.stress_models.iter().filter_map(|&m| pb::StressModel::try_from(m).ok()).map(|m| m.as_str_name()).collect::<Vec<_>>()
+            ),
+        ));
     }
     for (k, b) in s.bodies.iter().enumerate() {
         let (has, what) = if b.plane_strain { (d.plane_strain, "plane strain") } else { (d.plane_stress, "plane stress") };

@@ -1,33 +1,9 @@
-//! The bodies' outlines and the clamps' regions: the lattice's outer layer
-//! of each body (its interface, Eq. 23), the particles the clamps hold, and
-//! the layers split into open chains at the clamps.
+//! The outlines of shaped bodies (their lattice's outer layer traced, the
+//! interface of Eq. 23) and the clamps' regions and the particles they hold;
+//! a rectangle's ring and the chains are `crate::interface`'s.
 
 use super::*;
 use sph::Shape;
-
-/// The outer layer of an nx x ny lattice whose first particle is `first`,
-/// counter-clockwise (bottom, right, top, left), and its corners.
-pub(super) fn outer_ring(first: usize, nx: usize, ny: usize) -> (Vec<usize>, [usize; 4]) {
-    let id = |i: usize, j: usize| first + j * nx + i;
-    let mut ring = Vec::new();
-    for i in 0..nx {
-        ring.push(id(i, 0));
-    }
-    for j in 1..ny {
-        ring.push(id(nx - 1, j));
-    }
-    if ny > 1 {
-        for i in (0..nx.saturating_sub(1)).rev() {
-            ring.push(id(i, ny - 1));
-        }
-    }
-    if nx > 1 {
-        for j in (1..ny.saturating_sub(1)).rev() {
-            ring.push(id(0, j));
-        }
-    }
-    (ring, [id(0, 0), id(nx - 1, 0), id(nx - 1, ny - 1), id(0, ny - 1)])
-}
 
 /// A body's region: its shape (contract 1.3) or its rectangle.
 pub(super) fn body_shape(b: &cosim_proto::SolidBody) -> Option<Shape> {
@@ -143,34 +119,4 @@ pub(super) fn clamp(cfg: &SolidConfig, x0: &[V2]) -> Result<Vec<bool>, SolidErro
         }
     }
     Ok(clamped)
-}
-
-/// The outer rings split at clamped particles into open chains (the
-/// interface of Eq. 23 runs along them).
-pub(super) fn open_chains(rings: Vec<(Vec<usize>, Vec<usize>)>, clamped: &[bool]) -> Vec<Chain> {
-    let mut out_chains = Vec::new();
-    for (ring, corners) in rings {
-        let free: Vec<bool> = ring.iter().map(|&i| !clamped[i]).collect();
-        let mk = |nodes: Vec<usize>, closed| Chain { corner: nodes.iter().map(|i| corners.contains(i)).collect(), nodes, closed };
-        if free.iter().all(|&f| f) {
-            out_chains.push(mk(ring, true));
-            continue;
-        }
-        // Start just after a clamped node so that chains do not wrap.
-        let m = ring.len();
-        let s0 = (0..m).find(|&k| !free[k]).unwrap();
-        let mut cur = Vec::new();
-        for d in 1..=m {
-            let k = (s0 + d) % m;
-            if free[k] {
-                cur.push(ring[k]);
-            } else if !cur.is_empty() {
-                out_chains.push(mk(std::mem::take(&mut cur), false));
-            }
-        }
-        if !cur.is_empty() {
-            out_chains.push(mk(cur, false));
-        }
-    }
-    out_chains
 }

@@ -1,8 +1,9 @@
 //! Setting up a [`SolidSolver`] from its configuration, in named stages.
 
 use super::mirror::mirror_ghosts;
-use super::outline::{body_shape, clamp, clamp_shape, open_chains, outer_ring, traced_ring};
+use super::outline::{body_shape, clamp, clamp_shape, traced_ring};
 use super::*;
+use crate::interface::{open_chains, outer_ring};
 use sph::Shape;
 
 /// What the contract allows, checked; the domain and the kernel.

@@ -1,0 +1,627 @@
+//! The finite-element solid: configure from a [`SolidConfig`], advance,
+//! answer the contract's probes and snapshots.
+//!
+//! One substep is explicit central differences in kick-drift-kick form,
+//! with the lumped mass M:
+//!   v += dt/2 a;  x += dt v;  a = M^-1 (f_ext - f_int(x)) + g - damping v;  v += dt/2 a,
+//! f_int_k = sum over the element's Gauss points of w_g P(F_g) grad N_k,
+//! F_g = sum_k x_k (grad N_k)^T. The step is 2 / omega_max of the mesh's
+//! stiffness (power iteration at set-up) times `cfl`.
+
+use crate::element::{gradients, shape, Quadrature, GAUSS, NODES, V2};
+use crate::material::{Law, Material, Stress, M2};
+use crate::mesh::Mesh;
+use cosim_proto::{BlowUp, FluidLoads, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
+use rayon::prelude::*;
+use sph::reduce::{first_index, fixed_order_sum, max_of};
+use sph::Rect;
+use std::time::Instant;
+use tlsph::interface::{interface_segment, open_chains, outer_ring, Chain};
+
+mod state;
+
+#[derive(Debug, thiserror::Error)]
+pub enum FeError {
+    #[error("invalid configuration: {0}")]
+    Config(String),
+    #[error("invalid request: {0}")]
+    Request(String),
+    #[error("{0}")]
+    Deadline(String),
+    #[error("{0}")]
+    State(String),
+}
+
+/// Fraction of 2 / omega_max taken at `cfl` = 1: room for the stiffening
+/// of large strain (the stiffness is measured at the reference state).
+const STEP_SAFETY: f64 = 0.9;
+
+pub struct FeSolver {
+    pub cfg: SolidConfig,
+    pub mesh: Mesh,
+    materials: Vec<Material>,
+    quad: Quadrature,
+    /// Per node: current position, velocity, acceleration, and the fluid's force (N/m).
+    pub x: Vec<V2>,
+    pub v: Vec<V2>,
+    pub a: Vec<V2>,
+    fluid: Vec<V2>,
+    /// The cases' loads: (node, force N/m, ramp time).
+    loads: Vec<(usize, V2, f64)>,
+    /// Per element: the nodal internal forces, and the stress, F and energy at its centre.
+    elem_force: Vec<[V2; NODES]>,
+    centre: Vec<(M2, Stress)>,
+    energy: Vec<f64>,
+    bad: Vec<bool>,
+    /// Particle positions (centre nodes), for the interface's chains.
+    px: Vec<V2>,
+    pub particle_clamped: Vec<bool>,
+    /// Coupling particles, the chains of the bodies' outer layers and the interface entries (chain, node, coupling index).
+    pub coupling: Vec<usize>,
+    chains: Vec<Chain>,
+    iface: Vec<(usize, usize, u32)>,
+    /// Per probe: the element and natural coordinates of its material point (`interpolate`), or None: the nearest particle.
+    probe_points: Vec<Option<(usize, f64, f64)>>,
+    g: V2,
+    pub t: f64,
+    pub step: u64,
+    dt_stable: f64,
+    domain: Rect,
+    blow_up: Option<BlowUp>,
+    deadline: Option<Instant>,
+    halted: Option<String>,
+}
+
+fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
+    r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
+}
+
+impl FeSolver {
+    pub fn new(cfg: SolidConfig) -> Result<Self, FeError> {
+        let bad = |s: String| Err(FeError::Config(s));
+        if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
+            return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
+        }
+        if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
+            return bad(format!("dp must be positive and finite, got {}", cfg.dp));
+        }
+        use cosim_proto::bounds;
+        for (name, v, r) in cfg.ranges() {
+            bounds::check(name, v, r).map_err(FeError::Config)?;
+        }
+        bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(FeError::Config)?;
+        let law = match StressModel::try_from(cfg.stress_model) {
+            Ok(StressModel::PaperHookeAlmansi) => Law::HookeAlmansi,
+            Ok(StressModel::StVenantKirchhoff) => Law::StVenantKirchhoff,
+            Ok(StressModel::NeoHookean) => Law::NeoHookean,
+            Err(_) => return bad(format!("unknown stress_model {}", cfg.stress_model)),
+        };
+        let domain = rect(&cfg.domain).ok_or_else(|| FeError::Config("domain missing".into()))?;
+        if cfg.bodies.is_empty() {
+            return bad("no solid bodies".into());
+        }
+        let mut rects = Vec::new();
+        let mut materials = Vec::new();
+        for (b, body) in cfg.bodies.iter().enumerate() {
+            if body.shape.is_some() {
+                return bad(format!("bodies[{b}]: fe-solid meshes rectangles only (its Describe does not list \"shapes\")"));
+            }
+            let r = rect(&body.rect).ok_or_else(|| FeError::Config(format!("bodies[{b}].rect missing")))?;
+            if !(r.x1 > r.x0 && r.y1 > r.y0) || ![r.x0, r.y0, r.x1, r.y1].iter().all(|v| v.is_finite()) || !domain.contains(r.x0, r.y0) || !domain.contains(r.x1, r.y1) {
+                return bad(format!("bodies[{b}].rect {r:?} must be finite, non-empty and inside the domain"));
+            }
+            let m = body.material.ok_or_else(|| FeError::Config(format!("bodies[{b}].material missing")))?;
+            for (name, v, range) in [("rho0", m.rho0, bounds::DENSITY), ("youngs_modulus", m.youngs_modulus, bounds::YOUNGS_MODULUS)] {
+                bounds::check(&format!("bodies[{b}].material.{name}"), v, range).map_err(FeError::Config)?;
+            }
+            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
+                return bad(format!("bodies[{b}].poisson_ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
+            }
+            rects.push(r);
+            materials.push(Material::new(law, m.rho0, m.youngs_modulus, m.poisson_ratio, body.plane_strain));
+        }
+        sph::check_lattice_size(&domain, &rects, cfg.dp).map_err(FeError::Config)?;
+        let mut mesh = Mesh::new(&rects, &materials, cfg.dp).map_err(FeError::Config)?;
+        for (c, cl) in cfg.clamps.iter().enumerate() {
+            if cl.shape.is_some() {
+                return bad(format!("clamps[{c}]: fe-solid takes rectangular clamps only"));
+            }
+            let r = rect(&cl.region).ok_or_else(|| FeError::Config(format!("clamps[{c}].region missing")))?;
+            if mesh.clamp(&r) == 0 {
+                return bad(format!("clamps[{c}] {r:?} holds no node"));
+            }
+        }
+        let np = mesh.particles();
+        let n = mesh.x0.len();
+        let particle_clamped: Vec<bool> = (0..np).map(|p| mesh.fixed[mesh.particle_node(p)]).collect();
+        let px: Vec<V2> = (0..np).map(|p| mesh.x0[mesh.particle_node(p)]).collect();
+        let rings: Vec<(Vec<usize>, Vec<usize>)> = mesh
+            .blocks
+            .iter()
+            .map(|&(_, first, nx, ny)| {
+                let (ring, corners) = outer_ring(first, nx, ny);
+                (ring, corners.to_vec())
+            })
+            .collect();
+        let chains = open_chains(rings, &particle_clamped);
+        let (coupling, iface) = coupling_set(&cfg, &mesh, &px, &chains);
+        let loads = case_loads(&cfg, &mesh, &px, &particle_clamped)?;
+        let probe_points = probe_points(&cfg, &mesh, &domain)?;
+        let mut v = vec![V2::zeros(); n];
+        if let Some(pm) = &cfg.initial_velocity {
+            if !(pm.length > 0.0 && pm.kl > 0.0 && pm.v_tip.is_finite()) {
+                return bad("initial_velocity needs length > 0, kl > 0 and a finite v_tip".into());
+            }
+            for (a, x) in mesh.x0.iter().enumerate() {
+                let s = x.x - pm.x_clamp;
+                if s > 0.0 && !mesh.fixed[a] {
+                    v[a].y = tlsph::solver::plate_mode_velocity(s, pm.length, pm.kl, pm.v_tip);
+                }
+            }
+        }
+        let ne = mesh.elements.len();
+        let mut s = FeSolver {
+            quad: Quadrature::new(cfg.dp),
+            x: mesh.x0.clone(),
+            v,
+            a: vec![V2::zeros(); n],
+            fluid: vec![V2::zeros(); n],
+            loads,
+            elem_force: vec![[V2::zeros(); NODES]; ne],
+            centre: vec![(M2::identity(), Stress::default()); ne],
+            energy: vec![0.0; ne],
+            bad: vec![false; ne],
+            px,
+            particle_clamped,
+            coupling,
+            chains,
+            iface,
+            probe_points,
+            g: V2::new(cfg.gravity_x, cfg.gravity_y),
+            t: 0.0,
+            step: 0,
+            dt_stable: f64::INFINITY,
+            domain,
+            blow_up: None,
+            deadline: None,
+            halted: None,
+            materials,
+            mesh,
+            cfg,
+        };
+        let w2 = s.largest_stiffness_eigenvalue(300);
+        if !(w2.is_finite() && w2 > 0.0) {
+            return bad("the mesh has no stiffness to step (every node clamped?)".into());
+        }
+        s.dt_stable = s.cfg.cfl * STEP_SAFETY * 2.0 / w2.sqrt();
+        if let Some(e) = s.accelerations() {
+            return bad(format!("element {e} is degenerate in the reference state"));
+        }
+        Ok(s)
+    }
+
+    /// Particles (elements, whose centre nodes the contract calls particles).
+    pub fn len(&self) -> usize {
+        self.mesh.particles()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn clamped_count(&self) -> usize {
+        self.particle_clamped.iter().filter(|&&c| c).count()
+    }
+    /// c_s = sqrt(E / rho0), the largest over the bodies, m/s.
+    pub fn sound_speed(&self) -> f64 {
+        self.materials.iter().map(|m| (m.youngs / m.rho0).sqrt()).fold(0.0, f64::max)
+    }
+    pub fn stable_dt(&self) -> f64 {
+        self.dt_stable
+    }
+    pub fn set_deadline(&mut self, d: Option<Instant>) {
+        self.deadline = d;
+    }
+
+    /// Internal forces element by element, then each node's acceleration
+    /// gathered from its elements in a fixed order. With `external`, the
+    /// loads, the fluid, gravity and damping too. Returns the first element
+    /// whose F is not invertible with J > 0.
+    fn forces(&mut self, external: bool) -> Option<usize> {
+        let (x, mesh, quad, materials) = (&self.x, &self.mesh, &self.quad, &self.materials);
+        self.elem_force.par_iter_mut().zip(self.centre.par_iter_mut()).zip(self.energy.par_iter_mut().zip(self.bad.par_iter_mut())).enumerate().with_min_len(64).for_each(
+            |(e, ((fe, centre), (energy, bad)))| {
+                let nodes = &mesh.elements[e];
+                let mat = &materials[mesh.body_of[e] as usize];
+                *fe = [V2::zeros(); NODES];
+                *energy = 0.0;
+                *bad = false;
+                for g in 0..GAUSS {
+                    let grad = &quad.grad[g];
+                    let f = (0..NODES).fold(M2::zeros(), |f, k| f + x[nodes[k] as usize] * grad[k].transpose());
+                    let Some(st) = mat.stress(&f) else {
+                        *bad = true;
+                        return;
+                    };
+                    for k in 0..NODES {
+                        fe[k] += st.p * grad[k] * quad.weight[g];
+                    }
+                    *energy += st.energy * quad.weight[g];
+                    if g == quad.centre {
+                        *centre = (f, st);
+                    }
+                }
+            },
+        );
+        let (elem_force, fixed, mass) = (&self.elem_force, &mesh.fixed, &mesh.mass);
+        let (fluid, v, g, damping) = (&self.fluid, &self.v, self.g, self.cfg.damping);
+        let (start, inc) = (&mesh.incidence_start, &mesh.incidence);
+        self.a.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, acc)| {
+            if fixed[a] {
+                *acc = V2::zeros();
+                return;
+            }
+            let fint = inc[start[a]..start[a + 1]].iter().fold(V2::zeros(), |s, &(e, k)| s + elem_force[e as usize][k as usize]);
+            *acc = if external { (fluid[a] - fint) / mass[a] + g - v[a] * damping } else { -fint / mass[a] };
+        });
+        if external {
+            for &(node, f, ramp) in &self.loads {
+                let s = if ramp > 0.0 { (self.t / ramp).min(1.0) } else { 1.0 };
+                self.a[node] += f * (s / mesh.mass[node]);
+            }
+        }
+        first_index(self.bad.len(), |e| self.bad[e])
+    }
+
+    fn accelerations(&mut self) -> Option<usize> {
+        self.forces(true)
+    }
+
+    /// omega_max^2 of M^-1 K at the reference state, by power iteration on
+    /// finite differences of the internal force (a fixed start vector).
+    fn largest_stiffness_eigenvalue(&mut self, iterations: usize) -> f64 {
+        let n = self.x.len();
+        let eps = 1e-6 * self.cfg.dp;
+        let mut d: Vec<V2> = (0..n)
+            .map(|i| {
+                let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+                let s = (h as f64 / (1u64 << 53) as f64) * std::f64::consts::TAU;
+                if self.mesh.fixed[i] {
+                    V2::zeros()
+                } else {
+                    V2::new(s.cos(), s.sin())
+                }
+            })
+            .collect();
+        let mut lambda = 0.0;
+        for _ in 0..iterations {
+            let norm = fixed_order_sum(n, |i| d[i].norm_squared()).sqrt();
+            if !(norm > 0.0) {
+                break;
+            }
+            for i in 0..n {
+                d[i] /= norm;
+                self.x[i] = self.mesh.x0[i] + d[i] * eps;
+            }
+            self.forces(false);
+            let kd: Vec<V2> = (0..n).map(|i| -self.a[i] / eps).collect();
+            lambda = fixed_order_sum(n, |i| d[i].dot(&kd[i]));
+            d = kd;
+        }
+        self.x.clone_from(&self.mesh.x0);
+        lambda.abs()
+    }
+
+    fn substep(&mut self, dt: f64) -> Option<usize> {
+        let half = 0.5 * dt;
+        let fixed = &self.mesh.fixed;
+        let a = &self.a;
+        self.v.par_iter_mut().zip(self.x.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (v, x))| {
+            if !fixed[i] {
+                *v += a[i] * half;
+                *x += *v * dt;
+            }
+        });
+        self.t += dt;
+        self.step += 1;
+        let bad = self.accelerations();
+        let (fixed, a) = (&self.mesh.fixed, &self.a);
+        self.v.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, v)| {
+            if !fixed[i] {
+                *v += a[i] * half;
+            }
+        });
+        bad
+    }
+
+    /// The fluid's force on each coupling particle goes to its centre node
+    /// (a point force at the element's centre, whose consistent nodal load is
+    /// that node's alone); a clamped particle's goes into the clamp.
+    pub fn set_loads(&mut self, loads: &FluidLoads) -> Result<(), FeError> {
+        loads.validate(self.coupling.len()).map_err(FeError::Request)?;
+        for (k, &p) in self.coupling.iter().enumerate() {
+            let node = self.mesh.particle_node(p);
+            self.fluid[node] = if self.particle_clamped[p] { V2::zeros() } else { V2::new(loads.force_x[k], loads.force_y[k]) };
+        }
+        Ok(())
+    }
+
+    fn check_blow_up(&self, bad: Option<usize>) -> Option<BlowUp> {
+        if let Some(e) = bad {
+            return Some(BlowUp { step: self.step, time: self.t, particle: e as u64, reason: format!("solid element {e}: deformation gradient not invertible with J > 0 at a Gauss point") });
+        }
+        let c = self.sound_speed();
+        let d = &self.domain;
+        let off = |i: usize| {
+            let (x, v) = (self.x[i], self.v[i]);
+            !(x.x.is_finite() && x.y.is_finite() && v.norm_squared().is_finite()) || !d.contains(x.x, x.y) || v.norm() > c
+        };
+        let i = first_index(self.x.len(), off)?;
+        let (x, v) = (self.x[i], self.v[i]);
+        let why = if !(x.x.is_finite() && x.y.is_finite() && v.norm().is_finite()) {
+            "NaN or infinite state".to_string()
+        } else if !d.contains(x.x, x.y) {
+            format!("left the domain at ({:.6}, {:.6})", x.x, x.y)
+        } else {
+            format!("speed {:.4} m/s above the sound speed {c:.4} m/s", v.norm())
+        };
+        let e = self.mesh.incidence[self.mesh.incidence_start[i]].0;
+        Some(BlowUp { step: self.step, time: self.t, particle: e as u64, reason: format!("solid node {i} (of element {e}): {why}") })
+    }
+
+    /// From t to t + dt in equal substeps no larger than the stable step, the fluid's loads held.
+    pub fn advance(&mut self, t: f64, dt: f64, loads: Option<&FluidLoads>) -> Result<(SolidKinematics, f64, StepStats), FeError> {
+        if let Some(h) = &self.halted {
+            return Err(FeError::Deadline(h.clone()));
+        }
+        cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(FeError::Request)?;
+        if let Some(l) = loads {
+            if !(l.pressure.is_empty() && l.force_x.is_empty() && self.coupling.is_empty()) {
+                self.set_loads(l)?;
+            }
+        }
+        let start = Instant::now();
+        let sub = (dt / self.stable_dt() * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let h = dt / sub as f64;
+        let t0 = self.t;
+        let mut taken = 0;
+        for k in 0..sub {
+            if let Some(why) = cosim_proto::past_deadline(self.deadline, k, sub, self.t) {
+                self.halted = Some(why.clone());
+                return Err(FeError::Deadline(why));
+            }
+            let bad = self.substep(h);
+            taken += 1;
+            if let Some(b) = self.check_blow_up(bad) {
+                self.blow_up = Some(b);
+                break;
+            }
+            self.t = t0 + (k + 1) as f64 * h;
+        }
+        if self.blow_up.is_none() {
+            self.t = t0 + dt;
+        }
+        self.update_particles();
+        let mut stats = self.stats();
+        stats.substeps = taken;
+        stats.compute_seconds = start.elapsed().as_secs_f64();
+        stats.blow_up = self.blow_up.clone();
+        Ok((self.kinematics(), self.stable_dt(), stats))
+    }
+
+    fn update_particles(&mut self) {
+        for p in 0..self.px.len() {
+            self.px[p] = self.x[self.mesh.particle_node(p)];
+        }
+    }
+
+    pub fn stats(&self) -> StepStats {
+        let (n, m) = (self.x.len(), &self.mesh.mass);
+        StepStats {
+            v_max: max_of(n, |i| self.v[i].norm()),
+            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * self.v[i].norm_squared()),
+            strain_energy: fixed_order_sum(self.energy.len(), |e| self.energy[e]),
+            momentum_x: fixed_order_sum(n, |i| m[i] * self.v[i].x),
+            momentum_y: fixed_order_sum(n, |i| m[i] * self.v[i].y),
+            mass: fixed_order_sum(n, |i| m[i]),
+            ..Default::default()
+        }
+    }
+
+    /// The coupling particles' state (solid -> fluid): their centre nodes'.
+    pub fn kinematics(&self) -> SolidKinematics {
+        let (n, m) = (self.coupling.len(), self.iface.len());
+        let omit = self.cfg.omit_acceleration;
+        let na = if omit { 0 } else { n };
+        let v = |len: usize| Vec::with_capacity(len);
+        let mut k = SolidKinematics {
+            x: v(n),
+            y: v(n),
+            vx: v(n),
+            vy: v(n),
+            ax: v(na),
+            ay: v(na),
+            volume: v(n),
+            interface_index: Vec::with_capacity(m),
+            normal_x: v(m),
+            normal_y: v(m),
+            segment_length: v(m),
+            ..Default::default()
+        };
+        let area = self.cfg.dp * self.cfg.dp;
+        for &p in &self.coupling {
+            let node = self.mesh.particle_node(p);
+            k.x.push(self.x[node].x);
+            k.y.push(self.x[node].y);
+            k.vx.push(self.v[node].x);
+            k.vy.push(self.v[node].y);
+            if !omit {
+                k.ax.push(self.a[node].x);
+                k.ay.push(self.a[node].y);
+            }
+            k.volume.push(if self.particle_clamped[p] { area } else { area * self.centre[p].0.determinant() });
+        }
+        for &(c, node, ci) in &self.iface {
+            let (ds, nrm) = interface_segment(&self.chains[c], node, &self.px);
+            if self.chains[c].corner[node] {
+                k.corner_index.push(ci);
+            }
+            k.interface_index.push(ci);
+            k.normal_x.push(nrm.x);
+            k.normal_y.push(nrm.y);
+            k.segment_length.push(ds);
+        }
+        k
+    }
+
+    /// The particle nearest the reference point (the first of equals).
+    fn nearest(&self, x: f64, y: f64) -> usize {
+        let p = V2::new(x, y);
+        let x0 = |q: usize| self.mesh.x0[self.mesh.particle_node(q)];
+        (0..self.len()).min_by(|&a, &b| (x0(a) - p).norm_squared().total_cmp(&(x0(b) - p).norm_squared())).unwrap_or(0)
+    }
+
+    /// The fluid's force on each particle of body `b`, in particle order.
+    fn fluid_on(&self, b: u16) -> impl Iterator<Item = (V2, V2)> + '_ {
+        (0..self.len()).filter(move |&p| self.mesh.body_of[p] == b).map(|p| {
+            let node = self.mesh.particle_node(p);
+            (self.x[node], self.fluid[node])
+        })
+    }
+
+    pub fn probe(&self, k: usize) -> f64 {
+        let pr = &self.cfg.probes[k];
+        let kind = ProbeKind::try_from(pr.kind);
+        if let Some((e, xi, eta)) = self.probe_points[k] {
+            let nodes = &self.mesh.elements[e];
+            let mat = &self.materials[self.mesh.body_of[e] as usize];
+            let n = shape(xi, eta);
+            let u = (0..NODES).fold(V2::zeros(), |s, q| s + (self.x[nodes[q] as usize] - self.mesh.x0[nodes[q] as usize]) * n[q]);
+            let sigma = || {
+                let grad = gradients(xi, eta, self.cfg.dp);
+                let f = (0..NODES).fold(M2::zeros(), |f, q| f + self.x[nodes[q] as usize] * grad[q].transpose());
+                mat.stress(&f).map_or(M2::from_element(f64::NAN), |s| s.sigma)
+            };
+            return match kind {
+                Ok(ProbeKind::ProbeDisplacementX) => u.x,
+                Ok(ProbeKind::ProbeDisplacementY) => u.y,
+                Ok(ProbeKind::ProbeStressYy) => sigma()[(1, 1)],
+                Ok(ProbeKind::ProbeVonMises) => mat.von_mises(&sigma()),
+                _ => f64::NAN,
+            };
+        }
+        let p = self.nearest(pr.x, pr.y);
+        let node = self.mesh.particle_node(p);
+        let b = self.mesh.body_of[p];
+        let sigma = self.centre[p].1.sigma;
+        let total = || self.fluid_on(b).fold(V2::zeros(), |s, (_, f)| s + f);
+        match kind {
+            Ok(ProbeKind::ProbeDisplacementX) => self.x[node].x - self.mesh.x0[node].x,
+            Ok(ProbeKind::ProbeDisplacementY) => self.x[node].y - self.mesh.x0[node].y,
+            Ok(ProbeKind::ProbeStressYy) => sigma[(1, 1)],
+            Ok(ProbeKind::ProbeVonMises) => self.materials[b as usize].von_mises(&sigma),
+            Ok(ProbeKind::ProbeFluidForceX) => total().x,
+            Ok(ProbeKind::ProbeFluidForceY) => total().y,
+            Ok(ProbeKind::ProbeFluidMoment) => {
+                let o = V2::new(pr.x, pr.y);
+                self.fluid_on(b).map(|(x, f)| (x - o).x * f.y - (x - o).y * f.x).sum()
+            }
+            _ => f64::NAN,
+        }
+    }
+
+    pub fn probe_values(&self) -> Vec<f64> {
+        (0..self.cfg.probes.len()).map(|k| self.probe(k)).collect()
+    }
+
+    pub fn snapshot(&self, particles: bool) -> SolidSnapshot {
+        let mut s = SolidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
+        if particles {
+            for p in 0..self.len() {
+                let node = self.mesh.particle_node(p);
+                let (x, u) = (self.x[node], self.x[node] - self.mesh.x0[node]);
+                let sigma = self.centre[p].1.sigma;
+                s.x.push(x.x);
+                s.y.push(x.y);
+                s.ux.push(u.x);
+                s.uy.push(u.y);
+                s.vx.push(self.v[node].x);
+                s.vy.push(self.v[node].y);
+                s.sigma_yy.push(sigma[(1, 1)]);
+                s.von_mises.push(self.materials[self.mesh.body_of[p] as usize].von_mises(&sigma));
+                s.clamped.push(self.particle_clamped[p] as u32);
+            }
+        }
+        s
+    }
+}
+
+/// The coupling set (particles within `coupling_reach` of their body
+/// rectangle's nearest face, as the contract has it) and the interface
+/// entries along the chains, corners left out unless `interface_corners`.
+fn coupling_set(cfg: &SolidConfig, mesh: &Mesh, px: &[V2], chains: &[Chain]) -> (Vec<usize>, Vec<(usize, usize, u32)>) {
+    let mut coupling = Vec::new();
+    if cfg.coupling_reach > 0.0 {
+        for (p, x) in px.iter().enumerate() {
+            let r = mesh.blocks[mesh.body_of[p] as usize].0;
+            if (x.x - r.x0).min(r.x1 - x.x).min(x.y - r.y0).min(r.y1 - x.y) < cfg.coupling_reach {
+                coupling.push(p);
+            }
+        }
+    }
+    let mut index = vec![u32::MAX; px.len()];
+    for (k, &p) in coupling.iter().enumerate() {
+        index[p] = k as u32;
+    }
+    let mut iface = Vec::new();
+    if !coupling.is_empty() {
+        for (c, ch) in chains.iter().enumerate() {
+            for (k, &p) in ch.nodes.iter().enumerate() {
+                if (cfg.interface_corners || !ch.corner[k]) && index[p] != u32::MAX {
+                    iface.push((c, k, index[p]));
+                }
+            }
+        }
+    }
+    (coupling, iface)
+}
+
+/// Each load spread evenly over the free particles in its region, on their centre nodes.
+fn case_loads(cfg: &SolidConfig, mesh: &Mesh, px: &[V2], clamped: &[bool]) -> Result<Vec<(usize, V2, f64)>, FeError> {
+    let mut out = Vec::new();
+    for (l, ld) in cfg.loads.iter().enumerate() {
+        let r = rect(&ld.region).ok_or_else(|| FeError::Config(format!("loads[{l}].region missing")))?;
+        if !(ld.fx.is_finite() && ld.fy.is_finite() && ld.ramp_time >= 0.0) {
+            return Err(FeError::Config(format!("loads[{l}] needs finite fx, fy and ramp_time >= 0")));
+        }
+        let ids: Vec<usize> = (0..px.len()).filter(|&p| r.contains(px[p].x, px[p].y) && !clamped[p]).collect();
+        if ids.is_empty() {
+            return Err(FeError::Config(format!("loads[{l}] {r:?} holds no free solid particle")));
+        }
+        for &p in &ids {
+            let b = &cfg.bodies[mesh.body_of[p] as usize];
+            let thick = if b.plane_strain || b.thickness <= 0.0 { 1.0 } else { b.thickness };
+            out.push((mesh.particle_node(p), V2::new(ld.fx, ld.fy) / (thick * ids.len() as f64), ld.ramp_time));
+        }
+    }
+    Ok(out)
+}
+
+/// A probe with `interpolate` reads the finite-element field at its
+/// material point: the element of the body holding it (or the nearest
+/// body's nearest element) and its natural coordinates.
+fn probe_points(cfg: &SolidConfig, mesh: &Mesh, domain: &Rect) -> Result<Vec<Option<(usize, f64, f64)>>, FeError> {
+    let mut out = Vec::with_capacity(cfg.probes.len());
+    for (k, p) in cfg.probes.iter().enumerate() {
+        if !domain.contains(p.x, p.y) {
+            return Err(FeError::Config(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y)));
+        }
+        let fitted = matches!(ProbeKind::try_from(p.kind), Ok(ProbeKind::ProbeDisplacementX | ProbeKind::ProbeDisplacementY | ProbeKind::ProbeStressYy | ProbeKind::ProbeVonMises));
+        if !(p.interpolate && fitted) {
+            out.push(None);
+            continue;
+        }
+        let distance = |r: &Rect| (r.x0 - p.x).max(p.x - r.x1).max(0.0).hypot((r.y0 - p.y).max(p.y - r.y1).max(0.0));
+        let b = (0..mesh.blocks.len()).min_by(|&a, &b| distance(&mesh.blocks[a].0).total_cmp(&distance(&mesh.blocks[b].0))).unwrap_or(0);
+        out.push(Some(mesh.locate(b, p.x, p.y)));
+    }
+    Ok(out)
+}
