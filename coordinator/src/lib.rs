@@ -7,10 +7,11 @@
 //! - `scheme`: coupling schemes (the paper's staggered step, multi-rate)
 //! - `schedule`: probe and VTK output times
 //! - `sinks`: probe CSV, VTK, MCAP log, plots, summary.json
-//! - `run`: the loop; `replay`, `sweep`: the other commands
+//! - `run`: the loop; `replay`, `sweep`, `conformance`: the other commands
 
 pub mod case;
 pub mod checkpoint;
+pub mod conformance;
 pub mod hostcpu;
 pub mod interrupt;
 pub mod launch;

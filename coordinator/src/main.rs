@@ -111,6 +111,32 @@ enum Cmd {
     /// Each key's type, default, unit, range, place in the paper and role,
     /// as Markdown.
     Keys,
+    /// Check a solver against the contract: a pass/fail table.
+    ///
+    /// Health and reflection, Describe, Advance before Configure, refusals
+    /// (INVALID_ARGUMENT naming the field), lengths and finiteness of every
+    /// answer, a constant coupling set, rest under no load, a known answer (a
+    /// cantilever under a tip load against beam theory; the fluid's
+    /// hydrostatic pressure), determinism, stream and unary alike, Snapshot,
+    /// Shutdown. `cosim conformance solid -- python3 my_solver.py --port 0`;
+    /// with no command, the built-in server. Exits 1 if a check fails.
+    Conformance {
+        /// The side of the contract the solver serves.
+        side: ConformanceSide,
+        /// Attach to a running solver at host:port instead of launching one.
+        #[arg(long, conflicts_with = "command")]
+        address: Option<String>,
+        /// The command that launches the solver (after `--`); it must print
+        /// `LISTENING host:port`.
+        #[arg(last = true)]
+        command: Vec<String>,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ConformanceSide {
+    Solid,
+    Fluid,
 }
 
 #[derive(Subcommand)]
@@ -155,6 +181,26 @@ fn main() {
     let code = match Cli::parse().cmd {
         Cmd::Check { case, set } => check(&case, &set),
         Cmd::Log(cmd) => log_cmd(cmd),
+        Cmd::Conformance { side, address, command } => {
+            use cosim::conformance::{self, Target};
+            let target = match (address, command.is_empty()) {
+                (Some(a), _) => Some(Target::Address(a)),
+                (None, false) => Some(Target::Command(command)),
+                (None, true) => None,
+            };
+            let report = cosim::runtime().block_on(async {
+                match side {
+                    ConformanceSide::Solid => conformance::solid(target.as_ref()).await,
+                    ConformanceSide::Fluid => conformance::fluid(target.as_ref()).await,
+                }
+            });
+            print!("{}", report.table());
+            if report.passed() {
+                0
+            } else {
+                1
+            }
+        }
         Cmd::Keys => {
             print!("{}", case::keys::markdown());
             0

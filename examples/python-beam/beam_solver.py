@@ -99,6 +99,8 @@ class Beam:
             raise bad("clamps: the beam solver takes one rectangular clamp at one end of the body")
         if cfg.loads or cfg.HasField("initial_velocity") or cfg.damping != 0 or cfg.interface_corners:
             raise bad("loads, initial_velocity, damping, interface_corners: not taken (Describe does not list them)")
+        if not cfg.HasField("domain"):
+            raise bad("domain missing")
         gx, gy = cfg.gravity_x, cfg.gravity_y
         if not (math.isfinite(gx) and math.isfinite(gy)):
             raise bad("gravity_x, gravity_y must be finite")
@@ -281,9 +283,11 @@ class Beam:
             got = len(getattr(loads, name))
             if got != n:
                 raise bad(f"FluidLoads.{name} has {got} entries, expected {n} (coupling particles)")
+        for name in ("force_x", "force_y"):
+            values = np.array(getattr(loads, name), dtype=float)
+            if not np.isfinite(values).all():
+                raise bad(f"FluidLoads.{name}[{int(np.argmin(np.isfinite(values)))}] is not finite")
         f = np.stack([np.array(loads.force_x, dtype=float), np.array(loads.force_y, dtype=float)], axis=1) if n else np.zeros((0, 2))
-        if not np.isfinite(f).all():
-            raise bad("FluidLoads: a force is not finite")
         self.fluid[:] = 0.0
         self.f_fluid = np.zeros(self.ndof)
         for c, p in enumerate(self.coupling):

@@ -5,7 +5,7 @@
 //! with the lumped mass M:
 //!   v += dt/2 a;  x += dt v;  a = M^-1 (f_ext - f_int(x)) + g - damping v;  v += dt/2 a,
 //! f_int_k = sum over the element's Gauss points of w_g P(F_g) grad N_k,
-//! F_g = sum_k x_k (grad N_k)^T. The step is 2 / omega_max of the mesh's
+//! F_g = I + sum_k u_k (grad N_k)^T. The step is 2 / omega_max of the mesh's
 //! stiffness (power iteration at set-up) times `cfl`.
 
 use crate::element::{gradients, shape, Quadrature, GAUSS, NODES, V2};
@@ -30,6 +30,9 @@ pub enum FeError {
     Deadline(String),
     #[error("{0}")]
     State(String),
+    /// A contract version the solver does not speak (FAILED_PRECONDITION).
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 /// Fraction of 2 / omega_max taken at `cfl` = 1: room for the stiffening
@@ -80,7 +83,7 @@ impl FeSolver {
     pub fn new(cfg: SolidConfig) -> Result<Self, FeError> {
         let bad = |s: String| Err(FeError::Config(s));
         if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
-            return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
+            return Err(FeError::Unsupported(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION)));
         }
         if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
             return bad(format!("dp must be positive and finite, got {}", cfg.dp));
@@ -227,6 +230,7 @@ impl FeSolver {
     /// whose F is not invertible with J > 0.
     fn forces(&mut self, external: bool) -> Option<usize> {
         let (x, mesh, quad, materials) = (&self.x, &self.mesh, &self.quad, &self.materials);
+        let x0 = &mesh.x0;
         self.elem_force.par_iter_mut().zip(self.centre.par_iter_mut()).zip(self.energy.par_iter_mut().zip(self.bad.par_iter_mut())).enumerate().with_min_len(64).for_each(
             |(e, ((fe, centre), (energy, bad)))| {
                 let nodes = &mesh.elements[e];
@@ -236,7 +240,8 @@ impl FeSolver {
                 *bad = false;
                 for g in 0..GAUSS {
                     let grad = &quad.grad[g];
-                    let f = (0..NODES).fold(M2::zeros(), |f, k| f + x[nodes[k] as usize] * grad[k].transpose());
+                    // F = I + sum_k u_k (grad N_k)^T: exactly I where the body is at rest.
+                    let f = (0..NODES).fold(M2::identity(), |f, k| f + (x[nodes[k] as usize] - x0[nodes[k] as usize]) * grad[k].transpose());
                     let Some(st) = mat.stress(&f) else {
                         *bad = true;
                         return;
@@ -497,7 +502,7 @@ impl FeSolver {
             let u = (0..NODES).fold(V2::zeros(), |s, q| s + (self.x[nodes[q] as usize] - self.mesh.x0[nodes[q] as usize]) * n[q]);
             let sigma = || {
                 let grad = gradients(xi, eta, self.cfg.dp);
-                let f = (0..NODES).fold(M2::zeros(), |f, q| f + self.x[nodes[q] as usize] * grad[q].transpose());
+                let f = (0..NODES).fold(M2::identity(), |f, q| f + (self.x[nodes[q] as usize] - self.mesh.x0[nodes[q] as usize]) * grad[q].transpose());
                 mat.stress(&f).map_or(M2::from_element(f64::NAN), |s| s.sigma)
             };
             return match kind {

@@ -75,6 +75,9 @@ pub enum FluidError {
     /// A state RestoreState cannot take (another format or configuration).
     #[error("{0}")]
     State(String),
+    /// A contract version the solver does not speak (FAILED_PRECONDITION).
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 /// Re-sort fluid storage into cell order every this many steps.

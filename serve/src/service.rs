@@ -12,7 +12,8 @@
 ///
 /// `$error` is the solver's error type (`Config(String) | Request(String)`,
 /// both INVALID_ARGUMENT, `Deadline(String)`, DEADLINE_EXCEEDED, and
-/// `State(String)`, FAILED_PRECONDITION). Further methods of the service (the
+/// `State(String) | Unsupported(String)` (a state RestoreState cannot take, a
+/// contract version not spoken), FAILED_PRECONDITION). Further methods of the service (the
 /// fluid's Describe) follow in `{ ... }`.
 #[macro_export]
 macro_rules! solver_service {
@@ -40,7 +41,7 @@ macro_rules! solver_service {
             match e {
                 $error::Config(m) | $error::Request(m) => ::tonic::Status::invalid_argument(m),
                 $error::Deadline(m) => ::tonic::Status::deadline_exceeded(m),
-                $error::State(m) => ::tonic::Status::failed_precondition(m),
+                $error::State(m) | $error::Unsupported(m) => ::tonic::Status::failed_precondition(m),
             }
         }
 

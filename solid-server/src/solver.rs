@@ -34,6 +34,9 @@ pub enum SolidError {
     /// A state RestoreState cannot take (another format or configuration).
     #[error("{0}")]
     State(String),
+    /// A contract version the solver does not speak (FAILED_PRECONDITION).
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 /// Eq. 25-26: transverse velocity of the first bending mode of a clamped-free

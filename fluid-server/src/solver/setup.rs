@@ -42,7 +42,7 @@ struct Scheme {
 fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
     let bad = |s: String| Err(FluidError::Config(s));
     if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
-        return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
+        return Err(FluidError::Unsupported(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION)));
     }
     if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
         return bad(format!("dp must be positive and finite, got {}", cfg.dp));

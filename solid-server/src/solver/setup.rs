@@ -10,7 +10,7 @@ use sph::Shape;
 fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
     let bad = |s: String| Err(SolidError::Config(s));
     if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
-        return bad(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION));
+        return Err(SolidError::Unsupported(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION)));
     }
     if !(cfg.dp.is_finite() && cfg.dp > 0.0) {
         return bad(format!("dp must be positive and finite, got {}", cfg.dp));
