@@ -178,7 +178,13 @@ const STATIC_TOLERANCE: f64 = 0.05;
 fn cantilever(takes_tlsph: bool) -> pb::SolidConfig {
     let hh = ROWS * DP;
     let rect = |x0, y0, x1, y1| Some(pb::Rect { x0, y0, x1, y1 });
-    let body = pb::SolidBody { rect: rect(-4.0 * DP, -hh / 2.0, L, hh / 2.0), material: Some(pb::SolidMaterial { rho0: RHO, youngs_modulus: E, poisson_ratio: NU }), plane_strain: false, thickness: 1.0, shape: None };
+    let body = pb::SolidBody {
+        rect: rect(-4.0 * DP, -hh / 2.0, L, hh / 2.0),
+        material: Some(pb::SolidMaterial { rho0: RHO, youngs_modulus: E, poisson_ratio: NU }),
+        plane_strain: false,
+        thickness: 1.0,
+        shape: None,
+    };
     pb::SolidConfig {
         contract_version: pb::CONTRACT_VERSION,
         dp: DP,
@@ -306,7 +312,9 @@ pub async fn solid(target: Option<&Target>) -> Report {
             Ok(()) if configured.coupling_particle_index.len() != k0.len() => Err(format!("{} coupling_particle_index for {} coupling particles", configured.coupling_particle_index.len(), k0.len())),
             Ok(()) if !(dt > 0.0 && dt.is_finite()) => Err(format!("stable_dt = {dt}")),
             Ok(()) if k0.is_empty() || k0.interface_index.is_empty() => Err("no coupling or no interface particles within coupling_reach".into()),
-            Ok(()) => Ok(format!("{} particles, {} clamped, {} coupling, {} interface; stable step {dt:.3e} s", configured.solid_particles, configured.clamped_particles, k0.len(), k0.interface_index.len())),
+            Ok(()) => {
+                Ok(format!("{} particles, {} clamped, {} coupling, {} interface; stable step {dt:.3e} s", configured.solid_particles, configured.clamped_particles, k0.len(), k0.interface_index.len()))
+            }
         },
     );
     // Refusals of a configured solver, which leave it where it was.

@@ -52,7 +52,7 @@ impl Material {
     }
 
     /// sigma = lambda tr(e) I + 2 mu e.
-    fn hooke(&self, e: &M2) -> M2 {
+    pub fn hooke(&self, e: &M2) -> M2 {
         M2::identity() * (self.lambda * e.trace()) + e * (2.0 * self.mu)
     }
 

@@ -36,8 +36,21 @@ pub enum FeError {
 }
 
 /// Fraction of 2 / omega_max taken at `cfl` = 1: room for the stiffening
-/// of large strain (the stiffness is measured at the reference state).
-const STEP_SAFETY: f64 = 0.9;
+/// of large strain (the stiffness is measured at the reference state) and
+/// for the grid-scale damping, whose limit is (sqrt(1 + z^2) - z) 2 / omega_max
+/// = 0.905 x 2 / omega_max at z = GRID_DAMPING.
+const STEP_SAFETY: f64 = 0.85;
+
+/// Damping ratio of the mesh's highest mode (stiffness-proportional, a
+/// Kelvin-Voigt viscosity of retardation time 2 z / omega_max): a mode of
+/// frequency omega is damped at z omega / omega_max, so the grid-scale
+/// noise of the fluid's loads dies out in a few of its periods while a
+/// body's bending modes (omega / omega_max ~ 1e-3 or less) keep theirs. It
+/// plays the part of the TLSPH solid's artificial viscosity (Eq. 21); without
+/// it the paper's Hooke law on the Euler-Almansi strain, which is not
+/// hyperelastic, gains energy at the grid scale under large rotation (the
+/// large-deflection cantilever blew up at t = 0.0149 s).
+const GRID_DAMPING: f64 = 0.1;
 
 pub struct FeSolver {
     pub cfg: SolidConfig,
@@ -69,6 +82,8 @@ pub struct FeSolver {
     pub t: f64,
     pub step: u64,
     dt_stable: f64,
+    /// beta of the grid-scale damping (GRID_DAMPING), s.
+    retardation: f64,
     domain: Rect,
     blow_up: Option<BlowUp>,
     deadline: Option<Instant>,
@@ -184,6 +199,7 @@ impl FeSolver {
             t: 0.0,
             step: 0,
             dt_stable: f64::INFINITY,
+            retardation: 0.0,
             domain,
             blow_up: None,
             deadline: None,
@@ -197,6 +213,7 @@ impl FeSolver {
             return bad("the mesh has no stiffness to step (every node clamped?)".into());
         }
         s.dt_stable = s.cfg.cfl * STEP_SAFETY * 2.0 / w2.sqrt();
+        s.retardation = 2.0 * GRID_DAMPING / w2.sqrt();
         if let Some(e) = s.accelerations() {
             return bad(format!("element {e} is degenerate in the reference state"));
         }
@@ -230,7 +247,8 @@ impl FeSolver {
     /// whose F is not invertible with J > 0.
     fn forces(&mut self, external: bool) -> Option<usize> {
         let (x, mesh, quad, materials) = (&self.x, &self.mesh, &self.quad, &self.materials);
-        let x0 = &mesh.x0;
+        let (x0, v) = (&mesh.x0, &self.v);
+        let retardation = if external { self.retardation } else { 0.0 };
         self.elem_force.par_iter_mut().zip(self.centre.par_iter_mut()).zip(self.energy.par_iter_mut().zip(self.bad.par_iter_mut())).enumerate().with_min_len(64).for_each(
             |(e, ((fe, centre), (energy, bad)))| {
                 let nodes = &mesh.elements[e];
@@ -246,8 +264,15 @@ impl FeSolver {
                         *bad = true;
                         return;
                     };
+                    let mut p = st.p;
+                    if retardation > 0.0 {
+                        // Kelvin-Voigt on the Green-Lagrange strain rate: S_v = beta C : dE/dt, P_v = F S_v.
+                        let fdot = (0..NODES).fold(M2::zeros(), |s, k| s + v[nodes[k] as usize] * grad[k].transpose());
+                        let edot = (f.transpose() * fdot + fdot.transpose() * f) * 0.5;
+                        p += f * mat.hooke(&edot) * retardation;
+                    }
                     for k in 0..NODES {
-                        fe[k] += st.p * grad[k] * quad.weight[g];
+                        fe[k] += p * grad[k] * quad.weight[g];
                     }
                     *energy += st.energy * quad.weight[g];
                     if g == quad.centre {

@@ -77,20 +77,28 @@ fn cantilever_tip_load_matches_beam_theory() {
     }
 }
 
+/// Free vibration in the first mode: the energy never grows (the scheme is
+/// symplectic and the grid-scale damping only takes), and over about a period
+/// it loses under 1 %: what the damping takes from the bending mode, and from
+/// the higher modes in the beam-theory mode shape the plate starts from.
 #[test]
-fn free_vibration_conserves_energy() {
+fn free_vibration_loses_little_energy_and_gains_none() {
     let mut c = cantilever(0.0025, 0.1, 0.01, 1e7, true);
     c.initial_velocity = Some(PlateModeVelocity { x_clamp: 0.0, length: 0.1, kl: 1.875, v_tip: 0.05 });
     let mut s = FeSolver::new(c).unwrap();
     let e0 = s.stats().kinetic_energy;
-    let mut worst: f64 = 0.0;
+    let (mut last, mut rise): (f64, f64) = (e0, 0.0);
     let dt = 1e-3;
     for k in 0..60 {
         let (_, _, st) = s.advance(k as f64 * dt, dt, None).unwrap();
-        worst = worst.max(((st.kinetic_energy + st.strain_energy) / e0 - 1.0).abs());
+        let e = st.kinetic_energy + st.strain_energy;
+        rise = rise.max(e / last - 1.0);
+        last = e;
     }
-    println!("largest energy drift over 60 ms (about one period): {:.3e}", worst);
-    assert!(worst < 2e-3, "energy drift {worst}");
+    let lost = 1.0 - last / e0;
+    println!("energy lost over 60 ms (about one period): {:.3e}; largest rise between steps {rise:.2e}", lost);
+    assert!(rise < 1e-6, "the energy grew by {rise:.2e} in a step");
+    assert!((0.0..0.01).contains(&lost), "energy lost {lost:.3e}");
 }
 
 #[test]
