@@ -155,7 +155,13 @@ class Beam:
         self.f_fluid = np.zeros(self.ndof)
         self.fluid = np.zeros((len(self.X), 2))
         self.time, self.step, self.blown_up, self.dt_factored = 0.0, 0, None, None
-        self.interpolants = [self.interpolant(si) for si in self.s]
+        # Per particle, the rows that take the dofs to w, w' and w'' there (zero in the clamp).
+        self.W = np.zeros((3, len(self.X), self.ndof))
+        for p, si in enumerate(self.s):
+            it = self.interpolant(si)
+            if it is not None:
+                for d in range(3):
+                    self.W[d, p, it[0]] = it[1 + d]
         self.coupling = self.coupling_set(cfg.coupling_reach)
         self.chains = self.interface_chains()
         self.probes = list(cfg.probes)
@@ -194,17 +200,11 @@ class Beam:
         keep = dofs >= 0
         return dofs[keep], n[keep], d1[keep], d2[keep]
 
-    def field(self, p, q, which=0):
-        """w (which 0), w' (1) or w'' (2) of the dof vector q at particle p."""
-        it = self.interpolants[p]
-        if it is None:
-            return 0.0
-        return float(q[it[0]] @ it[1 + which])
-
-    def motion(self, p, q):
-        """A particle's displacement-like vector for the dof vector q
+    def motion(self, q):
+        """Every particle's displacement-like vector for the dof vector q
         (u, v or a): w e_t - t w' e_s, linear Euler-Bernoulli kinematics."""
-        return self.field(p, q, 0) * self.e_t - self.t[p] * self.field(p, q, 1) * self.e_s
+        w, dw = self.W[0] @ q, self.W[1] @ q
+        return np.outer(w, self.e_t) - np.outer(self.t * dw, self.e_s)
 
     def coupling_set(self, reach):
         if reach <= 0:
@@ -242,22 +242,17 @@ class Beam:
         return chains
 
     def positions(self):
-        return self.X + np.array([self.motion(p, self.u) for p in range(len(self.X))])
+        return self.X + self.motion(self.u)
 
     def kinematics(self):
         x = self.positions()
-        k = pb.SolidKinematics()
-        index = {p: n for n, p in enumerate(self.coupling)}
-        for p in self.coupling:
-            v, a = self.motion(p, self.v), self.motion(p, self.a)
-            k.x.append(x[p, 0])
-            k.y.append(x[p, 1])
-            k.vx.append(v[0])
-            k.vy.append(v[1])
-            if not self.cfg.omit_acceleration:
-                k.ax.append(a[0])
-                k.ay.append(a[1])
-            k.volume.append(self.dp * self.dp)
+        c = self.coupling
+        v, a = self.motion(self.v)[c], self.motion(self.a)[c]
+        k = pb.SolidKinematics(x=x[c, 0], y=x[c, 1], vx=v[:, 0], vy=v[:, 1], volume=[self.dp * self.dp] * len(c))
+        if not self.cfg.omit_acceleration:
+            k.ax.extend(a[:, 0])
+            k.ay.extend(a[:, 1])
+        index = {p: n for n, p in enumerate(c)}
         for nodes, closed, corners in self.chains:
             n = len(nodes)
             for j, p in enumerate(nodes):
@@ -289,15 +284,12 @@ class Beam:
                 raise bad(f"FluidLoads.{name}[{int(np.argmin(np.isfinite(values)))}] is not finite")
         f = np.stack([np.array(loads.force_x, dtype=float), np.array(loads.force_y, dtype=float)], axis=1) if n else np.zeros((0, 2))
         self.fluid[:] = 0.0
-        self.f_fluid = np.zeros(self.ndof)
-        for c, p in enumerate(self.coupling):
-            it = self.interpolants[p]
-            if it is None or self.clamped[p]:
-                continue
-            self.fluid[p] = f[c]
-            # Virtual work of the force on the particle's motion w e_t - t w' e_s.
-            ft, fs = f[c] @ self.e_t, f[c] @ self.e_s
-            np.add.at(self.f_fluid, it[0], ft * it[1] - fs * self.t[p] * it[2])
+        if n:
+            self.fluid[self.coupling] = f
+        self.fluid[self.clamped] = 0.0
+        # Virtual work of each force on its particle's motion w e_t - t w' e_s.
+        ft, fs = self.fluid @ self.e_t, self.fluid @ self.e_s
+        self.f_fluid = self.W[0].T @ ft - self.W[1].T @ (fs * self.t)
 
     def stable_dt(self):
         # Implicit: any step is stable; this is the step that resolves the first mode.
@@ -329,7 +321,7 @@ class Beam:
         return self.kinematics(), stats
 
     def stats(self):
-        vs = np.array([self.motion(p, self.v) for p in range(len(self.X))])
+        vs = self.motion(self.v)
         return pb.StepStats(
             substeps=1,
             v_max=float(np.sqrt((vs**2).sum(axis=1)).max()),
@@ -350,7 +342,7 @@ class Beam:
                 u = np.zeros(2) if it is None else float(self.u[it[0]] @ it[1]) * self.e_t - t * float(self.u[it[0]] @ it[2]) * self.e_s
             else:
                 p = int(np.argmin(((self.X - [pr.x, pr.y]) ** 2).sum(axis=1)))
-                u = self.motion(p, self.u)
+                u = self.motion(self.u)[p]
             return float(u[0] if pr.kind == pb.PROBE_DISPLACEMENT_X else u[1])
         total = self.fluid.sum(axis=0)
         if pr.kind == pb.PROBE_FLUID_FORCE_X:
@@ -368,20 +360,18 @@ class Beam:
     def snapshot(self, particles):
         s = pb.SolidSnapshot(t=self.time, probe_values=self.probe_values())
         if particles:
-            x = self.positions()
-            for p in range(len(self.X)):
-                u, v = x[p] - self.X[p], self.motion(p, self.v)
-                # Bending stress along the axis, sigma_ss = -E t w''.
-                sig = -self.youngs * self.t[p] * self.field(p, self.u, 2)
-                s.x.append(x[p, 0])
-                s.y.append(x[p, 1])
-                s.ux.append(u[0])
-                s.uy.append(u[1])
-                s.vx.append(v[0])
-                s.vy.append(v[1])
-                s.sigma_yy.append(sig * self.e_s[1] ** 2)
-                s.von_mises.append(abs(sig))
-                s.clamped.append(int(self.clamped[p]))
+            u, v = self.motion(self.u), self.motion(self.v)
+            # Bending stress along the axis, sigma_ss = -E t w''.
+            sig = -self.youngs * self.t * (self.W[2] @ self.u)
+            s.x.extend(self.X[:, 0] + u[:, 0])
+            s.y.extend(self.X[:, 1] + u[:, 1])
+            s.ux.extend(u[:, 0])
+            s.uy.extend(u[:, 1])
+            s.vx.extend(v[:, 0])
+            s.vy.extend(v[:, 1])
+            s.sigma_yy.extend(sig * self.e_s[1] ** 2)
+            s.von_mises.extend(np.abs(sig))
+            s.clamped.extend(self.clamped.astype(int))
         return s
 
 

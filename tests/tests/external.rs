@@ -1,7 +1,7 @@
 //! An external solver as a third party would give one: attached by address
 //! (left serving after a run, so that a second run can use it), launched
-//! from the case's directory under a name of its own, and a missing program
-//! refused by `cosim check`.
+//! from the case's directory, named as its Describe or the case names it,
+//! and a missing program refused by `cosim check`.
 use cosim_tests::*;
 use std::path::Path;
 
@@ -20,7 +20,7 @@ fn run(case: &Path, out: &Path) -> std::process::Output {
 }
 
 #[test]
-fn an_attached_solver_serves_two_runs_and_is_named_by_its_address() {
+fn an_attached_solver_serves_two_runs_and_is_named_as_it_names_itself() {
     let dir = tmp("attached");
     let (mut solid, addr) = start_server("solid-server", &[], None);
     let case = plate_with(&dir, &format!("{{ address = \"{addr}\" }}"));
@@ -30,20 +30,21 @@ fn an_attached_solver_serves_two_runs_and_is_named_by_its_address() {
     }
     assert!(solid.try_wait().unwrap().is_none(), "the attached solver was shut down");
     let info = cosim().args(["log", "info"]).arg(dir.join("out1/hydrostatic_elastic_plate.mcap")).output().unwrap();
-    assert!(text(&info).contains(&format!("solid solver: solid solver at {addr} (attached at {addr})")), "{}", text(&info));
+    // Named as its Describe names itself, with its version.
+    assert!(text(&info).contains(&format!("solid solver: solid-server 0.1.0 (attached at {addr})")), "{}", text(&info));
     let _ = solid.kill();
     let _ = solid.wait();
 }
 
 #[test]
-fn a_launched_solver_runs_in_its_cases_directory_under_its_name() {
+fn a_launched_solver_runs_in_its_cases_directory_under_the_name_it_gives() {
     let dir = tmp("launched");
     std::os::unix::fs::symlink(bin_dir().join("solid-server"), dir.join("my-beam")).unwrap();
     let case = plate_with(&dir, "{ command = [\"./my-beam\", \"--port\", \"0\", \"--watch-stdin\"] }");
     let o = run(&case, &dir.join("out"));
     assert!(o.status.success(), "{}", text(&o));
     let info = cosim().args(["log", "info"]).arg(dir.join("out/hydrostatic_elastic_plate.mcap")).output().unwrap();
-    assert!(text(&info).contains("solid solver: my-beam (launched as ./my-beam"), "{}", text(&info));
+    assert!(text(&info).contains("solid solver: solid-server 0.1.0 (launched as ./my-beam"), "{}", text(&info));
     // Its name in a blow-up: the solid stopped at once by a huge load.
     let named = plate_with(&dir, "{ command = [\"./my-beam\", \"--port\", \"0\", \"--watch-stdin\"], name = \"the beam\" }");
     let mut c = cosim();

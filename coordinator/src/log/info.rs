@@ -31,7 +31,8 @@ pub fn info(path: &Path) -> Result<Info, String> {
     for (side, id) in [("fluid", &c.fluid_solver), ("solid", &c.solid_solver)] {
         if let Some(id) = id {
             let how = if id.address.is_empty() { format!("launched as {}", id.command.join(" ")) } else { format!("attached at {}", id.address) };
-            let _ = writeln!(w, "{side} solver: {} ({how})", id.name);
+            let version = if id.version.is_empty() { String::new() } else { format!(" {}", id.version) };
+            let _ = writeln!(w, "{side} solver: {}{version} ({how})", id.name);
         }
     }
     if let Some(f) = &c.fluid {
