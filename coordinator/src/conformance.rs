@@ -160,6 +160,45 @@ async fn shutdown(p: &mut SolverProcess, service: &str) -> Result<String, String
     }
 }
 
+/// Start, health and reflection: the process (None: it did not start) and
+/// the name the report gives it.
+async fn prologue(role: Role, target: Option<&Target>, checks: &mut Vec<Check>) -> (Option<SolverProcess>, String) {
+    let service = role.service();
+    match start(role, target).await {
+        Ok(p) => {
+            checks.push(Check { name: "health".into(), outcome: Ok(format!("SERVING {service} at {}", p.addr)) });
+            checks.push(Check { name: "reflection".into(), outcome: reflection(&p.channel, service).await });
+            let name = p.name.clone();
+            (Some(p), name)
+        }
+        Err(e) => {
+            checks.push(Check { name: "health".into(), outcome: Err(e) });
+            (None, format!("the {} solver", role.side()))
+        }
+    }
+}
+
+/// Advance before any Configure must be refused (not checkable on an attached solver).
+async fn advance_first<Req: Message + Send + Sync + 'static, Resp: Message + Default + Send + Sync + 'static>(
+    ch: &SolverChannel,
+    service: &str,
+    target: Option<&Target>,
+    req: Req,
+) -> Result<String, String> {
+    if matches!(target, Some(Target::Address(_))) {
+        return Ok("skipped: an attached solver may have been configured".into());
+    }
+    let r: Result<Resp, Status> = call(ch, service, "Advance", req).await;
+    refused(r, &[Code::FailedPrecondition, Code::InvalidArgument], "")
+}
+
+/// Shutdown (an attached solver is left serving), then the process stopped.
+async fn epilogue(mut p: SolverProcess, service: &str, target: Option<&Target>) -> Check {
+    let outcome = if matches!(target, Some(Target::Address(_))) { Ok("skipped: an attached solver is left serving".into()) } else { shutdown(&mut p, service).await };
+    p.stop(false).await;
+    Check { name: "Shutdown".into(), outcome }
+}
+
 // ------------------------------------------------------------ the solid --
 
 /// The battery's cantilever: L = 0.1 m free, 7 particles deep, clamped at
@@ -245,18 +284,10 @@ fn well_formed(r: &pb::SolidAdvanceResponse, configured: &pb::SolidKinematics) -
 pub async fn solid(target: Option<&Target>) -> Report {
     let service = Role::Solid.service();
     let mut checks = Vec::new();
+    let (p, solver) = prologue(Role::Solid, target, &mut checks).await;
+    let Some(p) = p else { return Report { solver, checks } };
     let mut check = |name: &str, outcome: Result<String, String>| checks.push(Check { name: name.into(), outcome });
-    let mut p = match start(Role::Solid, target).await {
-        Ok(p) => p,
-        Err(e) => {
-            check("health", Err(e));
-            return Report { solver: "the solid solver".into(), checks };
-        }
-    };
-    let solver = p.name.clone();
-    check("health", Ok(format!("SERVING {service} at {}", p.addr)));
     let ch = p.channel.clone();
-    check("reflection", reflection(&ch, service).await);
     let described: Result<pb::SolidDescription, Status> = call(&ch, service, "Describe", pb::DescribeRequest { contract_version: pb::CONTRACT_VERSION }).await;
     let takes_tlsph = match &described {
         Ok(d) => {
@@ -273,12 +304,7 @@ pub async fn solid(target: Option<&Target>) -> Report {
         }
     };
     let good = cantilever(takes_tlsph);
-    if matches!(target, Some(Target::Address(_))) {
-        check("Advance before Configure", Ok("skipped: an attached solver may have been configured".into()));
-    } else {
-        let r: Result<pb::SolidAdvanceResponse, Status> = call(&ch, service, "Advance", advance_req(0.0, 1e-6, pb::FluidLoads::default())).await;
-        check("Advance before Configure", refused(r, &[Code::FailedPrecondition, Code::InvalidArgument], ""));
-    }
+    check("Advance before Configure", advance_first::<_, pb::SolidAdvanceResponse>(&ch, service, target, advance_req(0.0, 1e-6, pb::FluidLoads::default())).await);
     let bad_configs: [(&str, fn(&mut pb::SolidConfig), &[Code], &str); 8] = [
         ("Configure dp = 0", |c| c.dp = 0.0, &[Code::InvalidArgument], "dp"),
         ("Configure dp = NaN", |c| c.dp = f64::NAN, &[Code::InvalidArgument], "dp"),
@@ -446,12 +472,7 @@ pub async fn solid(target: Option<&Target>) -> Report {
             }
         }),
     );
-    if matches!(target, Some(Target::Address(_))) {
-        check("Shutdown", Ok("skipped: an attached solver is left serving".into()));
-    } else {
-        check("Shutdown", shutdown(&mut p, service).await);
-    }
-    p.stop(false).await;
+    checks.push(epilogue(p, service, target).await);
     Report { solver, checks }
 }
 
@@ -473,18 +494,10 @@ fn hydrostatic(described: Option<&pb::FluidDescription>) -> Result<(pb::FluidCon
 pub async fn fluid(target: Option<&Target>) -> Report {
     let service = Role::Fluid.service();
     let mut checks = Vec::new();
+    let (p, solver) = prologue(Role::Fluid, target, &mut checks).await;
+    let Some(p) = p else { return Report { solver, checks } };
     let mut check = |name: &str, outcome: Result<String, String>| checks.push(Check { name: name.into(), outcome });
-    let mut p = match start(Role::Fluid, target).await {
-        Ok(p) => p,
-        Err(e) => {
-            check("health", Err(e));
-            return Report { solver: "the fluid solver".into(), checks };
-        }
-    };
-    let solver = p.name.clone();
-    check("health", Ok(format!("SERVING {service} at {}", p.addr)));
     let ch = p.channel.clone();
-    check("reflection", reflection(&ch, service).await);
     let bare = match hydrostatic(None) {
         Ok((c, _)) => c,
         Err(e) => {
@@ -496,12 +509,7 @@ pub async fn fluid(target: Option<&Target>) -> Report {
     check("Describe", described.as_ref().map(|d| format!("kernel support {} m, {} wall layers", d.kernel_support, d.wall_layers)).map_err(|e| e.clone()));
     let Ok((good, expect)) = hydrostatic(described.as_ref().ok()) else { return Report { solver, checks } };
     let req = |t: f64, dt: f64| pb::FluidAdvanceRequest { t, dt, solid: None, probes: true };
-    if matches!(target, Some(Target::Address(_))) {
-        check("Advance before Configure", Ok("skipped: an attached solver may have been configured".into()));
-    } else {
-        let r: Result<pb::FluidAdvanceResponse, Status> = call(&ch, service, "Advance", req(0.0, 1e-6)).await;
-        check("Advance before Configure", refused(r, &[Code::FailedPrecondition, Code::InvalidArgument], ""));
-    }
+    check("Advance before Configure", advance_first::<_, pb::FluidAdvanceResponse>(&ch, service, target, req(0.0, 1e-6)).await);
     let bad_configs: [(&str, fn(&mut pb::FluidConfig), &[Code], &str); 5] = [
         ("Configure dp = 0", |c| c.dp = 0.0, &[Code::InvalidArgument], "dp"),
         ("Configure rho0 = NaN", |c| c.rho0 = f64::NAN, &[Code::InvalidArgument], "rho0"),
@@ -594,11 +602,6 @@ pub async fn fluid(target: Option<&Target>) -> Report {
             }),
         );
     }
-    if matches!(target, Some(Target::Address(_))) {
-        check("Shutdown", Ok("skipped: an attached solver is left serving".into()));
-    } else {
-        check("Shutdown", shutdown(&mut p, service).await);
-    }
-    p.stop(false).await;
+    checks.push(epilogue(p, service, target).await);
     Report { solver, checks }
 }

@@ -152,36 +152,10 @@ impl Participant {
         PathAndQuery::try_from(format!("/{}/{method}", self.role.service())).expect("a valid gRPC path")
     }
 
-    /// Awaits `call` within the deadline; its error names the server.
-    async fn within<T>(&mut self, what: &str, call: impl std::future::Future<Output = Result<Response<T>, Status>>) -> Result<T, String> {
-        match tokio::time::timeout(self.deadline, call).await {
-            Ok(Ok(r)) => Ok(r.into_inner()),
-            Ok(Err(status)) => Err(self.explain(what, &status)),
-            Err(_) => Err(format!("{}: {what} exceeded its deadline of {:?}", self.name(), self.deadline)),
-        }
-    }
-
-    /// One unary call of `method`.
-    pub async fn call<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Resp, String>
-    where
-        Req: prost::Message + Send + Sync + 'static,
-        Resp: prost::Message + Default + Send + Sync + 'static,
-    {
-        let path = self.path(method);
-        let mut grpc = self.grpc.clone();
-        // The deadline goes with the call too (`grpc-timeout`): a solver
-        // stops a long Advance between substeps once it has passed.
-        let mut req = Request::new(req);
-        req.set_timeout(self.deadline);
-        self.within(method, async move {
-            grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
-            grpc.unary(req, path, ProstCodec::default()).await
-        })
-        .await
-    }
-
-    /// One unary call of an optional method: None if the solver answers UNIMPLEMENTED.
-    pub async fn call_if_served<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Option<Resp>, String>
+    /// One unary call of `method` with the call's deadline (`grpc-timeout`:
+    /// a solver stops a long Advance between substeps once it has passed);
+    /// None if no answer came within it.
+    async fn unary<Req, Resp>(&mut self, method: &str, req: Req) -> Option<Result<Resp, Status>>
     where
         Req: prost::Message + Send + Sync + 'static,
         Resp: prost::Message + Default + Send + Sync + 'static,
@@ -194,11 +168,37 @@ impl Participant {
             grpc.ready().await.map_err(|e| Status::unavailable(format!("connection not ready: {e}")))?;
             grpc.unary(req, path, ProstCodec::default()).await
         };
-        match tokio::time::timeout(self.deadline, call).await {
-            Ok(Ok(r)) => Ok(Some(r.into_inner())),
-            Ok(Err(status)) if status.code() == tonic::Code::Unimplemented => Ok(None),
-            Ok(Err(status)) => Err(self.explain(method, &status)),
-            Err(_) => Err(format!("{}: {method} exceeded its deadline of {:?}", self.name(), self.deadline)),
+        tokio::time::timeout(self.deadline, call).await.ok().map(|r| r.map(Response::into_inner))
+    }
+
+    fn late(&self, method: &str) -> String {
+        format!("{}: {method} exceeded its deadline of {:?}", self.name(), self.deadline)
+    }
+
+    /// One unary call of `method`; its error names the server.
+    pub async fn call<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Resp, String>
+    where
+        Req: prost::Message + Send + Sync + 'static,
+        Resp: prost::Message + Default + Send + Sync + 'static,
+    {
+        match self.unary(method, req).await {
+            Some(Ok(r)) => Ok(r),
+            Some(Err(status)) => Err(self.explain(method, &status)),
+            None => Err(self.late(method)),
+        }
+    }
+
+    /// One unary call of an optional method: None if the solver answers UNIMPLEMENTED.
+    pub async fn call_if_served<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Option<Resp>, String>
+    where
+        Req: prost::Message + Send + Sync + 'static,
+        Resp: prost::Message + Default + Send + Sync + 'static,
+    {
+        match self.unary(method, req).await {
+            Some(Ok(r)) => Ok(Some(r)),
+            Some(Err(status)) if status.code() == tonic::Code::Unimplemented => Ok(None),
+            Some(Err(status)) => Err(self.explain(method, &status)),
+            None => Err(self.late(method)),
         }
     }
 

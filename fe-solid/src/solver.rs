@@ -20,20 +20,7 @@ use tlsph::interface::{interface_segment, open_chains, outer_ring, Chain};
 
 mod state;
 
-#[derive(Debug, thiserror::Error)]
-pub enum FeError {
-    #[error("invalid configuration: {0}")]
-    Config(String),
-    #[error("invalid request: {0}")]
-    Request(String),
-    #[error("{0}")]
-    Deadline(String),
-    #[error("{0}")]
-    State(String),
-    /// A contract version the solver does not speak (FAILED_PRECONDITION).
-    #[error("{0}")]
-    Unsupported(String),
-}
+pub use cosim_proto::SolverError as FeError;
 
 /// Fraction of 2 / omega_max taken at `cfl` = 1: room for the stiffening
 /// of large strain (the stiffness is measured at the reference state) and
@@ -409,26 +396,20 @@ impl FeSolver {
             }
         }
         let start = Instant::now();
-        let sub = (dt / self.stable_dt() * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-        let h = dt / sub as f64;
-        let t0 = self.t;
-        let mut taken = 0;
-        for k in 0..sub {
-            if let Some(why) = cosim_proto::past_deadline(self.deadline, k, sub, self.t) {
-                self.halted = Some(why.clone());
-                return Err(FeError::Deadline(why));
-            }
+        let (deadline, stable) = (self.deadline, self.stable_dt());
+        let stepped = cosim_proto::substeps(self.t, dt, stable, deadline, |h, t| {
             let bad = self.substep(h);
-            taken += 1;
-            if let Some(b) = self.check_blow_up(bad) {
-                self.blow_up = Some(b);
-                break;
+            let blow_up = self.check_blow_up(bad);
+            if blow_up.is_none() {
+                self.t = t;
             }
-            self.t = t0 + (k + 1) as f64 * h;
-        }
-        if self.blow_up.is_none() {
-            self.t = t0 + dt;
-        }
+            blow_up
+        });
+        let (taken, blow_up) = stepped.map_err(|why| {
+            self.halted = Some(why.clone());
+            FeError::Deadline(why)
+        })?;
+        self.blow_up = blow_up;
         self.update_particles();
         let mut stats = self.stats();
         stats.substeps = taken;

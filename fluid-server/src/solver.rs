@@ -63,22 +63,7 @@ macro_rules! pair_inputs {
     };
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum FluidError {
-    #[error("invalid configuration: {0}")]
-    Config(String),
-    #[error("invalid request: {0}")]
-    Request(String),
-    /// As `SolidError::Deadline`.
-    #[error("{0}")]
-    Deadline(String),
-    /// A state RestoreState cannot take (another format or configuration).
-    #[error("{0}")]
-    State(String),
-    /// A contract version the solver does not speak (FAILED_PRECONDITION).
-    #[error("{0}")]
-    Unsupported(String),
-}
+pub use cosim_proto::SolverError as FluidError;
 
 /// Re-sort fluid storage into cell order every this many steps.
 const RESORT_EVERY: u64 = 20;

@@ -24,6 +24,49 @@ pub const CONTRACT_VERSION: u32 = ContractVersion::Current as u32;
 /// Largest message either side accepts (snapshots of a million particles).
 pub const MAX_MESSAGE_BYTES: usize = 512 * 1024 * 1024;
 
+/// Why a solver library refuses a call. Its server answers each with a
+/// status (`cosim_serve::solver_service!`): Config and Request
+/// INVALID_ARGUMENT, Deadline DEADLINE_EXCEEDED, State and Unsupported
+/// FAILED_PRECONDITION.
+#[derive(Debug, thiserror::Error)]
+pub enum SolverError {
+    #[error("invalid configuration: {0}")]
+    Config(String),
+    #[error("invalid request: {0}")]
+    Request(String),
+    /// The call's deadline passed between substeps: the step is abandoned
+    /// half done, and the solver takes no further one.
+    #[error("{0}")]
+    Deadline(String),
+    /// A state RestoreState cannot take (another format or configuration).
+    #[error("{0}")]
+    State(String),
+    /// A contract version the solver does not speak.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// An explicit solid's Advance: from `t0` to `t0 + dt` in equal substeps no
+/// larger than `stable`. `substep(h, t)` takes one, ending at time `t`, and
+/// reports a blow-up, which ends the loop. Returns the substeps taken and
+/// the blow-up; Err: the call's `deadline` passed before a substep (the
+/// step is abandoned half done).
+pub fn substeps(t0: f64, dt: f64, stable: f64, deadline: Option<std::time::Instant>, mut substep: impl FnMut(f64, f64) -> Option<BlowUp>) -> Result<(u64, Option<BlowUp>), String> {
+    let n = (dt / stable * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+    let h = dt / n as f64;
+    for k in 0..n {
+        if let Some(why) = past_deadline(deadline, k, n, t0 + k as f64 * h) {
+            return Err(why);
+        }
+        // The last substep ends at t0 + dt exactly, and t0 + k h accumulates no drift.
+        let t = if k + 1 == n { t0 + dt } else { t0 + (k + 1) as f64 * h };
+        if let Some(b) = substep(h, t) {
+            return Ok((k + 1, Some(b)));
+        }
+    }
+    Ok((n, None))
+}
+
 /// The checks every solver makes of an Advance request before it steps: a
 /// finite t and dt > 0, t at the solver's own time `now`, and no blow-up
 /// already reported (a solver that blew up takes no further step).

@@ -21,23 +21,7 @@ mod outline;
 mod setup;
 mod state;
 
-#[derive(Debug, thiserror::Error)]
-pub enum SolidError {
-    #[error("invalid configuration: {0}")]
-    Config(String),
-    #[error("invalid request: {0}")]
-    Request(String),
-    /// The call's deadline passed between substeps: the step is abandoned
-    /// half done, and the solver takes no further one.
-    #[error("{0}")]
-    Deadline(String),
-    /// A state RestoreState cannot take (another format or configuration).
-    #[error("{0}")]
-    State(String),
-    /// A contract version the solver does not speak (FAILED_PRECONDITION).
-    #[error("{0}")]
-    Unsupported(String),
-}
+pub use cosim_proto::SolverError as SolidError;
 
 /// Eq. 25-26: transverse velocity of the first bending mode of a clamped-free
 /// plate, v_y(s) = v_tip f(s) / f(L), s the distance from the clamp.
@@ -363,27 +347,20 @@ impl SolidSolver {
             }
         }
         let start = Instant::now();
-        let sub = (dt / self.stable_dt() * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-        let h = dt / sub as f64;
-        let t0 = self.t;
-        let mut taken = 0;
-        for k in 0..sub {
-            if let Some(why) = cosim_proto::past_deadline(self.deadline, k, sub, self.t) {
-                self.halted = Some(why.clone());
-                return Err(SolidError::Deadline(why));
-            }
+        let (deadline, stable) = (self.deadline, self.stable_dt());
+        let stepped = cosim_proto::substeps(self.t, dt, stable, deadline, |h, t| {
             let bad = self.substep(h);
-            taken += 1;
-            if let Some(b) = self.check_blow_up(bad) {
-                self.blow_up = Some(b);
-                break;
+            let blow_up = self.check_blow_up(bad);
+            if blow_up.is_none() {
+                self.t = t;
             }
-            // Keep time exact: t0 + k h accumulates no drift.
-            self.t = t0 + (k + 1) as f64 * h;
-        }
-        if self.blow_up.is_none() {
-            self.t = t0 + dt;
-        }
+            blow_up
+        });
+        let (taken, blow_up) = stepped.map_err(|why| {
+            self.halted = Some(why.clone());
+            SolidError::Deadline(why)
+        })?;
+        self.blow_up = blow_up;
         let mut stats = self.stats();
         stats.substeps = taken;
         stats.compute_seconds = start.elapsed().as_secs_f64();

@@ -44,3 +44,17 @@ fn a_case_needing_what_the_solver_lacks_is_refused_by_key() {
     assert!(!o.status.success());
     assert!(text(&o).contains("elastic_gate.toml: solid.damping: python-beam does not take damping"), "{}", text(&o));
 }
+
+/// A run on the finite-element solid is replayed on it (the log names the
+/// binary that made it), bit for bit.
+#[test]
+fn a_finite_element_run_replays_on_the_finite_element_solid() {
+    let out = tmp("fe-replay");
+    let o = small_coupled(&out, &["solid.solver=\"fe\""]);
+    assert!(o.status.success(), "{}", text(&o));
+    let log = out.join("hydrostatic_elastic_plate.mcap");
+    let info = cosim().args(["log", "info"]).arg(&log).output().unwrap();
+    assert!(text(&info).contains("solid solver: fe-solid 0.1.0 (launched as "), "{}", text(&info));
+    let r = cosim().args(["replay"]).arg(&log).args(["--solver", "solid"]).output().unwrap();
+    assert!(r.status.success(), "{}", text(&r));
+}
