@@ -18,7 +18,11 @@ use sph::Rect;
 use std::time::Instant;
 use tlsph::interface::{interface_segment, open_chains, outer_ring, Chain};
 
+mod probes;
+mod setup;
 mod state;
+
+use setup::{case_loads, coupling_set, probe_points};
 
 pub use cosim_proto::SolverError as FeError;
 
@@ -482,157 +486,4 @@ impl FeSolver {
         }
         k
     }
-
-    /// The particle nearest the reference point (the first of equals).
-    fn nearest(&self, x: f64, y: f64) -> usize {
-        let p = V2::new(x, y);
-        let x0 = |q: usize| self.mesh.x0[self.mesh.particle_node(q)];
-        (0..self.len()).min_by(|&a, &b| (x0(a) - p).norm_squared().total_cmp(&(x0(b) - p).norm_squared())).unwrap_or(0)
-    }
-
-    /// The fluid's force on each particle of body `b`, in particle order.
-    fn fluid_on(&self, b: u16) -> impl Iterator<Item = (V2, V2)> + '_ {
-        (0..self.len()).filter(move |&p| self.mesh.body_of[p] == b).map(|p| {
-            let node = self.mesh.particle_node(p);
-            (self.x[node], self.fluid[node])
-        })
-    }
-
-    pub fn probe(&self, k: usize) -> f64 {
-        let pr = &self.cfg.probes[k];
-        let kind = ProbeKind::try_from(pr.kind);
-        if let Some((e, xi, eta)) = self.probe_points[k] {
-            let nodes = &self.mesh.elements[e];
-            let mat = &self.materials[self.mesh.body_of[e] as usize];
-            let n = shape(xi, eta);
-            let u = (0..NODES).fold(V2::zeros(), |s, q| s + (self.x[nodes[q] as usize] - self.mesh.x0[nodes[q] as usize]) * n[q]);
-            let sigma = || {
-                let grad = gradients(xi, eta, self.cfg.dp);
-                let f = (0..NODES).fold(M2::identity(), |f, q| f + (self.x[nodes[q] as usize] - self.mesh.x0[nodes[q] as usize]) * grad[q].transpose());
-                mat.stress(&f).map_or(M2::from_element(f64::NAN), |s| s.sigma)
-            };
-            return match kind {
-                Ok(ProbeKind::ProbeDisplacementX) => u.x,
-                Ok(ProbeKind::ProbeDisplacementY) => u.y,
-                Ok(ProbeKind::ProbeStressYy) => sigma()[(1, 1)],
-                Ok(ProbeKind::ProbeVonMises) => mat.von_mises(&sigma()),
-                _ => f64::NAN,
-            };
-        }
-        let p = self.nearest(pr.x, pr.y);
-        let node = self.mesh.particle_node(p);
-        let b = self.mesh.body_of[p];
-        let sigma = self.centre[p].1.sigma;
-        let total = || self.fluid_on(b).fold(V2::zeros(), |s, (_, f)| s + f);
-        match kind {
-            Ok(ProbeKind::ProbeDisplacementX) => self.x[node].x - self.mesh.x0[node].x,
-            Ok(ProbeKind::ProbeDisplacementY) => self.x[node].y - self.mesh.x0[node].y,
-            Ok(ProbeKind::ProbeStressYy) => sigma[(1, 1)],
-            Ok(ProbeKind::ProbeVonMises) => self.materials[b as usize].von_mises(&sigma),
-            Ok(ProbeKind::ProbeFluidForceX) => total().x,
-            Ok(ProbeKind::ProbeFluidForceY) => total().y,
-            Ok(ProbeKind::ProbeFluidMoment) => {
-                let o = V2::new(pr.x, pr.y);
-                self.fluid_on(b).map(|(x, f)| (x - o).x * f.y - (x - o).y * f.x).sum()
-            }
-            _ => f64::NAN,
-        }
-    }
-
-    pub fn probe_values(&self) -> Vec<f64> {
-        (0..self.cfg.probes.len()).map(|k| self.probe(k)).collect()
-    }
-
-    pub fn snapshot(&self, particles: bool) -> SolidSnapshot {
-        let mut s = SolidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
-        if particles {
-            for p in 0..self.len() {
-                let node = self.mesh.particle_node(p);
-                let (x, u) = (self.x[node], self.x[node] - self.mesh.x0[node]);
-                let sigma = self.centre[p].1.sigma;
-                s.x.push(x.x);
-                s.y.push(x.y);
-                s.ux.push(u.x);
-                s.uy.push(u.y);
-                s.vx.push(self.v[node].x);
-                s.vy.push(self.v[node].y);
-                s.sigma_yy.push(sigma[(1, 1)]);
-                s.von_mises.push(self.materials[self.mesh.body_of[p] as usize].von_mises(&sigma));
-                s.clamped.push(self.particle_clamped[p] as u32);
-            }
-        }
-        s
-    }
-}
-
-/// The coupling set (particles within `coupling_reach` of their body
-/// rectangle's nearest face, as the contract has it) and the interface
-/// entries along the chains, corners left out unless `interface_corners`.
-fn coupling_set(cfg: &SolidConfig, mesh: &Mesh, px: &[V2], chains: &[Chain]) -> (Vec<usize>, Vec<(usize, usize, u32)>) {
-    let mut coupling = Vec::new();
-    if cfg.coupling_reach > 0.0 {
-        for (p, x) in px.iter().enumerate() {
-            let r = mesh.blocks[mesh.body_of[p] as usize].0;
-            if (x.x - r.x0).min(r.x1 - x.x).min(x.y - r.y0).min(r.y1 - x.y) < cfg.coupling_reach {
-                coupling.push(p);
-            }
-        }
-    }
-    let mut index = vec![u32::MAX; px.len()];
-    for (k, &p) in coupling.iter().enumerate() {
-        index[p] = k as u32;
-    }
-    let mut iface = Vec::new();
-    if !coupling.is_empty() {
-        for (c, ch) in chains.iter().enumerate() {
-            for (k, &p) in ch.nodes.iter().enumerate() {
-                if (cfg.interface_corners || !ch.corner[k]) && index[p] != u32::MAX {
-                    iface.push((c, k, index[p]));
-                }
-            }
-        }
-    }
-    (coupling, iface)
-}
-
-/// Each load spread evenly over the free particles in its region, on their centre nodes.
-fn case_loads(cfg: &SolidConfig, mesh: &Mesh, px: &[V2], clamped: &[bool]) -> Result<Vec<(usize, V2, f64)>, FeError> {
-    let mut out = Vec::new();
-    for (l, ld) in cfg.loads.iter().enumerate() {
-        let r = rect(&ld.region).ok_or_else(|| FeError::Config(format!("loads[{l}].region missing")))?;
-        if !(ld.fx.is_finite() && ld.fy.is_finite() && ld.ramp_time >= 0.0) {
-            return Err(FeError::Config(format!("loads[{l}] needs finite fx, fy and ramp_time >= 0")));
-        }
-        let ids: Vec<usize> = (0..px.len()).filter(|&p| r.contains(px[p].x, px[p].y) && !clamped[p]).collect();
-        if ids.is_empty() {
-            return Err(FeError::Config(format!("loads[{l}] {r:?} holds no free solid particle")));
-        }
-        for &p in &ids {
-            let b = &cfg.bodies[mesh.body_of[p] as usize];
-            let thick = if b.plane_strain || b.thickness <= 0.0 { 1.0 } else { b.thickness };
-            out.push((mesh.particle_node(p), V2::new(ld.fx, ld.fy) / (thick * ids.len() as f64), ld.ramp_time));
-        }
-    }
-    Ok(out)
-}
-
-/// A probe with `interpolate` reads the finite-element field at its
-/// material point: the element of the body holding it (or the nearest
-/// body's nearest element) and its natural coordinates.
-fn probe_points(cfg: &SolidConfig, mesh: &Mesh, domain: &Rect) -> Result<Vec<Option<(usize, f64, f64)>>, FeError> {
-    let mut out = Vec::with_capacity(cfg.probes.len());
-    for (k, p) in cfg.probes.iter().enumerate() {
-        if !domain.contains(p.x, p.y) {
-            return Err(FeError::Config(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y)));
-        }
-        let fitted = matches!(ProbeKind::try_from(p.kind), Ok(ProbeKind::ProbeDisplacementX | ProbeKind::ProbeDisplacementY | ProbeKind::ProbeStressYy | ProbeKind::ProbeVonMises));
-        if !(p.interpolate && fitted) {
-            out.push(None);
-            continue;
-        }
-        let distance = |r: &Rect| (r.x0 - p.x).max(p.x - r.x1).max(0.0).hypot((r.y0 - p.y).max(p.y - r.y1).max(0.0));
-        let b = (0..mesh.blocks.len()).min_by(|&a, &b| distance(&mesh.blocks[a].0).total_cmp(&distance(&mesh.blocks[b].0))).unwrap_or(0);
-        out.push(Some(mesh.locate(b, p.x, p.y)));
-    }
-    Ok(out)
 }
