@@ -369,23 +369,11 @@ impl FeSolver {
         if let Some(e) = bad {
             return Some(BlowUp { step: self.step, time: self.t, particle: e as u64, reason: format!("solid element {e}: deformation gradient not invertible with J > 0 at a Gauss point") });
         }
-        let c = self.sound_speed();
-        let d = &self.domain;
-        let off = |i: usize| {
-            let (x, v) = (self.x[i], self.v[i]);
-            !(x.x.is_finite() && x.y.is_finite() && v.norm_squared().is_finite()) || !d.contains(x.x, x.y) || v.norm() > c
-        };
-        let i = first_index(self.x.len(), off)?;
-        let (x, v) = (self.x[i], self.v[i]);
-        let why = if !(x.x.is_finite() && x.y.is_finite() && v.norm().is_finite()) {
-            "NaN or infinite state".to_string()
-        } else if !d.contains(x.x, x.y) {
-            format!("left the domain at ({:.6}, {:.6})", x.x, x.y)
-        } else {
-            format!("speed {:.4} m/s above the sound speed {c:.4} m/s", v.norm())
-        };
+        let (c, d) = (self.sound_speed(), &self.domain);
+        let why = |i: usize| sph::lattice::out_of_bounds(self.x[i].x, self.x[i].y, self.v[i].x, self.v[i].y, d, c);
+        let i = first_index(self.x.len(), |i| why(i).is_some())?;
         let e = self.mesh.incidence[self.mesh.incidence_start[i]].0;
-        Some(BlowUp { step: self.step, time: self.t, particle: e as u64, reason: format!("solid node {i} (of element {e}): {why}") })
+        Some(BlowUp { step: self.step, time: self.t, particle: e as u64, reason: format!("solid node {i} (of element {e}): {}", why(i).unwrap_or_default()) })
     }
 
     /// From t to t + dt in equal substeps no larger than the stable step, the fluid's loads held.

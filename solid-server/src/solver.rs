@@ -313,25 +313,13 @@ impl SolidSolver {
     }
 
     fn check_blow_up(&self, singular: Option<usize>) -> Option<BlowUp> {
-        let c = self.sound_speed();
-        let d = &self.domain;
-        let bad = |i: usize| {
-            let (x, v) = (self.x[i], self.v[i]);
-            !(x.x.is_finite() && x.y.is_finite() && v.norm_squared().is_finite()) || !d.contains(x.x, x.y) || v.norm() > c
-        };
         if let Some(i) = singular {
             return Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: deformation gradient singular or stress not finite") });
         }
-        let i = first_index(self.len(), bad)?;
-        let (x, v) = (self.x[i], self.v[i]);
-        let why = if !(x.x.is_finite() && x.y.is_finite() && v.norm().is_finite()) {
-            "NaN or infinite state".to_string()
-        } else if !d.contains(x.x, x.y) {
-            format!("left the domain at ({:.6}, {:.6})", x.x, x.y)
-        } else {
-            format!("speed {:.4} m/s above the sound speed {c:.4} m/s", v.norm())
-        };
-        Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: {why}") })
+        let (c, d) = (self.sound_speed(), &self.domain);
+        let why = |i: usize| sph::lattice::out_of_bounds(self.x[i].x, self.x[i].y, self.v[i].x, self.v[i].y, d, c);
+        let i = first_index(self.len(), |i| why(i).is_some())?;
+        Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: {}", why(i).unwrap_or_default()) })
     }
 
     /// Advances from t to t + dt in equal substeps no larger than the stable

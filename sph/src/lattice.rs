@@ -193,6 +193,22 @@ pub fn wall_layers(support: f64, dp: f64) -> usize {
     ((support / dp - 1e-9).ceil() as usize).max(3)
 }
 
+/// Why a point moving at (vx, vy) has left the run's bounds, if it has: a
+/// NaN or infinite state, a position outside `domain`, or a speed above
+/// `c` (the solids' blow-up checks).
+pub fn out_of_bounds(x: f64, y: f64, vx: f64, vy: f64, domain: &Rect, c: f64) -> Option<String> {
+    let speed = vx.hypot(vy);
+    if !(x.is_finite() && y.is_finite() && speed.is_finite()) {
+        Some("NaN or infinite state".to_string())
+    } else if !domain.contains(x, y) {
+        Some(format!("left the domain at ({x:.6}, {y:.6})"))
+    } else if speed > c {
+        Some(format!("speed {speed:.4} m/s above the sound speed {c:.4} m/s"))
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
