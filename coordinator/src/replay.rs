@@ -223,18 +223,22 @@ pub async fn replay(log: &Path, which: Which, stop: &Stop) -> Result<Replayed, S
                 break;
             }
             next = steps.next_step()?;
-            if last.is_some_and(|l: u64| s.header.step != l + 1) {
+            // (The implicit scheme's further takes of a step repeat its number.)
+            let retake = s.header.iteration > 0 && last == Some(s.header.step);
+            if last.is_some_and(|l: u64| s.header.step != l + 1) && !retake {
                 return Err(format!("{}: steps {} -> {}: the run logged every N-th step; replay needs run.log_every = 1", log.display(), last.unwrap_or(0), s.header.step));
             }
             last = Some(s.header.step);
             prev_loads = s.loads.clone();
             let (input, expected, logged) = match role {
                 Role::Fluid => (s.kin, s.loads, s.fluid_stats),
-                Role::Solid => (s.loads, next.as_ref().and_then(|n| n.kin.clone()), s.solid_stats),
+                // Under the implicit scheme the solid's answer is logged as
+                // it came; the next take's kinematics are its relaxation.
+                Role::Solid => (s.loads, s.answer.clone().or_else(|| next.as_ref().and_then(|n| n.kin.clone())), s.solid_stats),
             };
             // No statistics: the run did not drive this solver in this step (the fluid blew up).
             let Some(logged) = logged else { continue };
-            let r = p.advance(AdvanceRequest { t: s.header.t, dt: s.header.dt, partner: input, probes: false }).await?;
+            let r = p.advance(AdvanceRequest { t: s.header.t, dt: s.header.dt, partner: input, probes: false, take: s.header.take }).await?;
             let differs = |what: &str| format!("step {} (t = {}): replayed {} {what} differ from the log", s.header.step, s.header.t, which.name());
             if let Some(e) = expected.filter(|e| Some(e) != r.partner.as_ref()) {
                 let what = if role == Role::Fluid { "loads" } else { "kinematics" };

@@ -73,6 +73,11 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
         (Some(p), Some(cfg)) => Some(p.call::<_, pb::FluidDescription>("Describe", cfg).await.map_err(refused(Role::Fluid))?),
         _ => None,
     };
+    if let (Some(d), Some(p), true) = (&described, s.fluid.as_ref(), case.coupling.implicit().is_some()) {
+        if !d.options.iter().any(|o| o == "retake") {
+            return Err(format!("{}: coupling.scheme: {} does not take retakes (Take), which the implicit scheme needs", lc.path.display(), p.name()));
+        }
+    }
     let mut negotiated = capabilities::Negotiated::default();
     if let Some(p) = s.solid.as_mut() {
         let d: Option<pb::SolidDescription> = p.call_if_served("Describe", pb::DescribeRequest { contract_version: pb::CONTRACT_VERSION }).await.map_err(refused(Role::Solid))?;
@@ -372,9 +377,9 @@ impl Stepper {
 /// solver sub-steps inside it at its own stable step).
 async fn stride(p: &mut Participant, outputs: &mut Outputs, sum: &mut RunSummary, step: u64, t: f64, dt: f64) -> Result<(Option<Vec<f64>>, Option<BlowUp>), String> {
     if let Some(l) = outputs.log.as_mut() {
-        l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
+        l.write(Topic::Step, t, &pb::StepHeader { step, t, dt, ..Default::default() });
     }
-    let (_, a) = timed_advance(p, sum, AdvanceRequest { t, dt, partner: None, probes: true }).await?;
+    let (_, a) = timed_advance(p, sum, AdvanceRequest { t, dt, partner: None, probes: true, take: 0 }).await?;
     if let Some(l) = outputs.log.as_mut() {
         l.write(Topic::stats(p.role), t + dt, &a.stats);
     }

@@ -25,6 +25,10 @@ pub struct AdvanceRequest {
     pub partner: Option<Bytes>,
     #[prost(bool, tag = "4")]
     pub probes: bool,
+    /// `cosim.v1.Take`: 0 (final) in the explicit schemes, so their requests
+    /// carry no field 5.
+    #[prost(enumeration = "cosim_proto::Take", tag = "5")]
+    pub take: i32,
 }
 
 /// `cosim.v1.FluidAdvanceResponse` and `cosim.v1.SolidAdvanceResponse`.
@@ -96,13 +100,13 @@ mod tests {
         let probes = Some(pb::ProbeValues { values: vec![7.0, -8.5] });
         let k = Bytes::from(kinematics().encode_to_vec());
         let l = Bytes::from(loads().encode_to_vec());
-        let twin = |partner: &Bytes| AdvanceRequest { t: 0.5, dt: 1e-4, partner: Some(partner.clone()), probes: true };
+        let twin = |partner: &Bytes| AdvanceRequest { t: 0.5, dt: 1e-4, partner: Some(partner.clone()), probes: true, take: pb::Take::Retake as i32 };
         let answer = |partner: &Bytes, stable_dt| AdvanceAnswer { partner: Some(partner.clone()), stable_dt, stats: Some(stats()), probes: probes.clone() };
 
-        let c = pb::FluidAdvanceRequest { t: 0.5, dt: 1e-4, solid: Some(kinematics()), probes: true };
+        let c = pb::FluidAdvanceRequest { t: 0.5, dt: 1e-4, solid: Some(kinematics()), probes: true, take: pb::Take::Retake as i32 };
         assert_eq!(c.encode_to_vec(), twin(&k).encode_to_vec());
         assert_eq!(AdvanceRequest::decode(&c.encode_to_vec()[..]).unwrap(), twin(&k));
-        let c = pb::SolidAdvanceRequest { t: 0.5, dt: 1e-4, loads: Some(loads()), probes: true };
+        let c = pb::SolidAdvanceRequest { t: 0.5, dt: 1e-4, loads: Some(loads()), probes: true, take: pb::Take::Retake as i32 };
         assert_eq!(c.encode_to_vec(), twin(&l).encode_to_vec());
         assert_eq!(AdvanceRequest::decode(&c.encode_to_vec()[..]).unwrap(), twin(&l));
 

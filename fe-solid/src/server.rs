@@ -30,7 +30,7 @@ cosim_serve::solver_service! {
 /// The core, every probe kind, the three stress models in plane stress and
 /// plane strain; not the TLSPH numerics, nor shaped bodies.
 pub fn description() -> SolidDescription {
-    let options = ["loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "interpolate", "save_state"];
+    let options = ["loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "interpolate", "save_state", "retake"];
     SolidDescription {
         name: "fe-solid".into(),
         version: env!("CARGO_PKG_VERSION").into(),

@@ -19,6 +19,7 @@ use std::time::Instant;
 use tlsph::interface::{interface_segment, open_chains, outer_ring, Chain};
 
 mod probes;
+mod retake;
 mod setup;
 mod state;
 
@@ -79,6 +80,8 @@ pub struct FeSolver {
     blow_up: Option<BlowUp>,
     deadline: Option<Instant>,
     halted: Option<String>,
+    /// The state a tentative step started from (`Retake`), once one has.
+    kept: Option<retake::Kept>,
 }
 
 fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
@@ -195,6 +198,7 @@ impl FeSolver {
             blow_up: None,
             deadline: None,
             halted: None,
+            kept: None,
             materials,
             mesh,
             cfg,

@@ -3,6 +3,7 @@
 //! theory, energy conservation in free vibration, and runs that do not
 //! depend on the thread count.
 
+use cosim_proto::Retake;
 use cosim_proto::*;
 use fesolid::FeSolver;
 
@@ -115,4 +116,30 @@ fn the_run_does_not_depend_on_the_thread_count() {
     };
     let (a, b) = (go(1), go(2));
     assert!(a.x.iter().zip(&b.x).chain(a.y.iter().zip(&b.y)).all(|(p, q)| p.to_bits() == q.to_bits()));
+}
+
+/// Retakes (contract 2.1): kept at 4 ms, taken on under a fluid force,
+/// rewound and taken again without it: bit for bit the run never rewound.
+#[test]
+fn a_rewound_solid_retakes_bit_for_bit() {
+    let mut c = cantilever(0.0025, 0.1, 0.01, 1e7, false);
+    c.initial_velocity = Some(PlateModeVelocity { x_clamp: 0.0, length: 0.1, kl: 1.875, v_tip: 0.5 });
+    let dt = 1e-3;
+    let mut a = FeSolver::new(c.clone()).unwrap();
+    run(&mut a, 0.01, dt);
+    let mut b = FeSolver::new(c).unwrap();
+    run(&mut b, 0.004, dt);
+    b.take(Take::Tentative as i32).unwrap();
+    let m = b.coupling.len();
+    let push = FluidLoads { pressure: vec![1e3; m], force_x: vec![2.0; m], force_y: vec![-1.0; m] };
+    for k in 4..8 {
+        b.advance(k as f64 * dt, dt, Some(&push)).unwrap();
+    }
+    b.take(Take::Retake as i32).unwrap();
+    for k in 4..10 {
+        b.advance(k as f64 * dt, dt, None).unwrap();
+    }
+    let (sa, sb) = (a.snapshot(true), b.snapshot(true));
+    let same = |p: &[f64], q: &[f64]| p.len() == q.len() && p.iter().zip(q).all(|(u, v)| u.to_bits() == v.to_bits());
+    assert!(same(&sa.x, &sb.x) && same(&sa.vy, &sb.vy) && same(&sa.von_mises, &sb.von_mises), "retaken run differs");
 }

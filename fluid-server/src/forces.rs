@@ -94,6 +94,13 @@ pub struct ChunkPairs {
 }
 
 impl ChunkPairs {
+    pub fn copy_from(&mut self, o: &ChunkPairs) {
+        let ChunkPairs { start, j, gf } = o;
+        self.start.clone_from(start);
+        self.j.clone_from(j);
+        self.gf.clone_from(gf);
+    }
+
     pub fn clear(&mut self) {
         self.start.clear();
         self.j.clear();
@@ -178,6 +185,16 @@ pub struct BandPairs {
 }
 
 impl BandPairs {
+    pub fn copy_from(&mut self, o: &BandPairs) {
+        let BandPairs { heads, idx, gf, base, acc, moment } = o;
+        self.heads.clone_from(heads);
+        self.idx.clone_from(idx);
+        self.gf.clone_from(gf);
+        self.acc.clone_from(acc);
+        self.moment.clone_from(moment);
+        self.base = *base;
+    }
+
     /// Empties the pairs and zeroes `len` accumulators from position `base`.
     pub fn reset(&mut self, base: usize, len: usize) {
         self.heads.clear();

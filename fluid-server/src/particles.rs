@@ -43,6 +43,35 @@ pub struct Particles {
 }
 
 impl Particles {
+    /// Becomes a copy of `o` in the buffers it has (a retake's rewind).
+    pub fn copy_from(&mut self, o: &Particles) {
+        let Particles { n_fluid, n_wall, n_solid, x, y, vx, vy, rho, p, dummy_ax, dummy_ay, dummy_volume, wall_x0, wall_y0, drho, ax, ay, id, mass, pair_mass, p_rho2, volume } = o;
+        (self.n_fluid, self.n_wall, self.n_solid) = (*n_fluid, *n_wall, *n_solid);
+        for (d, s) in [
+            (&mut self.x, x),
+            (&mut self.y, y),
+            (&mut self.vx, vx),
+            (&mut self.vy, vy),
+            (&mut self.rho, rho),
+            (&mut self.p, p),
+            (&mut self.dummy_ax, dummy_ax),
+            (&mut self.dummy_ay, dummy_ay),
+            (&mut self.dummy_volume, dummy_volume),
+            (&mut self.wall_x0, wall_x0),
+            (&mut self.wall_y0, wall_y0),
+            (&mut self.drho, drho),
+            (&mut self.ax, ax),
+            (&mut self.ay, ay),
+            (&mut self.mass, mass),
+            (&mut self.pair_mass, pair_mass),
+            (&mut self.p_rho2, p_rho2),
+            (&mut self.volume, volume),
+        ] {
+            d.clone_from(s);
+        }
+        self.id.clone_from(id);
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }

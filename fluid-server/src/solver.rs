@@ -35,6 +35,7 @@ use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind
 use std::time::Instant;
 
 mod observe;
+mod retake;
 mod setup;
 mod solid_dummies;
 mod state;
@@ -117,6 +118,8 @@ pub struct FluidSolver {
     /// `remove_escaped`.
     mass_by_id: Vec<f64>,
     escaped_mass: f64,
+    /// The state a tentative step started from (`Retake`), once one has.
+    kept: Option<Box<retake::Kept>>,
 }
 
 /// Prescribed wall displacement S(t) - S(0) = A cos(2 pi t / T) - A, with its

@@ -77,3 +77,26 @@ fn a_state_is_refused_under_another_configuration_or_format() {
     steps(&mut c, 3);
     assert_eq!(bits(&mut c), bits(&mut a));
 }
+
+/// Retakes (contract 2.1): kept at step 13, taken 35 steps on (through the
+/// re-sort of step 20), rewound and taken 30: bit for bit the run that was
+/// never rewound, with either sweep, the correction and moving walls.
+#[test]
+fn a_rewound_fluid_retakes_bit_for_bit() {
+    use cosim_proto::{Retake, Take};
+    for (sweep, correction, moving) in [(PairSweep::Symmetric, false, true), (PairSweep::Gather, false, false), (PairSweep::Symmetric, true, false)] {
+        let cfg = scene(sweep, correction, moving);
+        let mut a = FluidSolver::new(cfg.clone()).unwrap();
+        steps(&mut a, 43);
+        let mut b = FluidSolver::new(cfg).unwrap();
+        let e = b.take(Take::Retake as i32).unwrap_err();
+        assert!(matches!(&e, FluidError::State(m) if m.contains("TAKE_TENTATIVE")), "{e}");
+        steps(&mut b, 13);
+        b.take(Take::Tentative as i32).unwrap();
+        steps(&mut b, 35);
+        b.take(Take::Retake as i32).unwrap();
+        assert_eq!(b.step, 13);
+        steps(&mut b, 30);
+        assert_eq!(bits(&mut a), bits(&mut b), "{sweep:?}, correction {correction}, moving walls {moving}: retaken run differs");
+    }
+}

@@ -46,6 +46,38 @@ pub enum SolverError {
     Unsupported(String),
 }
 
+/// Retakes (contract 2.1, `Take`): a solver that keeps its whole state at a
+/// step's start in memory and goes back to it, so the implicit coupling can
+/// take a step again from other partner data. Both are copies into buffers
+/// kept between steps (no allocation once the first step has sized them).
+pub trait Retake {
+    /// Keeps the state as it is now, replacing what was kept before.
+    fn keep(&mut self);
+    /// Puts the kept state back; false when nothing is kept.
+    fn rewind(&mut self) -> bool;
+
+    /// What an Advance's `take` asks before it advances.
+    fn take(&mut self, take: i32) -> Result<(), SolverError> {
+        match Take::try_from(take) {
+            Ok(Take::Final) => Ok(()),
+            Ok(Take::Tentative) => {
+                self.keep();
+                Ok(())
+            }
+            Ok(Take::Retake) if self.rewind() => Ok(()),
+            Ok(Take::Retake) => Err(SolverError::State("TAKE_RETAKE: no tentative step to go back to (no TAKE_TENTATIVE since Configure)".into())),
+            Err(_) => Err(SolverError::Request(format!("take = {take} is not a Take"))),
+        }
+    }
+}
+
+/// `clone_from` of each listed field of `$src` into `$dst`'s: a copy into
+/// the buffers `$dst` already has (a `Retake`'s keep and rewind).
+#[macro_export]
+macro_rules! copy_fields {
+    ($dst:expr, $src:expr; $($f:ident),* $(,)?) => { $( $dst.$f.clone_from(&$src.$f); )* };
+}
+
 /// An explicit solid's Advance: from `t0` to `t0 + dt` in equal substeps no
 /// larger than `stable`. `substep(h, t)` takes one, ending at time `t`, and
 /// reports a blow-up, which ends the loop. Returns the substeps taken and

@@ -7,7 +7,9 @@
 /// - Configure builds `$solver::new(config)` off the serving thread and
 ///   answers `$configured(&solver)`;
 /// - Advance and AdvanceStream step it inside its pool with the request's
-///   `$partner` field and answer `$sent` (and the probes when asked);
+///   `$partner` field and answer `$sent` (and the probes when asked),
+///   after the request's `take` ([`cosim_proto::Retake`], which `$solver`
+///   implements);
 /// - Snapshot, SaveState, RestoreState and Shutdown.
 ///
 /// `$error` is the solver's error type (`Config(String) | Request(String)`,
@@ -55,6 +57,7 @@ macro_rules! solver_service {
         fn advance_by(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool, deadline: Option<::std::time::Instant>) -> Result<$response, ::tonic::Status> {
             solver.step(|s| {
                 s.set_deadline(deadline);
+                ::cosim_proto::Retake::take(s, r.take).map_err(status)?;
                 let (sent, stable_dt, stats) = s.advance(r.t, r.dt, r.$partner.as_ref()).map_err(status)?;
                 let probes = (r.probes && answer_probes).then(|| cosim_proto::ProbeValues { values: s.probe_values() });
                 Ok($response { $sent: Some(sent), stable_dt, stats: Some(stats), probes })

@@ -30,7 +30,7 @@ cosim_serve::solver_service! {
 
 /// Everything the contract's SolidConfig offers: this solver is the one it was written for.
 pub fn description() -> SolidDescription {
-    let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state"];
+    let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state", "retake"];
     SolidDescription {
         name: "solid-server".into(),
         version: env!("CARGO_PKG_VERSION").into(),

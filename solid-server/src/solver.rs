@@ -18,6 +18,7 @@ use std::time::Instant;
 
 mod mirror;
 mod outline;
+mod retake;
 mod setup;
 mod state;
 
@@ -91,6 +92,8 @@ pub struct SolidSolver {
     /// Per probe, the weights of its material point (`Probe.interpolate`),
     /// or None: the nearest particle.
     probe_points: Vec<Option<Vec<(usize, f64)>>>,
+    /// The state a tentative step started from (`Retake`), once one has.
+    kept: Option<retake::Kept>,
 }
 
 /// Fraction of the Verlet stability limit 2 / omega_max used with the

@@ -60,3 +60,28 @@ fn a_state_is_refused_under_another_configuration() {
     let e = SolidSolver::new(other).unwrap().restore_state(&a.save_state()).unwrap_err();
     assert!(matches!(&e, SolidError::State(m) if m.contains("another configuration")), "{e}");
 }
+
+/// Retakes (contract 2.1): kept at step 20, taken 30 steps of another
+/// length under other loads, rewound and taken again: bit for bit the run
+/// that was never rewound, with the paper's scheme and with the options.
+#[test]
+fn a_rewound_solid_retakes_bit_for_bit() {
+    use cosim_proto::{Retake, Take};
+    for options in [false, true] {
+        let cfg = plate(options);
+        let mut a = SolidSolver::new(cfg.clone()).unwrap();
+        steps(&mut a, 60);
+        let mut b = SolidSolver::new(cfg).unwrap();
+        steps(&mut b, 20);
+        b.take(Take::Tentative as i32).unwrap();
+        let m = b.coupling.len();
+        let other = FluidLoads { pressure: vec![5.0; m], force_x: vec![0.3; m], force_y: vec![-0.2; m] };
+        for _ in 0..30 {
+            b.advance(b.t, 1.5e-4, Some(&other)).unwrap();
+        }
+        assert_ne!(bits(&a), bits(&b));
+        b.take(Take::Retake as i32).unwrap();
+        steps(&mut b, 40);
+        assert_eq!(bits(&a), bits(&b), "options {options}: retaken run differs");
+    }
+}

@@ -90,6 +90,23 @@ impl CellGrid {
         }
     }
 
+    /// Becomes a copy of `o` in the buffers it has (a retake's rewind).
+    pub fn copy_from(&mut self, o: &CellGrid) {
+        let CellGrid { origin, cell, inv_cell, span, nx, ny, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
+        (self.origin, self.cell, self.inv_cell, self.span, self.nx, self.ny) = (*origin, *cell, *inv_cell, *span, *nx, *ny);
+        for (d, s) in [
+            (&mut self.cell_start, cell_start),
+            (&mut self.sorted, sorted),
+            (&mut self.cell_of, cell_of),
+            (&mut self.position, position),
+            (&mut self.cursor, cursor),
+            (&mut self.first_end, first_end),
+            (&mut self.chunk_sums, chunk_sums),
+        ] {
+            d.clone_from(s);
+        }
+    }
+
     pub fn cell_size(&self) -> f64 {
         self.cell
     }

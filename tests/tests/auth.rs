@@ -73,7 +73,7 @@ async fn every_rpc_of_both_servers_needs_the_runs_token() {
     let (f, s) = (channel(&fa, Some(SECRET)).await, channel(&sa, Some(SECRET)).await);
     let st = tonic_health::pb::health_client::HealthClient::new(f.clone()).check(tonic_health::pb::HealthCheckRequest { service: "cosim.v1.FluidSolver".into() }).await.unwrap();
     assert_eq!(st.into_inner().status, 1, "SERVING");
-    let e = FluidSolverClient::new(f.clone()).advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false }).await.unwrap_err();
+    let e = FluidSolverClient::new(f.clone()).advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition);
     FluidSolverClient::new(f).shutdown(ShutdownRequest {}).await.unwrap();
     SolidSolverClient::new(s).shutdown(ShutdownRequest {}).await.unwrap();

@@ -32,7 +32,7 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     let st = h.check(tonic_health_req("cosim.v1.FluidSolver")).await.unwrap().into_inner().status;
     assert_eq!(st, 1, "SERVING");
     // Advance before Configure.
-    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false }).await.unwrap_err();
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition, "{e:?}");
     // Impossible configuration.
     let mut cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(-0.01, 0.2) };
@@ -43,13 +43,13 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     cfg.dp = 0.01;
     c.configure(cfg).await.unwrap();
     let bad = SolidKinematics { x: vec![0.0, 0.1], y: vec![0.0], ..Default::default() };
-    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: Some(bad), probes: false }).await.unwrap_err();
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: Some(bad), probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("entries"), "{}", e.message());
-    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: f64::NAN, solid: None, probes: false }).await.unwrap_err();
+    let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: f64::NAN, solid: None, probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     // Still alive and working after all that.
-    c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: None, probes: false }).await.unwrap();
+    c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-4, solid: None, probes: false, ..Default::default() }).await.unwrap();
     c.shutdown(ShutdownRequest {}).await.unwrap();
     let status = child.wait().unwrap();
     assert!(status.success());
@@ -74,7 +74,7 @@ async fn a_huge_advance_stops_at_its_deadline_and_the_server_stays_responsive() 
         ..Default::default()
     };
     c.configure(cfg).await.unwrap();
-    let mut req = tonic::Request::new(SolidAdvanceRequest { t: 0.0, dt: 1e3, loads: None, probes: false });
+    let mut req = tonic::Request::new(SolidAdvanceRequest { t: 0.0, dt: 1e3, loads: None, probes: false, ..Default::default() });
     req.set_timeout(std::time::Duration::from_millis(300));
     let t0 = std::time::Instant::now();
     // The client's own timer ends the call (tonic: CANCELLED, "Timeout expired").
@@ -85,7 +85,7 @@ async fn a_huge_advance_stops_at_its_deadline_and_the_server_stays_responsive() 
     let answered = t0.elapsed();
     println!("health answered {answered:?} after the huge Advance began");
     assert!(st == 1 && answered < std::time::Duration::from_millis(1300), "{answered:?}");
-    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: None, probes: false }).await.unwrap_err();
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: None, probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::DeadlineExceeded, "{e:?}");
     assert!(e.message().contains("deadline passed after"), "{}", e.message());
     c.shutdown(ShutdownRequest {}).await.unwrap();
@@ -117,11 +117,11 @@ async fn solid_server_rejects_malformed_requests_with_status_codes() {
     let n = r.coupling.unwrap().x.len();
     assert!(n > 0);
     let loads = FluidLoads { pressure: vec![0.0; n + 1], force_x: vec![0.0; n], force_y: vec![0.0; n] };
-    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false }).await.unwrap_err();
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("pressure"), "{}", e.message());
     let loads = FluidLoads { pressure: vec![f64::NAN; n], force_x: vec![0.0; n], force_y: vec![0.0; n] };
-    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false }).await.unwrap_err();
+    let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     c.shutdown(ShutdownRequest {}).await.unwrap();
     assert!(child.wait().unwrap().success());
@@ -156,7 +156,7 @@ async fn advance_stream_answers_each_step_as_unary_advance_does() {
     let steps = 5;
     for k in 0..steps {
         // Every other step asks for the probes at its end, as the coordinator does at a probe time.
-        let req = FluidAdvanceRequest { t: k as f64 * dt, dt, solid: None, probes: k % 2 == 1 };
+        let req = FluidAdvanceRequest { t: k as f64 * dt, dt, solid: None, probes: k % 2 == 1, ..Default::default() };
         let mut unary = a.advance(req.clone()).await.unwrap().into_inner();
         tx.send(req.clone()).await.unwrap();
         let mut streamed = answers.next().await.expect("one answer per request").unwrap();
@@ -176,12 +176,12 @@ async fn advance_stream_answers_each_step_as_unary_advance_does() {
     }
     // A Snapshot on the same connection while the stream is open.
     assert!(b.snapshot(SnapshotRequest { particles: true }).await.unwrap().into_inner().x.len() >= 100);
-    tx.send(FluidAdvanceRequest { t: steps as f64 * dt, dt: f64::NAN, solid: None, probes: false }).await.unwrap();
+    tx.send(FluidAdvanceRequest { t: steps as f64 * dt, dt: f64::NAN, solid: None, probes: false, ..Default::default() }).await.unwrap();
     let e = answers.next().await.expect("the error is the stream's status").unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument, "{e:?}");
     assert!(answers.next().await.is_none(), "the stream ends after its error");
     // The solver itself is unharmed: unary Advance goes on from where it was.
-    b.advance(FluidAdvanceRequest { t: steps as f64 * dt, dt, solid: None, probes: false }).await.unwrap();
+    b.advance(FluidAdvanceRequest { t: steps as f64 * dt, dt, solid: None, probes: false, ..Default::default() }).await.unwrap();
 
     let (mut cc, ac) = start_with("fluid-server", &["--no-advance-stream"]);
     let mut c = FluidSolverClient::connect(ac).await.unwrap();

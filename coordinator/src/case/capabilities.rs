@@ -42,6 +42,9 @@ pub fn negotiate(case: &Case, d: Option<&pb::SolidDescription>, name: &str) -> R
     if case.run.checkpoint_interval.is_some() && !takes("save_state") {
         return Err(lacks("run.checkpoint_interval", "checkpoints (SaveState)"));
     }
+    if case.coupling.implicit().is_some() && !takes("retake") {
+        return Err(lacks("coupling.scheme", "retakes (Take), which the implicit scheme needs"));
+    }
     let model = s.stress_model.pb();
     if !d.stress_models.contains(&(model as i32)) {
         return Err((

@@ -473,12 +473,85 @@ pub struct Coupling {
     /// Count fluid particles inside the solid instead of stopping the run.
     #[serde(default)]
     pub penetration_warn_only: bool,
+    /// How a coupling step is solved: "explicit", the paper's staggered step (one exchange), or "implicit" (option), sub-iterated until the interface converges.
+    #[serde(default)]
+    pub scheme: CouplingKind,
+    /// The implicit scheme's sub-iteration (only with scheme = "implicit").
+    pub implicit: Option<Implicit>,
 }
 
 /// A case without a `[coupling]` section gets the paper's coupling.
 impl Default for Coupling {
     fn default() -> Self {
-        Coupling { subcycle: false, fluid_substeps: default::fluid_substeps(), momentum_conserving: false, ignore_solid_acceleration: false, no_suction: false, penetration_warn_only: false }
+        Coupling {
+            subcycle: false,
+            fluid_substeps: default::fluid_substeps(),
+            momentum_conserving: false,
+            ignore_solid_acceleration: false,
+            no_suction: false,
+            penetration_warn_only: false,
+            scheme: CouplingKind::Explicit,
+            implicit: None,
+        }
+    }
+}
+
+impl Coupling {
+    /// The implicit scheme's settings, if the case runs it.
+    pub fn implicit(&self) -> Option<Implicit> {
+        (self.scheme == CouplingKind::Implicit).then(|| self.implicit.clone().unwrap_or_default())
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CouplingKind {
+    /// The paper's section 4: the fluid with the solid's step-n particles, then the solid with the fluid's loads.
+    #[default]
+    Explicit,
+    /// Each step taken again from its start (both solvers' `Take`) until the solid's coupling particles and the fluid's loads change by less than the tolerance.
+    Implicit,
+}
+
+/// How the implicit scheme turns the solid's answer into the next take's kinematics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Acceleration {
+    /// Interface quasi-Newton with an inverse Jacobian from least squares (Degroote et al. 2009), columns reused over past steps.
+    #[default]
+    IqnIls,
+    /// Aitken's dynamic under-relaxation.
+    Aitken,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Implicit {
+    #[serde(default)]
+    pub acceleration: Acceleration,
+    /// Converged when the take changed the coupling particles' displacement and velocity by at most this fraction of the largest each has been in the run, and the fluid's forces by at most this fraction of their size.
+    #[serde(default = "default::implicit_tolerance")]
+    pub tolerance: f64,
+    /// Takes of a step at most; a step not converged by then is accepted and counted.
+    #[serde(default = "default::implicit_max_iterations")]
+    pub max_iterations: u32,
+    /// The under-relaxation of the first take's correction (and Aitken's start in each step).
+    #[serde(default = "default::implicit_relaxation")]
+    pub initial_relaxation: f64,
+    /// IQN-ILS: the past steps whose iterations stay in the least-squares model.
+    #[serde(default = "default::implicit_reuse_steps")]
+    pub reuse_steps: u32,
+}
+
+impl Default for Implicit {
+    fn default() -> Self {
+        Implicit {
+            acceleration: Acceleration::IqnIls,
+            tolerance: default::implicit_tolerance(),
+            max_iterations: default::implicit_max_iterations(),
+            initial_relaxation: default::implicit_relaxation(),
+            reuse_steps: default::implicit_reuse_steps(),
+        }
     }
 }
 
@@ -552,6 +625,18 @@ pub(crate) mod default {
         1.875
     }
     /// The paper's coupling: one exchange per fluid step.
+    pub fn implicit_tolerance() -> f64 {
+        1e-3
+    }
+    pub fn implicit_max_iterations() -> u32 {
+        20
+    }
+    pub fn implicit_relaxation() -> f64 {
+        0.5
+    }
+    pub fn implicit_reuse_steps() -> u32 {
+        8
+    }
     pub fn fluid_substeps() -> u32 {
         1
     }

@@ -209,6 +209,39 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if !(1..=1000).contains(&k) {
         return Err(err(ck.file, "coupling.fluid_substeps", format!("must be 1 to 1000, got {k}")));
     }
+    implicit(ck, lc)
+}
+
+fn implicit(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let c = &lc.case.coupling;
+    let Some(i) = c.implicit() else {
+        return match c.implicit {
+            Some(_) => Err(err(ck.file, "coupling.implicit", "is read only with coupling.scheme = \"implicit\"")),
+            None => Ok(()),
+        };
+    };
+    if !(lc.case.fluid.is_some() && lc.case.solid.is_some()) {
+        return Err(err(ck.file, "coupling.scheme", "\"implicit\" needs a fluid and a solid"));
+    }
+    if lc.case.run.checkpoint_interval.is_some() {
+        return Err(err(
+            ck.file,
+            "run.checkpoint_interval",
+            "the implicit scheme's history (its last steps' iterations) is not in a checkpoint, so a resumed run would not be the same run: checkpoints are for the explicit scheme",
+        ));
+    }
+    if !(1e-12..=0.5).contains(&i.tolerance) {
+        return Err(err(ck.file, "coupling.implicit.tolerance", format!("must be 1e-12 to 0.5, got {}", i.tolerance)));
+    }
+    if !(1..=1000).contains(&i.max_iterations) {
+        return Err(err(ck.file, "coupling.implicit.max_iterations", format!("must be 1 to 1000, got {}", i.max_iterations)));
+    }
+    if !(i.initial_relaxation > 0.0 && i.initial_relaxation <= 1.0) {
+        return Err(err(ck.file, "coupling.implicit.initial_relaxation", format!("must be above 0 and at most 1, got {}", i.initial_relaxation)));
+    }
+    if i.reuse_steps > 100 {
+        return Err(err(ck.file, "coupling.implicit.reuse_steps", format!("must be 0 to 100, got {}", i.reuse_steps)));
+    }
     Ok(())
 }
 

@@ -32,7 +32,7 @@ pub async fn fluid(target: Option<&Target>) -> Report {
     let described = ok_or(call::<_, pb::FluidDescription>(&ch, service, "Describe", bare).await);
     check("Describe", described.as_ref().map(|d| format!("kernel support {} m, {} wall layers", d.kernel_support, d.wall_layers)).map_err(|e| e.clone()));
     let Ok((good, expect)) = hydrostatic(described.as_ref().ok()) else { return Report { solver, checks } };
-    let req = |t: f64, dt: f64| pb::FluidAdvanceRequest { t, dt, solid: None, probes: true };
+    let req = |t: f64, dt: f64| pb::FluidAdvanceRequest { t, dt, solid: None, probes: true, ..Default::default() };
     check("Advance before Configure", advance_first::<_, pb::FluidAdvanceResponse>(&ch, service, target, req(0.0, 1e-6)).await);
     let bad_configs: [(&str, fn(&mut pb::FluidConfig), &[Code], &str); 5] = [
         ("Configure dp = 0", |c| c.dp = 0.0, &[Code::InvalidArgument], "dp"),

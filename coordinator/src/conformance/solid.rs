@@ -59,7 +59,7 @@ fn tip_loads(k: &pb::SolidKinematics, scale: f64) -> pb::FluidLoads {
 }
 
 fn advance_req(t: f64, dt: f64, loads: pb::FluidLoads) -> pb::SolidAdvanceRequest {
-    pb::SolidAdvanceRequest { t, dt, loads: Some(loads), probes: true }
+    pb::SolidAdvanceRequest { t, dt, loads: Some(loads), probes: true, ..Default::default() }
 }
 
 /// Every answer of an Advance: kinematics of the configured coupling set,

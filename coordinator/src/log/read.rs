@@ -21,6 +21,9 @@ pub struct Step {
     pub loads: Option<Bytes>,
     pub fluid_stats: Option<pb::StepStats>,
     pub solid_stats: Option<pb::StepStats>,
+    /// The implicit scheme's takes: what the solid answered (the next
+    /// take's kinematics are its relaxation).
+    pub answer: Option<Bytes>,
 }
 
 impl Step {
@@ -51,7 +54,7 @@ pub struct LogSteps {
     /// A resumed run's log: the checkpoint it started from.
     pub resumed_from: Option<pb::Checkpoint>,
     packed: bool,
-    history: [History; 2],
+    history: [History; 3],
     /// The header of the next step, read ahead.
     header: Option<pb::StepHeader>,
     pub end: End,
@@ -133,7 +136,11 @@ impl LogSteps {
         if !self.packed {
             return Ok(Bytes::from(d));
         }
-        let k = usize::from(topic == Topic::FluidToSolid);
+        let k = match topic {
+            Topic::FluidToSolid => 1,
+            Topic::SolidAnswer => 2,
+            _ => 0,
+        };
         let p = pb::PackedArrays::decode(d.as_slice()).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))?;
         packed::unpack(&p, &mut self.history[k]).map(Bytes::from).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))
     }
@@ -152,6 +159,7 @@ impl LogSteps {
                 }
                 t if t == Topic::SolidToFluid.name() => s.kin = Some(self.exchanged(Topic::SolidToFluid, d)?),
                 t if t == Topic::FluidToSolid.name() => s.loads = Some(self.exchanged(Topic::FluidToSolid, d)?),
+                t if t == Topic::SolidAnswer.name() => s.answer = Some(self.exchanged(Topic::SolidAnswer, d)?),
                 t if t == Topic::FluidStats.name() => s.fluid_stats = Some(self.decode(t, &d)?),
                 t if t == Topic::SolidStats.name() => s.solid_stats = Some(self.decode(t, &d)?),
                 _ => {}

@@ -58,13 +58,39 @@ pub async fn timed_advance(p: &mut Participant, summary: &mut RunSummary, req: A
     Ok((a.partner.unwrap_or_default(), Answer { stable_dt: a.stable_dt, stats, probes: a.probes.map(|p| p.values) }))
 }
 
+/// What one take of an exchange brought back: the answers, the loads the
+/// fluid sent, and the kinematics the solid answered (None when the fluid
+/// blew up and the solid was not driven).
+pub struct Exchanged {
+    pub answers: StepAnswers,
+    pub loads: Bytes,
+    pub kinematics: Option<Bytes>,
+}
+
+/// The paper's exchange: one final take with the solid's last kinematics,
+/// whose answer is the next step's.
 pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
+    let header = pb::StepHeader { step, t, dt, ..Default::default() };
+    let e = exchange(c, &header, c.kinematics.clone(), probes).await?;
+    if let Some(k) = e.kinematics {
+        c.kinematics = k;
+    }
+    Ok(e.answers)
+}
+
+/// One take over [t, t + dt] as `header` says (its step, times and `take`):
+/// the fluid with `kinematics` as the solid's coupling particles, the solid
+/// with the loads the fluid answered. Both answers are checked before they
+/// go on, and every message is logged as it passes (under a retake, the
+/// solid's answer too: `Topic::SolidAnswer`).
+pub async fn exchange(c: &mut Coupled<'_>, header: &pb::StepHeader, kinematics: Bytes, probes: bool) -> Result<Exchanged, String> {
+    let (step, t, dt, take) = (header.step, header.t, header.dt, header.take);
     let mut log = c.log.as_deref_mut().filter(|_| step.is_multiple_of(c.log_every));
     if let Some(l) = log.as_mut() {
-        l.write(Topic::Step, t, &pb::StepHeader { step, t, dt });
-        l.write_encoded(Topic::SolidToFluid, t, c.kinematics.clone());
+        l.write(Topic::Step, t, header);
+        l.write_encoded(Topic::SolidToFluid, t, kinematics.clone());
     }
-    let req = AdvanceRequest { t, dt, partner: Some(c.kinematics.clone()), probes };
+    let req = AdvanceRequest { t, dt, partner: Some(kinematics), probes, take };
     let (loads, fluid) = timed_advance(c.fluid, c.summary, req).await?;
     if fluid.stats.blow_up.is_none() {
         check_partner_data(false, &loads, c.n_coupling).map_err(|e| format!("{} sent bad loads at step {step}, t = {t} s: {e}", c.fluid.name()))?;
@@ -75,16 +101,18 @@ pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64,
     }
     c.summary.note_penetration(step, &fluid.stats);
     if fluid.stats.blow_up.is_some() {
-        return Ok(StepAnswers { fluid, solid: None });
+        return Ok(Exchanged { answers: StepAnswers { fluid, solid: None }, loads, kinematics: None });
     }
-    let req = AdvanceRequest { t, dt, partner: Some(loads), probes };
+    let req = AdvanceRequest { t, dt, partner: Some(loads.clone()), probes, take };
     let (kinematics, solid) = timed_advance(c.solid, c.summary, req).await?;
     if solid.stats.blow_up.is_none() {
         check_partner_data(true, &kinematics, c.n_coupling).map_err(|e| format!("{} sent bad kinematics at step {step}, t = {} s: {e}", c.solid.name(), t + dt))?;
     }
-    c.kinematics = kinematics;
     if let Some(l) = log.as_mut() {
         l.write(Topic::stats(Role::Solid), t + dt, &solid.stats);
+        if take != pb::Take::Final as i32 {
+            l.write_encoded(Topic::SolidAnswer, t + dt, kinematics.clone());
+        }
     }
-    Ok(StepAnswers { fluid, solid: Some(solid) })
+    Ok(Exchanged { answers: StepAnswers { fluid, solid: Some(solid) }, loads, kinematics: Some(kinematics) })
 }

@@ -6,12 +6,17 @@
 //! - [`Staggered`]: the paper's section 4, one exchange per fluid step at
 //!   Eq. 24's dt (optionally the solid sub-cycling inside it).
 //! - [`MultiRate`]: k fluid steps per exchange (option).
+//! - [`Implicit`]: either step length, each step sub-iterated until the
+//!   interface converges (option).
 
+mod acceleration;
 mod exchange;
+mod implicit;
 mod multi_rate;
 mod staggered;
 
-pub use exchange::{staggered_exchange, timed_advance, Answer, Coupled, StepAnswers};
+pub use exchange::{exchange, staggered_exchange, timed_advance, Answer, Coupled, Exchanged, StepAnswers};
+pub use implicit::Implicit;
 pub use multi_rate::MultiRate;
 pub use staggered::Staggered;
 
@@ -35,14 +40,16 @@ pub trait CouplingScheme {
 pub enum Scheme {
     Staggered(Staggered),
     MultiRate(MultiRate),
+    /// Its step length is the explicit scheme's of the same case.
+    Implicit(Box<Scheme>, Box<Implicit>),
 }
 
 impl Scheme {
     pub fn from_case(c: &Coupling) -> Scheme {
-        if c.fluid_substeps == 1 {
-            Scheme::Staggered(Staggered { subcycle: c.subcycle })
-        } else {
-            Scheme::MultiRate(MultiRate { fluid_steps: c.fluid_substeps, subcycle: c.subcycle })
+        let explicit = if c.fluid_substeps == 1 { Scheme::Staggered(Staggered { subcycle: c.subcycle }) } else { Scheme::MultiRate(MultiRate { fluid_steps: c.fluid_substeps, subcycle: c.subcycle }) };
+        match c.implicit() {
+            Some(settings) => Scheme::Implicit(Box::new(explicit), Box::new(Implicit::new(settings))),
+            None => explicit,
         }
     }
 
@@ -50,6 +57,7 @@ impl Scheme {
         match self {
             Scheme::Staggered(s) => s,
             Scheme::MultiRate(s) => s,
+            Scheme::Implicit(s, _) => s.scheme(),
         }
     }
 
@@ -57,11 +65,12 @@ impl Scheme {
         self.scheme().step_size(stable)
     }
 
-    /// One coupling step over [t, t + dt] (both schemes exchange once per
-    /// coupling step; they differ in its length).
+    /// One coupling step over [t, t + dt] (the explicit schemes exchange
+    /// once per coupling step and differ in its length).
     pub async fn step(&mut self, c: &mut Coupled<'_>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
         match self {
             Scheme::Staggered(_) | Scheme::MultiRate(_) => staggered_exchange(c, step, t, dt, probes).await,
+            Scheme::Implicit(_, i) => i.step(c, step, t, dt, probes).await,
         }
     }
 }

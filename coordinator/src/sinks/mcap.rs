@@ -36,10 +36,14 @@ pub enum Topic {
     /// A resumed run's log: the checkpoint it went on from, before its
     /// first step (so that `cosim replay` can restore a solver there).
     ResumedFrom,
+    /// The implicit scheme: the solid's own answer to a take, which the
+    /// coordinator relaxes into the next take's kinematics.
+    SolidAnswer,
 }
 
 impl Topic {
-    pub const ALL: [Topic; 8] = [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats, Topic::InterfacePoints, Topic::ResumedFrom];
+    pub const ALL: [Topic; 9] =
+        [Topic::Config, Topic::Step, Topic::SolidToFluid, Topic::FluidToSolid, Topic::FluidStats, Topic::SolidStats, Topic::InterfacePoints, Topic::ResumedFrom, Topic::SolidAnswer];
     pub fn name(self) -> &'static str {
         match self {
             Topic::Config => "/config",
@@ -50,6 +54,7 @@ impl Topic {
             Topic::FluidStats => "/fluid/stats",
             Topic::SolidStats => "/solid/stats",
             Topic::InterfacePoints => "/interface/points",
+            Topic::SolidAnswer => "/solid/kinematics",
         }
     }
     /// The statistics topic of a solver.
@@ -64,7 +69,7 @@ impl Topic {
             Topic::Config => "cosim.v1.RunConfig",
             Topic::ResumedFrom => "cosim.v1.Checkpoint",
             Topic::Step => "cosim.v1.StepHeader",
-            Topic::SolidToFluid | Topic::FluidToSolid => "cosim.v1.PackedArrays",
+            Topic::SolidToFluid | Topic::FluidToSolid | Topic::SolidAnswer => "cosim.v1.PackedArrays",
             Topic::FluidStats | Topic::SolidStats => "cosim.v1.StepStats",
             Topic::InterfacePoints => "foxglove.PointCloud",
         }
@@ -145,7 +150,7 @@ impl RunLog {
                 }
                 let mut seq = 0u32;
                 let mut count = 0u64;
-                let (mut kin, mut loads) = (History::default(), History::default());
+                let (mut kin, mut loads, mut answer) = (History::default(), History::default(), History::default());
                 let mut packed = Vec::new();
                 let mut view = View { every: view_interval, next: 0.0, kinematics: Bytes::new() };
                 let (mut unflushed, mut flushed_at) = (0u64, Instant::now());
@@ -175,6 +180,7 @@ impl RunLog {
                                 let data = match topic {
                                     Topic::SolidToFluid => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut kin)),
                                     Topic::FluidToSolid => pack_into(&mut packed, packed::pack(&data, packed::loads_double, &mut loads)),
+                                    Topic::SolidAnswer => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut answer)),
                                     _ => &data[..],
                                 };
                                 w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, data).map_err(e)?;

@@ -100,6 +100,32 @@ pub struct Steps {
     /// Fluid particles removed for leaving the domain (`fluid.remove_escaped`), and their mass, kg/m.
     pub escaped: u64,
     pub escaped_mass: f64,
+    /// The implicit scheme's sub-iterations (`coupling.scheme = "implicit"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub implicit: Option<Iterations>,
+}
+
+/// Takes per coupling step under the implicit scheme.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+pub struct Iterations {
+    /// Takes of all steps (each one fluid and one solid Advance).
+    pub takes: u64,
+    /// Steps accepted.
+    pub steps: u64,
+    pub mean: f64,
+    pub max: u32,
+    /// Steps accepted at `max_iterations` without converging.
+    pub not_converged: u64,
+}
+
+impl Iterations {
+    pub fn record(&mut self, takes: u32, converged: bool) {
+        self.takes += takes as u64;
+        self.steps += 1;
+        self.max = self.max.max(takes);
+        self.not_converged += u64::from(!converged);
+        self.mean = self.takes as f64 / self.steps as f64;
+    }
 }
 
 /// Where the time went.

@@ -19,7 +19,7 @@ pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, Flui
         }
     }
     let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp).support();
-    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32 })
+    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into()] })
 }
 
 fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
@@ -226,6 +226,7 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
         solid_exchange: (0.0, Vec::new()),
         mass_by_id,
         escaped_mass: 0.0,
+        kept: None,
         cfg,
     };
     let solid = solver.cfg.solid.clone().unwrap_or_default();

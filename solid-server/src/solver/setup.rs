@@ -314,6 +314,7 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
         blow_up: None,
         deadline: None,
         halted: None,
+        kept: None,
         dt_eigen: None,
         ghost_acc: vec![V2::zeros(); ghosts.len()],
         ghosts,

@@ -1,0 +1,48 @@
+//! Retakes (contract 2.1): the solid's state at a step's start kept in
+//! memory, and put back for the implicit coupling to take the step again.
+//! The derived arrays (F, the stresses and their packed copies) are kept
+//! too, so a rewind needs no evaluation.
+
+use super::SolidSolver;
+use crate::forces::V2;
+use crate::stress::{StressState, M2};
+use cosim_proto::{BlowUp, Retake};
+
+/// Everything an Advance changes (the rest is configuration).
+#[derive(Default)]
+pub(super) struct Kept {
+    x: Vec<V2>,
+    v: Vec<V2>,
+    a: Vec<V2>,
+    u: Vec<V2>,
+    f: Vec<M2>,
+    pk1: Vec<M2>,
+    jfit: Vec<M2>,
+    state: Vec<StressState>,
+    fluid_acc: Vec<V2>,
+    ghost_acc: Vec<V2>,
+    t: f64,
+    step: u64,
+    blow_up: Option<BlowUp>,
+}
+
+macro_rules! dynamic_state {
+    ($dst:expr, $src:expr) => {
+        cosim_proto::copy_fields!($dst, $src; x, v, a, u, f, pk1, jfit, state, fluid_acc, ghost_acc, t, step, blow_up)
+    };
+}
+
+impl Retake for SolidSolver {
+    fn keep(&mut self) {
+        let mut k = self.kept.take().unwrap_or_default();
+        dynamic_state!(k, self);
+        self.kept = Some(k);
+    }
+
+    fn rewind(&mut self) -> bool {
+        let Some(k) = self.kept.take() else { return false };
+        dynamic_state!(self, k);
+        self.kept = Some(k);
+        true
+    }
+}
