@@ -95,6 +95,37 @@ pub async fn fluid(target: Option<&Target>) -> Report {
                 Some(s) => Err(format!("step {s} differs between two runs of the same requests")),
             }),
         );
+        // Retakes (2.1): a step retaken over half its length and then over
+        // its own gives the first take's bits, and the run goes on as before.
+        let offers = described.as_ref().is_ok_and(|d| d.options.iter().any(|o| o == "retake"));
+        let retake = async {
+            if !offers {
+                return Ok("not offered (optional): the implicit scheme refuses this solver".to_string());
+            }
+            ok_or(call::<_, pb::FluidConfigureResponse>(&ch, service, "Configure", good.clone()).await)?;
+            let s0 = m / 2;
+            let taken = |s: usize, take: pb::Take, part: f64| {
+                let (t, dt, _) = &answers[s];
+                let r = pb::FluidAdvanceRequest { take: take as i32, ..req(*t, dt * part) };
+                let ch = ch.clone();
+                async move { ok_or(call::<_, pb::FluidAdvanceResponse>(&ch, service, "Advance", r).await) }
+            };
+            for s in 0..s0 {
+                taken(s, pb::Take::Final, 1.0).await?;
+            }
+            let first_take = taken(s0, pb::Take::Tentative, 1.0).await?;
+            taken(s0, pb::Take::Retake, 0.5).await?;
+            let again = taken(s0, pb::Take::Retake, 1.0).await?;
+            let next = taken(s0 + 1, pb::Take::Final, 1.0).await?;
+            let agrees = |a: &pb::FluidAdvanceResponse, s: usize| a.probes == answers[s].2.probes && a.stable_dt.to_bits() == answers[s].2.stable_dt.to_bits();
+            if agrees(&first_take, s0) && agrees(&again, s0) && agrees(&next, s0 + 1) {
+                Ok(format!("step {s0} taken, retaken over half its length and again over its own: the first take's bits"))
+            } else {
+                Err(format!("step {s0} retaken, or the step after it, differs from the run that was never retaken"))
+            }
+        }
+        .await;
+        check("retake", retake);
         let streamed = async {
             ok_or(call::<_, pb::FluidConfigureResponse>(&ch, service, "Configure", good.clone()).await)?;
             let reqs: Vec<pb::FluidAdvanceRequest> = answers[..m].iter().map(|(t, dt, _)| req(*t, *dt)).collect();

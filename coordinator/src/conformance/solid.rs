@@ -240,6 +240,38 @@ pub async fn solid(target: Option<&Target>) -> Report {
                 Some(s) => Err(format!("step {s} differs between two runs of the same requests")),
             }),
         );
+        // Retakes (2.1): a step retaken from other loads and then from its
+        // own gives the first take's bits, and the run goes on as before.
+        let offers = described.as_ref().is_ok_and(|d| d.options.iter().any(|o| o == "retake"));
+        let retake = async {
+            if !offers {
+                return Ok("not offered (optional): the implicit scheme refuses this solver".to_string());
+            }
+            let (k2, _) = first(&good).await?;
+            let s0 = m / 2;
+            let taken = |s: usize, take: pb::Take, scale: f64| {
+                let mut r = advance_req(s as f64 * dt, dt, tip_loads(&k2, scale));
+                r.take = take as i32;
+                let ch = ch.clone();
+                async move { ok_or(call::<_, pb::SolidAdvanceResponse>(&ch, service, "Advance", r).await) }
+            };
+            for s in 0..s0 {
+                taken(s, pb::Take::Final, 1.0).await?;
+            }
+            let first_take = taken(s0, pb::Take::Tentative, 1.0).await?;
+            let other = taken(s0, pb::Take::Retake, 3.0).await?;
+            let again = taken(s0, pb::Take::Retake, 1.0).await?;
+            let next = taken(s0 + 1, pb::Take::Final, 1.0).await?;
+            if other.kinematics == first_take.kinematics {
+                Err(format!("step {s0} retaken under three times the load answered the first take's kinematics"))
+            } else if same(&[first_take, next], &answers[s0..s0 + 2]).is_some() || same(std::slice::from_ref(&again), &answers[s0..s0 + 1]).is_some() {
+                Err(format!("step {s0} retaken from its own loads, or the step after it, differs from the run that was never retaken"))
+            } else {
+                Ok(format!("step {s0} taken, retaken under other loads and again under its own: the first take's bits"))
+            }
+        }
+        .await;
+        check("retake", retake);
         let streamed = async {
             first(&good).await?;
             let reqs: Vec<pb::SolidAdvanceRequest> = (0..m).map(|s| loaded(k, s as f64 * dt)).collect();

@@ -5,7 +5,7 @@ use super::read::{LogSteps, Step};
 use cosim_proto as pb;
 
 /// The columns of a step's row, in order.
-pub const COLUMNS: [&str; 17] = [
+pub const COLUMNS: [&str; 18] = [
     "step",
     "t",
     "dt",
@@ -22,13 +22,15 @@ pub const COLUMNS: [&str; 17] = [
     "penetrations",
     "escaped",
     "nan",
+    "take",
     "blow_up",
 ];
 
 /// One step's row: the solvers' statistics and the extremes of what they exchanged.
 #[derive(Debug, Clone)]
 pub struct Row {
-    pub values: [f64; 16],
+    /// `take`: the implicit scheme's sub-iteration of the step (0 otherwise).
+    pub values: [f64; 17],
     /// The blow-up reported in this step, as "solver: reason (particle k)".
     pub blow_up: Option<String>,
 }
@@ -66,6 +68,7 @@ impl Row {
                 both(fs, ss, |s| s.penetrations),
                 both(fs, ss, |s| s.escaped),
                 nan as f64,
+                s.header.iteration as f64,
             ],
             blow_up,
         }
@@ -87,7 +90,7 @@ impl Row {
         for x in &v[5..13] {
             s += &format!(" {x:>10.3e}");
         }
-        s += &format!(" {:>4} {:>4} {:>4}", v[13], v[14], v[15]);
+        s += &format!(" {:>4} {:>4} {:>4} {:>4}", v[13], v[14], v[15], v[16]);
         if let Some(b) = &self.blow_up {
             s += &format!("  {b}");
         }
@@ -104,7 +107,7 @@ pub fn text_header() -> String {
     for c in ["KE_f [J]", "KE_s [J]", "Px_f", "Py_f", "vmax_f", "vmax_s", "p_max [Pa]", "F_max [N]"] {
         s += &format!(" {c:>10}");
     }
-    s + &format!(" {:>4} {:>4} {:>4}", "pen", "esc", "nan")
+    s + &format!(" {:>4} {:>4} {:>4} {:>4}", "pen", "esc", "nan", "take")
 }
 
 /// A condition on a row: `nan`, `penetration`, `escape`, `blow-up`, or
