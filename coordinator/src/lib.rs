@@ -24,6 +24,7 @@ pub mod run;
 pub mod schedule;
 pub mod scheme;
 pub mod sinks;
+pub mod stress;
 pub mod sweep;
 pub mod wire;
 

@@ -67,6 +67,22 @@ enum Cmd {
         #[arg(long, default_value_t = 1, value_name = "N")]
         repeat: usize,
     },
+    /// Run a case over a grid of one or two keys and map where it stays stable.
+    ///
+    /// Each run is classed as clean, blew up (its step, time, particle and
+    /// solver), penetrated (fluid inside the solid), drifted (the fluid past
+    /// 0.2 of its sound speed, or 0.1 % of it removed as escaped) or failed;
+    /// prints a table and writes OUT/stress.csv and the map OUT/stress_map.png.
+    Stress {
+        /// The case file.
+        case: PathBuf,
+        /// Output directory (default: runs/<case file's stem>_stress; run k in run_NNN/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// KEY=V1,V2,... (an axis: one or two) or KEY=V (fixed)
+        #[arg(long = "set", value_name = "KEY=V1,V2,...")]
+        set: Vec<String>,
+    },
     /// Re-drive one solver from a run's log and check it reproduces the log.
     ///
     /// Starts a fresh server of the solver, feeds it its partner's logged
@@ -226,6 +242,18 @@ fn main() {
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_sweep", case.file_stem().unwrap_or_default().to_string_lossy())));
             match cosim::runtime().block_on(sweep::sweep(&case, &fixed, &axes, &out, repeat)) {
                 Ok(rows) => i32::from(!sweep::all_ok(&rows)),
+                Err(e) => fail(2, e),
+            }
+        }
+        Cmd::Stress { case, out, set } => {
+            let (axes, fixed): (Vec<String>, Vec<String>) = set.into_iter().partition(|s| sweep::parse_axis(s).map(|(_, v)| v.len() > 1).unwrap_or(false));
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_stress", case.file_stem().unwrap_or_default().to_string_lossy())));
+            match cosim::runtime().block_on(cosim::stress::stress(&case, &fixed, &axes, &out)) {
+                Ok(cells) => {
+                    println!("{}", cosim::stress::table(&cells));
+                    println!("wrote {} and {}", out.join("stress.csv").display(), out.join("stress_map.png").display());
+                    0
+                }
                 Err(e) => fail(2, e),
             }
         }

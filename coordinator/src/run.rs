@@ -95,7 +95,7 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     let mut solid_configured = None;
     if let (Some(p), Some(cfg)) = (s.solid.as_mut(), solid_cfg.clone()) {
         let r: pb::SolidConfigureResponse = p.call("Configure", cfg).await.map_err(refused(Role::Solid))?;
-        (sum.solid.particles, stable.solid) = (r.solid_particles, r.stable_dt);
+        (sum.solid.particles, stable.solid, sum.solid.sound_speed) = (r.solid_particles, r.stable_dt, r.sound_speed);
         sum.steps.coupling_particles = r.coupling.as_ref().map_or(0, |k| k.x.len() as u64);
         solid_configured = Some(r);
     }
@@ -105,7 +105,7 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     if let (Some(p), Some(cfg)) = (s.fluid.as_mut(), fluid_cfg.as_mut()) {
         cfg.solid = Some(kin.clone());
         let r: pb::FluidConfigureResponse = p.call("Configure", cfg.clone()).await.map_err(refused(Role::Fluid))?;
-        (sum.fluid.particles, sum.fluid.walls, stable.fluid) = (r.fluid_particles, r.wall_particles, r.stable_dt);
+        (sum.fluid.particles, sum.fluid.walls, stable.fluid, sum.fluid.sound_speed) = (r.fluid_particles, r.wall_particles, r.stable_dt, r.sound_speed);
         fluid_configured = Some(r);
     }
     let config = pb::RunConfig {

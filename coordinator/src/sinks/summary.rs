@@ -76,6 +76,12 @@ pub struct SolverReport {
     /// Snapshot calls at probe and output times (a probe time whose values
     /// came with the Advance answer needs none; VTK outputs always do).
     pub snapshots: u64,
+    /// The largest particle speed any step ended with, m/s, and the sound
+    /// speed its Configure answered (`cosim stress` holds one to the other).
+    #[serde(default)]
+    pub peak_speed: f64,
+    #[serde(default)]
+    pub sound_speed: f64,
 }
 
 /// The MCAP log's size and cost.
@@ -226,6 +232,7 @@ impl RunSummary {
         s.substeps += st.substeps;
         s.compute_seconds += st.compute_seconds;
         s.advance_rpc_seconds += rpc_seconds;
+        s.peak_speed = s.peak_speed.max(st.v_max);
         if role == Role::Fluid {
             if let (Some(b), 0) = (&st.first_escape, self.steps.escaped) {
                 eprintln!("warning: step {}, t = {:.6} s: {} (further removals counted)", b.step, b.time, b.reason);
