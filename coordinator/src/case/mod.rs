@@ -224,6 +224,29 @@ mod tests {
         assert!(e.file.ends_with("elastic_gate.toml"), "{e}");
     }
 
+    /// The implicit scheme's settings are checked by key, and it refuses
+    /// what it cannot run.
+    #[test]
+    fn the_implicit_scheme_is_checked_by_key() {
+        let imp = "coupling.scheme=\"implicit\"";
+        for (sets, key) in [
+            (vec!["coupling.implicit.tolerance=1e-3"], "coupling.implicit"),
+            (vec![imp, "coupling.implicit.tolerance=0"], "coupling.implicit.tolerance"),
+            (vec![imp, "coupling.implicit.max_iterations=0"], "coupling.implicit.max_iterations"),
+            (vec![imp, "coupling.implicit.initial_relaxation=1.5"], "coupling.implicit.initial_relaxation"),
+            (vec![imp, "coupling.implicit.reuse_steps=101"], "coupling.implicit.reuse_steps"),
+            (vec![imp, "coupling.fluid_substeps=3"], "coupling.fluid_substeps"),
+            (vec![imp, "run.checkpoint_interval=0.1"], "run.checkpoint_interval"),
+            (vec![imp, "coupling.implicit.acceleration=\"broyden\""], "coupling.implicit.acceleration"),
+        ] {
+            assert_eq!(refused("elastic_gate.toml", &sets).key, key, "{sets:?}");
+        }
+        let e = refused("sloshing_tank.toml", &[imp]);
+        assert!(e.key == "coupling.scheme" && e.to_string().contains("needs a fluid and a solid"), "{e}");
+        let lc = load(&cases_dir().join("elastic_gate.toml"), &[imp.to_string(), "coupling.implicit.acceleration=\"aitken\"".to_string()]).unwrap();
+        assert_eq!(lc.case.coupling.implicit().map(|i| i.acceleration), Some(Acceleration::Aitken));
+    }
+
     #[test]
     fn an_unknown_or_mistyped_key_is_named_with_its_table() {
         for (set, key) in [("fluid.kernl=\"wendland_c2\"", "fluid.kernl"), ("fluid.dp=\"fine\"", "fluid.dp"), ("probes.0.x=\"left\"", "probes[0].x")] {

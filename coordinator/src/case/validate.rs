@@ -223,6 +223,13 @@ fn implicit(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if !(lc.case.fluid.is_some() && lc.case.solid.is_some()) {
         return Err(err(ck.file, "coupling.scheme", "\"implicit\" needs a fluid and a solid"));
     }
+    if c.fluid_substeps > 1 {
+        return Err(err(
+            ck.file,
+            "coupling.fluid_substeps",
+            "the implicit scheme sends the fluid the solid's particles at the step's end, which the fluid's extrapolation between exchanges would carry past it: one fluid step per exchange (1)",
+        ));
+    }
     if lc.case.run.checkpoint_interval.is_some() {
         return Err(err(
             ck.file,
