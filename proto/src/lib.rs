@@ -78,6 +78,29 @@ macro_rules! copy_fields {
     ($dst:expr, $src:expr; $($f:ident),* $(,)?) => { $( $dst.$f.clone_from(&$src.$f); )* };
 }
 
+/// `Retake` for `$solver` by copies of the listed fields into and out of
+/// `self.kept: Option<$kept>`, `$kept` a `Default` struct of the same
+/// fields: the whole state an Advance changes.
+#[macro_export]
+macro_rules! retake_by_copy {
+    ($solver:ty; $($f:ident),* $(,)?) => {
+        impl $crate::Retake for $solver {
+            fn keep(&mut self) {
+                let mut k = self.kept.take().unwrap_or_default();
+                $crate::copy_fields!(k, self; $($f),*);
+                self.kept = Some(k);
+            }
+
+            fn rewind(&mut self) -> bool {
+                let Some(k) = self.kept.take() else { return false };
+                $crate::copy_fields!(self, k; $($f),*);
+                self.kept = Some(k);
+                true
+            }
+        }
+    };
+}
+
 /// An explicit solid's Advance: from `t0` to `t0 + dt` in equal substeps no
 /// larger than `stable`. `substep(h, t)` takes one, ending at time `t`, and
 /// reports a blow-up, which ends the loop. Returns the substeps taken and

@@ -3,7 +3,7 @@
 //! put back for the implicit coupling to take the step again.
 
 use super::{FeSolver, Stress, M2, NODES, V2};
-use cosim_proto::{BlowUp, Retake};
+use cosim_proto::BlowUp;
 
 /// Everything an Advance changes (the rest is configuration).
 #[derive(Default)]
@@ -22,23 +22,4 @@ pub(super) struct Kept {
     blow_up: Option<BlowUp>,
 }
 
-macro_rules! dynamic_state {
-    ($dst:expr, $src:expr) => {
-        cosim_proto::copy_fields!($dst, $src; x, v, a, fluid, elem_force, centre, energy, bad, px, t, step, blow_up)
-    };
-}
-
-impl Retake for FeSolver {
-    fn keep(&mut self) {
-        let mut k = self.kept.take().unwrap_or_default();
-        dynamic_state!(k, self);
-        self.kept = Some(k);
-    }
-
-    fn rewind(&mut self) -> bool {
-        let Some(k) = self.kept.take() else { return false };
-        dynamic_state!(self, k);
-        self.kept = Some(k);
-        true
-    }
-}
+cosim_proto::retake_by_copy!(FeSolver; x, v, a, fluid, elem_force, centre, energy, bad, px, t, step, blow_up);

@@ -6,7 +6,7 @@
 use super::SolidSolver;
 use crate::forces::V2;
 use crate::stress::{StressState, M2};
-use cosim_proto::{BlowUp, Retake};
+use cosim_proto::BlowUp;
 
 /// Everything an Advance changes (the rest is configuration).
 #[derive(Default)]
@@ -26,23 +26,4 @@ pub(super) struct Kept {
     blow_up: Option<BlowUp>,
 }
 
-macro_rules! dynamic_state {
-    ($dst:expr, $src:expr) => {
-        cosim_proto::copy_fields!($dst, $src; x, v, a, u, f, pk1, jfit, state, fluid_acc, ghost_acc, t, step, blow_up)
-    };
-}
-
-impl Retake for SolidSolver {
-    fn keep(&mut self) {
-        let mut k = self.kept.take().unwrap_or_default();
-        dynamic_state!(k, self);
-        self.kept = Some(k);
-    }
-
-    fn rewind(&mut self) -> bool {
-        let Some(k) = self.kept.take() else { return false };
-        dynamic_state!(self, k);
-        self.kept = Some(k);
-        true
-    }
-}
+cosim_proto::retake_by_copy!(SolidSolver; x, v, a, u, f, pk1, jfit, state, fluid_acc, ghost_acc, t, step, blow_up);
