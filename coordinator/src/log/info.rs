@@ -50,9 +50,10 @@ pub fn info(path: &Path) -> Result<Info, String> {
     let (mut n, mut first_step, mut last) = (0u64, None, None);
     let (mut dt_min, mut dt_max) = (f64::INFINITY, 0.0f64);
     let mut blow_up = None;
-    let mut last_row = None;
+    let (mut last_row, mut retakes) = (None, 0u64);
     while let Some(s) = steps.next_step()? {
         n += 1;
+        retakes += u64::from(s.header.iteration > 0);
         first_step.get_or_insert(s.header);
         dt_min = dt_min.min(s.header.dt);
         dt_max = dt_max.max(s.header.dt);
@@ -65,7 +66,8 @@ pub fn info(path: &Path) -> Result<Info, String> {
     }
     match (&first_step, &last) {
         (Some(a), Some(b)) => {
-            let _ = writeln!(w, "steps: {n} logged, {} to {}, t {} to {} s, dt {dt_min:.4e} to {dt_max:.4e} s", a.step, b.step, a.t, b.t + b.dt);
+            let takes = if retakes > 0 { format!(" (the implicit scheme's takes: {} of them retakes)", retakes) } else { String::new() };
+            let _ = writeln!(w, "steps: {n} logged{takes}, {} to {}, t {} to {} s, dt {dt_min:.4e} to {dt_max:.4e} s", a.step, b.step, a.t, b.t + b.dt);
         }
         _ => {
             let _ = writeln!(w, "steps: none logged");
