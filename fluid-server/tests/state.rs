@@ -100,3 +100,26 @@ fn a_rewound_fluid_retakes_bit_for_bit() {
         assert_eq!(bits(&mut a), bits(&mut b), "{sweep:?}, correction {correction}, moving walls {moving}: retaken run differs");
     }
 }
+
+/// The lattice jitter: every fluid particle within jitter * dp of its
+/// lattice point on each axis, the same seed the same lattice, another seed
+/// another, and a jitter out of range refused by name.
+#[test]
+fn a_jittered_lattice_is_bounded_and_seeded() {
+    let cfg = scene(PairSweep::Symmetric, false, false);
+    let lattice = FluidSolver::new(cfg.clone()).unwrap().snapshot(true);
+    let jittered = |seed: u64| {
+        let mut c = cfg.clone();
+        (c.jitter, c.seed) = (0.05, seed);
+        FluidSolver::new(c).unwrap().snapshot(true)
+    };
+    let (a, b, c) = (jittered(7), jittered(7), jittered(8));
+    let n = lattice.fluid_count as usize;
+    let moved = |s: &cosim_proto::FluidSnapshot| (0..n).map(|i| (s.x[i] - lattice.x[i]).abs().max((s.y[i] - lattice.y[i]).abs())).fold(0.0, f64::max);
+    assert!(moved(&a) <= 0.05 * cfg.dp && moved(&a) > 0.03 * cfg.dp, "moved {}", moved(&a));
+    assert_eq!(a.x, b.x);
+    assert_ne!(a.x, c.x);
+    let mut bad = cfg.clone();
+    bad.jitter = 0.3;
+    assert!(matches!(FluidSolver::new(bad), Err(FluidError::Config(m)) if m.contains("jitter")));
+}

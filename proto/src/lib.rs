@@ -314,9 +314,10 @@ impl FluidConfig {
     /// Each bounded number of the configuration, its name and its range
     /// (`bounds`): what the built-in fluid takes, and `cosim check` holds
     /// the case keys of the same names to.
-    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 8] {
+    pub fn ranges(&self) -> [(&'static str, f64, bounds::Range); 9] {
         use bounds::*;
         [
+            ("jitter", self.jitter, JITTER),
             ("h_factor", self.h_factor, H_FACTOR),
             ("rho0", self.rho0, DENSITY),
             ("depth", self.depth, DEPTH),
@@ -431,6 +432,8 @@ pub mod bounds {
     pub const DENSITY_DIFFUSION: Range = 0.0..=1.0;
     /// The step factors of Eq. 24.
     pub const CFL: Range = 1e-3..=2.0;
+    /// The fluid lattice's jitter, of dp.
+    pub const JITTER: Range = 0.0..=0.25;
     /// Young's modulus, Pa.
     pub const YOUNGS_MODULUS: Range = 1e-3..=1e13;
     /// The solid's hourglass coefficient.

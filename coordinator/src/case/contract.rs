@@ -46,6 +46,8 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         remove_escaped: f.remove_escaped,
         no_wall_attraction: f.no_wall_attraction,
         kernel_correction: f.kernel_correction,
+        jitter: f.jitter,
+        seed: f.seed,
         pair_sweep: f.pair_sweep.pb() as i32,
         cfl: f.cfl,
         fluid_blocks: f.blocks.iter().map(rect).collect(),

@@ -79,6 +79,8 @@ pub const NOTES: &[Note] = &[
     n("fluid.remove_escaped", "", "", "", Opt),
     n("fluid.no_wall_attraction", "", "", "Eq. 5, 8", Opt),
     n("fluid.kernel_correction", "", "needs pair_sweep = symmetric", "Eq. 5", Opt),
+    n("fluid.jitter", "dp", "0 to 0.25", "", Opt),
+    n("fluid.seed", "", "", "", Opt),
     n("fluid.cfl", "", "1e-3 to 2", "Eq. 24 (0.25)", Paper),
     n("fluid.blocks", "m", "inside the domain and the tank", "", Scene),
     n("fluid.tank.origin", "m", "", "§2.2 (dummy walls)", Scene),

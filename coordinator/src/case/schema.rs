@@ -268,6 +268,12 @@ pub struct Fluid {
     /// Kernel-gradient correction of Eq. 5 (option, beyond the paper).
     #[serde(default)]
     pub kernel_correction: bool,
+    /// Each fluid particle moved from its lattice point by up to this fraction of dp on each axis (uniform, from `seed`): a perturbed start for stability tests (option; 0: the paper's lattice).
+    #[serde(default)]
+    pub jitter: f64,
+    /// The jitter's seed: the same seed, the same lattice.
+    #[serde(default)]
+    pub seed: u64,
     /// The fluid's factor in Eq. 24: dt_f = cfl h / (c_f + v_max).
     #[serde(default = "default::cfl_fluid")]
     pub cfl: f64,

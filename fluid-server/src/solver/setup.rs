@@ -99,7 +99,13 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
 /// holds a bed pressure 1.7 % above rho g H at c_f = 10 sqrt(gH), at every
 /// resolution; with consistent masses it is the weight of the column.)
 fn fluid_particles(cfg: &FluidConfig, sc: &Scheme, parts: &mut Particles) -> Result<(), FluidError> {
+    use rand::{RngExt, SeedableRng};
     let dp = cfg.dp;
+    if !cosim_proto::bounds::JITTER.contains(&cfg.jitter) {
+        return Err(FluidError::Config(format!("jitter must be 0 to 0.25 (of dp), got {}", cfg.jitter)));
+    }
+    // (Drawn even at zero jitter, which then adds exact zeros: one path.)
+    let mut jitter = rand_xorshift::XorShiftRng::seed_from_u64(cfg.seed);
     for b in &cfg.fluid_blocks {
         let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
         if !(r.width() > 0.0 && r.height() > 0.0) {
@@ -110,6 +116,7 @@ fn fluid_particles(cfg: &FluidConfig, sc: &Scheme, parts: &mut Particles) -> Res
         }
         let surface = if cfg.still_water_level > 0.0 { cfg.still_water_level } else { r.y1 };
         for [x, y] in fill_rect(&r, dp) {
+            let (x, y) = (x + cfg.jitter * dp * jitter.random_range(-1.0..1.0), y + cfg.jitter * dp * jitter.random_range(-1.0..1.0));
             let ph = cfg.rho0 * sc.gnorm * (surface - y).max(0.0);
             parts.x.push(x);
             parts.y.push(y);
