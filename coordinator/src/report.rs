@@ -47,6 +47,9 @@ fn cost(s: &RunSummary) {
         println!("coupling set: {} of the {} solid particles exchanged each step (those within the fluid kernel's reach of the surface)", s.steps.coupling_particles, s.solid.particles);
     }
     println!("steps: {} coupled, {} fluid substeps, {} solid substeps", s.steps.coupled, s.fluid.substeps, s.solid.substeps);
+    if let Some(i) = &s.steps.implicit {
+        println!("implicit scheme: {} takes, {:.2} per step (at most {}), {} steps accepted unconverged at the cap", i.takes, i.mean, i.max, i.not_converged);
+    }
     println!("wall time: {:.3} s ({:.0} steps/s, {:.3e} particle-steps/s)", s.timing.wall_seconds, steps as f64 / s.timing.wall_seconds.max(1e-9), ps);
     println!(
         "solver compute: fluid {:.3} s, solid {:.3} s; coordination {:.3} s ({:.2} % of the {:.3} s stepping loop, {:.0} us per step)",
