@@ -535,7 +535,7 @@ pub enum Acceleration {
 pub struct Implicit {
     #[serde(default)]
     pub acceleration: Acceleration,
-    /// Converged when the take changed the coupling particles' displacement and velocity by at most this fraction of the largest each has been in the run, and the fluid's forces by at most this fraction of the largest they have been.
+    /// Converged when the take changed the coupling particles' displacement and velocity by at most this fraction of the largest each has been in the run, and the fluid's forces by at most this fraction of their size.
     #[serde(default = "default::implicit_tolerance")]
     pub tolerance: f64,
     /// Takes of a step at most; a step not converged by then is accepted and counted.

@@ -15,10 +15,10 @@
 //! gets follows from the velocity, `kinematics`). Converged: for each
 //! block, the change of the take
 //! (|x~_k - x_k|) at most `tolerance` of the largest the block has been in
-//! the run, and the change of the fluid's force over the take before at
-//! most `tolerance` of the largest it has been (so a step takes two takes
-//! at least). Scales over the run, not the values of the take, so that a
-//! body at rest or out of the water converges on changes that matter.
+//! the run (not of the take's value: a body that comes to rest still
+//! converges on the changes that matter), and the change of the fluid's
+//! force over the take before at most `tolerance` of its size (so a step
+//! takes two takes at least).
 
 use super::acceleration::{Accelerator, Aitken, IqnIls};
 use super::exchange::{exchange, Coupled, StepAnswers};
@@ -32,10 +32,8 @@ pub struct Implicit {
     accelerator: Box<dyn Accelerator + Send>,
     /// The coupling particles at t = 0 (displacements are from them).
     reference: Option<(Vec<f64>, Vec<f64>)>,
-    /// The largest norm each block (displacement, velocity) and the fluid's
-    /// forces have had in the run.
+    /// The largest norm each block (displacement, velocity) has had in the run.
     scale: [f64; 2],
-    force_scale: f64,
     /// The last accepted step's answer and length, and the accepted answer
     /// before it: the predictor's two points.
     last: Option<(Vec<f64>, f64)>,
@@ -52,7 +50,7 @@ impl Implicit {
             Acceleration::IqnIls => Box::new(IqnIls::new(settings.initial_relaxation, settings.reuse_steps)),
             Acceleration::Aitken => Box::new(Aitken::new(settings.initial_relaxation)),
         };
-        Implicit { settings, accelerator, reference: None, scale: [0.0; 2], force_scale: 0.0, last: None, before: None }
+        Implicit { settings, accelerator, reference: None, scale: [0.0; 2], last: None, before: None }
     }
 
     /// The iterate of kinematics `k`: [ux, uy, vx, vy].
@@ -152,10 +150,9 @@ impl Implicit {
             self.grow_scales(&xt, n);
             let loads = pb::FluidLoads::decode(e.loads.as_ref()).map_err(|e| format!("the fluid's loads do not decode: {e}"))?;
             let force: Vec<f64> = loads.force_x.iter().chain(&loads.force_y).copied().collect();
-            self.force_scale = self.force_scale.max(norm(&force));
             let loads_settled = loads_before.as_ref().is_some_and(|f: &Vec<f64>| {
                 let d = f.iter().zip(&force).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-                d <= self.settings.tolerance * self.force_scale
+                d <= self.settings.tolerance * norm(&force)
             });
             let converged = loads_settled && self.settled(&x, &xt, n);
             if converged || k + 1 == max {
