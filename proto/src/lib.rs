@@ -175,6 +175,8 @@ impl ProbeKind {
         ProbeKind::ProbeFluidForceY,
         ProbeKind::ProbeFluidMoment,
     ];
+    /// The lattice-pair stretches (2.1), which the TLSPH solid answers.
+    pub const PAIR_STRETCH: [ProbeKind; 2] = [ProbeKind::ProbePairStretchMin, ProbeKind::ProbePairStretchMax];
 }
 
 impl SolidKinematics {

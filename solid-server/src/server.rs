@@ -36,7 +36,7 @@ pub fn description() -> SolidDescription {
         version: env!("CARGO_PKG_VERSION").into(),
         method: "total-Lagrangian SPH (He et al., section 3)".into(),
         options: options.map(String::from).to_vec(),
-        probe_kinds: ProbeKind::SOLID.iter().map(|&k| k as i32).collect(),
+        probe_kinds: ProbeKind::SOLID.iter().chain(&ProbeKind::PAIR_STRETCH).map(|&k| k as i32).collect(),
         stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
         plane_stress: true,
         plane_strain: true,

@@ -456,6 +456,31 @@ impl SolidSolver {
         })
     }
 
+    /// The smallest and largest stretch |x_j - x_i| / |X_j - X_i| of body
+    /// `b`'s lattice-neighbour pairs (dp apart in the reference lattice, not
+    /// both clamped), in particle order. Total Lagrangian SPH has no tensile
+    /// instability in theory (its kernels never move); this measures it.
+    pub fn pair_stretch(&self, b: u16) -> (f64, f64) {
+        let dp = self.cfg.dp;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in (0..self.len()).filter(|&i| self.body_of[i] == b) {
+            for &j in &self.bonds.j[self.bonds.start[i]..self.bonds.start[i + 1]] {
+                let j = j as usize;
+                if j <= i || self.body_of[j] != b || (self.clamped[i] && self.clamped[j]) {
+                    continue;
+                }
+                let d0 = (self.x0[j] - self.x0[i]).norm();
+                if (d0 - dp).abs() > 1e-6 * dp {
+                    continue;
+                }
+                let s = (self.x[j] - self.x[i]).norm() / d0;
+                lo = lo.min(s);
+                hi = hi.max(s);
+            }
+        }
+        (lo, hi)
+    }
+
     pub fn probe(&self, k: usize) -> f64 {
         let pr = &self.cfg.probes[k];
         if let Some(w) = &self.probe_points[k] {
@@ -481,6 +506,8 @@ impl SolidSolver {
             Ok(ProbeKind::ProbeFluidForceX) => self.fluid_force_on_body(self.body_of[i]).x,
             Ok(ProbeKind::ProbeFluidForceY) => self.fluid_force_on_body(self.body_of[i]).y,
             Ok(ProbeKind::ProbeFluidMoment) => self.fluid_moment_on_body(self.body_of[i], V2::new(pr.x, pr.y)),
+            Ok(ProbeKind::ProbePairStretchMin) => self.pair_stretch(self.body_of[i]).0,
+            Ok(ProbeKind::ProbePairStretchMax) => self.pair_stretch(self.body_of[i]).1,
             _ => f64::NAN,
         }
     }

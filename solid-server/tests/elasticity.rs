@@ -131,3 +131,40 @@ fn free_vibration_keeps_its_energy() {
         assert!(worst < 0.01, "hourglass {hg}, second order {second}: energy error {worst}");
     }
 }
+
+/// The oscillating plate as shipped (second-order gradient, mirror clamp,
+/// the paper's artificial viscosity) at H/dp = 5 for 10 periods, with the
+/// hourglass control off and at 0.1: the total energy averaged over each
+/// period never grows (RESULTS.md runs the same for 50 periods at H/dp = 10).
+#[test]
+fn the_oscillating_plate_never_gains_energy() {
+    for hg in [0.0, 0.1] {
+        let plate = oscillating_plate(5.0, |dp| {
+            let mut c = paper_solid(dp);
+            c.tlsph_mut().second_order_gradient = true;
+            c.tlsph_mut().kernel_correction = false;
+            c.tlsph_mut().mirror_clamp = true;
+            c.tlsph_mut().hourglass = hg;
+            c
+        });
+        let period = 72.39 * plate.l / plate.c0;
+        let mut s = SolidSolver::new(plate.cfg).unwrap();
+        let samples = 40;
+        let mut means = Vec::new();
+        for _ in 0..10 {
+            let mut sum = 0.0;
+            for _ in 0..samples {
+                let (_, _, st) = s.advance(s.t, period / samples as f64, None).unwrap();
+                assert!(st.blow_up.is_none(), "hourglass {hg}: {:?}", st.blow_up);
+                sum += st.kinetic_energy + st.strain_energy;
+            }
+            means.push(sum / samples as f64);
+        }
+        let loss = 1.0 - means[9] / means[0];
+        println!("hourglass {hg}: per-period mean energy {:?}, lost {:.3} % over 10 periods", means, 100.0 * loss);
+        for k in 1..means.len() {
+            assert!(means[k] <= means[k - 1] * (1.0 + 1e-6), "hourglass {hg}: period {k} gained energy: {means:?}");
+        }
+        assert!(loss < 0.01, "hourglass {hg}: lost {loss} of the energy in 10 periods");
+    }
+}

@@ -62,11 +62,16 @@ pub enum ProbeKind {
     FluidForceY,
     /// Moment about (x, y) of the fluid load on the body nearest that point, N m/m.
     FluidMoment,
+    /// Smallest stretch |x_j - x_i| / |X_j - X_i| of the lattice-neighbour
+    /// pairs of the body nearest the point (clumping, hourglass modes).
+    PairStretchMin,
+    /// Largest stretch of those pairs.
+    PairStretchMax,
 }
 
 impl ProbeKind {
     /// (kind, its name in case files, the solver that answers it, unit, contract enum).
-    pub(crate) const TABLE: [(ProbeKind, &'static str, Side, &'static str, pb::ProbeKind); 10] = [
+    pub(crate) const TABLE: [(ProbeKind, &'static str, Side, &'static str, pb::ProbeKind); 12] = [
         (ProbeKind::SurfaceElevation, "surface_elevation", Side::Fluid, "m", pb::ProbeKind::ProbeSurfaceElevation),
         (ProbeKind::Pressure, "pressure", Side::Fluid, "Pa", pb::ProbeKind::ProbePressure),
         (ProbeKind::FrontX, "front_x", Side::Fluid, "m", pb::ProbeKind::ProbeFrontX),
@@ -77,6 +82,8 @@ impl ProbeKind {
         (ProbeKind::FluidForceX, "fluid_force_x", Side::Solid, "N/m", pb::ProbeKind::ProbeFluidForceX),
         (ProbeKind::FluidForceY, "fluid_force_y", Side::Solid, "N/m", pb::ProbeKind::ProbeFluidForceY),
         (ProbeKind::FluidMoment, "fluid_moment", Side::Solid, "N m/m", pb::ProbeKind::ProbeFluidMoment),
+        (ProbeKind::PairStretchMin, "pair_stretch_min", Side::Solid, "-", pb::ProbeKind::ProbePairStretchMin),
+        (ProbeKind::PairStretchMax, "pair_stretch_max", Side::Solid, "-", pb::ProbeKind::ProbePairStretchMax),
     ];
 
     fn row(self) -> &'static (ProbeKind, &'static str, Side, &'static str, pb::ProbeKind) {

@@ -34,10 +34,10 @@ pub struct Implicit {
     reference: Option<(Vec<f64>, Vec<f64>)>,
     /// The largest norm each block (displacement, velocity) has had in the run.
     scale: [f64; 2],
-    /// The last accepted step's answer and length, and the accepted answer
-    /// before it: the predictor's two points.
-    last: Option<(Vec<f64>, f64)>,
+    /// The accepted iterate at the last step's start (the predictor's first
+    /// point, the second being the step's end) and the last step's length.
     before: Option<Vec<f64>>,
+    last_dt: Option<f64>,
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -50,7 +50,7 @@ impl Implicit {
             Acceleration::IqnIls => Box::new(IqnIls::new(settings.initial_relaxation, settings.reuse_steps)),
             Acceleration::Aitken => Box::new(Aitken::new(settings.initial_relaxation)),
         };
-        Implicit { settings, accelerator, reference: None, scale: [0.0; 2], last: None, before: None }
+        Implicit { settings, accelerator, reference: None, scale: [0.0; 2], before: None, last_dt: None }
     }
 
     /// The iterate of kinematics `k`: [ux, uy, vx, vy].
@@ -112,8 +112,8 @@ impl Implicit {
     /// x_0: the last accepted iterate extrapolated linearly over dt (the
     /// last iterate itself at the first step).
     fn predict(&self, now: &[f64], dt: f64) -> Vec<f64> {
-        match (&self.before, &self.last) {
-            (Some(b), Some((_, dt_last))) if b.len() == now.len() && *dt_last > 0.0 => {
+        match (&self.before, self.last_dt) {
+            (Some(b), Some(dt_last)) if b.len() == now.len() && dt_last > 0.0 => {
                 let f = dt / dt_last;
                 now.iter().zip(b).map(|(a, c)| a + f * (a - c)).collect()
             }
@@ -159,7 +159,7 @@ impl Implicit {
                 c.summary.steps.implicit.get_or_insert_with(Default::default).record(k + 1, converged);
                 c.kinematics = answer;
                 self.before = Some(now);
-                self.last = Some((xt, dt));
+                self.last_dt = Some(dt);
                 return Ok(e.answers);
             }
             let w = self.weights(xt.len(), n);
