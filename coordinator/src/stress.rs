@@ -89,7 +89,9 @@ pub fn classify(s: &RunSummary) -> (Outcome, Option<(u64, f64)>, String) {
         return (Outcome::Drifted, None, format!("{} of {} fluid particles removed as escaped", s.steps.escaped, s.fluid.particles));
     }
     let takes = s.steps.implicit.as_ref().map(|i| format!("; {:.2} takes per step", i.mean)).unwrap_or_default();
-    (Outcome::Clean, None, format!("to {} coupled steps; peak fluid Mach {:.3}{takes}", s.steps.coupled, if c > 0.0 { v / c } else { 0.0 }))
+    // A solid-only scene has no fluid (its sound speed is 0) and no Mach number.
+    let mach = if c > 0.0 { format!("; peak fluid Mach {:.3}", v / c) } else { String::new() };
+    (Outcome::Clean, None, format!("to {} coupled steps{mach}{takes}", s.steps.coupled))
 }
 
 /// Every combination of the axes' values, the first axis varying fastest
