@@ -71,8 +71,9 @@ enum Cmd {
     ///
     /// Each run is classed as clean, blew up (its step, time, particle and
     /// solver), penetrated (fluid inside the solid), drifted (the fluid past
-    /// 0.2 of its sound speed, or 0.1 % of it removed as escaped) or failed;
-    /// prints a table and writes OUT/stress.csv and the map OUT/stress_map.png.
+    /// --drift-mach of its sound speed, or 0.1 % of it removed as escaped) or
+    /// failed; prints a table and writes OUT/stress.csv and the map
+    /// OUT/stress_map.png.
     Stress {
         /// The case file.
         case: PathBuf,
@@ -82,6 +83,10 @@ enum Cmd {
         /// KEY=V1,V2,... (an axis: one or two) or KEY=V (fixed)
         #[arg(long = "set", value_name = "KEY=V1,V2,...")]
         set: Vec<String>,
+        /// A run whose fluid passed this fraction of its sound speed drifted
+        /// (raise it for a case fast by its physics, as the obstacle's impact).
+        #[arg(long, default_value_t = cosim::stress::DRIFT_MACH)]
+        drift_mach: f64,
     },
     /// Re-drive one solver from a run's log and check it reproduces the log.
     ///
@@ -245,10 +250,10 @@ fn main() {
                 Err(e) => fail(2, e),
             }
         }
-        Cmd::Stress { case, out, set } => {
+        Cmd::Stress { case, out, set, drift_mach } => {
             let (axes, fixed): (Vec<String>, Vec<String>) = set.into_iter().partition(|s| sweep::parse_axis(s).map(|(_, v)| v.len() > 1).unwrap_or(false));
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_stress", case.file_stem().unwrap_or_default().to_string_lossy())));
-            match cosim::runtime().block_on(cosim::stress::stress(&case, &fixed, &axes, &out)) {
+            match cosim::runtime().block_on(cosim::stress::stress(&case, &fixed, &axes, &out, drift_mach)) {
                 Ok(cells) => {
                     println!("{}", cosim::stress::table(&cells));
                     println!("wrote {} and {}", out.join("stress.csv").display(), out.join("stress_map.png").display());

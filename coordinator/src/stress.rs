@@ -8,9 +8,11 @@
 //! - penetrated: a fluid particle entered the solid (stopped, or counted
 //!   under `coupling.penetration_warn_only`);
 //! - drifted: a bound of the method broken by a run that went on: the fluid
-//!   faster than `DRIFT_MACH` of its sound speed (the weakly-compressible
-//!   premise, Ma <= 0.1, broken twice over), or more than `DRIFT_MASS` of its
-//!   mass removed as escaped;
+//!   faster than `--drift-mach` (default `DRIFT_MACH`) of its sound speed
+//!   (the weakly-compressible premise, Ma <= 0.1, broken twice over), or more
+//!   than `DRIFT_MASS` of its mass removed as escaped. A case whose flow is
+//!   fast by its physics (the obstacle's splash at impact reaches 0.34 c_f in
+//!   its shipped run) is mapped with a higher bound;
 //! - failed: the run stopped on an error that is not the method's (a solver
 //!   refused the case, a server died);
 //! - clean.
@@ -22,7 +24,8 @@ use crate::sweep::parse_axis;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The fluid's peak speed over its sound speed beyond which a run drifted.
+/// The fluid's peak speed over its sound speed beyond which a run drifted
+/// (`cosim stress --drift-mach`'s default).
 pub const DRIFT_MACH: f64 = 0.2;
 /// The share of the fluid's mass removed as escaped beyond which a run drifted.
 pub const DRIFT_MASS: f64 = 1e-3;
@@ -68,7 +71,7 @@ pub struct Cell {
 }
 
 /// The outcome of a run from its summary (None: no summary, it failed).
-pub fn classify(s: &RunSummary) -> (Outcome, Option<(u64, f64)>, String) {
+pub fn classify(s: &RunSummary, drift_mach: f64) -> (Outcome, Option<(u64, f64)>, String) {
     if let Some(b) = &s.blow_up {
         let where_ = format!("{}: {} (step {}, t = {:.6} s)", b.solver, b.reason, b.step, b.time);
         let kind = if b.reason.contains("entered the solid") { Outcome::Penetrated } else { Outcome::BlewUp };
@@ -81,8 +84,8 @@ pub fn classify(s: &RunSummary) -> (Outcome, Option<(u64, f64)>, String) {
         return (Outcome::Penetrated, None, format!("{} steps ended with a fluid particle inside the solid", s.steps.penetrations));
     }
     let (v, c) = (s.fluid.peak_speed, s.fluid.sound_speed);
-    if c > 0.0 && v > DRIFT_MACH * c {
-        return (Outcome::Drifted, None, format!("fluid speed {v:.3} m/s, {:.2} of its sound speed {c:.3} m/s (bound {DRIFT_MACH})", v / c));
+    if c > 0.0 && v > drift_mach * c {
+        return (Outcome::Drifted, None, format!("fluid speed {v:.3} m/s, {:.2} of its sound speed {c:.3} m/s (bound {drift_mach})", v / c));
     }
     let mass = s.fluid.particles as f64;
     if s.steps.escaped as f64 > DRIFT_MASS * mass && mass > 0.0 {
@@ -106,7 +109,10 @@ fn grid(axes: &[(String, Vec<String>)]) -> Vec<Vec<String>> {
 }
 
 /// Runs the grid; writes OUT/stress.csv and OUT/stress_map.png.
-pub async fn stress(path: &Path, fixed: &[String], axes: &[String], out: &Path) -> Result<Vec<Cell>, String> {
+pub async fn stress(path: &Path, fixed: &[String], axes: &[String], out: &Path, drift_mach: f64) -> Result<Vec<Cell>, String> {
+    if !(drift_mach > 0.0 && drift_mach.is_finite()) {
+        return Err(format!("--drift-mach {drift_mach}: must be a positive number"));
+    }
     let axes: Vec<(String, Vec<String>)> = axes.iter().map(|a| parse_axis(a)).collect::<Result<_, _>>()?;
     if axes.is_empty() || axes.len() > 2 {
         return Err(format!("--set: one or two axes (KEY=V1,V2,...), got {}", axes.len()));
@@ -124,7 +130,7 @@ pub async fn stress(path: &Path, fixed: &[String], axes: &[String], out: &Path) 
         // summary.json is written however the run ended.
         let cell = match RunSummary::read(&dir) {
             Ok(s) => {
-                let (outcome, at, detail) = classify(&s);
+                let (outcome, at, detail) = classify(&s, drift_mach);
                 Cell { settings: c.clone(), outcome, at, detail, summary: Some(s) }
             }
             Err(e) => Cell { settings: c.clone(), outcome: Outcome::Failed, at: None, detail: ran.err().unwrap_or(e), summary: None },
@@ -248,24 +254,25 @@ mod tests {
         s.fluid.sound_speed = 10.0;
         s.fluid.peak_speed = 1.0;
         s.fluid.particles = 1000;
-        assert_eq!(classify(&s).0, Outcome::Clean);
+        assert_eq!(classify(&s, DRIFT_MACH).0, Outcome::Clean);
         s.fluid.peak_speed = 3.0;
-        assert_eq!(classify(&s).0, Outcome::Drifted);
+        assert_eq!(classify(&s, DRIFT_MACH).0, Outcome::Drifted);
+        assert_eq!(classify(&s, 0.5).0, Outcome::Clean);
         s.fluid.peak_speed = 1.0;
         s.steps.escaped = 2;
-        assert_eq!(classify(&s).0, Outcome::Drifted);
+        assert_eq!(classify(&s, DRIFT_MACH).0, Outcome::Drifted);
         s.steps.penetrations = 1;
-        assert_eq!(classify(&s).0, Outcome::Penetrated);
+        assert_eq!(classify(&s, DRIFT_MACH).0, Outcome::Penetrated);
         s.exit = Exit::BlowUp;
         s.blow_up = Some(BlowUp { solver: "fluid-server".into(), step: 9, time: 1e-3, particle: 4, reason: "fluid particle 4: speed 10.1 m/s above the sound speed 9.9 m/s".into() });
-        let (o, at, detail) = classify(&s);
+        let (o, at, detail) = classify(&s, DRIFT_MACH);
         assert_eq!((o, at), (Outcome::BlewUp, Some((9, 1e-3))));
         assert!(detail.contains("fluid-server") && detail.contains("particle 4"));
         s.blow_up.as_mut().unwrap().reason = "fluid particle 33 entered the solid at (0.08, -0.006)".into();
-        assert_eq!(classify(&s).0, Outcome::Penetrated);
+        assert_eq!(classify(&s, DRIFT_MACH).0, Outcome::Penetrated);
         s.blow_up = None;
         s.exit = Exit::Error;
-        assert_eq!(classify(&s).0, Outcome::Failed);
+        assert_eq!(classify(&s, DRIFT_MACH).0, Outcome::Failed);
     }
 
     #[test]
