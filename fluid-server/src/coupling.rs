@@ -11,6 +11,16 @@ pub fn interface_pressure_force(p: f64, segment_length: f64, n_out: [f64; 2]) ->
     [-p * segment_length * n_out[0], -p * segment_length * n_out[1]]
 }
 
+/// Option `normal_solid_acceleration`: the part of the solid's acceleration
+/// along the interface particle's outward normal, (a . n) n, for Eq. 8 at
+/// that particle. A slip wall fixes only the fluid's normal acceleration, so
+/// only it belongs in the pressure that Eq. 22 turns into a normal force.
+#[inline]
+pub fn normal_part(a: [f64; 2], n: [f64; 2]) -> [f64; 2] {
+    let an = a[0] * n[0] + a[1] * n[1];
+    [an * n[0], an * n[1]]
+}
+
 /// Momentum-conserving option: the exact reaction on dummy particle d of the
 /// pressure and viscous forces the fluid feels from it in Eq. 5,
 ///   F_d = -sum_f m_f m_d (p_f/rho_f^2 + p_d/rho_d^2 + Pi_fd) grad_f W_fd,

@@ -24,7 +24,7 @@
 
 use crate::boundary::adami_wall_pressure;
 use crate::correction::{correction_matrix, gather_band_moments, moment_band, Corrected, Sym2};
-use crate::coupling::{interface_pressure_force, pairwise_reaction_force};
+use crate::coupling::{interface_pressure_force, normal_part, pairwise_reaction_force};
 use crate::eos::Tait;
 use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_cached_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams, Plain};
 use crate::particles::Particles;
@@ -270,9 +270,12 @@ impl FluidSolver {
                 loads.force_y.iter_mut().for_each(|v| *v = 0.0);
                 let (x, y, kernel, g, eos) = (&p.x, &p.y, &self.kernel, self.g, &self.eos);
                 let (dax, day, nw) = (&p.dummy_ax, &p.dummy_ay, p.n_wall);
+                let normal_a = self.cfg.normal_solid_acceleration;
                 for &(k, n, ds) in &self.iface {
                     let d = base + k;
-                    let (pk, _) = adami_wall_pressure(x[d], y[d], [dax[nw + k], day[nw + k]], g, kernel, grid, x, y, &p.p, &p.rho, nf, eos, Some(n));
+                    let a = [dax[nw + k], day[nw + k]];
+                    let a = if normal_a { normal_part(a, n) } else { a };
+                    let (pk, _) = adami_wall_pressure(x[d], y[d], a, g, kernel, grid, x, y, &p.p, &p.rho, nf, eos, Some(n));
                     let pk = if self.cfg.no_interface_suction { pk.max(0.0) } else { pk };
                     let f = interface_pressure_force(pk, ds, n);
                     loads.force_x[k] = f[0];

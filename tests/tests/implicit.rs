@@ -63,6 +63,31 @@ fn the_full_eq8_blows_up_the_explicit_scheme_and_not_the_implicit() {
     assert!(max < 0.05 && rms < 0.03, "implicit {i:?} vs explicit {e:?}");
 }
 
+/// The gate's full Eq. 8 under the implicit scheme on Eq. 24's common step,
+/// coarse (dp 1.25 mm, 4 rows through the gate), over 5 ms: with a_s whole
+/// in Eq. 22's pressure the bottom face's end particle runs away (measured:
+/// solid particle 1 past the solid's sound speed at 1.34 ms, the shipped
+/// dp 1 mm at 0.74 ms); with its normal part alone
+/// (`coupling.normal_solid_acceleration`) the run is clean, in at most 4
+/// takes per step (measured 3.71).
+#[test]
+fn the_gates_full_eq8_runs_with_the_normal_acceleration() {
+    let gate = |out: &std::path::Path, normal: &str| {
+        let sets = [IMPLICIT, FULL_EQ8, "coupling.subcycle=false", "fluid.dp=0.00125", "solid.dp=0.00125", "run.end_time=0.005", "run.vtk=false", "run.log_every=0", normal];
+        run_case("elastic_gate.toml", out, &sets)
+    };
+    let (whole, normal) = (tmp("gate-eq8-whole"), tmp("gate-eq8-normal"));
+    let o = gate(&whole, "coupling.normal_solid_acceleration=false");
+    assert!(!o.status.success(), "{}", text(&o));
+    let b = summary(&whole).blow_up.expect("a blow-up");
+    assert!(b.solver == "solid-server" && b.particle == 1 && b.time < 0.003, "{b:?}");
+    let o = gate(&normal, "coupling.normal_solid_acceleration=true");
+    assert!(o.status.success(), "{}", text(&o));
+    let it = summary(&normal).steps.implicit.expect("the implicit scheme's counts");
+    println!("the gate's full Eq. 8, a_s along the normal: {:.2} takes per step (at most {})", it.mean, it.max);
+    assert!(it.mean <= 4.0 && it.not_converged == 0, "{it:?}");
+}
+
 /// Every take is logged and replayed: each solver re-driven through the
 /// tentative takes and the retakes gives the log's bits.
 #[test]

@@ -16,14 +16,14 @@ fn probes(out: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (head, lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect())
 }
 
-/// `cosim log steps LOG --csv FILE`: the column `name` of every step.
-fn steps_column(out: &std::path::Path, case: &str, name: &str) -> Vec<f64> {
+/// `cosim log steps LOG --csv FILE` once: the columns `names` of every step.
+fn steps_columns<const N: usize>(out: &std::path::Path, case: &str, names: [&str; N]) -> [Vec<f64>; N] {
     let csv = out.join("steps.csv");
     let o = cosim().args(["log", "steps"]).arg(out.join(format!("{case}.mcap"))).arg("--csv").arg(&csv).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let text = std::fs::read_to_string(&csv).unwrap();
-    let k = text.lines().next().unwrap().split(',').position(|c| c == name).unwrap_or_else(|| panic!("no column {name}"));
-    text.lines().skip(1).map(|l| l.split(',').nth(k).unwrap().parse().unwrap()).collect()
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    names.map(|name| csv_column(&text, head.iter().position(|c| *c == name).unwrap_or_else(|| panic!("no column {name}"))))
 }
 
 fn run_ok(case: &str, out: &std::path::Path, sets: &[&str]) -> cosim::RunSummary {
@@ -42,7 +42,7 @@ fn run_ok(case: &str, out: &std::path::Path, sets: &[&str]) -> cosim::RunSummary
 fn the_resting_tank_stays_at_rest() {
     let out = tmp("long-tank");
     let s = run_ok("hydrostatic", &out, &["fluid.dp=0.04", "run.end_time=4", "run.vtk=false"]);
-    let (t, v) = (steps_column(&out, "hydrostatic", "t"), steps_column(&out, "hydrostatic", "fluid_v_max"));
+    let [t, v] = steps_columns(&out, "hydrostatic", ["t", "fluid_v_max"]);
     let late = t.iter().zip(&v).filter(|(t, _)| **t > 1.0).map(|(_, v)| *v).fold(0.0, f64::max);
     println!("largest fluid speed after 1 s: {late:.3e} m/s = {:.2e} c_f", late / s.fluid.sound_speed);
     assert!(late < 5e-4 * s.fluid.sound_speed, "a resting tank at {late} m/s (c_f {})", s.fluid.sound_speed);

@@ -60,6 +60,7 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         momentum_conserving_interface: c.momentum_conserving,
         still_water_level: f.still_water_level,
         ignore_solid_acceleration: c.ignore_solid_acceleration,
+        normal_solid_acceleration: c.normal_solid_acceleration,
         no_interface_suction: c.no_suction,
         penetration_warn_only: c.penetration_warn_only,
     })

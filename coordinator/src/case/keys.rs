@@ -126,6 +126,7 @@ pub const NOTES: &[Note] = &[
     n("coupling.fluid_substeps", "", "1 to 1000", "§4 (1: one exchange per step)", Opt),
     n("coupling.momentum_conserving", "", "", "Eq. 22", Opt),
     n("coupling.ignore_solid_acceleration", "", "", "Eq. 8", Opt),
+    n("coupling.normal_solid_acceleration", "", "", "Eq. 8, 22", Opt),
     n("coupling.no_suction", "", "", "Eq. 22", Opt),
     n("coupling.penetration_warn_only", "", "", "", Opt),
     n("coupling.scheme", "", "", "§4 (explicit)", Opt),

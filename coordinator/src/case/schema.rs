@@ -473,6 +473,9 @@ pub struct Coupling {
     /// Leave the solid's acceleration out of Eq. 8 (option; the paper keeps it).
     #[serde(default)]
     pub ignore_solid_acceleration: bool,
+    /// Eq. 22's pressure with the solid's acceleration along each interface particle's normal, (a_s . n) n (option; the paper uses a_s whole).
+    #[serde(default)]
+    pub normal_solid_acceleration: bool,
     /// Eq. 22 with max(p, 0): no suction on the structure (option).
     #[serde(default)]
     pub no_suction: bool,
@@ -494,6 +497,7 @@ impl Default for Coupling {
             fluid_substeps: default::fluid_substeps(),
             momentum_conserving: false,
             ignore_solid_acceleration: false,
+            normal_solid_acceleration: false,
             no_suction: false,
             penetration_warn_only: false,
             scheme: CouplingKind::Explicit,

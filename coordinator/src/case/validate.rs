@@ -209,6 +209,11 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if !(1..=1000).contains(&k) {
         return Err(err(ck.file, "coupling.fluid_substeps", format!("must be 1 to 1000, got {k}")));
     }
+    let c = &lc.case.coupling;
+    if c.normal_solid_acceleration && (c.ignore_solid_acceleration || c.momentum_conserving) {
+        let why = if c.ignore_solid_acceleration { "coupling.ignore_solid_acceleration leaves a_s out of Eq. 8" } else { "coupling.momentum_conserving replaces Eq. 22's force" };
+        return Err(err(ck.file, "coupling.normal_solid_acceleration", format!("acts on the solid's acceleration in Eq. 22's pressure, and {why}")));
+    }
     implicit(ck, lc)
 }
 
