@@ -223,6 +223,8 @@ fn map(path: &Path, case: &Path, fixed: &[String], axes: &[(String, Vec<String>)
         root.draw(&Rectangle::new([(x0, y0), (x0 + cw - 2, y0 + ch - 2)], RGBColor(r, g, b).filled())).map_err(e)?;
         root.draw(&centre(c.outcome.name(), x0 + cw / 2, y0 + ch / 2 - 10, 16)).map_err(e)?;
         let note = match (c.outcome, c.at) {
+            // A blow-up in the first steps is a few microseconds in: in ms with its step.
+            (_, Some((step, t))) if t < 0.01 => format!("t = {:.3} ms, step {step}", 1e3 * t),
             (_, Some((_, t))) => format!("t = {t:.4} s"),
             (Outcome::Clean, _) => c.summary.as_ref().and_then(|s| s.steps.implicit.as_ref()).map(|i| format!("{:.2} takes/step", i.mean)).unwrap_or_default(),
             _ => String::new(),
