@@ -444,6 +444,9 @@ mod tests {
             ("dam_break.toml", &["probes.0.label=\"Z, x / a\""], "probes[0].label"),
             ("hydrostatic.toml", &["probes.0.scale=2"], "probes[0].label"),
             ("hydrostatic.toml", &["probes.0.time_scale=2"], "probes[0].time_label"),
+            // An option that would do nothing in the case.
+            ("elastic_gate.toml", &["coupling.normal_solid_acceleration=true"], "coupling.normal_solid_acceleration"),
+            ("elastic_gate_full_eq8.toml", &["coupling.momentum_conserving=true"], "coupling.normal_solid_acceleration"),
         ] {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }
