@@ -148,7 +148,8 @@ fn logs_cut_at_any_byte_are_read_up_to_their_last_whole_chunk() {
 /// The stock Python MCAP reader (`mcap`, `mcap-protobuf-support`, installed
 /// by the README's test command) decodes the Foxglove topic against the
 /// published schema name, and `tools/cosim_log.py` unpacks the exchange
-/// topics to the same pressures, bit for bit (tools/check_log.py).
+/// topics to the same positions, velocities and pressures, bit for bit
+/// (tools/check_log.py).
 #[test]
 fn python_reads_the_foxglove_topic_and_unpacks_the_exchanges() {
     let log = run("python", &[], &[]);

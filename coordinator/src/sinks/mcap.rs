@@ -178,9 +178,9 @@ impl RunLog {
                                     _ => None,
                                 };
                                 let data = match topic {
-                                    Topic::SolidToFluid => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut kin)),
-                                    Topic::FluidToSolid => pack_into(&mut packed, packed::pack(&data, packed::loads_double, &mut loads)),
-                                    Topic::SolidAnswer => pack_into(&mut packed, packed::pack(&data, packed::kinematics_double, &mut answer)),
+                                    Topic::SolidToFluid => pack_into(&mut packed, packed::pack(&data, time_ns, &packed::KINEMATICS, &mut kin)),
+                                    Topic::FluidToSolid => pack_into(&mut packed, packed::pack(&data, time_ns, &packed::LOADS, &mut loads)),
+                                    Topic::SolidAnswer => pack_into(&mut packed, packed::pack(&data, time_ns, &packed::KINEMATICS, &mut answer)),
                                     _ => &data[..],
                                 };
                                 w.write_to_known_channel(&mcap::records::MessageHeader { channel_id: ids[&topic], sequence: seq, log_time: time_ns, publish_time: time_ns }, data).map_err(e)?;
