@@ -312,7 +312,8 @@ async fn restore_states(s: &mut Solvers, ck: &pb::Checkpoint) -> Result<(), Stri
 /// The log's expected size, said before a long run starts: the first
 /// step's exchanges (kinematics as the solid will send them, loads of the
 /// same length) times the steps the first stable step implies. On disk the
-/// packed, compressed log is about half of it (the shipped plate: 0.47).
+/// packed, compressed log is about 0.4 of it (the shipped plate: 681 MB
+/// estimated, 280 MB under lz4, 259 MB under zstd).
 fn log_estimate(lc: &LoadedCase, c: &Configured) -> Option<String> {
     let run = &lc.case.run;
     let coupled = lc.case.fluid.is_some() && lc.case.solid.is_some();
@@ -325,7 +326,7 @@ fn log_estimate(lc: &LoadedCase, c: &Configured) -> Option<String> {
     let per_step = c.kinematics.len() as f64 + 3.0 * 8.0 * n + 200.0;
     let steps = (run.end_time / dt / run.log_every as f64).ceil();
     let mb = per_step * steps / 1e6;
-    (mb > 100.0).then(|| format!("log: about {mb:.0} MB before compression ({:.1} kB per step x {steps:.0} steps at the first stable step), about half that on disk; run.log_every = N keeps every N-th step (replay needs every step)", per_step / 1e3))
+    (mb > 100.0).then(|| format!("log: about {mb:.0} MB before compression ({:.1} kB per step x {steps:.0} steps at the first stable step), about 0.4 of that on disk; run.log_every = N keeps every N-th step (replay needs every step)", per_step / 1e3))
 }
 
 /// What the loop carries from step to step: the scheme, the solvers' last

@@ -92,7 +92,8 @@ pub enum LogCompression {
     /// Fast to write; the default, as the writer shares the solvers' cores.
     #[default]
     Lz4,
-    /// About 13 % smaller files for about 3.5 times the writer's CPU time.
+    /// About 7 % smaller files for twice the writer's CPU time (the shipped
+    /// plate: 259 MB against 280 MB, 4.9 s against 2.5 s of the writer's CPU).
     Zstd,
     /// Uncompressed chunks.
     None,
