@@ -81,7 +81,9 @@ fn predictions(layout: &Layout, number: u32, n: usize, predictor: u32, dt: f64, 
             let (x1, v1, v) = (h.last(number, n)?, h.last(vel, n)?, this.get(&vel).filter(|v| v.len() == n)?);
             Some((0..n).map(|k| (f(x1[k]) + (dt * 0.5) * (f(v[k]) + f(v1[k]))).to_bits()).collect())
         }
-        // Eq. 23's chord rule along the interface list (see the proto).
+        // Eq. 23's chord rule along the interface list (see the proto). The
+        // log format's own rule, not a call into the solid's interface.rs: a
+        // log must decode alike after the solid changes, or from another solid.
         4 => {
             let [fx, fy, fi, nx, ny, ds] = layout.chord?;
             let (x, y, idx) = (this.get(&fx)?, this.get(&fy)?, this.get(&fi)?);
