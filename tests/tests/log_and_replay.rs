@@ -37,7 +37,7 @@ fn coupled_run_logs_every_exchange_decodable_with_the_stored_schema() {
             // Packed: unpacked, then decoded with the schema in the file.
             assert_eq!(schema.name, "cosim.v1.PackedArrays");
             assert!(!msg.get_field_by_name("fields").unwrap().as_list().unwrap().is_empty());
-            let bytes = cosim::log::packed::unpack(&prost::Message::decode(m.data.as_ref()).unwrap(), m.log_time, &cosim::log::packed::KINEMATICS, &mut history).unwrap();
+            let bytes = cosim::log::packed::unpack(&prost::Message::decode(m.data.as_ref()).unwrap(), &cosim::log::packed::KINEMATICS, &mut history).unwrap();
             let kin = prost_reflect::DynamicMessage::decode(pool.get_message_by_name("cosim.v1.SolidKinematics").unwrap(), bytes.as_slice()).unwrap();
             assert!(!kin.get_field_by_name("x").unwrap().as_list().unwrap().is_empty());
             decoded += 1;

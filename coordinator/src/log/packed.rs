@@ -24,8 +24,8 @@ pub struct Layout {
 pub const KINEMATICS: Layout = Layout { double: |n| !matches!(n, 8 | 12), motion: &[(1, 3), (2, 4)], chord: Some([1, 2, 8, 9, 10, 11]) };
 pub const LOADS: Layout = Layout { double: |_| true, motion: &[], chord: None };
 
-/// The two last bit patterns of each field of one topic, and the last
-/// message's log time, for prediction.
+/// The two last bit patterns of each field of one topic, and (packing) the
+/// last message's log time, for prediction.
 #[derive(Default)]
 pub struct History {
     fields: BTreeMap<u32, [Vec<u64>; 2]>,
@@ -213,9 +213,10 @@ pub fn pack(msg: &[u8], time_ns: u64, layout: &Layout, h: &mut History) -> pb::P
     pb::PackedArrays { fields: out, raw: Vec::new(), dt }
 }
 
-/// The message bytes a PackedArrays stands for, logged at `time_ns`; `h` is
-/// the topic's history, updated as `pack` updated it.
-pub fn unpack(p: &pb::PackedArrays, time_ns: u64, layout: &Layout, h: &mut History) -> Result<Vec<u8>, String> {
+/// The message bytes a PackedArrays stands for (its `dt` says what `pack`
+/// took from the log times); `h` is the topic's history, updated as `pack`
+/// updated it.
+pub fn unpack(p: &pb::PackedArrays, layout: &Layout, h: &mut History) -> Result<Vec<u8>, String> {
     if p.fields.is_empty() {
         return Ok(p.raw.clone());
     }
@@ -252,7 +253,6 @@ pub fn unpack(p: &pb::PackedArrays, time_ns: u64, layout: &Layout, h: &mut Histo
     for f in p.fields.iter().filter(|f| f.width == 8) {
         h.push(f.number, this.remove(&f.number).expect("decoded above"));
     }
-    h.time_ns = Some(time_ns);
     Ok(out)
 }
 
@@ -263,7 +263,7 @@ mod tests {
 
     fn round_trip(msg: &[u8], t: u64, layout: &Layout, he: &mut History, hd: &mut History) -> pb::PackedArrays {
         let p = pack(msg, t, layout, he);
-        let back = unpack(&pb::PackedArrays::decode(p.encode_to_vec().as_slice()).unwrap(), t, layout, hd).unwrap();
+        let back = unpack(&pb::PackedArrays::decode(p.encode_to_vec().as_slice()).unwrap(), layout, hd).unwrap();
         assert_eq!(back, msg);
         p
     }
@@ -361,7 +361,7 @@ mod tests {
         let stats = pb::StepStats { substeps: 3, v_max: 1.5, ..Default::default() }.encode_to_vec();
         let p = pack(&stats, 0, &LOADS, &mut History::default());
         assert!(p.fields.is_empty());
-        assert_eq!(unpack(&p, 0, &LOADS, &mut History::default()).unwrap(), stats);
+        assert_eq!(unpack(&p, &LOADS, &mut History::default()).unwrap(), stats);
         let mut twice = pb::FluidLoads { pressure: vec![1.0], ..Default::default() }.encode_to_vec();
         twice.extend(twice.clone());
         let p = pack(&twice, 0, &LOADS, &mut History::default());

@@ -79,7 +79,7 @@ impl LogSteps {
             counts: Default::default(),
         };
         while s.header.is_none() && s.end == End::Reading {
-            let Some((topic, d, _)) = s.next_message() else { break };
+            let Some((topic, d)) = s.next_message() else { break };
             if topic == Topic::Config.name() {
                 let c: pb::RunConfig = s.decode(&topic, &d)?;
                 s.packed = c.exchange_encoding == PACKED;
@@ -108,8 +108,8 @@ impl LogSteps {
         self.config.as_ref().expect("read at open")
     }
 
-    /// The next message as (topic, data, log time); None at the end, which `end` tells.
-    fn next_message(&mut self) -> Option<(String, Vec<u8>, u64)> {
+    /// The next message as (topic, data); None at the end, which `end` tells.
+    fn next_message(&mut self) -> Option<(String, Vec<u8>)> {
         match self.msgs.next() {
             None => {
                 if self.end == End::Reading {
@@ -123,7 +123,7 @@ impl LogSteps {
             }
             Some(Ok(m)) => {
                 *self.counts.entry(m.channel.topic.clone()).or_default() += 1;
-                Some((m.channel.topic.clone(), m.data.into_owned(), m.log_time))
+                Some((m.channel.topic.clone(), m.data.into_owned()))
             }
         }
     }
@@ -132,7 +132,7 @@ impl LogSteps {
         M::decode(d).map_err(|e| format!("{}: {topic}: {e}", self.path))
     }
 
-    fn exchanged(&mut self, topic: Topic, d: Vec<u8>, time_ns: u64) -> Result<Bytes, String> {
+    fn exchanged(&mut self, topic: Topic, d: Vec<u8>) -> Result<Bytes, String> {
         if !self.packed {
             return Ok(Bytes::from(d));
         }
@@ -142,7 +142,7 @@ impl LogSteps {
             _ => (0, &packed::KINEMATICS),
         };
         let p = pb::PackedArrays::decode(d.as_slice()).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))?;
-        packed::unpack(&p, time_ns, layout, &mut self.history[k]).map(Bytes::from).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))
+        packed::unpack(&p, layout, &mut self.history[k]).map(Bytes::from).map_err(|e| format!("{}: {}: {e}", self.path, topic.name()))
     }
 
     /// The next step with the data logged for it, or None after the last
@@ -151,15 +151,15 @@ impl LogSteps {
     pub fn next_step(&mut self) -> Result<Option<Step>, String> {
         let Some(header) = self.header.take() else { return Ok(None) };
         let mut s = Step { header, ..Default::default() };
-        while let Some((topic, d, time_ns)) = self.next_message() {
+        while let Some((topic, d)) = self.next_message() {
             match topic.as_str() {
                 t if t == Topic::Step.name() => {
                     self.header = Some(self.decode(t, &d)?);
                     return Ok(Some(s));
                 }
-                t if t == Topic::SolidToFluid.name() => s.kin = Some(self.exchanged(Topic::SolidToFluid, d, time_ns)?),
-                t if t == Topic::FluidToSolid.name() => s.loads = Some(self.exchanged(Topic::FluidToSolid, d, time_ns)?),
-                t if t == Topic::SolidAnswer.name() => s.answer = Some(self.exchanged(Topic::SolidAnswer, d, time_ns)?),
+                t if t == Topic::SolidToFluid.name() => s.kin = Some(self.exchanged(Topic::SolidToFluid, d)?),
+                t if t == Topic::FluidToSolid.name() => s.loads = Some(self.exchanged(Topic::FluidToSolid, d)?),
+                t if t == Topic::SolidAnswer.name() => s.answer = Some(self.exchanged(Topic::SolidAnswer, d)?),
                 t if t == Topic::FluidStats.name() => s.fluid_stats = Some(self.decode(t, &d)?),
                 t if t == Topic::SolidStats.name() => s.solid_stats = Some(self.decode(t, &d)?),
                 _ => {}
