@@ -131,8 +131,7 @@ class Unpacker:
                 if {3: 1, 4: 2}.get(f.predictor, 0) != stage:
                     continue
                 if f.width == 1:
-                    if f.number == (self.layout["chord"] or (0, 0, -1))[2]:
-                        this[f.number] = _varints(f.planes)
+                    this[f.number] = _varints(f.planes)
                     continue
                 n = len(f.planes) // 8
                 pred = self._predictions(f, n, packed.dt, this)

@@ -87,7 +87,7 @@ fn predictions(layout: &Layout, number: u32, n: usize, predictor: u32, dt: f64, 
         4 => {
             let [fx, fy, fi, nx, ny, ds] = layout.chord?;
             let (x, y, idx) = (this.get(&fx)?, this.get(&fy)?, this.get(&fi)?);
-            if idx.len() != n || ![nx, ny, ds].contains(&number) || idx.iter().any(|&i| i as usize >= x.len() || x.len() != y.len()) {
+            if idx.len() != n || ![nx, ny, ds].contains(&number) || x.len() != y.len() || idx.iter().any(|&i| i as usize >= x.len()) {
                 return None;
             }
             let at = |j: usize| (f(x[idx[j] as usize]), f(y[idx[j] as usize]));
