@@ -18,7 +18,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// `Checkpoint.version` this coordinator writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// Times within this of a checkpoint time count as at it (the schedule's).
 const EPS: f64 = 1e-12;
@@ -58,11 +58,33 @@ impl Checkpoints {
 pub fn write(path: &Path, ck: &pb::Checkpoint) -> Result<u64, String> {
     let tmp = path.with_extension("checkpoint.partial");
     let err = |p: &Path, e: std::io::Error| format!("{}: writing the checkpoint: {e}", p.display());
-    let bytes = ck.encode_to_vec();
-    let mut f = std::fs::File::create(&tmp).map_err(|e| err(&tmp, e))?;
+    let bytes = sealed(ck);
+    let mut f = crate::files::create(&tmp)?;
     f.write_all(&bytes).and_then(|_| f.sync_all()).map_err(|e| err(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| err(path, e))?;
     Ok(bytes.len() as u64)
+}
+
+/// `Checkpoint.digest` as the last 10 bytes of the encoding: its key
+/// (field 22, fixed64) and the FNV-1a of every byte before it, which are
+/// the message encoded with the digest 0 (prost writes fields in order).
+const DIGEST_KEY: [u8; 2] = [22 << 3 | 1, 1];
+
+/// The encoding of `ck` with its digest.
+fn sealed(ck: &pb::Checkpoint) -> Vec<u8> {
+    let mut bytes = ck.encode_to_vec();
+    debug_assert!(ck.digest == 0, "a checkpoint is sealed once");
+    let d = pb::digest(&bytes);
+    bytes.extend_from_slice(&DIGEST_KEY);
+    bytes.extend_from_slice(&d.to_le_bytes());
+    bytes
+}
+
+/// Whether `bytes` end with the digest of what precedes it.
+fn intact(bytes: &[u8]) -> bool {
+    let Some(n) = bytes.len().checked_sub(10) else { return false };
+    let (body, tail) = bytes.split_at(n);
+    tail[..2] == DIGEST_KEY && u64::from_le_bytes(tail[2..].try_into().expect("8 bytes")) == pb::digest(body)
 }
 
 /// The checkpoint in a run's output directory, and the case it was made of.
@@ -75,7 +97,10 @@ pub fn read(out: &Path) -> Result<(pb::Checkpoint, LoadedCase), String> {
         [] => return Err(format!("{shown}: no checkpoint (NAME.checkpoint) to resume from: the run had no run.checkpoint_interval, or stopped before its first")),
         _ => return Err(format!("{shown}: several checkpoints ({}); resume one run per directory", found.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))),
     };
-    let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = crate::files::read_regular(&path, crate::files::CHECKPOINT_MAX_BYTES)?;
+    if !intact(&bytes) {
+        return Err(format!("{}: damaged (or not a checkpoint of this cosim): its bytes do not match the digest it was written with; refused, as a resumed run would not be the same run", path.display()));
+    }
     let ck = pb::Checkpoint::decode(bytes.as_slice()).map_err(|e| format!("{}: not a checkpoint: {e}", path.display()))?;
     if ck.version != VERSION {
         return Err(format!("{}: checkpoint version {}, this cosim reads {VERSION}", path.display(), ck.version));

@@ -12,6 +12,7 @@
 pub mod case;
 pub mod checkpoint;
 pub mod conformance;
+pub mod files;
 pub mod hostcpu;
 pub mod interrupt;
 pub mod launch;

@@ -288,7 +288,7 @@ fn log_cmd(cmd: LogCmd) -> i32 {
                 let (shown, read) = match &csv {
                     Some(path) => {
                         let err = |e: std::io::Error| format!("{}: {e}", path.display());
-                        let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
+                        let mut f = std::io::BufWriter::new(cosim::files::create(path)?);
                         use std::io::Write;
                         writeln!(f, "{}", steps::COLUMNS.join(",")).map_err(err)?;
                         let r = steps::rows(&mut st, &sel, |r| writeln!(f, "{}", r.csv()).map_err(err))?;

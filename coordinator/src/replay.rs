@@ -69,6 +69,7 @@ fn picture(path: &Path, title: &str, x: &[f64], y: &[f64], value: &[f64]) -> Res
         return Ok(());
     }
     let span = (x1 - x0).max(y1 - y0).max(1e-9) * 0.05;
+    crate::files::check_output(path)?;
     let root = BitMapBackend::new(path, (1000, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
@@ -136,7 +137,7 @@ async fn dump(p: &mut Participant, dir: &Path, h: &pb::StepHeader, kin: Option<&
             );
         }
         let csv = dir.join(format!("interface_step{:07}.csv", h.step));
-        std::fs::write(&csv, text).map_err(|e| format!("{}: {e}", csv.display()))?;
+        crate::files::write(&csv, text)?;
         files.push(csv);
     }
     Ok(files)

@@ -161,7 +161,7 @@ fn write_csv(path: &Path, cells: &[Cell]) -> Result<(), String> {
             c.detail.replace(',', ";")
         );
     }
-    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+    crate::files::write(path, s)
 }
 
 /// The table `cosim stress` prints.
@@ -207,6 +207,7 @@ fn map(path: &Path, case: &Path, fixed: &[String], axes: &[(String, Vec<String>)
     }
     let (left, top, bottom) = (200i32, 70 + 16 * lines.len() as i32, 90i32);
     let size = ((left + cw * nx as i32 + 30).max(720) as u32, (top + ch * ny as i32 + bottom) as u32);
+    crate::files::check_output(path)?;
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let e = |x: DrawingAreaErrorKind<_>| x.to_string();

@@ -119,7 +119,7 @@ pub async fn sweep(path: &Path, fixed: &[String], axes: &[String], out: &Path, r
             rows[k].add(r, summary, &mut runs_csv);
             // Written after every run, so a sweep stopped part-way keeps what ran.
             if repeat > 1 {
-                std::fs::write(out.join("sweep_runs.csv"), &runs_csv).map_err(|e| e.to_string())?;
+                crate::files::write(&out.join("sweep_runs.csv"), &runs_csv)?;
             }
             bar.inc(1);
         }
@@ -235,7 +235,7 @@ fn report(rows: &[SweepRow], out: &Path) -> Result<(), String> {
 }
 
 fn write_outputs(out: &Path, csv: &str, first_error: Option<&String>, points: &[(usize, f64, f64, String)], repeats: usize) -> Result<(), String> {
-    std::fs::write(out.join("sweep.csv"), csv).map_err(|e| e.to_string())?;
+    crate::files::write(&out.join("sweep.csv"), csv)?;
     if !points.is_empty() {
         let label = first_error.cloned().unwrap_or_default();
         if let Err(e) = plot_error_vs_time(&out.join("sweep.png"), &label, points) {
@@ -252,6 +252,7 @@ fn write_outputs(out: &Path, csv: &str, first_error: Option<&String>, points: &[
 fn plot_error_vs_time(path: &Path, label: &str, pts: &[(usize, f64, f64, String)]) -> Result<(), String> {
     use plotters::prelude::*;
     crate::sinks::plot::ensure_font()?;
+    crate::files::check_output(path)?;
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (tmin, tmax) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));

@@ -78,7 +78,7 @@ pub struct FeSolver {
     retardation: f64,
     domain: Rect,
     blow_up: Option<BlowUp>,
-    deadline: Option<Instant>,
+    deadline: cosim_proto::StopWhen,
     halted: Option<String>,
     /// The state a tentative step started from (`Retake`), once one has.
     kept: Option<retake::Kept>,
@@ -196,7 +196,7 @@ impl FeSolver {
             retardation: 0.0,
             domain,
             blow_up: None,
-            deadline: None,
+            deadline: Default::default(),
             halted: None,
             kept: None,
             materials,
@@ -232,7 +232,7 @@ impl FeSolver {
     pub fn stable_dt(&self) -> f64 {
         self.dt_stable
     }
-    pub fn set_deadline(&mut self, d: Option<Instant>) {
+    pub fn set_deadline(&mut self, d: cosim_proto::StopWhen) {
         self.deadline = d;
     }
 
@@ -392,8 +392,8 @@ impl FeSolver {
             }
         }
         let start = Instant::now();
-        let (deadline, stable) = (self.deadline, self.stable_dt());
-        let stepped = cosim_proto::substeps(self.t, dt, stable, deadline, |h, t| {
+        let (deadline, stable) = (self.deadline.clone(), self.stable_dt());
+        let stepped = cosim_proto::substeps(self.t, dt, stable, &deadline, |h, t| {
             let bad = self.substep(h);
             let blow_up = self.check_blow_up(bad);
             if blow_up.is_none() {

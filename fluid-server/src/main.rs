@@ -2,8 +2,8 @@
 
 use cosim_proto::{fluid_solver_server::FluidSolverServer, MAX_MESSAGE_BYTES};
 
-// One thread (`cosim_serve::main`): the exchange's latency is most of the
-// coordination cost, and a step handed to another thread adds two wake-ups.
+// One thread serves the RPCs (`cosim_serve::main`); the steps run in the
+// solver's pool, so that this thread stays free to see a call cancelled.
 #[tokio::main(flavor = "current_thread")]
 async fn main() {
     cosim_serve::main("fluid-server", "WCSPH fluid solver, served over gRPC (cosim.v1.FluidSolver)", |host| {

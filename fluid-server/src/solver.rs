@@ -108,7 +108,7 @@ pub struct FluidSolver {
     reaction: Vec<[f64; 2]>,
     blow_up: Option<BlowUp>,
     /// As the solid's: the Advance's deadline, and why it stopped.
-    deadline: Option<Instant>,
+    deadline: cosim_proto::StopWhen,
     halted: Option<String>,
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
@@ -146,7 +146,7 @@ impl FluidSolver {
     }
 
     /// The deadline of the next Advance (None: none), checked between its substeps.
-    pub fn set_deadline(&mut self, d: Option<Instant>) {
+    pub fn set_deadline(&mut self, d: cosim_proto::StopWhen) {
         self.deadline = d;
     }
 
@@ -444,7 +444,7 @@ impl FluidSolver {
             // a run exceeds 1e-12 of the step.)
             let n = (left / self.stable_dt() * (1.0 - 1e-6)).ceil().max(1.0);
             let h = if n == 1.0 { left } else { left / n };
-            if let Some(why) = cosim_proto::past_deadline(self.deadline, substeps, substeps + n as u64, self.t) {
+            if let Some(why) = cosim_proto::past_deadline(&self.deadline, substeps, substeps + n as u64, self.t) {
                 self.halted = Some(why.clone());
                 return Err(FluidError::Deadline(why));
             }

@@ -106,7 +106,7 @@ macro_rules! retake_by_copy {
 /// reports a blow-up, which ends the loop. Returns the substeps taken and
 /// the blow-up; Err: the call's `deadline` passed before a substep (the
 /// step is abandoned half done).
-pub fn substeps(t0: f64, dt: f64, stable: f64, deadline: Option<std::time::Instant>, mut substep: impl FnMut(f64, f64) -> Option<BlowUp>) -> Result<(u64, Option<BlowUp>), String> {
+pub fn substeps(t0: f64, dt: f64, stable: f64, deadline: &StopWhen, mut substep: impl FnMut(f64, f64) -> Option<BlowUp>) -> Result<(u64, Option<BlowUp>), String> {
     let n = (dt / stable * (1.0 - 1e-12)).ceil().max(1.0) as u64;
     let h = dt / n as f64;
     for k in 0..n {
@@ -138,12 +138,25 @@ pub fn check_advance(t: f64, dt: f64, now: f64, blown_up: Option<&BlowUp>) -> Re
     }
 }
 
-/// Why an Advance stops before substep `k` of `n` at time `t`: its deadline
-/// has passed (None: go on). A solver checks between substeps, so a huge dt
-/// cannot make it deaf past its caller's deadline.
-pub fn past_deadline(deadline: Option<std::time::Instant>, k: u64, n: u64, t: f64) -> Option<String> {
-    let d = deadline?;
-    (std::time::Instant::now() > d).then(|| format!("the call's deadline passed after {k} of {n} substeps, at t = {t}: the step is abandoned and the solver takes no further one"))
+/// When an Advance in progress must stop between two substeps: its call's
+/// deadline has passed, or its caller has gone (the call or its stream
+/// cancelled: the server sets `cancelled`), so that neither a huge dt nor a
+/// client that hangs up can hold a solver past its caller.
+#[derive(Clone, Debug, Default)]
+pub struct StopWhen {
+    pub deadline: Option<std::time::Instant>,
+    pub cancelled: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+/// Why an Advance stops before substep `k` of `n` at time `t` (None: go
+/// on). A solver checks between substeps.
+pub fn past_deadline(stop: &StopWhen, k: u64, n: u64, t: f64) -> Option<String> {
+    let abandoned = "the step is abandoned and the solver takes no further one";
+    if stop.cancelled.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
+        return Some(format!("the call was cancelled after {k} of {n} substeps, at t = {t}: {abandoned}"));
+    }
+    let d = stop.deadline?;
+    (std::time::Instant::now() > d).then(|| format!("the call's deadline passed after {k} of {n} substeps, at t = {t}: {abandoned}"))
 }
 
 /// The deadline a gRPC call carries in its `grpc-timeout` header ("100m",
@@ -395,12 +408,22 @@ impl StateArrays {
 }
 
 impl SolverState {
+    /// A built-in solver's state: its arrays encoded, with their digest.
+    pub fn of_arrays(format: &str, version: u32, t: f64, step: u64, config_digest: u64, arrays: &StateArrays) -> SolverState {
+        use prost::Message;
+        let data = arrays.encode_to_vec();
+        SolverState { format: format.into(), version, t, step, config_digest, data_digest: digest(&data), data }
+    }
+
     /// Checks a state is of `format` at `version`, saved under the
     /// configuration of digest `config`, and decodes its arrays.
     pub fn arrays(&self, format: &str, version: u32, config: u64) -> Result<StateArrays, String> {
         use prost::Message;
         if self.format != format || self.version != version {
             return Err(format!("state of format `{}` version {}; this solver reads `{format}` version {version}", self.format, self.version));
+        }
+        if self.data_digest != digest(&self.data) {
+            return Err(format!("the state's data ({} bytes) do not match its digest: it is damaged", self.data.len()));
         }
         if self.config_digest != config {
             return Err("the state was saved under another configuration (Configure must be sent as for the run that saved it)".into());

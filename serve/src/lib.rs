@@ -15,16 +15,27 @@ use tonic::service::Routes;
 use tonic::transport::server::TcpIncoming;
 use tonic::Status;
 
-/// The pool a solver's parallel loops run in (`pool.install(|| solver.advance(..))`).
-/// Built on the thread that serves the RPCs (the binaries' one-thread
-/// runtime), which becomes the pool's worker 0: `install` then runs the step
-/// on that thread at once instead of handing it to a sleeping worker and
-/// sleeping until it is done, two thread wake-ups per RPC fewer (each costs
-/// tens of microseconds on a VM). Where that thread is already in a pool, an
-/// ordinary pool of its own threads.
+/// The pool a solver's steps and their parallel loops run in, threads of
+/// its own: the thread that serves the RPCs stays free while a step
+/// computes, so that it answers health and sees a call cancelled (which
+/// then stops the step at its next substep). That costs two thread wake-ups
+/// per Advance, which running the step on the serving thread saved, but a
+/// step there made the server deaf to everything until it ended, and a
+/// cancelled stream with a huge dt pinned it for good.
 pub fn solver_pool(prefix: &'static str) -> rayon::ThreadPool {
-    let name = move |i: usize| format!("{prefix}-{i}");
-    rayon::ThreadPoolBuilder::new().thread_name(name).use_current_thread().build().or_else(|_| rayon::ThreadPoolBuilder::new().thread_name(name).build()).expect("rayon thread pool")
+    rayon::ThreadPoolBuilder::new().thread_name(move |i: usize| format!("{prefix}-{i}")).build().expect("rayon thread pool")
+}
+
+/// Sets the flag when dropped unless disarmed: a call's future dropped
+/// before its step ended (the client cancelled, or hung up).
+struct CancelOnDrop(Option<Arc<std::sync::atomic::AtomicBool>>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.take() {
+            c.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
 }
 
 /// A solver behind its service: none until Configure, shared between the
@@ -38,6 +49,32 @@ pub struct Hosted<S> {
 impl<S> Clone for Hosted<S> {
     fn clone(&self) -> Self {
         Hosted { solver: self.solver.clone(), pool: self.pool.clone() }
+    }
+}
+
+impl<S: Send + 'static> Hosted<S> {
+    /// Runs an Advance `f` on the configured solver in its pool, off the
+    /// serving thread, with when to stop: `deadline`, or this future dropped
+    /// (the call or its stream cancelled), which sets the flag the solver
+    /// checks between substeps. FailedPrecondition before Configure.
+    pub async fn advance<R: Send + 'static>(&self, deadline: Option<std::time::Instant>, f: impl FnOnce(&mut S, cosim_proto::StopWhen) -> Result<R, Status> + Send + 'static) -> Result<R, Status> {
+        let cancelled = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let mut guard = CancelOnDrop(Some(cancelled.clone()));
+        let stop = cosim_proto::StopWhen { deadline, cancelled: Some(cancelled) };
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let solver = self.solver.clone();
+        self.pool.spawn(move || {
+            let run = std::panic::AssertUnwindSafe(|| {
+                let mut guard = solver.lock().map_err(|_| Status::internal("the solver panicked in an earlier call"))?;
+                let s = guard.as_mut().ok_or_else(not_configured)?;
+                f(s, stop)
+            });
+            let r = std::panic::catch_unwind(run).unwrap_or_else(|_| Err(Status::internal("the solver panicked in this step")));
+            let _ = tx.send(r);
+        });
+        let r = rx.await.unwrap_or_else(|_| Err(Status::internal("the solver's step ended without an answer")));
+        guard.0 = None;
+        r
     }
 }
 
@@ -79,21 +116,24 @@ fn not_configured() -> Status {
 /// The answers of a lockstep stream (`AdvanceStream`).
 pub type LockstepStream<Resp> = std::pin::Pin<Box<dyn futures_util::Stream<Item = Result<Resp, tonic::Status>> + Send>>;
 
+/// A step's answer to come.
+pub type Answer<Resp> = std::pin::Pin<Box<dyn std::future::Future<Output = Result<Resp, Status>> + Send>>;
+
 /// Serves a lockstep stream: each request in turn through `step`, its answer
 /// sent before the next request is read; the first error (a malformed
-/// message, a rejected step) is sent as the stream's status and ends it. The
-/// step runs while the response is polled, on the serving thread, as a unary
-/// handler's does.
+/// message, a rejected step) is sent as the stream's status and ends it. A
+/// stream dropped (cancelled by its client) drops the step in progress,
+/// which stops it ([`Hosted::advance`]).
 pub fn lockstep<Req, Resp, F>(inbound: tonic::Streaming<Req>, step: F) -> LockstepStream<Resp>
 where
     Req: Send + 'static,
     Resp: Send + 'static,
-    F: FnMut(Req) -> Result<Resp, tonic::Status> + Send + 'static,
+    F: FnMut(Req) -> Answer<Resp> + Send + 'static,
 {
     let answers = futures_util::stream::unfold(Some((inbound, step)), |state| async move {
         let (mut inbound, mut step) = state?;
         match inbound.message().await {
-            Ok(Some(req)) => match step(req) {
+            Ok(Some(req)) => match step(req).await {
                 Ok(resp) => Some((Ok(resp), Some((inbound, step)))),
                 Err(e) => Some((Err(e), None)),
             },
@@ -125,7 +165,7 @@ impl Host {
         &self,
         solver: &Hosted<S>,
         mut inbound: tonic::Streaming<Req>,
-        advance: fn(&Hosted<S>, Req, bool) -> Result<Resp, Status>,
+        advance: fn(&Hosted<S>, Req, bool) -> Answer<Resp>,
     ) -> Result<LockstepStream<Resp>, Status>
     where
         S: Send + 'static,
@@ -140,7 +180,7 @@ impl Host {
         if self.late_stream_headers {
             use futures_util::StreamExt;
             let Some(first) = inbound.message().await? else { return Ok(Box::pin(futures_util::stream::empty())) };
-            let first = step(first)?;
+            let first = step(first).await?;
             return Ok(Box::pin(futures_util::stream::once(async move { Ok(first) }).chain(lockstep(inbound, step))));
         }
         Ok(lockstep(inbound, step))
@@ -155,10 +195,9 @@ impl Host {
 
 /// The `main` of a solver binary: parses its command line (`ServeArgs`,
 /// with `about` as its help), builds its service from the [`Host`], and
-/// serves it with [`serve`]; one thread serves the RPCs and is also the
-/// solver pool's worker 0 ([`solver_pool`]), so an Advance is read,
-/// computed and answered on the thread that parked on the socket. A failure
-/// to serve is printed under `program` and exits 1.
+/// serves it with [`serve`]; one thread serves the RPCs, the solver pool's
+/// threads ([`solver_pool`]) compute the steps. A failure to serve is
+/// printed under `program` and exits 1.
 pub async fn main<Svc>(program: &'static str, about: &'static str, service: impl FnOnce(Host) -> Svc)
 where
     Svc: tonic::codegen::Service<tonic::codegen::http::Request<tonic::body::Body>, Response = tonic::codegen::http::Response<tonic::body::Body>, Error = std::convert::Infallible>

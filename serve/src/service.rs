@@ -48,20 +48,22 @@ macro_rules! solver_service {
         }
 
         /// One Advance streamed: the step inside the solver's pool.
-        fn advance(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool) -> Result<$response, ::tonic::Status> {
+        fn advance(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool) -> $crate::Answer<$response> {
             advance_by(solver, r, answer_probes, None)
         }
 
-        /// One Advance; a unary call's deadline (`grpc-timeout`) is checked
-        /// between the substeps.
-        fn advance_by(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool, deadline: Option<::std::time::Instant>) -> Result<$response, ::tonic::Status> {
-            solver.step(|s| {
-                s.set_deadline(deadline);
+        /// One Advance in the solver's pool; a unary call's deadline
+        /// (`grpc-timeout`) and its cancellation are checked between the
+        /// substeps.
+        fn advance_by(solver: &$crate::Hosted<$solver>, r: $request, answer_probes: bool, deadline: Option<::std::time::Instant>) -> $crate::Answer<$response> {
+            let solver = solver.clone();
+            Box::pin(async move { solver.advance(deadline, move |s, stop| {
+                s.set_deadline(stop);
                 ::cosim_proto::Retake::take(s, r.take).map_err(status)?;
                 let (sent, stable_dt, stats) = s.advance(r.t, r.dt, r.$partner.as_ref()).map_err(status)?;
                 let probes = (r.probes && answer_probes).then(|| cosim_proto::ProbeValues { values: s.probe_values() });
                 Ok($response { $sent: Some(sent), stable_dt, stats: Some(stats), probes })
-            })
+            }).await })
         }
 
         #[::tonic::async_trait]
@@ -77,7 +79,7 @@ macro_rules! solver_service {
 
             async fn advance(&self, req: ::tonic::Request<$request>) -> Result<::tonic::Response<$response>, ::tonic::Status> {
                 let deadline = cosim_proto::grpc_deadline(req.metadata().get("grpc-timeout").and_then(|v| v.to_str().ok()));
-                advance_by(&self.solver, req.into_inner(), self.host.advance_probes, deadline).map(::tonic::Response::new)
+                advance_by(&self.solver, req.into_inner(), self.host.advance_probes, deadline).await.map(::tonic::Response::new)
             }
 
             type AdvanceStreamStream = $crate::LockstepStream<$response>;

@@ -2,8 +2,8 @@
 
 use cosim_proto::{solid_solver_server::SolidSolverServer, MAX_MESSAGE_BYTES};
 
-// One thread (`cosim_serve::main`): the exchange's latency is most of the
-// coordination cost, and a step handed to another thread adds two wake-ups.
+// One thread serves the RPCs (`cosim_serve::main`); the steps run in the
+// solver's pool, so that this thread stays free to see a call cancelled.
 #[tokio::main(flavor = "current_thread")]
 async fn main() {
     cosim_serve::main("solid-server", "TLSPH solid solver, served over gRPC (cosim.v1.SolidSolver)", |host| {

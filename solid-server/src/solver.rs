@@ -79,7 +79,7 @@ pub struct SolidSolver {
     blow_up: Option<BlowUp>,
     /// When the Advance in progress must stop (the call's deadline), and
     /// why the solver stopped if one did.
-    deadline: Option<Instant>,
+    deadline: cosim_proto::StopWhen,
     halted: Option<String>,
     /// Step bound from the discrete stiffness (second-order gradient or
     /// mirror clamp only).
@@ -338,8 +338,8 @@ impl SolidSolver {
             }
         }
         let start = Instant::now();
-        let (deadline, stable) = (self.deadline, self.stable_dt());
-        let stepped = cosim_proto::substeps(self.t, dt, stable, deadline, |h, t| {
+        let (deadline, stable) = (self.deadline.clone(), self.stable_dt());
+        let stepped = cosim_proto::substeps(self.t, dt, stable, &deadline, |h, t| {
             let bad = self.substep(h);
             let blow_up = self.check_blow_up(bad);
             if blow_up.is_none() {
@@ -360,7 +360,7 @@ impl SolidSolver {
     }
 
     /// The deadline of the next Advance (None: none), checked between its substeps.
-    pub fn set_deadline(&mut self, d: Option<Instant>) {
+    pub fn set_deadline(&mut self, d: cosim_proto::StopWhen) {
         self.deadline = d;
     }
 

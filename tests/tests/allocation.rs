@@ -4,8 +4,8 @@
 //! kinematics, the stats). Counted by a global allocator over the coupled
 //! hydrostatic plate (fluid with walls and the solid's coupling particles,
 //! the solid sub-cycling under the fluid's loads), run inside a solver pool
-//! as the servers run it (`cosim_serve::solver_pool`: the calling thread is
-//! the pool's worker 0; a call from outside a pool would hand each parallel
+//! as the servers run it (`cosim_serve::solver_pool`, the step on one of its
+//! workers; a call from outside a pool would hand each parallel
 //! loop to the pool through its injection queue, which allocates a block
 //! every 63 jobs). One test in this binary, so no other test's allocations
 //! are counted.

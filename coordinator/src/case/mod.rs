@@ -96,7 +96,7 @@ fn first_non_finite(v: &toml::Value, at: String) -> Option<(String, f64)> {
 
 /// Reads, overrides, parses and validates a case file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|e| err(path, "-", format!("cannot read: {e}")))?;
+    let text = crate::files::read_regular_text(path, crate::files::CASE_MAX_BYTES).map_err(|e| err(path, "-", format!("cannot read: {e}")))?;
     parse(path, text, overrides)
 }
 

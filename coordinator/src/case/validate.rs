@@ -285,6 +285,11 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     for (k, b) in fl.walls.iter().enumerate() {
         ck.region(&format!("fluid.walls[{k}]"), b, Some(&lc.case.domain))?;
     }
+    // The lattices the fluid will lay, counted by their bounds as the
+    // solver counts them at Configure, before any is laid here.
+    let mut laid: Vec<sph::Rect> = fl.blocks.iter().map(|r| sph::Rect::new(r[0], r[1], r[2], r[3])).collect();
+    laid.extend(fl.walls.iter().map(|w| w.shape().bounds()));
+    lattice_size(ck, "fluid.dp", &lc.case.domain, &laid, fl.dp)?;
     // A wall or body that is not a rectangle may not cover fluid: no fluid
     // lattice point of a block inside it.
     let bodies: Vec<(String, super::Region)> = lc.case.solid.iter().flat_map(|s| s.bodies.iter().enumerate().map(|(k, b)| (format!("solid.bodies[{k}]"), b.region()))).collect();
@@ -308,6 +313,14 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         ck.positive("fluid.motion.period", m.period)?;
     }
     Ok(())
+}
+
+/// The particle count and cell grid a spacing gives, within what a solver
+/// takes (`sph::check_lattice_size`, which the built-in solvers apply at
+/// Configure).
+fn lattice_size(ck: &Checks, key: &str, domain: &R4, laid: &[sph::Rect], dp: f64) -> Result<(), CaseError> {
+    let d = sph::Rect::new(domain[0], domain[1], domain[2], domain[3]);
+    sph::check_lattice_size(&d, laid, dp).map_err(|e| err(ck.file, key, e))
 }
 
 fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
@@ -343,6 +356,8 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
             ck.positive(&key("thickness"), b.thickness).map_err(|e| CaseError { reason: format!("{} (plane stress needs the thickness)", e.reason), ..e })?;
         }
     }
+    let laid: Vec<sph::Rect> = s.bodies.iter().map(|b| b.region().shape().bounds()).collect();
+    lattice_size(ck, "solid.dp", &lc.case.domain, &laid, s.dp)?;
     for (k, r) in s.clamps.iter().enumerate() {
         // A clamp may reach past the domain: it only selects particles.
         ck.region(&format!("solid.clamps[{k}]"), r, None)?;

@@ -185,7 +185,7 @@ pub fn diff(a: &Path, b: &Path) -> Result<Diff, String> {
 
 pub fn write_csv(path: &Path, curve: &[Divergence]) -> Result<(), String> {
     let err = |e: std::io::Error| format!("{}: {e}", path.display());
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
+    let mut f = std::io::BufWriter::new(crate::files::create(path)?);
     writeln!(f, "t [s],step,kinematics max relative difference,loads max relative difference").map_err(err)?;
     for c in curve {
         writeln!(f, "{},{},{},{}", c.t, c.step, c.kinematics, c.loads).map_err(err)?;
@@ -201,6 +201,7 @@ pub fn plot(path: &Path, title: &str, curve: &[Divergence]) -> Result<(), String
     let (k, l) = (pts(|c| c.kinematics), pts(|c| c.loads));
     let (tmin, tmax) = (curve.first().map_or(0.0, |c| c.t), curve.last().map_or(1.0, |c| c.t));
     let (lo, hi) = k.iter().chain(&l).fold((1e-16f64, 1e-15f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    crate::files::check_output(path)?;
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)

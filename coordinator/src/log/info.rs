@@ -91,7 +91,8 @@ pub fn info(path: &Path) -> Result<Info, String> {
         End::Cut(e) => {
             let _ = writeln!(w, "cut off: {n} whole steps recovered{}; the rest is lost ({e})", last.map(|l| format!(", up to step {} (t = {} s)", l.step, l.t + l.dt)).unwrap_or_default());
         }
-        End::Reading => {}
+        // (next_step stops a damaged log with its error.)
+        End::Reading | End::Damaged(_) => {}
     }
     Ok(Info { text: o, steps: n, complete })
 }

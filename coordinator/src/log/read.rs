@@ -45,6 +45,11 @@ pub enum End {
     /// Cut off (the writer killed): the reader's error past the last
     /// complete chunk.
     Cut(String),
+    /// Damaged: a record whose checksum or length is wrong (a flipped bit,
+    /// a file overwritten in part), named with the reader's error. No tool
+    /// reads past it, so a damaged chunk is never taken for a solver's
+    /// divergence.
+    Damaged(String),
 }
 
 pub struct LogSteps {
@@ -54,6 +59,8 @@ pub struct LogSteps {
     /// A resumed run's log: the checkpoint it started from.
     pub resumed_from: Option<pb::Checkpoint>,
     packed: bool,
+    /// The file ends with the MCAP closing magic.
+    finished: bool,
     history: [History; 3],
     /// The header of the next step, read ahead.
     header: Option<pb::StepHeader>,
@@ -65,14 +72,27 @@ pub struct LogSteps {
 impl LogSteps {
     /// Opens a log and reads its configuration (the messages before the first step).
     pub fn open(log: &Path) -> Result<LogSteps, String> {
-        let f = std::fs::File::open(log).map_err(|e| format!("{}: {e}", log.display()))?;
-        let msgs = mcap::io::MessageReader::new(BufReader::with_capacity(1 << 20, f));
+        let (f, len) = crate::files::open_regular(log, u64::MAX)?;
+        // A log whose last bytes are the closing magic was finished: a record
+        // that then ends early was damaged, not cut by a kill.
+        let finished = ends_with_magic(&f, len);
+        // Every chunk's CRC checked before any of its messages is taken, and
+        // no record or chunk taken longer than the file could hold (a
+        // flipped length bit would otherwise ask for terabytes).
+        let limit = (len.saturating_mul(16)).max(256 << 20).min(usize::MAX as u64) as usize;
+        let options = mcap::sans_io::LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(limit);
+        let msgs = mcap::io::MessageReader::new_with_options(BufReader::with_capacity(1 << 20, f), options);
         let mut s = LogSteps {
             path: log.display().to_string(),
             msgs,
             config: None,
             resumed_from: None,
             packed: false,
+            finished,
             history: Default::default(),
             header: None,
             end: End::Reading,
@@ -90,6 +110,9 @@ impl LogSteps {
                 s.header = Some(s.decode(&topic, &d)?);
             }
         }
+        if let End::Damaged(e) = &s.end {
+            return Err(format!("{}: damaged: {e}", s.path));
+        }
         if s.config.is_none() {
             return Err(format!("{}: no /config message before the first step{}", s.path, s.end_note()));
         }
@@ -100,6 +123,7 @@ impl LogSteps {
     pub fn end_note(&self) -> String {
         match &self.end {
             End::Cut(e) => format!(" (the log is cut off: {e})"),
+            End::Damaged(e) => format!(" (the log is damaged: {e})"),
             _ => String::new(),
         }
     }
@@ -118,7 +142,8 @@ impl LogSteps {
                 None
             }
             Some(Err(e)) => {
-                self.end = End::Cut(e.to_string());
+                let cut = matches!(e, mcap::McapError::UnexpectedEof) && !self.finished;
+                self.end = if cut { End::Cut(e.to_string()) } else { End::Damaged(damage(&e)) };
                 None
             }
             Some(Ok(m)) => {
@@ -147,8 +172,17 @@ impl LogSteps {
 
     /// The next step with the data logged for it, or None after the last
     /// complete one (a step the cut left without its solid's answer is not
-    /// returned).
+    /// returned); Err at a damaged record.
     pub fn next_step(&mut self) -> Result<Option<Step>, String> {
+        let step = self.read_step();
+        if let End::Damaged(e) = &self.end {
+            let at = self.counts.values().sum::<u64>();
+            return Err(format!("{}: damaged after its {at}th message: {e}", self.path));
+        }
+        step
+    }
+
+    fn read_step(&mut self) -> Result<Option<Step>, String> {
         let Some(header) = self.header.take() else { return Ok(None) };
         let mut s = Step { header, ..Default::default() };
         while let Some((topic, d)) = self.next_message() {
@@ -169,5 +203,24 @@ impl LogSteps {
         let whole = self.end == End::Complete
             || [(self.config().fluid.is_some(), s.fluid_stats.is_some()), (self.config().solid.is_some(), s.solid_stats.is_some())].iter().all(|&(needed, got)| !needed || got);
         Ok(whole.then_some(s))
+    }
+}
+
+/// Whether the file's last 8 bytes are MCAP's magic.
+fn ends_with_magic(f: &std::fs::File, len: u64) -> bool {
+    use std::os::unix::fs::FileExt;
+    let mut tail = [0u8; 8];
+    len >= 8 && f.read_exact_at(&mut tail, len - 8).is_ok() && tail == mcap::MAGIC
+}
+
+/// What a reader's error says of the damage, in words.
+fn damage(e: &mcap::McapError) -> String {
+    use mcap::McapError as E;
+    match e {
+        E::BadChunkCrc { .. } => format!("a chunk's contents do not match its CRC ({e})"),
+        E::BadDataCrc { .. } | E::BadSummaryCrc { .. } => format!("a section does not match its CRC ({e})"),
+        E::RecordTooLarge { .. } | E::ChunkTooLarge(_) | E::BadChunkLength { .. } => format!("a record states a length the file cannot hold ({e})"),
+        E::UnexpectedEof => "a record runs past the end of a finished file (its length is wrong)".into(),
+        _ => format!("a record does not parse ({e})"),
     }
 }

@@ -14,7 +14,6 @@ use crate::log::packed::{self, History};
 use bytes::Bytes;
 use prost::Message;
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 use std::sync::mpsc::{sync_channel, RecvTimeoutError, SyncSender};
@@ -125,7 +124,7 @@ impl RunLog {
     /// A log at `path`; the interface's point cloud every `view_interval`
     /// of simulated time (at the step that reaches it).
     pub fn create(path: &Path, compression: Option<mcap::Compression>, view_interval: f64) -> Result<RunLog, String> {
-        let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let file = crate::files::create(path)?;
         let (tx, rx) = sync_channel::<Vec<Cmd>>(16);
         let path_s = path.display().to_string();
         let thread = std::thread::Builder::new()

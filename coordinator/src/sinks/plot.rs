@@ -31,6 +31,7 @@ pub struct Axes {
 pub fn plot(path: &Path, title: &str, axes: &Axes, ts: &[f64], vs: &[f64], refs: &[(String, Vec<(f64, f64)>)], band: Option<&BandCheck>, expect: Option<f64>) -> Result<(), String> {
     use plotters::prelude::*;
     ensure_font()?;
+    crate::files::check_output(path)?;
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (tmin, tmax) = (ts.first().copied().unwrap_or(0.0), ts.last().copied().unwrap_or(0.0));

@@ -12,14 +12,14 @@ pub struct ProbeCsv {
 
 impl ProbeCsv {
     pub fn create(path: &Path, headers: &[String]) -> std::io::Result<ProbeCsv> {
-        let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
+        let mut file = std::io::BufWriter::new(crate::files::create_io(path)?);
         writeln!(file, "t [s],{}", headers.join(","))?;
         Ok(ProbeCsv { file, path: path.to_path_buf() })
     }
     /// Opens a probe CSV to go on after its first `len` bytes (a resumed
     /// run: what the killed one wrote after its checkpoint is cut).
     pub fn append(path: &Path, len: u64) -> std::io::Result<ProbeCsv> {
-        let f = std::fs::OpenOptions::new().write(true).open(path)?;
+        let f = crate::files::reopen(path).map_err(std::io::Error::other)?;
         if f.metadata()?.len() < len {
             return Err(std::io::Error::other(format!("{}: shorter than the checkpoint's {len} bytes", path.display())));
         }

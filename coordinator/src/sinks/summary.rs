@@ -274,7 +274,7 @@ impl RunSummary {
     pub fn write(&self, out: &Path) -> Result<(), String> {
         let path = out.join("summary.json");
         let text = serde_json::to_string_pretty(self).map_err(|e| format!("{}: {e}", path.display()))?;
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
+        crate::files::write(&path, text)
     }
 
     pub fn read(out: &Path) -> Result<RunSummary, String> {

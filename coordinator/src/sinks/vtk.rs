@@ -64,8 +64,8 @@ impl Drop for VtkWriter {
 /// vector point data.
 pub fn write_vtu(path: &Path, format: VtkFormat, x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> std::io::Result<()> {
     match format {
-        VtkFormat::Ascii => std::fs::write(path, vtu_ascii(x, y, scalars, vectors)),
-        VtkFormat::Binary => std::fs::write(path, vtu_binary(x, y, scalars, vectors)),
+        VtkFormat::Ascii => crate::files::write_io(path, vtu_ascii(x, y, scalars, vectors)),
+        VtkFormat::Binary => crate::files::write_io(path, vtu_binary(x, y, scalars, vectors)),
     }
 }
 
@@ -188,7 +188,7 @@ impl Pvd {
             let _ = writeln!(s, "<DataSet timestep=\"{t}\" file=\"{f}\"/>");
         }
         s.push_str("</Collection>\n</VTKFile>\n");
-        std::fs::write(path, s)
+        crate::files::write_io(path, s)
     }
 }
 

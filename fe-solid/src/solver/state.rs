@@ -22,7 +22,7 @@ impl FeSolver {
         let mut a = StateArrays::default();
         a.put("x", xy(&self.x)).put("v", xy(&self.v)).put("a", xy(&self.a)).put("fluid", xy(&self.fluid)).put("t", [self.t]);
         a.put_integers("step", [self.step]);
-        SolverState { format: FORMAT.into(), version: VERSION, t: self.t, step: self.step, config_digest: self.config_digest(), data: a.encode_to_vec() }
+        SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
     }
 
     pub fn restore_state(&mut self, s: &SolverState) -> Result<f64, FeError> {

@@ -62,7 +62,24 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
             return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
         }
     }
-    let filled: Vec<Rect> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
+    // Every block and wall shape is counted by its bounds (what `fill`
+    // lays its lattice over) and must lie in the domain (the walls' reach
+    // is flood-filled over their bounds), before anything is allocated.
+    let mut filled: Vec<Rect> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
+    for (k, s) in cfg.wall_shapes.iter().enumerate() {
+        let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
+        if let Some(why) = shape.invalid() {
+            return bad(format!("wall_shapes[{k}]: {why}"));
+        }
+        filled.push(shape.bounds());
+    }
+    let (nf, nw) = (cfg.fluid_blocks.len(), cfg.wall_blocks.len());
+    for (k, r) in filled.iter().enumerate().skip(nf) {
+        if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
+            let which = if k < nf + nw { format!("wall_blocks[{}]", k - nf) } else { format!("wall_shapes[{}]", k - nf - nw) };
+            return bad(format!("{which} {r:?} lies outside the domain {domain:?}"));
+        }
+    }
     sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
     let g = [cfg.gravity_x, cfg.gravity_y];
     let gnorm = (g[0] * g[0] + g[1] * g[1]).sqrt();
@@ -228,7 +245,7 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
         wall_reaction: [0.0; 2],
         reaction: Vec::new(),
         blow_up: None,
-        deadline: None,
+        deadline: Default::default(),
         halted: None,
         solid_exchange: (0.0, Vec::new()),
         mass_by_id,

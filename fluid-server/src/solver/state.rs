@@ -41,7 +41,7 @@ impl FluidSolver {
         a.put("loads_pressure", self.loads.pressure.iter().copied());
         a.put("loads_force_x", self.loads.force_x.iter().copied());
         a.put("loads_force_y", self.loads.force_y.iter().copied());
-        SolverState { format: FORMAT.into(), version: VERSION, t: self.t, step: self.step, config_digest: self.config_digest(), data: a.encode_to_vec() }
+        SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
     }
 
     /// Takes a state SaveState gave under the same configuration; the stable

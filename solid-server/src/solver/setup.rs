@@ -312,7 +312,7 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
         step: 0,
         domain,
         blow_up: None,
-        deadline: None,
+        deadline: Default::default(),
         halted: None,
         kept: None,
         dt_eigen: None,

@@ -28,7 +28,7 @@ impl SolidSolver {
         let mut a = StateArrays::default();
         a.put("x", xy(&self.x)).put("v", xy(&self.v)).put("a", xy(&self.a)).put("fluid_acc", xy(&self.fluid_acc)).put("t", [self.t]);
         a.put_integers("step", [self.step]);
-        SolverState { format: FORMAT.into(), version: VERSION, t: self.t, step: self.step, config_digest: self.config_digest(), data: a.encode_to_vec() }
+        SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
     }
 
     /// Takes a state SaveState gave under the same configuration; the stable
