@@ -1,4 +1,4 @@
-"""Checks a cosim log with the stock Python MCAP tools (tests/tests/log_tools.rs
+"""Checks a cosim log with the stock Python MCAP tools (tests/tests/suite/log_tools.rs
 runs it): the Foxglove view topic decodes against the published schema name
 foxglove.PointCloud with the fields it declares, and the exchange topics
 unpack to SolidKinematics and FluidLoads of the coupling set's length whose

@@ -1,4 +1,4 @@
-mod common;
+use crate::common;
 use common::*;
 use cosim_proto::PairSweep;
 use wcsph::FluidSolver;
@@ -166,7 +166,7 @@ fn dam_break_fronts(cfl: f64) -> Vec<(f64, f64, f64)> {
     cfg.fluid_blocks.push(prect(0.0, 0.0, a, 2.0 * a));
     cfg.probes.push(probe("front", cosim_proto::ProbeKind::ProbeFrontX, 0.0, 0.0));
     let mut s = FluidSolver::new(cfg).unwrap();
-    let exp: Vec<(f64, f64)> = include_str!("../../cases/reference/martin_moyce1952_n2_2_a2.25in.tsv")
+    let exp: Vec<(f64, f64)> = include_str!("../../../cases/reference/martin_moyce1952_n2_2_a2.25in.tsv")
         .lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {

@@ -1,6 +1,6 @@
 //! The check that no fluid particle enters the solid (`fluid_inside_solid`):
 //! which particle it names, and what decided.
-mod common;
+use crate::common;
 use common::*;
 use cosim_proto::SolidKinematics;
 use wcsph::FluidSolver;

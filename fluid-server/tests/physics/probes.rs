@@ -4,7 +4,7 @@
 //! average of the one-sided neighbourhood is off by about the pressure's
 //! change over a smoothing length.
 
-mod common;
+use crate::common;
 use common::*;
 use cosim_proto::ProbeKind;
 use wcsph::FluidSolver;

@@ -1,7 +1,7 @@
 //! The coupled scheme through the two libraries (no network): the staggered
 //! loop of the paper's section 4, driven the way the coordinator drives it.
 
-mod common;
+use crate::common;
 
 use common::{scene, solvers};
 use cosim_proto::*;

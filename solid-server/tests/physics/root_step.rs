@@ -1,4 +1,4 @@
-mod common;
+use crate::common;
 use common::*;
 use cosim_proto::{Clamp, Load, ProbeKind, SolidBody, SolidMaterial};
 use tlsph::SolidSolver;

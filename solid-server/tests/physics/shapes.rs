@@ -5,7 +5,7 @@
 //! n . r^ 0.943, lift -0.70 % of the particles' area, sum of Delta s 6.3 %
 //! over the layer's circle.
 
-mod common;
+use crate::common;
 use common::*;
 use cosim_proto::shape::Kind;
 use cosim_proto::{Circle, Polygon, Shape, SolidBody, SolidConfig, SolidMaterial};

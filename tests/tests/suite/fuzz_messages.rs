@@ -4,7 +4,7 @@
 //! steps and partner data. Every call must answer Ok or an error, never
 //! panic; an Advance that is refused leaves the solver usable.
 
-mod common;
+use crate::common;
 
 use common::scene;
 use cosim_proto::*;

@@ -1,0 +1,8 @@
+//! The fluid-server library's tests, one binary (one link instead of one per file).
+
+mod common;
+mod conservation;
+mod hydrostatic;
+mod penetration;
+mod probes;
+mod state;
