@@ -207,6 +207,10 @@ async fn connect(name: &str, addr: &str, service: &str, token: Token, tls: Optio
             Ok(Err(e)) if e.code() == tonic::Code::NotFound => {
                 return Err(unhealthy(format!("its health service does not know `{service}`: a solver must report that service SERVING (grpc.health.v1.Health)")));
             }
+            // A wrong or missing token does not mend itself either: final at once.
+            Ok(Err(e)) if e.code() == tonic::Code::Unauthenticated => {
+                return Err(unhealthy(format!("it refused the run's token: {} (the server must be started with the token the case's [external] entry gives it)", e.message())));
+            }
             Ok(Err(e)) if e.code() == tonic::Code::Unimplemented => {
                 return Err(unhealthy(format!("it serves no health service (grpc.health.v1.Health, which must report `{service}` SERVING)")));
             }

@@ -391,6 +391,7 @@ fn run_cmd(path: Option<&std::path::Path>, out: Option<PathBuf>, set: &[String],
                     _ => 130,
                 },
                 Exit::Error => 1,
+                Exit::Refused => 2,
             }
         }
         Err(e) => fail(1, e),

@@ -176,6 +176,20 @@ impl Participant {
     }
 
     /// One unary call of `method`; its error names the server.
+    /// Configure: as [`Self::call`], and whether the solver refused the
+    /// configuration itself (INVALID_ARGUMENT: a bad case, not a failure).
+    pub async fn configure<Req, Resp>(&mut self, req: Req) -> Result<Resp, (bool, String)>
+    where
+        Req: prost::Message + Send + Sync + 'static,
+        Resp: prost::Message + Default + Send + Sync + 'static,
+    {
+        match self.unary("Configure", req).await {
+            Some(Ok(r)) => Ok(r),
+            Some(Err(status)) => Err((status.code() == tonic::Code::InvalidArgument, self.explain("Configure", &status))),
+            None => Err((false, self.late("Configure"))),
+        }
+    }
+
     pub async fn call<Req, Resp>(&mut self, method: &str, req: Req) -> Result<Resp, String>
     where
         Req: prost::Message + Send + Sync + 'static,

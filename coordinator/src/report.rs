@@ -34,6 +34,7 @@ pub fn run(s: &RunSummary, out: &Path) {
     match (&s.exit, &s.blow_up) {
         (Exit::BlowUp, Some(b)) => eprintln!("error: run stopped: {b}"),
         (Exit::Interrupted, _) => eprintln!("error: run stopped by {}; the log and outputs so far are closed", s.signal.as_deref().unwrap_or("a signal")),
+        (Exit::Refused, _) => eprintln!("error: {}", s.error.as_deref().unwrap_or("a solver refused the case")),
         _ => {}
     }
 }

@@ -94,7 +94,10 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     });
     let mut solid_configured = None;
     if let (Some(p), Some(cfg)) = (s.solid.as_mut(), solid_cfg.clone()) {
-        let r: pb::SolidConfigureResponse = p.call("Configure", cfg).await.map_err(refused(Role::Solid))?;
+        let r: pb::SolidConfigureResponse = p.configure(cfg).await.map_err(|(bad, e)| {
+            sum.exit = if bad { Exit::Refused } else { sum.exit };
+            refused(Role::Solid)(e)
+        })?;
         (sum.solid.particles, stable.solid, sum.solid.sound_speed) = (r.solid_particles, r.stable_dt, r.sound_speed);
         sum.steps.coupling_particles = r.coupling.as_ref().map_or(0, |k| k.x.len() as u64);
         solid_configured = Some(r);
@@ -104,7 +107,10 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
     let mut fluid_configured = None;
     if let (Some(p), Some(cfg)) = (s.fluid.as_mut(), fluid_cfg.as_mut()) {
         cfg.solid = Some(kin.clone());
-        let r: pb::FluidConfigureResponse = p.call("Configure", cfg.clone()).await.map_err(refused(Role::Fluid))?;
+        let r: pb::FluidConfigureResponse = p.configure(cfg.clone()).await.map_err(|(bad, e)| {
+            sum.exit = if bad { Exit::Refused } else { sum.exit };
+            refused(Role::Fluid)(e)
+        })?;
         (sum.fluid.particles, sum.fluid.walls, stable.fluid, sum.fluid.sound_speed) = (r.fluid_particles, r.wall_particles, r.stable_dt, r.sound_speed);
         fluid_configured = Some(r);
     }
@@ -155,10 +161,18 @@ pub async fn run_case(lc: &LoadedCase, out: &Path, quiet: bool, resume: Option<p
     sum.timing.wall_seconds = wall0.elapsed().as_secs_f64();
     sum.timing.host = host0.zip(crate::hostcpu::read()).and_then(|(a, b)| crate::hostcpu::share(&a, &b));
     if let Err(e) = &result {
-        (sum.exit, sum.error) = (Exit::Error, Some(e.clone()));
+        sum.exit = if sum.exit == Exit::Refused { Exit::Refused } else { Exit::Error };
+        sum.error = Some(e.clone());
     }
-    sum.write(out)?;
-    result.map(|()| sum)
+    // The run's own error first: a summary that cannot be written either
+    // (a full disk) must not hide what failed before it.
+    match (result, sum.write(out)) {
+        (Err(e), Err(w)) => Err(format!("{e} (summary.json not written either: {w})")),
+        (Err(e), Ok(())) if sum.exit == Exit::Refused => Ok(RunSummary { error: Some(e), ..sum }),
+        (Err(e), Ok(())) => Err(e),
+        (Ok(()), Err(w)) => Err(w),
+        (Ok(()), Ok(())) => Ok(sum),
+    }
 }
 
 /// The run proper: configure (and restore a checkpoint's states), then from

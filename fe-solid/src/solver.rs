@@ -114,6 +114,9 @@ impl FeSolver {
         }
         let mut rects = Vec::new();
         let mut materials = Vec::new();
+        for (name, n) in [("bodies", cfg.bodies.len()), ("clamps", cfg.clamps.len()), ("loads", cfg.loads.len()), ("probes", cfg.probes.len())] {
+            bounds::items(name, n).map_err(FeError::Config)?;
+        }
         for (b, body) in cfg.bodies.iter().enumerate() {
             if body.shape.is_some() {
                 return bad(format!("bodies[{b}]: fe-solid meshes rectangles only (its Describe does not list \"shapes\")"));

@@ -188,6 +188,18 @@ impl ProbeKind {
         ProbeKind::ProbeFluidForceY,
         ProbeKind::ProbeFluidMoment,
     ];
+    /// The kinds a fluid solver answers.
+    pub const FLUID: [ProbeKind; 3] = [ProbeKind::ProbeSurfaceElevation, ProbeKind::ProbePressure, ProbeKind::ProbeFrontX];
+
+    /// Configure's check of a probe's kind against the kinds a solver
+    /// answers (`kinds`): an unknown or another solver's kind would read NaN.
+    pub fn answered(kind: i32, kinds: &[ProbeKind], k: usize) -> Result<(), String> {
+        match ProbeKind::try_from(kind) {
+            Ok(p) if kinds.contains(&p) => Ok(()),
+            Ok(p) => Err(format!("probes[{k}]: {} is not a kind this solver answers ({})", p.as_str_name(), kinds.iter().map(|k| k.as_str_name()).collect::<Vec<_>>().join(", "))),
+            Err(_) => Err(format!("probes[{k}]: unknown probe kind {kind}")),
+        }
+    }
     /// The lattice-pair stretches (2.1), which the TLSPH solid answers.
     pub const PAIR_STRETCH: [ProbeKind; 2] = [ProbeKind::ProbePairStretchMin, ProbeKind::ProbePairStretchMax];
 }
@@ -459,6 +471,19 @@ pub mod bounds {
     pub const CFL: Range = 1e-3..=2.0;
     /// The fluid lattice's jitter, of dp.
     pub const JITTER: Range = 0.0..=0.25;
+    /// The most bodies, clamps, loads, wall shapes or probes a configuration
+    /// lists (each is checked and laid one by one: 30 000 bodies kept a
+    /// Configure busy for a minute past its deadline).
+    pub const MAX_ITEMS: usize = 1000;
+
+    /// `name` lists at most [`MAX_ITEMS`].
+    pub fn items(name: &str, n: usize) -> Result<(), String> {
+        if n <= MAX_ITEMS {
+            Ok(())
+        } else {
+            Err(format!("{name} lists {n} entries, more than the {MAX_ITEMS} a configuration may have"))
+        }
+    }
     /// Young's modulus, Pa.
     pub const YOUNGS_MODULUS: Range = 1e-3..=1e13;
     /// The solid's hourglass coefficient.

@@ -40,18 +40,21 @@ pub const MAX_PARTICLES: f64 = 2.0e7;
 /// walls or bodies) hold at most [`MAX_PARTICLES`]; the error gives the count
 /// and what to change.
 pub fn check_lattice_size(domain: &Rect, blocks: &[Rect], dp: f64) -> Result<(), String> {
+    // (Numbers as a person writes them: 1e-300, not its 300 digits.)
+    let shown = |v: f64| if v == 0.0 || (1e-4..1e6).contains(&v.abs()) { format!("{v}") } else { format!("{v:e}") };
     let sites = |r: &Rect| (r.width() / dp) * (r.height() / dp);
     let d = sites(domain);
     if !(d.is_finite() && d <= MAX_DOMAIN_SITES) {
         return Err(format!(
-            "dp = {dp} puts {d:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} its cell grid is sized for: use a larger dp or a smaller domain",
-            domain.width(),
-            domain.height()
+            "dp = {} puts {d:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} its cell grid is sized for: use a larger dp or a smaller domain",
+            shown(dp),
+            shown(domain.width()),
+            shown(domain.height())
         ));
     }
     let n: f64 = blocks.iter().map(sites).sum();
     if n > MAX_PARTICLES {
-        return Err(format!("dp = {dp} fills the blocks with {n:.3e} particles, more than the {MAX_PARTICLES:.0e} a run is sized for (some 14 GB): use a larger dp"));
+        return Err(format!("dp = {} fills the blocks with {n:.3e} particles, more than the {MAX_PARTICLES:.0e} a run is sized for (some 14 GB): use a larger dp", shown(dp)));
     }
     Ok(())
 }

@@ -51,7 +51,7 @@ impl Checks<'_> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(err(self.file, key, format!("must be > 0, got {v}")))
+            Err(err(self.file, key, format!("must be > 0, got {}", cosim_proto::bounds::shown(v))))
         }
     }
     /// Within the range the built-in solvers take (`cosim_proto::bounds`).
@@ -62,7 +62,7 @@ impl Checks<'_> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(err(self.file, key, format!("must be >= 0, got {v}")))
+            Err(err(self.file, key, format!("must be >= 0, got {}", cosim_proto::bounds::shown(v))))
         }
     }
     /// A name that is a file-name stem and a CSV field as it stands:
@@ -275,6 +275,10 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     for (k, b) in fl.blocks.iter().enumerate() {
         let key = format!("fluid.blocks[{k}]");
         ck.rect_in_domain(&key, b, &lc.case.domain)?;
+        let across = [b[2] - b[0], b[3] - b[1]].map(|l| sph::lattice::cells_across(l, fl.dp));
+        if across.iter().any(|&n| n < 2) {
+            return Err(err(ck.file, "fluid.dp", format!("{} puts {} x {} particles in fluid.blocks[{k}] {b:?}: a block needs at least 2 across each way (use a smaller dp)", cosim_proto::bounds::shown(fl.dp), across[0], across[1])));
+        }
         if let Some(t) = &fl.tank {
             let tr = [t.origin[0], t.origin[1], t.origin[0] + t.width, t.origin[1] + t.height];
             if !inside(b, &tr) {
@@ -357,6 +361,13 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         }
     }
     let laid: Vec<sph::Rect> = s.bodies.iter().map(|b| b.region().shape().bounds()).collect();
+    if let Some(m) = &s.initial_velocity {
+        ck.positive("solid.initial_velocity.length", m.length)?;
+        let (a, b) = (m.x_clamp, m.x_clamp + m.length);
+        if !laid.iter().any(|r| r.x1 > a && r.x0 < b) {
+            return Err(err(ck.file, "solid.initial_velocity.x_clamp", format!("the mode's span x = {} to {} meets no body: no particle would be given a velocity", cosim_proto::bounds::shown(a), cosim_proto::bounds::shown(b))));
+        }
+    }
     lattice_size(ck, "solid.dp", &lc.case.domain, &laid, s.dp)?;
     for (k, r) in s.clamps.iter().enumerate() {
         // A clamp may reach past the domain: it only selects particles.
@@ -378,6 +389,11 @@ fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         for (n, v, lo, hi) in [("x", p.x, d[0], d[2]), ("y", p.y, d[1], d[3])] {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Err(err(f, &key(n), format!("({}, {}) must be a finite point inside the domain {d:?}", p.x, p.y)));
+            }
+        }
+        for (n, v) in [("scale", p.scale), ("time_scale", p.time_scale)] {
+            if !(v.is_finite() && v != 0.0) {
+                return Err(err(f, &key(n), format!("must be a finite non-zero factor, got {} (0 writes a column of zeros)", cosim_proto::bounds::shown(v))));
             }
         }
         // A scaled value or time is no longer the kind's quantity in the kind's unit.

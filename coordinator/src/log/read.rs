@@ -142,7 +142,14 @@ impl LogSteps {
                 None
             }
             Some(Err(e)) => {
-                let cut = matches!(e, mcap::McapError::UnexpectedEof) && !self.finished;
+                // A killed writer leaves its last chunk short: the file ends
+                // inside a record (or inside the chunk's records).
+                let short = match &e {
+                    mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc => true,
+                    mcap::McapError::Io(io) => io.kind() == std::io::ErrorKind::UnexpectedEof,
+                    _ => false,
+                };
+                let cut = short && !self.finished;
                 self.end = if cut { End::Cut(e.to_string()) } else { End::Damaged(damage(&e)) };
                 None
             }

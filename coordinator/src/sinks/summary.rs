@@ -22,6 +22,8 @@ pub enum Exit {
     Interrupted,
     /// A solver failed, died or missed its deadline, or an output could not be written (`error`).
     Error,
+    /// A solver refused the case at Configure (`error`, INVALID_ARGUMENT): a bad case.
+    Refused,
 }
 
 /// A solver's blow-up report, as the run stopped on it.

@@ -63,6 +63,7 @@ pub(super) fn probe_points(cfg: &SolidConfig, mesh: &Mesh, domain: &Rect) -> Res
         if !domain.contains(p.x, p.y) {
             return Err(FeError::Config(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y)));
         }
+        ProbeKind::answered(p.kind, &ProbeKind::SOLID, k).map_err(FeError::Config)?;
         let fitted = matches!(ProbeKind::try_from(p.kind), Ok(ProbeKind::ProbeDisplacementX | ProbeKind::ProbeDisplacementY | ProbeKind::ProbeStressYy | ProbeKind::ProbeVonMises));
         if !(p.interpolate && fitted) {
             out.push(None);

@@ -52,6 +52,9 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
         bounds::check(name, v, r).map_err(FluidError::Config)?;
     }
     bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(FluidError::Config)?;
+    for (name, n) in [("fluid_blocks", cfg.fluid_blocks.len()), ("wall_blocks", cfg.wall_blocks.len()), ("wall_shapes", cfg.wall_shapes.len()), ("probes", cfg.probes.len())] {
+        bounds::items(name, n).map_err(FluidError::Config)?;
+    }
     bounds::length("still_water_level", cfg.still_water_level).map_err(FluidError::Config)?;
     let domain = rect(&cfg.domain).ok_or_else(|| FluidError::Config("domain missing".into()))?;
     if !(domain.width() > 0.0 && domain.height() > 0.0) {
@@ -61,6 +64,7 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
         if !domain.contains(p.x, p.y) {
             return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
         }
+        cosim_proto::ProbeKind::answered(p.kind, &cosim_proto::ProbeKind::FLUID, k).map_err(FluidError::Config)?;
     }
     // Every block and wall shape is counted by its bounds (what `fill`
     // lays its lattice over) and must lie in the domain (the walls' reach

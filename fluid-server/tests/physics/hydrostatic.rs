@@ -26,6 +26,7 @@ fn hydrostatic_column_settles_at_cfl_0_8() {
 /// kernel-gradient correction (option) brings it to 0.38 %, within the
 /// Gaussian's 1 %.
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn kernel_correction_settles_a_wendland_column_to_rho_g_h() {
     let plain = settle_column(0.25, Kernel::WendlandC2, false);
     assert!(plain > 0.02, "uncorrected Wendland error {plain}: the case should need the correction");

@@ -32,6 +32,9 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
     if cfg.bodies.is_empty() {
         return bad("no solid bodies".into());
     }
+    for (name, n) in [("bodies", cfg.bodies.len()), ("clamps", cfg.clamps.len()), ("loads", cfg.loads.len()), ("probes", cfg.probes.len())] {
+        bounds::items(name, n).map_err(SolidError::Config)?;
+    }
     if StressModel::try_from(cfg.stress_model).is_err() {
         return bad(format!("unknown stress_model {}", cfg.stress_model));
     }
@@ -40,6 +43,8 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
         if !domain.contains(p.x, p.y) {
             return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
         }
+        let kinds: Vec<ProbeKind> = ProbeKind::SOLID.iter().chain(&ProbeKind::PAIR_STRETCH).copied().collect();
+        ProbeKind::answered(p.kind, &kinds, k).map_err(SolidError::Config)?;
     }
     let filled: Vec<Rect> = cfg.bodies.iter().filter_map(|b| body_shape(b).map(|s| s.bounds())).collect();
     sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(SolidError::Config)?;

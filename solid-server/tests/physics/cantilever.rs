@@ -111,6 +111,7 @@ fn linear_cantilever_static_deflection() {
 /// coefficient from 0.05 to 0.2) holds down. The continuum (Q9 finite
 /// elements, `python3 tools/fe_reference.py large-paper`) has -0.5632, -0.8313.
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn large_deflection_cantilever_against_elastica() {
     let alpha = 10.0;
     let (ex, ey) = elastica_tip(alpha);

@@ -85,6 +85,7 @@ fn clamped_plate_sags_as_beam_theory() {
 /// +8.6 %; faces midway +3.9 % (the fit cannot move the particles' own
 /// volumes, which still end at the cell boundary 0.3 dp inside the wall).
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn mirror_clamp_faces_may_lie_anywhere_and_be_arcs() {
     let dp = 0.0025;
     let a = 0.3 * dp;

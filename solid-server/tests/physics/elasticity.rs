@@ -106,6 +106,7 @@ fn rigid_rotation_gives_zero_stress() {
 /// Free vibration with artificial viscosity off: total energy within 1 % over
 /// 10 periods (the plate of 5.2 at H/dp = 8, a small amplitude).
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn free_vibration_keeps_its_energy() {
     for (hg, second) in [(0.0, false), (0.05, false), (0.0, true)] {
         let mut plate = oscillating_plate(8.0, |dp| {

@@ -57,6 +57,7 @@ fn timoshenko_period_of_the_plate() {
 /// (Timoshenko's beam, test below, over-shoots the continuum: 73.14.)
 /// The test holds these errors so that a regression fails.
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn plate_period_and_amplitude() {
     let hdp = 10.0;
     let (p, a, steps) = run(oscillating_plate(hdp, paper_solid), 2.2);
@@ -128,6 +129,7 @@ fn plate_period_and_amplitude() {
 /// image, and its force goes back to the fit's particles by the fit's
 /// weights, the chain rule of the constraint).
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn mirror_clamp_conserves_energy_with_its_face_anywhere() {
     let plate = oscillating_plate(10.0, |dp| {
         let mut c = paper_solid(dp);

@@ -21,6 +21,7 @@ fn the_built_in_servers_pass() {
 }
 
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn the_finite_element_solid_passes() {
     let fe = bin_dir().join("fe-solid-server");
     passes(&["solid", "--", fe.to_str().unwrap(), "--port", "0", "--watch-stdin"]);

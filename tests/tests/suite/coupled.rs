@@ -27,6 +27,7 @@ fn coupled_step(f: &mut FluidSolver, s: &mut SolidSolver, kin: &mut SolidKinemat
 const NONLINEAR_SAG: f64 = 5.0016e-3;
 
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn hydrostatic_plate_deflection_against_the_nonlinear_plate() {
     // The shipped case: six particle rows through the plate, the paper's
     // Gaussian with the second-order gradient and the mirror clamp.

@@ -22,25 +22,25 @@ fn bad_case_file_exits_2_naming_the_file_and_the_key() {
 }
 
 /// A configuration that passes the case's checks but that a solver refuses
-/// at Configure ends the run with an error naming the case file and the
-/// section, in summary.json; the solver refuses it, it does not abort.
+/// at Configure ends the run as a bad case (exit 2) with an error naming
+/// the case file and the section, in summary.json; the solver refuses it,
+/// it does not abort. A spacing whose lattice no solver could hold is
+/// refused before any solver starts, with the count.
 #[test]
 fn a_configuration_a_solver_refuses_ends_the_run_with_its_section() {
-    for (name, set, section, key) in [
-        // 2 rows through 15 mm: too thin for the second-order gradient.
-        ("hydrostatic_elastic_plate.toml", ["fluid.dp=0.0075", "solid.dp=0.0075"], "[solid]", "bodies[0]"),
-        // 10^17 lattice sites: refused with the count, not an allocation that aborts the server.
-        ("dam_break.toml", ["fluid.dp=1e-9", "run.vtk=true"], "[fluid]", "dp"),
-    ] {
-        let out = tmp(&format!("refused-{name}"));
-        let o = run_case(name, &out, &set);
-        assert_eq!(o.status.code(), Some(1), "{name}: {}", text(&o));
-        let sum = summary(&out);
-        assert_eq!(sum.exit, cosim::Exit::Error);
-        let error = sum.error.unwrap_or_default();
-        assert!(error.starts_with(&format!("{}: {section}: ", case(name).display())), "{name}: {error}");
-        assert!(error.contains(key) && !error.contains("died"), "{name}: {error}");
-    }
+    // 2 rows through 15 mm: too thin for the second-order gradient.
+    let (name, out) = ("hydrostatic_elastic_plate.toml", tmp("refused-plate"));
+    let o = run_case(name, &out, &["fluid.dp=0.0075", "solid.dp=0.0075"]);
+    assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o));
+    let sum = summary(&out);
+    assert_eq!(sum.exit, cosim::Exit::Refused);
+    let error = sum.error.unwrap_or_default();
+    assert!(error.starts_with(&format!("{}: [solid]: ", case(name).display())), "{name}: {error}");
+    assert!(error.contains("bodies[0]") && !error.contains("died"), "{name}: {error}");
+    // 10^17 lattice sites: refused with the count, not an allocation that aborts a server.
+    let o = run_case("dam_break.toml", &tmp("refused-dam"), &["fluid.dp=1e-9", "run.vtk=true"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("fluid.dp") && text(&o).contains("particle spacings"), "{}", text(&o));
 }
 
 #[test]
@@ -154,6 +154,7 @@ const AT_0_0024: [&str; 2] = ["fluid.dp=0.0024", "solid.dp=0.0024"];
 /// 2.5 %; the steep rising flank lags up to 2.5 ms, 2.8 mm at t = 0.192 s),
 /// with a third of the exchanges.
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn multi_rate_exchange_matches_one_exchange_per_step() {
     let run = |k: u32| {
         let out = tmp(&format!("multirate{k}"));

@@ -67,7 +67,8 @@ const LEGITIMATE: &[(&str, &[f64])] = &[
     ("fluid alpha", &[0.0, 1e-300]),
     ("fluid density_diffusion", &[0.0, 1e-300]),
     ("fluid still_water_level", &[0.0, -1.0, 1e-300]),
-    ("fluid wall_blocks[0].y0", &[0.0, -1.0, 1e-300]),
+    // (-1: a wall reaching out of the domain is refused, as the case's check refuses it.)
+    ("fluid wall_blocks[0].y0", &[0.0, 1e-300]),
     ("fluid probes[0].x", &[0.0, 1e-300]),
     ("fluid solid.x[0]", &[0.0, 1e-300]),
     ("solid gravity_y", &[0.0, -1.0, 1e-300]),

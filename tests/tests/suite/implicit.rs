@@ -71,6 +71,7 @@ fn the_full_eq8_blows_up_the_explicit_scheme_and_not_the_implicit() {
 /// (`coupling.normal_solid_acceleration`) the run is clean, in at most 4
 /// takes per step (measured 3.71).
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn the_gates_full_eq8_runs_with_the_normal_acceleration() {
     let gate = |out: &std::path::Path, normal: &str| {
         let sets = [IMPLICIT, FULL_EQ8, "coupling.subcycle=false", "fluid.dp=0.00125", "solid.dp=0.00125", "run.end_time=0.005", "run.vtk=false", "run.log_every=0", normal];

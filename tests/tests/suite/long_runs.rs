@@ -120,6 +120,7 @@ fn stretch_at(model: &str, e: f64, nu: f64, p: f64) -> f64 {
 /// five times the strain beyond the principal stretches; with the control
 /// at 0.1 less than twice.
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn the_strip_follows_its_law_and_pairs_up_without_hourglass_control() {
     let (e, nu, h) = (1.0e6, 0.4, 0.02);
     for (fx, model, hourglass) in [(400.0, "paper", 0.0), (400.0, "paper", 0.1), (4000.0, "paper", 0.0), (400.0, "svk", 0.0), (-20.0, "paper", 0.0)] {

@@ -19,6 +19,7 @@ fn ux(out: &std::path::Path) -> Vec<(f64, f64)> {
 /// to 5 % of the latter's deflection (measured: +1.1 % at 0.02 s, +3.3 %
 /// at 0.04 s). The TLSPH options of the case are warned of, not sent.
 #[test]
+#[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
 fn the_python_beam_follows_the_built_in_solid_on_the_gate() {
     let short = ["run.end_time=0.03", "run.vtk=false", "run.log_every=0"];
     let (py, tl) = (tmp("gate-python"), tmp("gate-tlsph"));

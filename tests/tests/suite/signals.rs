@@ -104,17 +104,34 @@ fn a_plot_that_cannot_be_written_fails_the_run() {
     assert!(out.join("hydrostatic_elastic_plate_probes.csv").exists());
 }
 
-/// A full disk (the log is /dev/full): the run stops with exit 1 and an error
-/// that names the log and the system's reason, not a generic I/O error.
+/// A disk that fills (the run's files capped at 64 kB by RLIMIT_FSIZE, with
+/// SIGXFSZ ignored, so that a write past it fails as on a full disk; an
+/// output that is a link to /dev/full is refused as a link): the run stops
+/// with exit 1 and an error that names the log and the system's reason, not
+/// a generic I/O error nor the summary written after it.
 #[test]
 fn a_full_disk_is_named_as_such() {
+    use std::os::unix::process::CommandExt;
     let out = tmp("full-disk");
-    std::fs::create_dir_all(&out).unwrap();
-    std::os::unix::fs::symlink("/dev/full", out.join(LOG)).unwrap();
-    let o = small_coupled(&out, &[]);
+    let mut c = cosim();
+    c.arg("run").arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out).arg("--quiet");
+    for s in COARSE_PLATE.iter().chain(&["run.end_time=0.05", "run.vtk=false"]) {
+        c.arg("--set").arg(s);
+    }
+    unsafe {
+        c.pre_exec(|| {
+            let cap = libc::rlimit { rlim_cur: 64 << 10, rlim_max: 64 << 10 };
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &cap) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let o = c.output().unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let e = summary(&out).error.unwrap_or_default();
-    assert!(e.contains(LOG) && e.contains("No space left on device"), "{e}");
+    assert!(e.contains(LOG) && e.contains("File too large"), "{e}");
 }
 
 /// An external solver launched through a wrapper whose launch fails (it
