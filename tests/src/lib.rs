@@ -58,7 +58,7 @@ pub fn paper_fluid(dp: f64, depth: f64) -> FluidConfig {
 
 /// The plate case coarse and cheap: 3 rows through its 15 mm plate, with the
 /// Bonet-Lok gradient (the second-order one needs more rows).
-pub const COARSE_PLATE: [&str; 4] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.second_order_gradient=false", "solid.kernel_correction=true"];
+pub const COARSE_PLATE: [&str; 3] = ["fluid.dp=0.005", "solid.dp=0.005", "solid.gradient=bonet_lok"];
 
 /// `cosim run CASE --out OUT --quiet` with each of `sets` as a `--set`.
 pub fn run_case<'a>(name: &str, out: &std::path::Path, sets: impl IntoIterator<Item = &'a &'a str>) -> Output {

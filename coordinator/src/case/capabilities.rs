@@ -69,13 +69,12 @@ pub fn negotiate(case: &Case, d: Option<&pb::SolidDescription>, name: &str) -> R
     }
     let mut warnings = Vec::new();
     if !takes("tlsph") {
-        let set: [(&str, bool, String); 7] = [
+        let set: [(&str, bool, String); 6] = [
             ("h_factor", s.h_factor != default::h_factor(), s.h_factor.to_string()),
             ("kernel", s.kernel != Kernel::default(), format!("{:?}", s.kernel)),
             ("alpha", s.alpha != default::alpha(), s.alpha.to_string()),
-            ("kernel_correction", s.kernel_correction, "true".into()),
+            ("gradient", s.gradient != super::SolidGradient::default(), format!("{:?}", s.gradient.name())),
             ("hourglass", s.hourglass != 0.0, s.hourglass.to_string()),
-            ("second_order_gradient", s.second_order_gradient, "true".into()),
             ("mirror_clamp", s.mirror_clamp, "true".into()),
         ];
         for (key, _, v) in set.iter().filter(|(_, away, _)| *away) {
@@ -132,7 +131,7 @@ mod tests {
         // The shipped gate sets the mirror clamp and the second-order gradient.
         let warned: Vec<&String> = n.warnings.iter().filter(|w| w.contains("is a TLSPH option")).collect();
         assert!(warned.iter().any(|w| w.starts_with("solid.mirror_clamp = true")), "{warned:?}");
-        let quiet = negotiate(&gate(&["solid.mirror_clamp=false", "solid.second_order_gradient=false", "solid.kernel_correction=false", "solid.hourglass=0"]), Some(&d), "beam").unwrap();
+        let quiet = negotiate(&gate(&["solid.mirror_clamp=false", "solid.gradient=plain", "solid.hourglass=0"]), Some(&d), "beam").unwrap();
         assert!(quiet.warnings.is_empty(), "{:?}", quiet.warnings);
         let all = negotiate(&gate(&[]), None, "beam").unwrap();
         assert!(all.tlsph && all.warnings[0].contains("does not answer Describe"));

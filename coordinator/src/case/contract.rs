@@ -42,9 +42,9 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         eos_reference: f.eos.pb() as i32,
         kernel: f.kernel.pb() as i32,
         density_diffusion: f.density_diffusion,
-        wall_pressure_floor: f.wall_pressure_floor,
+        wall_pressure_floor: f.wall.pressure_floor,
         remove_escaped: f.remove_escaped,
-        no_wall_attraction: f.no_wall_attraction,
+        no_wall_attraction: !f.wall.attraction,
         kernel_correction: f.kernel_correction,
         jitter: f.jitter,
         seed: f.seed,
@@ -57,11 +57,11 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         domain: Some(rect(&case.domain)),
         probes: probes_of(case, Side::Fluid),
         solid: None,
-        momentum_conserving_interface: c.momentum_conserving,
+        momentum_conserving_interface: c.interface_force.kind == super::InterfaceForceKind::MomentumConserving,
         still_water_level: f.still_water_level,
-        ignore_solid_acceleration: c.ignore_solid_acceleration,
-        normal_solid_acceleration: c.normal_solid_acceleration,
-        no_interface_suction: c.no_suction,
+        ignore_solid_acceleration: c.interface_force.solid_acceleration == super::SolidAcceleration::None,
+        normal_solid_acceleration: c.interface_force.solid_acceleration == super::SolidAcceleration::Normal,
+        no_interface_suction: !c.interface_force.suction,
         penetration_warn_only: c.penetration_warn_only,
     })
 }
@@ -101,7 +101,7 @@ pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb:
         cfl: s.cfl,
         interface_corners: s.interface_corners,
         // The fluid without a_s (Eq. 8 as the shipped coupled cases run it).
-        omit_acceleration: case.coupling.ignore_solid_acceleration && case.fluid.is_some(),
+        omit_acceleration: case.coupling.interface_force.solid_acceleration == super::SolidAcceleration::None && case.fluid.is_some(),
         stress_model: s.stress_model.pb() as i32,
         damping: s.damping,
         coupling_reach,
@@ -116,9 +116,9 @@ pub fn tlsph_options(s: &super::Solid) -> pb::TlsphOptions {
         h_factor: s.h_factor,
         kernel: s.kernel.pb() as i32,
         alpha: s.alpha,
-        kernel_correction: s.kernel_correction,
+        kernel_correction: s.gradient == super::SolidGradient::BonetLok,
         hourglass: s.hourglass,
-        second_order_gradient: s.second_order_gradient,
+        second_order_gradient: s.gradient == super::SolidGradient::Quadratic,
         mirror_clamp: s.mirror_clamp,
     }
 }

@@ -107,6 +107,7 @@ pub fn parse(path: &Path, text: String, overrides: &[String]) -> Result<LoadedCa
     for o in overrides {
         apply_override(&mut table, o, path)?;
     }
+    no_replaced_key(&table, path)?;
     if let Some((key, v)) = first_non_finite(&toml::Value::Table(table.clone()), String::new()) {
         return Err(err(path, &key, format!("must be a finite number, got {v}")));
     }
@@ -120,6 +121,31 @@ pub fn parse(path: &Path, text: String, overrides: &[String]) -> Result<LoadedCa
     let lc = LoadedCase { path: path.to_path_buf(), text, overrides: overrides.to_vec(), case };
     validate::validate(&lc)?;
     Ok(lc)
+}
+
+/// Keys that were one choice split over booleans, and the key and value
+/// that now make each choice.
+pub const REPLACED: &[(&str, &str)] = &[
+    ("solid.kernel_correction", "solid.gradient = \"bonet_lok\" (false: \"plain\")"),
+    ("solid.second_order_gradient", "solid.gradient = \"quadratic\" (false: \"plain\")"),
+    ("fluid.wall_pressure_floor", "fluid.wall = { pressure_floor = true }"),
+    ("fluid.no_wall_attraction", "fluid.wall = { attraction = false }"),
+    ("coupling.momentum_conserving", "coupling.interface_force = { kind = \"momentum_conserving\" }"),
+    ("coupling.ignore_solid_acceleration", "coupling.interface_force = { solid_acceleration = \"none\" }"),
+    ("coupling.normal_solid_acceleration", "coupling.interface_force = { solid_acceleration = \"normal\" }"),
+    ("coupling.no_suction", "coupling.interface_force = { suction = false }"),
+];
+
+/// A case (or an override) that sets a replaced key is refused with the
+/// spelling that replaces it.
+fn no_replaced_key(table: &toml::Table, path: &Path) -> Result<(), CaseError> {
+    for (old, new) in REPLACED {
+        let (section, key) = old.split_once('.').expect("section.key");
+        if table.get(section).and_then(|v| v.as_table()).is_some_and(|t| t.contains_key(key)) {
+            return Err(err(path, old, format!("is no longer a key: the choice it made is {new}")));
+        }
+    }
+    Ok(())
 }
 
 /// The largest reference file read, bytes (the digitised curves are a few kB).
@@ -218,7 +244,7 @@ mod tests {
     fn a_case_without_coupling_gets_the_papers_coupling() {
         let lc = load(&cases_dir().join("sloshing_tank.toml"), &[]).unwrap();
         assert_eq!(lc.case.coupling.fluid_substeps, 1);
-        assert!(!lc.case.coupling.subcycle && !lc.case.coupling.momentum_conserving);
+        assert!(!lc.case.coupling.subcycle && lc.case.coupling.interface_force == crate::case::InterfaceForce::default());
         let e = refused("elastic_gate.toml", &["coupling.fluid_substeps=0"]);
         assert_eq!(e.key, "coupling.fluid_substeps");
         assert!(e.file.ends_with("elastic_gate.toml"), "{e}");

@@ -257,15 +257,12 @@ pub struct Fluid {
     /// delta-SPH density diffusion coefficient (Molteni-Colagrossi form; 0: off).
     #[serde(default)]
     pub density_diffusion: f64,
-    /// Dummy pressures clamped at >= 0 (option, Hughes and Graham 2010).
+    /// The walls' and the solid's dummy particles (Eq. 8-9).
     #[serde(default)]
-    pub wall_pressure_floor: bool,
+    pub wall: Wall,
     /// Remove fluid particles that leave the domain instead of stopping (option).
     #[serde(default)]
     pub remove_escaped: bool,
-    /// Fluid-dummy pressure terms floored at 0: no attraction to walls (option).
-    #[serde(default)]
-    pub no_wall_attraction: bool,
     /// Kernel-gradient correction of Eq. 5 (option, beyond the paper).
     #[serde(default)]
     pub kernel_correction: bool,
@@ -288,6 +285,30 @@ pub struct Fluid {
     /// Height of the free surface for the initial hydrostatic pressure (0: each block's top).
     #[serde(default)]
     pub still_water_level: f64,
+}
+
+/// The fluid's boundary model: one table, its kind and that kind's settings.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    /// `adami`: dummy particles whose pressure is extrapolated from the fluid (Adami et al. 2012, Eq. 8-9): the paper's.
+    #[serde(default)]
+    pub kind: WallKind,
+    /// Dummy pressures clamped at >= 0 (option, Hughes and Graham 2010).
+    #[serde(default)]
+    pub pressure_floor: bool,
+    /// false: the fluid-dummy pressure terms floored at 0, so that no wall attracts the fluid (option; true: the paper's).
+    #[serde(default = "default::yes")]
+    pub attraction: bool,
+}
+
+/// The fluid's boundary model.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WallKind {
+    /// Adami, Hu and Adams (2012): the paper's.
+    #[default]
+    Adami,
 }
 
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
@@ -356,6 +377,30 @@ pub struct PlateMode {
     pub v_tip: f64,
 }
 
+/// The solid's reference kernel gradient (Eq. 14, 19): one choice, one key.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SolidGradient {
+    /// The kernel's own gradient: the paper's.
+    #[default]
+    Plain,
+    /// Bonet and Lok's correction, exact for linear fields.
+    BonetLok,
+    /// A quadratic moving-least-squares fit, exact for quadratic fields.
+    Quadratic,
+}
+
+impl SolidGradient {
+    /// The case file's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolidGradient::Plain => "plain",
+            SolidGradient::BonetLok => "bonet_lok",
+            SolidGradient::Quadratic => "quadratic",
+        }
+    }
+}
+
 /// The solid's constitutive law (section 3).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -420,13 +465,9 @@ pub struct Solid {
     /// The solid's factor in Eq. 24: dt_s = cfl h / c_s.
     #[serde(default = "default::cfl_solid")]
     pub cfl: f64,
-    /// Bonet-Lok corrected reference kernel gradient (option).
+    /// The reference kernel gradient of Eq. 14 and 19: `plain` (the paper's), `bonet_lok` (option: corrected to be exact for linear fields) or `quadratic` (option: a quadratic moving-least-squares fit, exact for bending at the free surfaces; needs 3 particle rows).
     #[serde(default)]
-    pub kernel_correction: bool,
-    /// Quadratic moving-least-squares reference gradient (option; replaces
-    /// kernel_correction): exact for bending at the free surfaces.
-    #[serde(default)]
-    pub second_order_gradient: bool,
+    pub gradient: SolidGradient,
     /// Clamp by mirror ghosts (option): clamped particles take minus the
     /// displacement of their image across the clamp face.
     #[serde(default)]
@@ -468,18 +509,9 @@ pub struct Coupling {
     /// fluid's last step; the solid takes the whole interval at its own step.
     #[serde(default = "default::fluid_substeps")]
     pub fluid_substeps: u32,
-    /// Momentum-conserving interface force instead of Eq. 22.
+    /// The force the fluid puts on the solid's interface.
     #[serde(default)]
-    pub momentum_conserving: bool,
-    /// Leave the solid's acceleration out of Eq. 8 (option; the paper keeps it).
-    #[serde(default)]
-    pub ignore_solid_acceleration: bool,
-    /// Eq. 22's pressure with the solid's acceleration along each interface particle's normal, (a_s . n) n (option; the paper uses a_s whole).
-    #[serde(default)]
-    pub normal_solid_acceleration: bool,
-    /// Eq. 22 with max(p, 0): no suction on the structure (option).
-    #[serde(default)]
-    pub no_suction: bool,
+    pub interface_force: InterfaceForce,
     /// Count fluid particles inside the solid instead of stopping the run.
     #[serde(default)]
     pub penetration_warn_only: bool,
@@ -490,16 +522,58 @@ pub struct Coupling {
     pub implicit: Option<Implicit>,
 }
 
+/// The interface force: one table, its kind and its settings.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct InterfaceForce {
+    /// `pressure`: Eq. 22, p Delta s n from the dummies' pressure (the paper's); `momentum_conserving` (option): the reaction of the fluid's own pair forces on the dummies.
+    #[serde(default)]
+    pub kind: InterfaceForceKind,
+    /// How the solid's acceleration a_s enters the dummies' pressure (Eq. 8): `whole` (the paper's), `normal` (option, with kind pressure: its part along each interface particle's normal, (a_s . n) n, in Eq. 22's pressure) or `none` (option: left out).
+    #[serde(default)]
+    pub solid_acceleration: SolidAcceleration,
+    /// false: Eq. 22 with max(p, 0), no suction on the structure (option; true: the paper's).
+    #[serde(default = "default::yes")]
+    pub suction: bool,
+}
+
+impl Default for InterfaceForce {
+    fn default() -> Self {
+        InterfaceForce { kind: InterfaceForceKind::default(), solid_acceleration: SolidAcceleration::default(), suction: true }
+    }
+}
+
+/// What force the fluid puts on the solid.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum InterfaceForceKind {
+    /// Eq. 22: p Delta s n, the paper's.
+    #[default]
+    Pressure,
+    /// The reaction of the fluid's pair forces on the coupling dummies.
+    MomentumConserving,
+}
+
+/// How the solid's acceleration enters the dummies' pressure (Eq. 8).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SolidAcceleration {
+    /// a_s whole: the paper's.
+    #[default]
+    Whole,
+    /// Its normal part (a_s . n) n in Eq. 22's pressure.
+    Normal,
+    /// Left out of Eq. 8.
+    None,
+}
+
 /// A case without a `[coupling]` section gets the paper's coupling.
 impl Default for Coupling {
     fn default() -> Self {
         Coupling {
             subcycle: false,
             fluid_substeps: default::fluid_substeps(),
-            momentum_conserving: false,
-            ignore_solid_acceleration: false,
-            normal_solid_acceleration: false,
-            no_suction: false,
+            interface_force: InterfaceForce::default(),
             penetration_warn_only: false,
             scheme: CouplingKind::Explicit,
             implicit: None,

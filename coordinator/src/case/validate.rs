@@ -210,9 +210,9 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         return Err(err(ck.file, "coupling.fluid_substeps", format!("must be 1 to 1000, got {k}")));
     }
     let c = &lc.case.coupling;
-    if c.normal_solid_acceleration && (c.ignore_solid_acceleration || c.momentum_conserving) {
-        let why = if c.ignore_solid_acceleration { "coupling.ignore_solid_acceleration leaves a_s out of Eq. 8" } else { "coupling.momentum_conserving replaces Eq. 22's force" };
-        return Err(err(ck.file, "coupling.normal_solid_acceleration", format!("acts on the solid's acceleration in Eq. 22's pressure, and {why}")));
+    let f = &c.interface_force;
+    if f.solid_acceleration == super::SolidAcceleration::Normal && f.kind == super::InterfaceForceKind::MomentumConserving {
+        return Err(err(ck.file, "coupling.interface_force.solid_acceleration", "\"normal\" acts on Eq. 22's pressure, which kind = \"momentum_conserving\" replaces: \"whole\" or \"none\" with it"));
     }
     implicit(ck, lc)
 }
@@ -444,6 +444,18 @@ mod tests {
     use crate::case::load;
     use crate::case::testing::{cases_dir, refused};
 
+    /// A key that a choice replaced is refused, in the file or in --set,
+    /// with the key and value that now make that choice.
+    #[test]
+    fn a_replaced_key_is_refused_with_its_new_spelling() {
+        for (old, new) in crate::case::REPLACED {
+            let e = refused("hydrostatic_elastic_plate.toml", &[&format!("{old}=true")]);
+            assert_eq!(e.key, *old);
+            let choice = new.split(" (").next().unwrap();
+            assert!(e.reason.contains(choice), "{}", e.reason);
+        }
+    }
+
     /// Each check names its key (and, where it says why, the other key or entry).
     #[test]
     fn a_value_out_of_range_is_named_by_its_key() {
@@ -476,8 +488,7 @@ mod tests {
             ("hydrostatic.toml", &["probes.0.scale=2"], "probes[0].label"),
             ("hydrostatic.toml", &["probes.0.time_scale=2"], "probes[0].time_label"),
             // An option that would do nothing in the case.
-            ("elastic_gate.toml", &["coupling.normal_solid_acceleration=true"], "coupling.normal_solid_acceleration"),
-            ("elastic_gate_full_eq8.toml", &["coupling.momentum_conserving=true"], "coupling.normal_solid_acceleration"),
+            ("elastic_gate_full_eq8.toml", &["coupling.interface_force.kind=momentum_conserving"], "coupling.interface_force.solid_acceleration"),
         ] {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }

@@ -106,7 +106,7 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
             _ => (traced_ring(&shape, &pts, first, dp), usize::MAX),
         };
         if cfg.tlsph_options().second_order_gradient && thick < 3 {
-            return bad(format!("bodies[{b}] is {thick} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or kernel_correction instead)"));
+            return bad(format!("bodies[{b}] is {thick} particle rows thick at dp = {dp}: the second-order gradient needs at least 3 (use a smaller dp, or the Bonet-Lok gradient)"));
         }
         for p in pts {
             lay.x0.push(V2::new(p[0], p[1]));

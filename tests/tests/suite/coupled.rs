@@ -80,10 +80,9 @@ fn interface_balance(correction: bool) {
         "solid.dp=0.005",
         "solid.bodies.0.rect=[-0.02, -0.02, 0.22, 0.0]",
         "solid.bodies.0.youngs_modulus=1.25e6",
-        "solid.second_order_gradient=false",
-        "solid.kernel_correction=true",
+        "solid.gradient=bonet_lok",
         "solid.mirror_clamp=false",
-        "coupling.momentum_conserving=true",
+        "coupling.interface_force.kind=momentum_conserving",
         &correction,
     ];
     let (mut f, mut s, mut kin) = solvers(scene("hydrostatic_elastic_plate.toml", &sets));

@@ -7,7 +7,7 @@
 use cosim_tests::*;
 
 const IMPLICIT: &str = "coupling.scheme=\"implicit\"";
-const FULL_EQ8: &str = "coupling.ignore_solid_acceleration=false";
+const FULL_EQ8: &str = "coupling.interface_force.solid_acceleration=whole";
 
 fn plate(out: &std::path::Path, extra: &[&str]) -> (std::process::Output, Vec<f64>) {
     let sets: Vec<&str> = COARSE_PLATE.iter().copied().chain(["run.end_time=0.2", "run.vtk=false", "run.log_every=0"]).chain(extra.iter().copied()).collect();
@@ -68,7 +68,7 @@ fn the_full_eq8_blows_up_the_explicit_scheme_and_not_the_implicit() {
 /// in Eq. 22's pressure the bottom face's end particle runs away (measured:
 /// solid particle 1 past the solid's sound speed at 1.34 ms, the shipped
 /// dp 1 mm at 0.74 ms); with its normal part alone
-/// (`coupling.normal_solid_acceleration`) the run is clean, in at most 4
+/// (`coupling.interface_force.solid_acceleration = "normal"`) the run is clean, in at most 4
 /// takes per step (measured 3.71).
 #[test]
 #[ignore = "long validation: the ignored tier, cargo test --release --workspace -- --ignored"]
@@ -78,11 +78,11 @@ fn the_gates_full_eq8_runs_with_the_normal_acceleration() {
         run_case("elastic_gate.toml", out, &sets)
     };
     let (whole, normal) = (tmp("gate-eq8-whole"), tmp("gate-eq8-normal"));
-    let o = gate(&whole, "coupling.normal_solid_acceleration=false");
+    let o = gate(&whole, "coupling.interface_force.solid_acceleration=whole");
     assert!(!o.status.success(), "{}", text(&o));
     let b = summary(&whole).blow_up.expect("a blow-up");
     assert!(b.solver == "solid-server" && b.particle == 1 && b.time < 0.003, "{b:?}");
-    let o = gate(&normal, "coupling.normal_solid_acceleration=true");
+    let o = gate(&normal, "coupling.interface_force.solid_acceleration=normal");
     assert!(o.status.success(), "{}", text(&o));
     let it = summary(&normal).steps.implicit.expect("the implicit scheme's counts");
     println!("the gate's full Eq. 8, a_s along the normal: {:.2} takes per step (at most {})", it.mean, it.max);

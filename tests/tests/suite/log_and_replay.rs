@@ -121,7 +121,7 @@ fn replay_reproduces_each_solver_bit_for_bit() {
 #[test]
 fn replay_of_a_blown_up_run_reaches_the_same_blow_up() {
     let out = tmp("replay-blow-up");
-    let o = small_coupled(&out, &["coupling.ignore_solid_acceleration=false", "run.end_time=0.5"]);
+    let o = small_coupled(&out, &["coupling.interface_force.solid_acceleration=whole", "run.end_time=0.5"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
     let sum = summary(&out);
     assert_eq!(sum.exit, cosim::Exit::BlowUp);

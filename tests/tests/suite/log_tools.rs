@@ -66,7 +66,7 @@ fn diff_finds_no_difference_across_thread_counts_and_an_option_where_it_first_ac
 /// on its way to it.
 #[test]
 fn a_blow_up_is_found_with_log_steps_and_dumped_the_step_before() {
-    let log = run("blow-up", &["coupling.ignore_solid_acceleration=false", "run.end_time=0.5"], &[]);
+    let log = run("blow-up", &["coupling.interface_force.solid_acceleration=whole", "run.end_time=0.5"], &[]);
     let sum = summary(log.parent().unwrap());
     let b = sum.blow_up.expect("blew up");
     assert_eq!(b.solver, "fluid-server", "{b}");

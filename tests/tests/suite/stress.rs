@@ -10,7 +10,7 @@ fn a_stress_grid_classes_each_run() {
     let out = tmp("stress-grid");
     let mut c = cosim();
     c.args(["stress"]).arg(case("hydrostatic_elastic_plate.toml")).arg("--out").arg(&out);
-    for s in COARSE_PLATE.iter().chain(&["run.end_time=0.02", "run.vtk=false", "run.log_every=0", "coupling.scheme=explicit,implicit", "coupling.ignore_solid_acceleration=true,false"]) {
+    for s in COARSE_PLATE.iter().chain(&["run.end_time=0.02", "run.vtk=false", "run.log_every=0", "coupling.scheme=explicit,implicit", "coupling.interface_force.solid_acceleration=none,whole"]) {
         c.args(["--set", s]);
     }
     let o = c.output().unwrap();
@@ -26,10 +26,10 @@ fn a_stress_grid_classes_each_run() {
         })
         .collect();
     let expect = [
-        ("coupling.scheme=explicit coupling.ignore_solid_acceleration=true", "clean"),
-        ("coupling.scheme=implicit coupling.ignore_solid_acceleration=true", "clean"),
-        ("coupling.scheme=explicit coupling.ignore_solid_acceleration=false", "blew up"),
-        ("coupling.scheme=implicit coupling.ignore_solid_acceleration=false", "clean"),
+        ("coupling.scheme=explicit coupling.interface_force.solid_acceleration=none", "clean"),
+        ("coupling.scheme=implicit coupling.interface_force.solid_acceleration=none", "clean"),
+        ("coupling.scheme=explicit coupling.interface_force.solid_acceleration=whole", "blew up"),
+        ("coupling.scheme=implicit coupling.interface_force.solid_acceleration=whole", "clean"),
     ];
     assert_eq!(cells.len(), 4, "{csv}");
     for ((settings, outcome), (want_settings, want)) in cells.iter().zip(expect) {
