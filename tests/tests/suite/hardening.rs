@@ -101,23 +101,33 @@ fn first_chunk(bytes: &[u8]) -> (usize, usize, usize) {
     }
 }
 
-/// One bit of a log flipped in a chunk's stated uncompressed size (which
-/// once made every log tool abort on a 281 TB allocation), and one in a
-/// chunk's compressed data (which `log info` once called complete and
-/// `replay` blamed on the solver): every log tool exits non-zero, naming the
+/// One bit of a log flipped: in a message record's length inside an
+/// uncompressed chunk (2^48 bytes more: every log tool once aborted on the
+/// allocation), in a chunk's stated uncompressed size, and in a chunk's
+/// compressed data (which `log info` once called complete and `replay`
+/// blamed on the solver): every log tool exits non-zero, naming the
 /// damage; none aborts.
 #[test]
 fn a_flipped_bit_in_a_log_is_named_as_damage_by_every_log_tool() {
     let out = tmp("hardening-log");
     let o = small_coupled(&out, &[]);
     assert!(o.status.success(), "{}", text(&o));
+    let plain = tmp("hardening-log-plain");
+    let o = small_coupled(&plain, &["run.log_compression=none"]);
+    assert!(o.status.success(), "{}", text(&o));
     let log = out.join("hydrostatic_elastic_plate.mcap");
     let good = std::fs::read(&log).unwrap();
     let (chunk, len, data) = first_chunk(&good);
-    // Bit 6 of the size's 6th byte: 2^46 bytes more.
-    let size_bit = (chunk + 9 + 16 + 5, 6);
-    let data_bit = (data + (chunk + 9 + len - data) / 2, 7);
-    for (what, (at, bit)) in [("the chunk's uncompressed size", size_bit), ("the chunk's data", data_bit)] {
+    let plain_log = std::fs::read(plain.join("hydrostatic_elastic_plate.mcap")).unwrap();
+    let (_, _, records) = first_chunk(&plain_log);
+    let cases = [
+        // Bit 0 of the 7th byte of the first record's length: 2^48 bytes more.
+        ("a record's length in an uncompressed chunk", &plain_log, (records + 1 + 6, 0)),
+        // Bit 6 of the size's 6th byte: 2^46 bytes more.
+        ("the chunk's uncompressed size", &good, (chunk + 9 + 16 + 5, 6)),
+        ("the chunk's data", &good, (data + (chunk + 9 + len - data) / 2, 7)),
+    ];
+    for (what, good, (at, bit)) in cases {
         let mut bad = good.clone();
         bad[at] ^= 1 << bit;
         let (damaged, diff) = (out.join("damaged.mcap"), out.join("diff"));
@@ -147,7 +157,9 @@ async fn a_cancelled_stream_stops_its_step() {
     let (mut child, addr) = start_server("fluid-server", &[], None);
     let addr = format!("http://{addr}");
     let mut c = FluidSolverClient::connect(addr.clone()).await.unwrap();
-    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
+    // Water at rest in a tank: it never blows up, so the step would go on for ever.
+    let walls = vec![Rect { x0: -0.04, y0: -0.04, x1: 0.14, y1: 0.0 }, Rect { x0: -0.04, y0: 0.0, x1: 0.0, y1: 0.2 }, Rect { x0: 0.1, y0: 0.0, x1: 0.14, y1: 0.2 }];
+    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], wall_blocks: walls, domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
     c.configure(cfg.clone()).await.unwrap();
     let (tx, rx) = tokio::sync::mpsc::channel(1);
     tx.send(FluidAdvanceRequest { t: 0.0, dt: 1e300, ..Default::default() }).await.unwrap();
