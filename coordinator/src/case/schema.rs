@@ -288,7 +288,7 @@ pub struct Fluid {
 }
 
 /// The fluid's boundary model: one table, its kind and that kind's settings.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Wall {
     /// `adami`: dummy particles whose pressure is extrapolated from the fluid (Adami et al. 2012, Eq. 8-9): the paper's.
@@ -300,6 +300,14 @@ pub struct Wall {
     /// false: the fluid-dummy pressure terms floored at 0, so that no wall attracts the fluid (option; true: the paper's).
     #[serde(default = "default::yes")]
     pub attraction: bool,
+}
+
+/// A case without `fluid.wall` gets the paper's walls (as one with an
+/// empty table does: the fields' defaults are these).
+impl Default for Wall {
+    fn default() -> Self {
+        Wall { kind: WallKind::default(), pressure_floor: false, attraction: true }
+    }
 }
 
 /// The fluid's boundary model.

@@ -444,6 +444,23 @@ mod tests {
     use crate::case::load;
     use crate::case::testing::{cases_dir, refused};
 
+    /// A case that names no choice gets the paper's for each, whether the
+    /// key is missing or its table empty: the contract's old booleans all
+    /// off, as they were without the keys.
+    #[test]
+    fn a_missing_choice_is_the_papers() {
+        for (name, sets) in [("hydrostatic.toml", &[][..]), ("hydrostatic_elastic_plate.toml", &["fluid.wall={}", "coupling.interface_force={}", "solid.gradient=plain"][..])] {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            let lc = crate::case::load(&cases_dir().join(name), &sets).unwrap();
+            let f = crate::case::contract::fluid_config(&lc.case, None).unwrap();
+            let flags = [f.wall_pressure_floor, f.no_wall_attraction, f.momentum_conserving_interface, f.ignore_solid_acceleration, f.normal_solid_acceleration, f.no_interface_suction];
+            assert_eq!(flags, [false; 6], "{name} {sets:?}");
+            if let Some(s) = crate::case::contract::solid_config(&lc.case, 0.0, true) {
+                assert!(!s.tlsph_options().kernel_correction && !s.tlsph_options().second_order_gradient, "{name}");
+            }
+        }
+    }
+
     /// A key that a choice replaced is refused, in the file or in --set,
     /// with the key and value that now make that choice.
     #[test]
