@@ -26,7 +26,7 @@
 pub mod element;
 pub mod material;
 pub mod mesh;
-pub mod server;
 pub mod solver;
 
 pub use solver::{FeError, FeSolver};
+pub use cosim_proto::Solver;

@@ -11,11 +11,10 @@
 use crate::element::{gradients, shape, Quadrature, GAUSS, NODES, V2};
 use crate::material::{Law, Material, Stress, M2};
 use crate::mesh::Mesh;
-use cosim_proto::{BlowUp, FluidLoads, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
+use cosim_proto::{BlowUp, DescribeRequest, FluidLoads, ProbeKind, SolidConfig, SolidConfigureResponse, SolidDescription, SolidKinematics, SolidSnapshot, StepStats, StressModel, Substepping};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::Rect;
-use std::time::Instant;
 use tlsph::interface::{interface_segment, open_chains, outer_ring, Chain};
 
 mod probes;
@@ -78,8 +77,7 @@ pub struct FeSolver {
     retardation: f64,
     domain: Rect,
     blow_up: Option<BlowUp>,
-    deadline: cosim_proto::StopWhen,
-    halted: Option<String>,
+    advancing: cosim_proto::Advancing,
     /// The state a tentative step started from (`Retake`), once one has.
     kept: Option<retake::Kept>,
 }
@@ -199,8 +197,7 @@ impl FeSolver {
             retardation: 0.0,
             domain,
             blow_up: None,
-            deadline: Default::default(),
-            halted: None,
+            advancing: Default::default(),
             kept: None,
             materials,
             mesh,
@@ -234,9 +231,6 @@ impl FeSolver {
     }
     pub fn stable_dt(&self) -> f64 {
         self.dt_stable
-    }
-    pub fn set_deadline(&mut self, d: cosim_proto::StopWhen) {
-        self.deadline = d;
     }
 
     /// Internal forces element by element, then each node's acceleration
@@ -338,7 +332,8 @@ impl FeSolver {
         lambda.abs()
     }
 
-    fn substep(&mut self, dt: f64) -> Option<usize> {
+    /// One central-difference (velocity-Verlet) substep; the first element whose F went bad.
+    fn verlet_substep(&mut self, dt: f64) -> Option<usize> {
         let half = 0.5 * dt;
         let fixed = &self.mesh.fixed;
         let a = &self.a;
@@ -381,40 +376,6 @@ impl FeSolver {
         let i = first_index(self.x.len(), |i| why(i).is_some())?;
         let e = self.mesh.incidence[self.mesh.incidence_start[i]].0;
         Some(BlowUp { step: self.step, time: self.t, particle: e as u64, reason: format!("solid node {i} (of element {e}): {}", why(i).unwrap_or_default()) })
-    }
-
-    /// From t to t + dt in equal substeps no larger than the stable step, the fluid's loads held.
-    pub fn advance(&mut self, t: f64, dt: f64, loads: Option<&FluidLoads>) -> Result<(SolidKinematics, f64, StepStats), FeError> {
-        if let Some(h) = &self.halted {
-            return Err(FeError::Deadline(h.clone()));
-        }
-        cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(FeError::Request)?;
-        if let Some(l) = loads {
-            if !(l.pressure.is_empty() && l.force_x.is_empty() && self.coupling.is_empty()) {
-                self.set_loads(l)?;
-            }
-        }
-        let start = Instant::now();
-        let (deadline, stable) = (self.deadline.clone(), self.stable_dt());
-        let stepped = cosim_proto::substeps(self.t, dt, stable, &deadline, |h, t| {
-            let bad = self.substep(h);
-            let blow_up = self.check_blow_up(bad);
-            if blow_up.is_none() {
-                self.t = t;
-            }
-            blow_up
-        });
-        let (taken, blow_up) = stepped.map_err(|why| {
-            self.halted = Some(why.clone());
-            FeError::Deadline(why)
-        })?;
-        self.blow_up = blow_up;
-        self.update_particles();
-        let mut stats = self.stats();
-        stats.substeps = taken;
-        stats.compute_seconds = start.elapsed().as_secs_f64();
-        stats.blow_up = self.blow_up.clone();
-        Ok((self.kinematics(), self.stable_dt(), stats))
     }
 
     fn update_particles(&mut self) {
@@ -480,5 +441,101 @@ impl FeSolver {
             k.segment_length.push(ds);
         }
         k
+    }
+}
+
+impl cosim_proto::Solver for FeSolver {
+    type Config = SolidConfig;
+    type Configured = SolidConfigureResponse;
+    type Partner = FluidLoads;
+    type Sent = SolidKinematics;
+    type Snapshot = SolidSnapshot;
+    type DescribeRequest = DescribeRequest;
+    type Description = SolidDescription;
+    const SUBSTEPPING: Substepping = Substepping::Equal;
+
+    fn configure(cfg: SolidConfig) -> Result<Self, FeError> {
+        FeSolver::new(cfg)
+    }
+
+    fn configured(&self) -> SolidConfigureResponse {
+        SolidConfigureResponse {
+            solid_particles: self.len() as u64,
+            clamped_particles: self.clamped_count() as u64,
+            stable_dt: self.stable_dt(),
+            sound_speed: self.sound_speed(),
+            coupling: Some(self.kinematics()),
+            coupling_particle_index: self.coupling.iter().map(|&i| i as u32).collect(),
+        }
+    }
+
+    /// The core, every probe kind, the three stress models in plane stress and
+    /// plane strain; not the TLSPH numerics, nor shaped bodies.
+    fn describe(_: &DescribeRequest) -> Result<SolidDescription, FeError> {
+        let options = ["loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "interpolate", "save_state", "retake"];
+        Ok(SolidDescription {
+            name: "fe-solid".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            method: "total-Lagrangian Q9 finite elements, explicit central differences".into(),
+            options: options.map(String::from).to_vec(),
+            probe_kinds: ProbeKind::SOLID.iter().map(|&k| k as i32).collect(),
+            stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
+            plane_stress: true,
+            plane_strain: true,
+        })
+    }
+
+    fn advancing(&mut self) -> &mut cosim_proto::Advancing {
+        &mut self.advancing
+    }
+    fn blow_up(&mut self) -> &mut Option<BlowUp> {
+        &mut self.blow_up
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+    fn stable_dt(&self) -> f64 {
+        self.dt_stable
+    }
+
+    /// The loads, held fixed until the next Advance.
+    fn receive(&mut self, loads: &FluidLoads) -> Result<(), FeError> {
+        if loads.pressure.is_empty() && loads.force_x.is_empty() && self.coupling.is_empty() {
+            return Ok(());
+        }
+        self.set_loads(loads)
+    }
+
+    fn substep(&mut self, h: f64, _k: u64) -> Option<BlowUp> {
+        let bad = self.verlet_substep(h);
+        self.check_blow_up(bad)
+    }
+
+    /// The particles (centre nodes) where the nodes went.
+    fn substeps_done(&mut self, blow_up: Option<BlowUp>) -> Option<BlowUp> {
+        self.update_particles();
+        blow_up
+    }
+
+    fn stats(&mut self) -> StepStats {
+        FeSolver::stats(self)
+    }
+    fn sent(&self) -> SolidKinematics {
+        self.kinematics()
+    }
+    fn probe_values(&self) -> Vec<f64> {
+        FeSolver::probe_values(self)
+    }
+    fn snapshot(&self, particles: bool) -> SolidSnapshot {
+        FeSolver::snapshot(self, particles)
+    }
+    fn save_state(&self) -> cosim_proto::SolverState {
+        FeSolver::save_state(self)
+    }
+    fn restore_state(&mut self, state: &cosim_proto::SolverState) -> Result<f64, FeError> {
+        FeSolver::restore_state(self, state)
     }
 }

@@ -17,6 +17,7 @@ mod floor;
 
 mod common;
 
+use wcsph::Solver as _;
 use clap::Parser;
 use sph::{Kernel, KernelKind};
 use std::io::Write;

@@ -3,6 +3,8 @@
 //! Prints particles, steps, wall time and particle-steps per second.
 mod common;
 
+use wcsph::Solver as _;
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dp: f64 = args.get(1).map(|v| v.parse().unwrap()).unwrap_or(0.01);

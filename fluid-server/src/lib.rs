@@ -19,8 +19,8 @@ pub mod eos;
 pub mod forces;
 pub mod particles;
 pub mod probes;
-pub mod server;
 pub mod solver;
 
 pub use cosim_proto::{FluidConfig, FluidLoads, SolidKinematics};
 pub use solver::{FluidError, FluidSolver};
+pub use cosim_proto::Solver;

@@ -28,11 +28,10 @@ use crate::coupling::{interface_pressure_force, normal_part, pairwise_reaction_f
 use crate::eos::Tait;
 use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_cached_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams, Plain};
 use crate::particles::Particles;
-use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, WallMotion};
+use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidConfigureResponse, FluidDescription, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, Substepping, WallMotion};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
-use std::time::Instant;
 
 mod observe;
 mod retake;
@@ -107,9 +106,13 @@ pub struct FluidSolver {
     /// solid dummy of the last evaluation (kept to spare an allocation per step).
     reaction: Vec<[f64; 2]>,
     blow_up: Option<BlowUp>,
-    /// As the solid's: the Advance's deadline, and why it stopped.
-    deadline: cosim_proto::StopWhen,
-    halted: Option<String>,
+    /// When the Advance in progress must stop, and why the solver stopped if one did.
+    advancing: cosim_proto::Advancing,
+    /// What the Advance in progress found: particles that escaped (option
+    /// `remove_escaped`), the first of them, and fluid inside the solid
+    /// (option `penetration_warn_only`).
+    escaped: (u64, Option<BlowUp>),
+    penetration: Option<BlowUp>,
     /// The solid's coupling particles as last exchanged: time, and per
     /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
     solid_exchange: (f64, Vec<[f64; 6]>),
@@ -143,11 +146,6 @@ impl FluidSolver {
     }
     pub fn p0(&self) -> f64 {
         self.eos.p0
-    }
-
-    /// The deadline of the next Advance (None: none), checked between its substeps.
-    pub fn set_deadline(&mut self, d: cosim_proto::StopWhen) {
-        self.deadline = d;
     }
 
     /// Moves the wall dummies to their prescribed position at time t.
@@ -311,7 +309,8 @@ impl FluidSolver {
     }
 
     /// One Stormer-Verlet step of size dt (see the module docs).
-    fn substep(&mut self, dt: f64) {
+    /// One kick-drift-kick substep of the fluid (Eq. 1-9).
+    fn verlet_substep(&mut self, dt: f64) {
         let nf = self.parts.n_fluid;
         let half = 0.5 * dt;
         self.kick(half);
@@ -417,73 +416,114 @@ impl FluidSolver {
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
     }
 
-    /// Advances from `t` to `t + dt` in substeps no larger than the stable step,
-    /// with the solid's coupling particles (step n) as dummies.
-    pub fn advance(&mut self, t: f64, dt: f64, solid: Option<&SolidKinematics>) -> Result<(FluidLoads, f64, StepStats), FluidError> {
-        if let Some(h) = &self.halted {
-            return Err(FluidError::Deadline(h.clone()));
+}
+
+impl cosim_proto::Solver for FluidSolver {
+    type Config = FluidConfig;
+    type Configured = FluidConfigureResponse;
+    type Partner = SolidKinematics;
+    type Sent = FluidLoads;
+    type Snapshot = FluidSnapshot;
+    type DescribeRequest = FluidConfig;
+    type Description = FluidDescription;
+    const SUBSTEPPING: Substepping = Substepping::Adaptive;
+
+    fn configure(cfg: FluidConfig) -> Result<Self, FluidError> {
+        FluidSolver::new(cfg)
+    }
+
+    fn configured(&self) -> FluidConfigureResponse {
+        FluidConfigureResponse { fluid_particles: self.parts.n_fluid as u64, wall_particles: self.parts.n_wall as u64, stable_dt: self.stable_dt(), sound_speed: self.c, kernel_support: self.kernel().support() }
+    }
+
+    fn describe(cfg: &FluidConfig) -> Result<FluidDescription, FluidError> {
+        setup::describe(cfg)
+    }
+
+    fn advancing(&mut self) -> &mut cosim_proto::Advancing {
+        &mut self.advancing
+    }
+    fn blow_up(&mut self) -> &mut Option<BlowUp> {
+        &mut self.blow_up
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+    fn stable_dt(&self) -> f64 {
+        FluidSolver::stable_dt(self)
+    }
+
+    /// The solid's coupling particles as dummies, held until the next
+    /// Advance (and extrapolated within a multi-rate one).
+    fn receive(&mut self, solid: &SolidKinematics) -> Result<(), FluidError> {
+        if solid.is_empty() && self.parts.n_solid == 0 {
+            return Ok(());
         }
-        cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(FluidError::Request)?;
-        if let Some(s) = solid {
-            if !(s.is_empty() && self.parts.n_solid == 0) {
-                self.set_solid(s, false)?;
+        self.set_solid(solid, false)
+    }
+
+    /// A substep, after the solid's dummies are moved on to its time (from
+    /// the second on: the first starts where the exchange left them), then
+    /// the escaped particles out and the blow-up checks.
+    fn substep(&mut self, h: f64, k: u64) -> Option<BlowUp> {
+        if k > 0 {
+            self.extrapolate_solid();
+        }
+        self.verlet_substep(h);
+        if self.cfg.remove_escaped {
+            if let Some((m, b)) = self.remove_escaped() {
+                self.escaped.0 += m;
+                self.escaped.1 = self.escaped.1.take().or(Some(b));
             }
         }
-        let start = Instant::now();
-        let t_end = t + dt;
-        let mut substeps = 0;
-        let (mut escaped, mut first_escape) = (0u64, None);
-        // What is left after the last substep is rounding of t (an ulp of t can
-        // exceed 1e-12 dt late in a fine run, and a sliver substep then cost a
-        // whole evaluation: 12 % more fluid steps on the gate at dp 0.0005).
-        while t_end - self.t > 1e-6 * dt {
-            // Equal substeps over what is left, none above the stable step
-            // (one substep of t_end - t when dt is within it, the paper's).
-            let left = t_end - self.t;
-            // (1e-6: t_end - t carries the rounding of t + dt, which late in
-            // a run exceeds 1e-12 of the step.)
-            let n = (left / self.stable_dt() * (1.0 - 1e-6)).ceil().max(1.0);
-            let h = if n == 1.0 { left } else { left / n };
-            if let Some(why) = cosim_proto::past_deadline(&self.deadline, substeps, substeps + n as u64, self.t) {
-                self.halted = Some(why.clone());
-                return Err(FluidError::Deadline(why));
-            }
-            if substeps > 0 {
-                self.extrapolate_solid();
-            }
-            self.substep(h);
-            substeps += 1;
-            if self.cfg.remove_escaped {
-                if let Some((m, b)) = self.remove_escaped() {
-                    escaped += m;
-                    first_escape = first_escape.or(Some(b));
-                }
-            }
-            if let Some(b) = self.check_blow_up() {
-                self.blow_up = Some(b);
-                break;
-            }
+        self.check_blow_up()
+    }
+
+    /// Fluid inside the solid after the Advance: a blow-up, or with
+    /// `penetration_warn_only` a warning in the statistics.
+    fn substeps_done(&mut self, blow_up: Option<BlowUp>) -> Option<BlowUp> {
+        if blow_up.is_some() {
+            return blow_up;
         }
-        let mut penetration = None;
-        if self.blow_up.is_none() {
-            match self.fluid_inside_solid() {
-                Some(b) if self.cfg.penetration_warn_only => penetration = Some(b),
-                b => self.blow_up = b,
+        match self.fluid_inside_solid() {
+            Some(b) if self.cfg.penetration_warn_only => {
+                self.penetration = Some(b);
+                None
             }
+            b => b,
         }
-        // Land exactly on t_end so coordinator and solver clocks agree.
-        if self.blow_up.is_none() {
-            self.t = t_end;
-        }
-        let mut stats = self.stats();
-        stats.substeps = substeps;
-        stats.compute_seconds = start.elapsed().as_secs_f64();
-        stats.blow_up = self.blow_up.clone();
+    }
+
+    fn stats(&mut self) -> StepStats {
+        FluidSolver::stats(self)
+    }
+
+    fn annotate(&mut self, stats: &mut StepStats) {
+        let penetration = self.penetration.take();
         stats.penetrations = penetration.is_some() as u64;
         stats.first_penetration = penetration;
+        let (escaped, first) = std::mem::take(&mut self.escaped);
         stats.escaped = escaped;
-        stats.first_escape = first_escape;
+        stats.first_escape = first;
         stats.escaped_mass = self.escaped_mass;
-        Ok((self.loads.clone(), self.stable_dt(), stats))
+    }
+
+    fn sent(&self) -> FluidLoads {
+        self.loads.clone()
+    }
+    fn probe_values(&self) -> Vec<f64> {
+        FluidSolver::probe_values(self)
+    }
+    fn snapshot(&self, particles: bool) -> FluidSnapshot {
+        FluidSolver::snapshot(self, particles)
+    }
+    fn save_state(&self) -> cosim_proto::SolverState {
+        FluidSolver::save_state(self)
+    }
+    fn restore_state(&mut self, state: &cosim_proto::SolverState) -> Result<f64, FluidError> {
+        FluidSolver::restore_state(self, state)
     }
 }

@@ -7,6 +7,9 @@ pub mod v1 {
 
 pub use v1::*;
 
+pub mod solver;
+pub use solver::{check_advance, past_deadline, Advancing, Solver, Substepping};
+
 /// The Foxglove schemas (vendored, `vendor/foxglove`) of the log's view topic.
 pub mod foxglove {
     tonic::include_proto!("foxglove");
@@ -101,43 +104,6 @@ macro_rules! retake_by_copy {
     };
 }
 
-/// An explicit solid's Advance: from `t0` to `t0 + dt` in equal substeps no
-/// larger than `stable`. `substep(h, t)` takes one, ending at time `t`, and
-/// reports a blow-up, which ends the loop. Returns the substeps taken and
-/// the blow-up; Err: the call's `deadline` passed before a substep (the
-/// step is abandoned half done).
-pub fn substeps(t0: f64, dt: f64, stable: f64, deadline: &StopWhen, mut substep: impl FnMut(f64, f64) -> Option<BlowUp>) -> Result<(u64, Option<BlowUp>), String> {
-    let n = (dt / stable * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-    let h = dt / n as f64;
-    for k in 0..n {
-        if let Some(why) = past_deadline(deadline, k, n, t0 + k as f64 * h) {
-            return Err(why);
-        }
-        // The last substep ends at t0 + dt exactly, and t0 + k h accumulates no drift.
-        let t = if k + 1 == n { t0 + dt } else { t0 + (k + 1) as f64 * h };
-        if let Some(b) = substep(h, t) {
-            return Ok((k + 1, Some(b)));
-        }
-    }
-    Ok((n, None))
-}
-
-/// The checks every solver makes of an Advance request before it steps: a
-/// finite t and dt > 0, t at the solver's own time `now`, and no blow-up
-/// already reported (a solver that blew up takes no further step).
-pub fn check_advance(t: f64, dt: f64, now: f64, blown_up: Option<&BlowUp>) -> Result<(), String> {
-    if !(t.is_finite() && dt.is_finite() && dt > 0.0) {
-        return Err(format!("t = {t} and dt = {dt} must be finite with dt > 0"));
-    }
-    if (t - now).abs() > 1e-9 * (1.0 + t.abs()) {
-        return Err(format!("t = {t} does not match the solver's time {now}"));
-    }
-    match blown_up {
-        Some(b) => Err(format!("solver stopped after a blow-up: {}", b.reason)),
-        None => Ok(()),
-    }
-}
-
 /// When an Advance in progress must stop between two substeps: its call's
 /// deadline has passed, or its caller has gone (the call or its stream
 /// cancelled: the server sets `cancelled`), so that neither a huge dt nor a
@@ -146,17 +112,6 @@ pub fn check_advance(t: f64, dt: f64, now: f64, blown_up: Option<&BlowUp>) -> Re
 pub struct StopWhen {
     pub deadline: Option<std::time::Instant>,
     pub cancelled: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
-}
-
-/// Why an Advance stops before substep `k` of `n` at time `t` (None: go
-/// on). A solver checks between substeps.
-pub fn past_deadline(stop: &StopWhen, k: u64, n: u64, t: f64) -> Option<String> {
-    let abandoned = "the step is abandoned and the solver takes no further one";
-    if stop.cancelled.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
-        return Some(format!("the call was cancelled after {k} of {n} substeps, at t = {t}: {abandoned}"));
-    }
-    let d = stop.deadline?;
-    (std::time::Instant::now() > d).then(|| format!("the call's deadline passed after {k} of {n} substeps, at t = {t}: {abandoned}"))
 }
 
 /// The deadline a gRPC call carries in its `grpc-timeout` header ("100m",

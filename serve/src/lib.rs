@@ -8,6 +8,8 @@
 
 mod service;
 
+pub use service::{status, Server};
+
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex, MutexGuard};
 use tokio::sync::Notify;

@@ -13,9 +13,9 @@
 
 pub mod forces;
 pub mod interface;
-pub mod server;
 pub mod solver;
 pub mod stress;
 
 pub use cosim_proto::{FluidLoads, SolidConfig, SolidKinematics};
 pub use solver::{SolidError, SolidSolver};
+pub use cosim_proto::Solver;

@@ -10,11 +10,10 @@
 use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, Motion, RefPair, Stress, V2};
 use crate::interface::{interface_segment, Chain};
 use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
-use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidKinematics, SolidSnapshot, StepStats, StressModel};
+use cosim_proto::{BlowUp, DescribeRequest, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidConfigureResponse, SolidDescription, SolidKinematics, SolidSnapshot, StepStats, StressModel, Substepping};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{CellGrid, Kernel, KernelKind, Rect};
-use std::time::Instant;
 
 mod mirror;
 mod outline;
@@ -77,10 +76,8 @@ pub struct SolidSolver {
     pub step: u64,
     domain: Rect,
     blow_up: Option<BlowUp>,
-    /// When the Advance in progress must stop (the call's deadline), and
-    /// why the solver stopped if one did.
-    deadline: cosim_proto::StopWhen,
-    halted: Option<String>,
+    /// When the Advance in progress must stop, and why the solver stopped if one did.
+    advancing: cosim_proto::Advancing,
     /// Step bound from the discrete stiffness (second-order gradient or
     /// mirror clamp only).
     dt_eigen: Option<f64>,
@@ -283,7 +280,8 @@ impl SolidSolver {
         singular
     }
 
-    fn substep(&mut self, dt: f64) -> Option<usize> {
+    /// One velocity-Verlet substep; the first particle whose F went singular.
+    fn verlet_substep(&mut self, dt: f64) -> Option<usize> {
         let half = 0.5 * dt;
         let (clamped, a) = (&self.clamped, &self.a);
         self.v.par_iter_mut().zip(self.x.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (v, x))| {
@@ -323,45 +321,6 @@ impl SolidSolver {
         let why = |i: usize| sph::lattice::out_of_bounds(self.x[i].x, self.x[i].y, self.v[i].x, self.v[i].y, d, c);
         let i = first_index(self.len(), |i| why(i).is_some())?;
         Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: {}", why(i).unwrap_or_default()) })
-    }
-
-    /// Advances from t to t + dt in equal substeps no larger than the stable
-    /// step, with the fluid loads held fixed.
-    pub fn advance(&mut self, t: f64, dt: f64, loads: Option<&FluidLoads>) -> Result<(SolidKinematics, f64, StepStats), SolidError> {
-        if let Some(h) = &self.halted {
-            return Err(SolidError::Deadline(h.clone()));
-        }
-        cosim_proto::check_advance(t, dt, self.t, self.blow_up.as_ref()).map_err(SolidError::Request)?;
-        if let Some(l) = loads {
-            if !(l.pressure.is_empty() && l.force_x.is_empty() && self.coupling.is_empty()) {
-                self.set_loads(l)?;
-            }
-        }
-        let start = Instant::now();
-        let (deadline, stable) = (self.deadline.clone(), self.stable_dt());
-        let stepped = cosim_proto::substeps(self.t, dt, stable, &deadline, |h, t| {
-            let bad = self.substep(h);
-            let blow_up = self.check_blow_up(bad);
-            if blow_up.is_none() {
-                self.t = t;
-            }
-            blow_up
-        });
-        let (taken, blow_up) = stepped.map_err(|why| {
-            self.halted = Some(why.clone());
-            SolidError::Deadline(why)
-        })?;
-        self.blow_up = blow_up;
-        let mut stats = self.stats();
-        stats.substeps = taken;
-        stats.compute_seconds = start.elapsed().as_secs_f64();
-        stats.blow_up = self.blow_up.clone();
-        Ok((self.kinematics(), self.stable_dt(), stats))
-    }
-
-    /// The deadline of the next Advance (None: none), checked between its substeps.
-    pub fn set_deadline(&mut self, d: cosim_proto::StopWhen) {
-        self.deadline = d;
     }
 
     fn mass(&self, i: usize) -> f64 {
@@ -533,5 +492,95 @@ impl SolidSolver {
             }
         }
         s
+    }
+}
+
+impl cosim_proto::Solver for SolidSolver {
+    type Config = SolidConfig;
+    type Configured = SolidConfigureResponse;
+    type Partner = FluidLoads;
+    type Sent = SolidKinematics;
+    type Snapshot = SolidSnapshot;
+    type DescribeRequest = DescribeRequest;
+    type Description = SolidDescription;
+    const SUBSTEPPING: Substepping = Substepping::Equal;
+
+    fn configure(cfg: SolidConfig) -> Result<Self, SolidError> {
+        SolidSolver::new(cfg)
+    }
+
+    fn configured(&self) -> SolidConfigureResponse {
+        SolidConfigureResponse {
+            solid_particles: self.len() as u64,
+            clamped_particles: self.clamped_count() as u64,
+            stable_dt: self.stable_dt(),
+            sound_speed: self.sound_speed(),
+            coupling: Some(self.kinematics()),
+            coupling_particle_index: self.coupling.iter().map(|&i| i as u32).collect(),
+        }
+    }
+
+    /// Everything the contract's SolidConfig offers: this solver is the one it was written for.
+    fn describe(_: &DescribeRequest) -> Result<SolidDescription, SolidError> {
+        let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state", "retake"];
+        Ok(SolidDescription {
+            name: "solid-server".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            method: "total-Lagrangian SPH (He et al., section 3)".into(),
+            options: options.map(String::from).to_vec(),
+            probe_kinds: ProbeKind::SOLID.iter().chain(&ProbeKind::PAIR_STRETCH).map(|&k| k as i32).collect(),
+            stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
+            plane_stress: true,
+            plane_strain: true,
+        })
+    }
+
+    fn advancing(&mut self) -> &mut cosim_proto::Advancing {
+        &mut self.advancing
+    }
+    fn blow_up(&mut self) -> &mut Option<BlowUp> {
+        &mut self.blow_up
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+    fn stable_dt(&self) -> f64 {
+        SolidSolver::stable_dt(self)
+    }
+
+    /// The loads, held fixed until the next Advance (none: a solid without
+    /// coupling particles takes an empty message).
+    fn receive(&mut self, loads: &FluidLoads) -> Result<(), SolidError> {
+        if loads.pressure.is_empty() && loads.force_x.is_empty() && self.coupling.is_empty() {
+            return Ok(());
+        }
+        self.set_loads(loads)
+    }
+
+    fn substep(&mut self, h: f64, _k: u64) -> Option<BlowUp> {
+        let singular = self.verlet_substep(h);
+        self.check_blow_up(singular)
+    }
+
+    fn stats(&mut self) -> StepStats {
+        SolidSolver::stats(self)
+    }
+    fn sent(&self) -> SolidKinematics {
+        self.kinematics()
+    }
+    fn probe_values(&self) -> Vec<f64> {
+        SolidSolver::probe_values(self)
+    }
+    fn snapshot(&self, particles: bool) -> SolidSnapshot {
+        SolidSolver::snapshot(self, particles)
+    }
+    fn save_state(&self) -> cosim_proto::SolverState {
+        SolidSolver::save_state(self)
+    }
+    fn restore_state(&mut self, state: &cosim_proto::SolverState) -> Result<f64, SolidError> {
+        SolidSolver::restore_state(self, state)
     }
 }

@@ -50,10 +50,10 @@ impl FluidSolver {
         let a = s.arrays(FORMAT, VERSION, self.config_digest()).map_err(FluidError::State)?;
         if let Err(e) = self.restore_arrays(&a) {
             // Part of the state may be in: no further step from it.
-            self.halted = Some(format!("a RestoreState failed ({e}); Configure again"));
+            self.advancing.halted = Some(format!("a RestoreState failed ({e}); Configure again"));
             return Err(FluidError::State(format!("state not restored: {e}")));
         }
-        self.halted = None;
+        self.advancing.halted = None;
         // The grid and the pair caches at the stored positions, then the
         // stored rates and loads over what that pass computed.
         self.evaluate_in_place();

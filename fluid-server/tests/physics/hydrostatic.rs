@@ -1,3 +1,4 @@
+use wcsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::{Kernel, ProbeKind};

@@ -1,5 +1,6 @@
 //! The check that no fluid particle enters the solid (`fluid_inside_solid`):
 //! which particle it names, and what decided.
+use wcsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::SolidKinematics;

@@ -1,3 +1,4 @@
+use tlsph::Solver as _;
 use crate::common;
 use common::*;
 use tlsph::SolidSolver;

@@ -5,6 +5,7 @@
 //! n . r^ 0.943, lift -0.70 % of the particles' area, sum of Delta s 6.3 %
 //! over the layer's circle.
 
+use tlsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::shape::Kind;
