@@ -1,6 +1,8 @@
-//! A connected solver, fluid or solid alike: its name, its channel, its
-//! Advance over the lockstep stream or unary calls, the deadline of every
-//! call, and gRPC errors told as messages that name the server.
+//! A coupling participant, as the coupled step drives it ([`Party`]): a
+//! connected solver, fluid or solid alike ([`Participant`]: its name, its
+//! channel, its Advance over the lockstep stream or unary calls, the
+//! deadline of every call, and gRPC errors told as messages that name the
+//! server), or a solver library in this process ([`InProcess`]).
 
 use crate::case::ExternalSolver;
 use crate::launch::{attach, builtin_command, command_name, launch, SolverProcess, Tls};
@@ -48,6 +50,73 @@ impl Role {
             Role::Fluid => "[fluid]",
             Role::Solid => "[solid]",
         }
+    }
+}
+
+/// What the coupled step asks of a participant: who it is, and one Advance
+/// with the partner's data as encoded bytes (forwarded as they came), whose
+/// answer carries its own data for the partner, encoded.
+pub trait Party {
+    fn role(&self) -> Role;
+    fn name(&self) -> &str;
+    fn advance(&mut self, req: AdvanceRequest) -> impl std::future::Future<Output = Result<AdvanceAnswer, String>> + Send;
+}
+
+impl Party for Participant {
+    fn role(&self) -> Role {
+        self.role
+    }
+    fn name(&self) -> &str {
+        Participant::name(self)
+    }
+    fn advance(&mut self, req: AdvanceRequest) -> impl std::future::Future<Output = Result<AdvanceAnswer, String>> + Send {
+        Participant::advance(self, req)
+    }
+}
+
+/// A solver library driven in this process through the same coupled step
+/// as a served one: each Advance decodes the partner's data, takes the
+/// request's take, advances and encodes what it sends, as its server would
+/// (without the server's probe switch: probes are answered when asked).
+pub struct InProcess<S> {
+    pub solver: S,
+    role: Role,
+    name: String,
+}
+
+impl<S: pb::Solver> InProcess<S> {
+    pub fn new(role: Role, name: &str, solver: S) -> Self {
+        InProcess { solver, role, name: name.to_string() }
+    }
+
+    fn answer(&mut self, req: AdvanceRequest) -> Result<AdvanceAnswer, String>
+    where
+        S::Partner: prost::Message + Default,
+        S::Sent: prost::Message,
+    {
+        use prost::Message;
+        let who = &self.name;
+        let partner = req.partner.map(|b| S::Partner::decode(b)).transpose().map_err(|e| format!("{who}: the partner's data do not decode: {e}"))?;
+        pb::Retake::take(&mut self.solver, req.take).map_err(|e| format!("{who}: Advance: {e}"))?;
+        let (sent, stable_dt, stats) = self.solver.advance(req.t, req.dt, partner.as_ref()).map_err(|e| format!("{who}: Advance: {e}"))?;
+        let probes = req.probes.then(|| pb::ProbeValues { values: self.solver.probe_values() });
+        Ok(AdvanceAnswer { partner: Some(sent.encode_to_vec().into()), stable_dt, stats: Some(stats), probes })
+    }
+}
+
+impl<S: pb::Solver> Party for InProcess<S>
+where
+    S::Partner: prost::Message + Default,
+    S::Sent: prost::Message,
+{
+    fn role(&self) -> Role {
+        self.role
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn advance(&mut self, req: AdvanceRequest) -> impl std::future::Future<Output = Result<AdvanceAnswer, String>> + Send {
+        std::future::ready(self.answer(req))
     }
 }
 

@@ -81,14 +81,12 @@ fn step_allocations() {
 fn warmed_plate(kernel_correction: bool) -> (FluidSolver, SolidSolver, SolidKinematics) {
     let (mut fc, sc) = common::scene("hydrostatic_elastic_plate.toml", &[&format!("fluid.kernel_correction={kernel_correction}")]);
     fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02, interpolate: false });
-    let (mut f, mut s, mut kin) = common::solvers((fc, sc));
+    let mut run = common::Coupling::over(common::solvers((fc, sc)), common::scheme("hydrostatic_elastic_plate.toml", &[]));
     for _ in 0..50 {
-        let dt = f.stable_dt();
-        let (loads, _, _) = f.advance(f.t, dt, Some(&kin)).unwrap();
-        let (k, _, _) = s.advance(s.t, dt, Some(&loads)).unwrap();
-        kin = k;
+        run.step(run.step_size());
     }
-    (f, s, kin)
+    let kin = run.kinematics();
+    (run.fluid.solver, run.solid.solver, kin)
 }
 
 /// One fluid step, then twenty in one call, with the same solid: the same

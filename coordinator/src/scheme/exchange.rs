@@ -4,7 +4,7 @@
 //! (Eq. 22-23); the solid advances under those loads and answers its
 //! coupling particles at n + 1. Each message is logged as it passes.
 
-use crate::participant::{Participant, Role};
+use crate::participant::{Participant, Party, Role};
 use crate::sinks::mcap::{RunLog, Topic};
 use crate::sinks::summary::RunSummary;
 use crate::wire::{check_partner_data, AdvanceAnswer, AdvanceRequest};
@@ -12,10 +12,11 @@ use bytes::Bytes;
 use cosim_proto as pb;
 use std::time::Instant;
 
-/// The two participants of a coupled run and what passes between them.
-pub struct Coupled<'a> {
-    pub fluid: &'a mut Participant,
-    pub solid: &'a mut Participant,
+/// The two participants of a coupled run and what passes between them:
+/// served solvers in a run, solver libraries in this process in tests.
+pub struct Coupled<'a, F = Participant, S = Participant> {
+    pub fluid: &'a mut F,
+    pub solid: &'a mut S,
     /// The solid's coupling particles as it last answered them, encoded
     /// (forwarded as they came: `wire`).
     pub kinematics: Bytes,
@@ -50,11 +51,11 @@ impl StepAnswers {
 
 /// One Advance of `p`, timed and counted in the summary; the partner's data
 /// it answered, and the rest of its answer.
-pub async fn timed_advance(p: &mut Participant, summary: &mut RunSummary, req: AdvanceRequest) -> Result<(Bytes, Answer), String> {
+pub async fn timed_advance(p: &mut impl Party, summary: &mut RunSummary, req: AdvanceRequest) -> Result<(Bytes, Answer), String> {
     let rpc0 = Instant::now();
     let a: AdvanceAnswer = p.advance(req).await?;
     let stats = a.stats.unwrap_or_default();
-    summary.record(p.role, &stats, rpc0.elapsed().as_secs_f64());
+    summary.record(p.role(), &stats, rpc0.elapsed().as_secs_f64());
     Ok((a.partner.unwrap_or_default(), Answer { stable_dt: a.stable_dt, stats, probes: a.probes.map(|p| p.values) }))
 }
 
@@ -69,7 +70,7 @@ pub struct Exchanged {
 
 /// The paper's exchange: one final take with the solid's last kinematics,
 /// whose answer is the next step's.
-pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
+pub async fn staggered_exchange<F: Party, S: Party>(c: &mut Coupled<'_, F, S>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
     let header = pb::StepHeader { step, t, dt, ..Default::default() };
     let e = exchange(c, &header, c.kinematics.clone(), probes).await?;
     if let Some(k) = e.kinematics {
@@ -83,7 +84,7 @@ pub async fn staggered_exchange(c: &mut Coupled<'_>, step: u64, t: f64, dt: f64,
 /// with the loads the fluid answered. Both answers are checked before they
 /// go on, and every message is logged as it passes (under a retake, the
 /// solid's answer too: `Topic::SolidAnswer`).
-pub async fn exchange(c: &mut Coupled<'_>, header: &pb::StepHeader, kinematics: Bytes, probes: bool) -> Result<Exchanged, String> {
+pub async fn exchange<F: Party, S: Party>(c: &mut Coupled<'_, F, S>, header: &pb::StepHeader, kinematics: Bytes, probes: bool) -> Result<Exchanged, String> {
     let (step, t, dt, take) = (header.step, header.t, header.dt, header.take);
     let mut log = c.log.as_deref_mut().filter(|_| step.is_multiple_of(c.log_every));
     if let Some(l) = log.as_mut() {

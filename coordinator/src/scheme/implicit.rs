@@ -22,6 +22,7 @@
 
 use super::acceleration::{Accelerator, Aitken, IqnIls};
 use super::exchange::{exchange, Coupled, StepAnswers};
+use crate::participant::Party;
 use crate::case::{Acceleration, Implicit as Settings};
 use bytes::Bytes;
 use cosim_proto as pb;
@@ -124,7 +125,7 @@ impl Implicit {
     /// One coupling step over [t, t + dt], taken until it converges (or
     /// `max_iterations` times). `c.kinematics` is the solid's last accepted
     /// answer, and becomes this step's.
-    pub async fn step(&mut self, c: &mut Coupled<'_>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
+    pub async fn step<F: Party, S: Party>(&mut self, c: &mut Coupled<'_, F, S>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
         let start = pb::SolidKinematics::decode(c.kinematics.as_ref()).map_err(|e| format!("the solid's kinematics do not decode: {e}"))?;
         if self.reference.is_none() {
             self.reference = Some((start.x.clone(), start.y.clone()));

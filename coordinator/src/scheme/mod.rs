@@ -21,6 +21,7 @@ pub use multi_rate::MultiRate;
 pub use staggered::Staggered;
 
 use crate::case::Coupling;
+use crate::participant::Party;
 
 /// The solvers' stable steps as last reported (Eq. 24's two terms), s.
 #[derive(Debug, Clone, Copy)]
@@ -67,7 +68,7 @@ impl Scheme {
 
     /// One coupling step over [t, t + dt] (the explicit schemes exchange
     /// once per coupling step and differ in its length).
-    pub async fn step(&mut self, c: &mut Coupled<'_>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
+    pub async fn step<F: Party, S: Party>(&mut self, c: &mut Coupled<'_, F, S>, step: u64, t: f64, dt: f64, probes: bool) -> Result<StepAnswers, String> {
         match self {
             Scheme::Staggered(_) | Scheme::MultiRate(_) => staggered_exchange(c, step, t, dt, probes).await,
             Scheme::Implicit(_, i) => i.step(c, step, t, dt, probes).await,

@@ -1,22 +1,8 @@
-//! The coupled scheme through the two libraries (no network): the staggered
-//! loop of the paper's section 4, driven the way the coordinator drives it.
+//! The coupled scheme through the two libraries (no network): the
+//! coordinator's own coupled step (`cosim::scheme::Scheme::step`) over
+//! solvers in this process (`common::Coupling`).
 
-use crate::common;
-
-use common::{scene, solvers};
-use cosim_proto::*;
-use tlsph::SolidSolver;
-use wcsph::FluidSolver;
-
-/// One staggered coupled step: fluid n+1 with the solid at n, then the solid
-/// n+1 with the fluid's loads of n+1 (sub-cycling inside the fluid's step).
-fn coupled_step(f: &mut FluidSolver, s: &mut SolidSolver, kin: &mut SolidKinematics, dt: f64) {
-    let (loads, _, fst) = f.advance(f.t, dt, Some(kin)).unwrap();
-    assert!(fst.blow_up.is_none(), "{:?}", fst.blow_up);
-    let (k, _, sst) = s.advance(s.t, dt, Some(&loads)).unwrap();
-    assert!(sst.blow_up.is_none(), "{:?}", sst.blow_up);
-    *kin = k;
-}
+use crate::common::Coupling;
 
 /// The plate of cases/hydrostatic_elastic_plate.toml, geometrically
 /// nonlinear (its clamped ends make it stretch as it sags), under its own
@@ -32,17 +18,17 @@ fn hydrostatic_plate_deflection_against_the_nonlinear_plate() {
     // The shipped case: six particle rows through the plate, the paper's
     // Gaussian with the second-order gradient and the mirror clamp.
     let dp = 0.0025;
-    let (mut f, mut s, mut kin) = solvers(scene("hydrostatic_elastic_plate.toml", &[]));
-    let m0 = f.stats().mass;
+    let mut run = Coupling::of("hydrostatic_elastic_plate.toml", &[]);
+    let m0 = run.fluid.solver.stats().mass;
     let mut sum = (0.0, 0);
-    while f.t < 1.5 {
-        let dt = f.stable_dt();
-        coupled_step(&mut f, &mut s, &mut kin, dt);
-        if f.t > 1.0 {
-            sum.0 += s.probe_values()[0];
+    while run.t < 1.5 {
+        run.step(run.step_size());
+        if run.t > 1.0 {
+            sum.0 += run.solid.solver.probe_values()[0];
             sum.1 += 1;
         }
     }
+    let (f, s) = (&mut run.fluid.solver, &run.solid.solver);
     let w = -sum.0 / sum.1 as f64;
     // The load the plate took at the end against the water's weight over its
     // free span (0.1 m deep, 0.2 m long), N/m, with the pressure read at the
@@ -85,11 +71,11 @@ fn interface_balance(correction: bool) {
         "coupling.interface_force.kind=momentum_conserving",
         &correction,
     ];
-    let (mut f, mut s, mut kin) = solvers(scene("hydrostatic_elastic_plate.toml", &sets));
+    let mut run = Coupling::of("hydrostatic_elastic_plate.toml", &sets);
     for _ in 0..200 {
-        let dt = f.stable_dt();
-        coupled_step(&mut f, &mut s, &mut kin, dt);
+        run.step(run.step_size());
     }
+    let f = &mut run.fluid.solver;
     let ff = f.total_fluid_force();
     let walls = f.total_wall_reaction();
     let solid: (f64, f64) = (f.loads.force_x.iter().sum(), f.loads.force_y.iter().sum());
