@@ -29,4 +29,4 @@ pub mod mesh;
 pub mod solver;
 
 pub use solver::{FeError, FeSolver};
-pub use cosim_proto::Solver;
+pub use cosim_proto::{Checkpointed, Solver};

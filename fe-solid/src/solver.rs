@@ -11,11 +11,12 @@
 use crate::element::{gradients, shape, Quadrature, GAUSS, NODES, V2};
 use crate::material::{Law, Material, Stress, M2};
 use crate::mesh::Mesh;
-use cosim_proto::{BlowUp, DescribeRequest, FluidLoads, ProbeKind, SolidConfig, SolidConfigureResponse, SolidDescription, SolidKinematics, SolidSnapshot, StepStats, StressModel, Substepping};
+use cosim_proto::{BlowUp, FluidLoads, ProbeKind, SolidConfig, SolidDescription, SolidKinematics, SolidSnapshot, SolverError, StepStats, StressModel};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::Rect;
-use tlsph::interface::{interface_segment, open_chains, outer_ring, Chain};
+use tlsph::interface::{coupling_kinematics, open_chains, outer_ring, Chain};
+use tlsph::verlet;
 
 mod probes;
 mod retake;
@@ -302,56 +303,25 @@ impl FeSolver {
     fn largest_stiffness_eigenvalue(&mut self, iterations: usize) -> f64 {
         let n = self.x.len();
         let eps = 1e-6 * self.cfg.dp;
-        let mut d: Vec<V2> = (0..n)
-            .map(|i| {
-                let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
-                let s = (h as f64 / (1u64 << 53) as f64) * std::f64::consts::TAU;
-                if self.mesh.fixed[i] {
-                    V2::zeros()
-                } else {
-                    V2::new(s.cos(), s.sin())
-                }
-            })
-            .collect();
-        let mut lambda = 0.0;
-        for _ in 0..iterations {
-            let norm = fixed_order_sum(n, |i| d[i].norm_squared()).sqrt();
-            if !(norm > 0.0) {
-                break;
-            }
+        let fixed = self.mesh.fixed.clone();
+        let lambda = verlet::largest_eigenvalue(&fixed, iterations, |d| {
             for i in 0..n {
-                d[i] /= norm;
                 self.x[i] = self.mesh.x0[i] + d[i] * eps;
             }
             self.forces(false);
-            let kd: Vec<V2> = (0..n).map(|i| -self.a[i] / eps).collect();
-            lambda = fixed_order_sum(n, |i| d[i].dot(&kd[i]));
-            d = kd;
-        }
+            (0..n).map(|i| -self.a[i] / eps).collect()
+        });
         self.x.clone_from(&self.mesh.x0);
-        lambda.abs()
+        lambda
     }
 
     /// One central-difference (velocity-Verlet) substep; the first element whose F went bad.
     fn verlet_substep(&mut self, dt: f64) -> Option<usize> {
-        let half = 0.5 * dt;
-        let fixed = &self.mesh.fixed;
-        let a = &self.a;
-        self.v.par_iter_mut().zip(self.x.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (v, x))| {
-            if !fixed[i] {
-                *v += a[i] * half;
-                *x += *v * dt;
-            }
-        });
+        verlet::kick_drift(&mut self.v, &mut self.x, &self.a, &self.mesh.fixed, dt);
         self.t += dt;
         self.step += 1;
         let bad = self.accelerations();
-        let (fixed, a) = (&self.mesh.fixed, &self.a);
-        self.v.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, v)| {
-            if !fixed[i] {
-                *v += a[i] * half;
-            }
-        });
+        verlet::kick(&mut self.v, &self.a, &self.mesh.fixed, dt);
         bad
     }
 
@@ -399,143 +369,72 @@ impl FeSolver {
 
     /// The coupling particles' state (solid -> fluid): their centre nodes'.
     pub fn kinematics(&self) -> SolidKinematics {
-        let (n, m) = (self.coupling.len(), self.iface.len());
-        let omit = self.cfg.omit_acceleration;
-        let na = if omit { 0 } else { n };
-        let v = |len: usize| Vec::with_capacity(len);
-        let mut k = SolidKinematics {
-            x: v(n),
-            y: v(n),
-            vx: v(n),
-            vy: v(n),
-            ax: v(na),
-            ay: v(na),
-            volume: v(n),
-            interface_index: Vec::with_capacity(m),
-            normal_x: v(m),
-            normal_y: v(m),
-            segment_length: v(m),
-            ..Default::default()
-        };
         let area = self.cfg.dp * self.cfg.dp;
-        for &p in &self.coupling {
+        let particle = |k: usize| {
+            let p = self.coupling[k];
             let node = self.mesh.particle_node(p);
-            k.x.push(self.x[node].x);
-            k.y.push(self.x[node].y);
-            k.vx.push(self.v[node].x);
-            k.vy.push(self.v[node].y);
-            if !omit {
-                k.ax.push(self.a[node].x);
-                k.ay.push(self.a[node].y);
-            }
-            k.volume.push(if self.particle_clamped[p] { area } else { area * self.centre[p].0.determinant() });
-        }
-        for &(c, node, ci) in &self.iface {
-            let (ds, nrm) = interface_segment(&self.chains[c], node, &self.px);
-            if self.chains[c].corner[node] {
-                k.corner_index.push(ci);
-            }
-            k.interface_index.push(ci);
-            k.normal_x.push(nrm.x);
-            k.normal_y.push(nrm.y);
-            k.segment_length.push(ds);
-        }
-        k
+            (self.x[node], self.v[node], self.a[node], if self.particle_clamped[p] { area } else { area * self.centre[p].0.determinant() })
+        };
+        coupling_kinematics(self.coupling.len(), self.cfg.omit_acceleration, particle, &self.iface, &self.chains, &self.px)
     }
 }
 
-impl cosim_proto::Solver for FeSolver {
-    type Config = SolidConfig;
-    type Configured = SolidConfigureResponse;
-    type Partner = FluidLoads;
-    type Sent = SolidKinematics;
-    type Snapshot = SolidSnapshot;
-    type DescribeRequest = DescribeRequest;
-    type Description = SolidDescription;
-    const SUBSTEPPING: Substepping = Substepping::Equal;
-
-    fn configure(cfg: SolidConfig) -> Result<Self, FeError> {
+impl cosim_proto::Solid for FeSolver {
+    fn configure(cfg: SolidConfig) -> Result<Self, SolverError> {
         FeSolver::new(cfg)
-    }
-
-    fn configured(&self) -> SolidConfigureResponse {
-        SolidConfigureResponse {
-            solid_particles: self.len() as u64,
-            clamped_particles: self.clamped_count() as u64,
-            stable_dt: self.stable_dt(),
-            sound_speed: self.sound_speed(),
-            coupling: Some(self.kinematics()),
-            coupling_particle_index: self.coupling.iter().map(|&i| i as u32).collect(),
-        }
     }
 
     /// The core, every probe kind, the three stress models in plane stress and
     /// plane strain; not the TLSPH numerics, nor shaped bodies.
-    fn describe(_: &DescribeRequest) -> Result<SolidDescription, FeError> {
+    fn description() -> SolidDescription {
         let options = ["loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "interpolate", "save_state", "retake"];
-        Ok(SolidDescription {
-            name: "fe-solid".into(),
-            version: env!("CARGO_PKG_VERSION").into(),
-            method: "total-Lagrangian Q9 finite elements, explicit central differences".into(),
-            options: options.map(String::from).to_vec(),
-            probe_kinds: ProbeKind::SOLID.iter().map(|&k| k as i32).collect(),
-            stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
-            plane_stress: true,
-            plane_strain: true,
-        })
+        SolidDescription::every_model("fe-solid", env!("CARGO_PKG_VERSION"), "total-Lagrangian Q9 finite elements, explicit central differences", &options, ProbeKind::SOLID.iter().copied())
     }
 
-    fn advancing(&mut self) -> &mut cosim_proto::Advancing {
-        &mut self.advancing
+    cosim_proto::solver_clock!();
+
+    fn particles(&self) -> usize {
+        self.mesh.particles()
     }
-    fn blow_up(&mut self) -> &mut Option<BlowUp> {
-        &mut self.blow_up
+    fn clamped_particles(&self) -> usize {
+        self.particle_clamped.iter().filter(|&&c| c).count()
     }
-    fn time(&self) -> f64 {
-        self.t
-    }
-    fn set_time(&mut self, t: f64) {
-        self.t = t;
+    fn coupling(&self) -> &[usize] {
+        &self.coupling
     }
     fn stable_dt(&self) -> f64 {
         self.dt_stable
     }
-
-    /// The loads, held fixed until the next Advance.
-    fn receive(&mut self, loads: &FluidLoads) -> Result<(), FeError> {
-        if loads.pressure.is_empty() && loads.force_x.is_empty() && self.coupling.is_empty() {
-            return Ok(());
-        }
-        self.set_loads(loads)
+    fn sound_speed(&self) -> f64 {
+        FeSolver::sound_speed(self)
+    }
+    fn kinematics(&self) -> SolidKinematics {
+        FeSolver::kinematics(self)
+    }
+    fn set_loads(&mut self, loads: &FluidLoads) -> Result<(), SolverError> {
+        FeSolver::set_loads(self, loads)
     }
 
-    fn substep(&mut self, h: f64, _k: u64) -> Option<BlowUp> {
+    fn integrate(&mut self, h: f64) -> Option<BlowUp> {
         let bad = self.verlet_substep(h);
         self.check_blow_up(bad)
     }
 
     /// The particles (centre nodes) where the nodes went.
-    fn substeps_done(&mut self, blow_up: Option<BlowUp>) -> Option<BlowUp> {
+    fn integrated(&mut self) {
         self.update_particles();
-        blow_up
     }
 
-    fn stats(&mut self) -> StepStats {
+    fn stats(&self) -> StepStats {
         FeSolver::stats(self)
     }
-    fn sent(&self) -> SolidKinematics {
-        self.kinematics()
+    fn probe(&self, k: usize) -> f64 {
+        FeSolver::probe(self, k)
     }
-    fn probe_values(&self) -> Vec<f64> {
-        FeSolver::probe_values(self)
+    fn probe_count(&self) -> usize {
+        self.cfg.probes.len()
     }
     fn snapshot(&self, particles: bool) -> SolidSnapshot {
         FeSolver::snapshot(self, particles)
-    }
-    fn save_state(&self) -> cosim_proto::SolverState {
-        FeSolver::save_state(self)
-    }
-    fn restore_state(&mut self, state: &cosim_proto::SolverState) -> Result<f64, FeError> {
-        FeSolver::restore_state(self, state)
     }
 }

@@ -23,4 +23,4 @@ pub mod solver;
 
 pub use cosim_proto::{FluidConfig, FluidLoads, SolidKinematics};
 pub use solver::{FluidError, FluidSolver};
-pub use cosim_proto::Solver;
+pub use cosim_proto::{Checkpointed, Solver};

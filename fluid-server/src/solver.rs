@@ -440,18 +440,7 @@ impl cosim_proto::Solver for FluidSolver {
         setup::describe(cfg)
     }
 
-    fn advancing(&mut self) -> &mut cosim_proto::Advancing {
-        &mut self.advancing
-    }
-    fn blow_up(&mut self) -> &mut Option<BlowUp> {
-        &mut self.blow_up
-    }
-    fn time(&self) -> f64 {
-        self.t
-    }
-    fn set_time(&mut self, t: f64) {
-        self.t = t;
-    }
+    cosim_proto::solver_clock!();
     fn stable_dt(&self) -> f64 {
         FluidSolver::stable_dt(self)
     }
@@ -519,11 +508,5 @@ impl cosim_proto::Solver for FluidSolver {
     }
     fn snapshot(&self, particles: bool) -> FluidSnapshot {
         FluidSolver::snapshot(self, particles)
-    }
-    fn save_state(&self) -> cosim_proto::SolverState {
-        FluidSolver::save_state(self)
-    }
-    fn restore_state(&mut self, state: &cosim_proto::SolverState) -> Result<f64, FluidError> {
-        FluidSolver::restore_state(self, state)
     }
 }

@@ -8,7 +8,7 @@ pub mod v1 {
 pub use v1::*;
 
 pub mod solver;
-pub use solver::{check_advance, past_deadline, Advancing, Solver, Substepping};
+pub use solver::{check_advance, past_deadline, Advancing, Checkpointed, Solid, Solver, Substepping};
 
 /// The Foxglove schemas (vendored, `vendor/foxglove`) of the log's view topic.
 pub mod foxglove {
@@ -130,6 +130,23 @@ pub fn grpc_deadline(header: Option<&str>) -> Option<std::time::Instant> {
         _ => return None,
     };
     std::time::Instant::now().checked_add(d)
+}
+
+impl SolidDescription {
+    /// A 2-D solid's description that serves the three stress models in
+    /// plane stress and in plane strain, with its `options` and probe kinds.
+    pub fn every_model(name: &str, version: &str, method: &str, options: &[&str], probe_kinds: impl IntoIterator<Item = ProbeKind>) -> Self {
+        SolidDescription {
+            name: name.into(),
+            version: version.into(),
+            method: method.into(),
+            options: options.iter().map(|o| o.to_string()).collect(),
+            probe_kinds: probe_kinds.into_iter().map(|k| k as i32).collect(),
+            stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
+            plane_stress: true,
+            plane_strain: true,
+        }
+    }
 }
 
 impl ProbeKind {

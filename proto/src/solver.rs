@@ -29,7 +29,15 @@ pub struct Advancing {
 }
 
 /// A solver of either side, as its server drives it.
-pub trait Solver: Retake + Send + Sized + 'static {
+/// SaveState and RestoreState: a solver's whole state between two
+/// Advances, for checkpoints (a state restored continues bit for bit).
+pub trait Checkpointed {
+    fn save_state(&self) -> SolverState;
+    /// Puts a saved state back; the stable step of the restored solver.
+    fn restore_state(&mut self, state: &SolverState) -> Result<f64, SolverError>;
+}
+
+pub trait Solver: Retake + Checkpointed + Send + Sized + 'static {
     /// Its Configure request and answer.
     type Config: Send + 'static;
     type Configured;
@@ -76,9 +84,6 @@ pub trait Solver: Retake + Send + Sized + 'static {
 
     fn probe_values(&self) -> Vec<f64>;
     fn snapshot(&self, particles: bool) -> Self::Snapshot;
-    fn save_state(&self) -> SolverState;
-    /// Puts a saved state back; the stable step of the restored solver.
-    fn restore_state(&mut self, state: &SolverState) -> Result<f64, SolverError>;
 
     /// The Advance from t to t + dt, with the partner's data held fixed over
     /// it: the request checked, the substeps (stopped by `advancing().stop`
@@ -166,6 +171,27 @@ fn adaptive_substeps<S: Solver>(s: &mut S, t_end: f64, dt: f64, stop: &StopWhen)
     Ok((k, None))
 }
 
+/// The clock accessors of [`Solver`] (`advancing`, `blow_up`, `time`,
+/// `set_time`) for a solver that keeps them in fields of those names (`t`
+/// for the time), inside its `impl Solver`.
+#[macro_export]
+macro_rules! solver_clock {
+    () => {
+        fn advancing(&mut self) -> &mut $crate::Advancing {
+            &mut self.advancing
+        }
+        fn blow_up(&mut self) -> &mut Option<$crate::BlowUp> {
+            &mut self.blow_up
+        }
+        fn time(&self) -> f64 {
+            self.t
+        }
+        fn set_time(&mut self, t: f64) {
+            self.t = t;
+        }
+    };
+}
+
 /// The checks every solver makes of an Advance request before it steps: a
 /// finite t and dt > 0, t at the solver's own time `now`, and no blow-up
 /// already reported (a solver that blew up takes no further step).
@@ -191,4 +217,115 @@ pub fn past_deadline(stop: &StopWhen, k: u64, n: u64, t: f64) -> Option<String> 
     }
     let d = stop.deadline?;
     (std::time::Instant::now() > d).then(|| format!("the call's deadline passed after {k} of {n} substeps, at t = {t}: {abandoned}"))
+}
+
+/// A solver of the contract's solid side: what differs from one solid to
+/// another (TLSPH, finite elements, ...). The rest of its [`Solver`] is
+/// written once, for every solid, below: its Configure answer, its Describe,
+/// the loads it takes, the kinematics it sends, its probes.
+pub trait Solid: Retake + Checkpointed + Send + Sized + 'static {
+    fn configure(cfg: crate::SolidConfig) -> Result<Self, SolverError>;
+    /// What it serves of the contract (`Describe`).
+    fn description() -> crate::SolidDescription;
+    fn advancing(&mut self) -> &mut Advancing;
+    fn blow_up(&mut self) -> &mut Option<BlowUp>;
+    fn time(&self) -> f64;
+    fn set_time(&mut self, t: f64);
+    /// Its particles, and how many of them are clamped.
+    fn particles(&self) -> usize;
+    fn clamped_particles(&self) -> usize;
+    /// The particles it couples through, in the order of its kinematics.
+    fn coupling(&self) -> &[usize];
+    fn stable_dt(&self) -> f64;
+    /// Its largest sound speed, m/s.
+    fn sound_speed(&self) -> f64;
+    /// The coupling particles' state (solid to fluid).
+    fn kinematics(&self) -> crate::SolidKinematics;
+    /// The fluid's force on each coupling particle, held until the next call.
+    fn set_loads(&mut self, loads: &crate::FluidLoads) -> Result<(), SolverError>;
+    /// One time-integration substep of `h`; the blow-up it finds.
+    fn integrate(&mut self, h: f64) -> Option<BlowUp>;
+    /// After an Advance's substeps (derived data brought up to date).
+    fn integrated(&mut self) {}
+    fn stats(&self) -> StepStats;
+    /// Probe `k` of its configuration, now.
+    fn probe(&self, k: usize) -> f64;
+    fn probe_count(&self) -> usize;
+    fn snapshot(&self, particles: bool) -> crate::SolidSnapshot;
+}
+
+impl<T: Solid> Solver for T {
+    type Config = crate::SolidConfig;
+    type Configured = crate::SolidConfigureResponse;
+    type Partner = crate::FluidLoads;
+    type Sent = crate::SolidKinematics;
+    type Snapshot = crate::SolidSnapshot;
+    type DescribeRequest = crate::DescribeRequest;
+    type Description = crate::SolidDescription;
+    const SUBSTEPPING: Substepping = Substepping::Equal;
+
+    fn configure(cfg: crate::SolidConfig) -> Result<Self, SolverError> {
+        <T as Solid>::configure(cfg)
+    }
+
+    fn configured(&self) -> crate::SolidConfigureResponse {
+        crate::SolidConfigureResponse {
+            solid_particles: self.particles() as u64,
+            clamped_particles: self.clamped_particles() as u64,
+            stable_dt: Solid::stable_dt(self),
+            sound_speed: self.sound_speed(),
+            coupling: Some(self.kinematics()),
+            coupling_particle_index: self.coupling().iter().map(|&i| i as u32).collect(),
+        }
+    }
+
+    fn describe(_: &crate::DescribeRequest) -> Result<crate::SolidDescription, SolverError> {
+        Ok(T::description())
+    }
+
+    fn advancing(&mut self) -> &mut Advancing {
+        Solid::advancing(self)
+    }
+    fn blow_up(&mut self) -> &mut Option<BlowUp> {
+        Solid::blow_up(self)
+    }
+    fn time(&self) -> f64 {
+        Solid::time(self)
+    }
+    fn set_time(&mut self, t: f64) {
+        Solid::set_time(self, t)
+    }
+    fn stable_dt(&self) -> f64 {
+        Solid::stable_dt(self)
+    }
+
+    /// The loads (an empty message for a solid without coupling particles).
+    fn receive(&mut self, loads: &crate::FluidLoads) -> Result<(), SolverError> {
+        if loads.pressure.is_empty() && loads.force_x.is_empty() && self.coupling().is_empty() {
+            return Ok(());
+        }
+        self.set_loads(loads)
+    }
+
+    fn substep(&mut self, h: f64, _k: u64) -> Option<BlowUp> {
+        self.integrate(h)
+    }
+
+    fn substeps_done(&mut self, blow_up: Option<BlowUp>) -> Option<BlowUp> {
+        self.integrated();
+        blow_up
+    }
+
+    fn stats(&mut self) -> StepStats {
+        Solid::stats(self)
+    }
+    fn sent(&self) -> crate::SolidKinematics {
+        self.kinematics()
+    }
+    fn probe_values(&self) -> Vec<f64> {
+        (0..self.probe_count()).map(|k| self.probe(k)).collect()
+    }
+    fn snapshot(&self, particles: bool) -> crate::SolidSnapshot {
+        Solid::snapshot(self, particles)
+    }
 }

@@ -3,6 +3,7 @@
 //! the clamps), their outward normals and segment lengths (Eq. 23).
 
 use crate::forces::V2;
+use cosim_proto::SolidKinematics;
 
 /// An ordered chain of outer-layer particles (counter-clockwise around the
 /// body), split where clamped particles interrupt it.
@@ -140,4 +141,53 @@ pub fn open_chains(rings: Vec<(Vec<usize>, Vec<usize>)>, clamped: &[bool]) -> Ve
         }
     }
     out_chains
+}
+
+/// The coupling particles' state as a solid sends it to the fluid, any
+/// solid: `particle(k)` is coupling particle k's position, velocity,
+/// acceleration and current volume (the acceleration left out when
+/// `omit_acceleration`); then each interface entry (chain, node, coupling
+/// index) with its segment length and outward normal on the chain through
+/// `positions` (Eq. 23). Each array allocated once, at its length.
+pub fn coupling_kinematics(n: usize, omit_acceleration: bool, particle: impl Fn(usize) -> (V2, V2, V2, f64), iface: &[(usize, usize, u32)], chains: &[Chain], positions: &[V2]) -> SolidKinematics {
+    let m = iface.len();
+    let na = if omit_acceleration { 0 } else { n };
+    let v = |len: usize| Vec::with_capacity(len);
+    let mut k = SolidKinematics {
+        x: v(n),
+        y: v(n),
+        vx: v(n),
+        vy: v(n),
+        ax: v(na),
+        ay: v(na),
+        volume: v(n),
+        interface_index: Vec::with_capacity(m),
+        normal_x: v(m),
+        normal_y: v(m),
+        segment_length: v(m),
+        ..Default::default()
+    };
+    for i in 0..n {
+        let (x, vel, a, volume) = particle(i);
+        k.x.push(x.x);
+        k.y.push(x.y);
+        k.vx.push(vel.x);
+        k.vy.push(vel.y);
+        if !omit_acceleration {
+            k.ax.push(a.x);
+            k.ay.push(a.y);
+        }
+        k.volume.push(volume);
+    }
+    for &(c, node, ci) in iface {
+        let (ds, nrm) = interface_segment(&chains[c], node, positions);
+        if chains[c].corner[node] {
+            k.corner_index.push(ci);
+        }
+        k.interface_index.push(ci);
+        k.normal_x.push(nrm.x);
+        k.normal_y.push(nrm.y);
+        k.segment_length.push(ds);
+    }
+    k
 }

@@ -15,7 +15,8 @@ pub mod forces;
 pub mod interface;
 pub mod solver;
 pub mod stress;
+pub mod verlet;
 
 pub use cosim_proto::{FluidLoads, SolidConfig, SolidKinematics};
 pub use solver::{SolidError, SolidSolver};
-pub use cosim_proto::Solver;
+pub use cosim_proto::{Checkpointed, Solver};

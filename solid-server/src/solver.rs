@@ -8,9 +8,10 @@
 //! stress (Eq. 13, 15-18) -> momentum (Eq. 20-21) + loads + gravity.
 
 use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, Motion, RefPair, Stress, V2};
-use crate::interface::{interface_segment, Chain};
+use crate::interface::{coupling_kinematics, Chain};
+use crate::verlet;
 use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
-use cosim_proto::{BlowUp, DescribeRequest, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidConfigureResponse, SolidDescription, SolidKinematics, SolidSnapshot, StepStats, StressModel, Substepping};
+use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidDescription, SolidKinematics, SolidSnapshot, SolverError, StepStats, StressModel};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
 use sph::{CellGrid, Kernel, KernelKind, Rect};
@@ -144,37 +145,18 @@ impl SolidSolver {
         self.accelerations();
         let a0 = self.a.clone();
         let eps = 1e-6 * self.cfg.dp;
-        // A start vector with every wavelength in it: a fixed pseudo-random field.
-        let mut d: Vec<V2> = (0..n)
-            .map(|i| {
-                let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
-                let s = (h as f64 / (1u64 << 53) as f64) * std::f64::consts::TAU;
-                if self.clamped[i] {
-                    V2::zeros()
-                } else {
-                    V2::new(s.cos(), s.sin())
-                }
-            })
-            .collect();
-        let mut lambda = 0.0;
-        for _ in 0..iterations {
-            let norm = fixed_order_sum(n, |i| d[i].norm_squared()).sqrt();
-            if !(norm > 0.0) {
-                break;
-            }
+        let clamped = self.clamped.clone();
+        let lambda = verlet::largest_eigenvalue(&clamped, iterations, |d| {
             for i in 0..n {
-                d[i] /= norm;
                 self.x[i] = x_save[i] + d[i] * eps;
             }
             self.accelerations();
-            let kd: Vec<V2> = (0..n).map(|i| -(self.a[i] - a0[i]) / eps).collect();
-            lambda = fixed_order_sum(n, |i| d[i].dot(&kd[i]));
-            d = kd;
-        }
+            (0..n).map(|i| -(self.a[i] - a0[i]) / eps).collect()
+        });
         self.x = x_save;
         self.v = v_save;
         self.accelerations();
-        lambda.abs()
+        lambda
     }
 
     /// Recomputes deformation gradients, stresses and accelerations from the
@@ -282,23 +264,11 @@ impl SolidSolver {
 
     /// One velocity-Verlet substep; the first particle whose F went singular.
     fn verlet_substep(&mut self, dt: f64) -> Option<usize> {
-        let half = 0.5 * dt;
-        let (clamped, a) = (&self.clamped, &self.a);
-        self.v.par_iter_mut().zip(self.x.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (v, x))| {
-            if !clamped[i] {
-                *v += a[i] * half;
-                *x += *v * dt;
-            }
-        });
+        verlet::kick_drift(&mut self.v, &mut self.x, &self.a, &self.clamped, dt);
         self.t += dt;
         self.step += 1;
         let bad = self.accelerations();
-        let (clamped, a) = (&self.clamped, &self.a);
-        self.v.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, v)| {
-            if !clamped[i] {
-                *v += a[i] * half;
-            }
-        });
+        verlet::kick(&mut self.v, &self.a, &self.clamped, dt);
         bad
     }
 
@@ -342,48 +312,13 @@ impl SolidSolver {
 
     /// The coupling particles' state (solid -> fluid).
     pub fn kinematics(&self) -> SolidKinematics {
-        let (n, m) = (self.coupling.len(), self.iface.len());
-        let na = if self.cfg.omit_acceleration { 0 } else { n };
-        let v = |len: usize| Vec::with_capacity(len);
-        // Each array allocated once, at its length (pushes would regrow them).
-        let mut k = SolidKinematics {
-            x: v(n),
-            y: v(n),
-            vx: v(n),
-            vy: v(n),
-            ax: v(na),
-            ay: v(na),
-            volume: v(n),
-            interface_index: Vec::with_capacity(m),
-            normal_x: v(m),
-            normal_y: v(m),
-            segment_length: v(m),
-            ..Default::default()
+        // A clamped particle is wall: its F (the mirror clamp's image of
+        // the root's, which inverts under a large rotation) is no volume change.
+        let particle = |k: usize| {
+            let i = self.coupling[k];
+            (self.x[i], self.v[i], self.a[i], if self.clamped[i] { self.vol0[i] } else { self.vol0[i] * self.f[i].determinant() })
         };
-        for &i in &self.coupling {
-            k.x.push(self.x[i].x);
-            k.y.push(self.x[i].y);
-            k.vx.push(self.v[i].x);
-            k.vy.push(self.v[i].y);
-            if !self.cfg.omit_acceleration {
-                k.ax.push(self.a[i].x);
-                k.ay.push(self.a[i].y);
-            }
-            // A clamped particle is wall: its F (the mirror clamp's image of
-            // the root's, which inverts under a large rotation) is no volume change.
-            k.volume.push(if self.clamped[i] { self.vol0[i] } else { self.vol0[i] * self.f[i].determinant() });
-        }
-        for &(c, node, ci) in &self.iface {
-            let (ds, n) = interface_segment(&self.chains[c], node, &self.x);
-            if self.chains[c].corner[node] {
-                k.corner_index.push(ci);
-            }
-            k.interface_index.push(ci);
-            k.normal_x.push(n.x);
-            k.normal_y.push(n.y);
-            k.segment_length.push(ds);
-        }
-        k
+        coupling_kinematics(self.coupling.len(), self.cfg.omit_acceleration, particle, &self.iface, &self.chains, &self.x)
     }
 
     pub fn clamped_count(&self) -> usize {
@@ -471,12 +406,8 @@ impl SolidSolver {
         }
     }
 
-    pub fn probe_values(&self) -> Vec<f64> {
-        (0..self.cfg.probes.len()).map(|k| self.probe(k)).collect()
-    }
-
     pub fn snapshot(&self, particles: bool) -> SolidSnapshot {
-        let mut s = SolidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
+        let mut s = SolidSnapshot { t: self.t, probe_values: cosim_proto::Solver::probe_values(self), ..Default::default() };
         if particles {
             for i in 0..self.len() {
                 let b = &self.bodies[self.body_of[i] as usize];
@@ -495,92 +426,56 @@ impl SolidSolver {
     }
 }
 
-impl cosim_proto::Solver for SolidSolver {
-    type Config = SolidConfig;
-    type Configured = SolidConfigureResponse;
-    type Partner = FluidLoads;
-    type Sent = SolidKinematics;
-    type Snapshot = SolidSnapshot;
-    type DescribeRequest = DescribeRequest;
-    type Description = SolidDescription;
-    const SUBSTEPPING: Substepping = Substepping::Equal;
-
-    fn configure(cfg: SolidConfig) -> Result<Self, SolidError> {
+impl cosim_proto::Solid for SolidSolver {
+    fn configure(cfg: SolidConfig) -> Result<Self, SolverError> {
         SolidSolver::new(cfg)
     }
 
-    fn configured(&self) -> SolidConfigureResponse {
-        SolidConfigureResponse {
-            solid_particles: self.len() as u64,
-            clamped_particles: self.clamped_count() as u64,
-            stable_dt: self.stable_dt(),
-            sound_speed: self.sound_speed(),
-            coupling: Some(self.kinematics()),
-            coupling_particle_index: self.coupling.iter().map(|&i| i as u32).collect(),
-        }
-    }
-
     /// Everything the contract's SolidConfig offers: this solver is the one it was written for.
-    fn describe(_: &DescribeRequest) -> Result<SolidDescription, SolidError> {
+    fn description() -> SolidDescription {
         let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state", "retake"];
-        Ok(SolidDescription {
-            name: "solid-server".into(),
-            version: env!("CARGO_PKG_VERSION").into(),
-            method: "total-Lagrangian SPH (He et al., section 3)".into(),
-            options: options.map(String::from).to_vec(),
-            probe_kinds: ProbeKind::SOLID.iter().chain(&ProbeKind::PAIR_STRETCH).map(|&k| k as i32).collect(),
-            stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
-            plane_stress: true,
-            plane_strain: true,
-        })
+        SolidDescription::every_model("solid-server", env!("CARGO_PKG_VERSION"), "total-Lagrangian SPH (He et al., section 3)", &options, ProbeKind::SOLID.iter().copied().chain(ProbeKind::PAIR_STRETCH))
     }
 
-    fn advancing(&mut self) -> &mut cosim_proto::Advancing {
-        &mut self.advancing
+    cosim_proto::solver_clock!();
+
+    fn particles(&self) -> usize {
+        self.x.len()
     }
-    fn blow_up(&mut self) -> &mut Option<BlowUp> {
-        &mut self.blow_up
+    fn clamped_particles(&self) -> usize {
+        self.clamped.iter().filter(|&&c| c).count()
     }
-    fn time(&self) -> f64 {
-        self.t
-    }
-    fn set_time(&mut self, t: f64) {
-        self.t = t;
+    fn coupling(&self) -> &[usize] {
+        &self.coupling
     }
     fn stable_dt(&self) -> f64 {
         SolidSolver::stable_dt(self)
     }
-
-    /// The loads, held fixed until the next Advance (none: a solid without
-    /// coupling particles takes an empty message).
-    fn receive(&mut self, loads: &FluidLoads) -> Result<(), SolidError> {
-        if loads.pressure.is_empty() && loads.force_x.is_empty() && self.coupling.is_empty() {
-            return Ok(());
-        }
-        self.set_loads(loads)
+    fn sound_speed(&self) -> f64 {
+        SolidSolver::sound_speed(self)
+    }
+    fn kinematics(&self) -> SolidKinematics {
+        SolidSolver::kinematics(self)
+    }
+    fn set_loads(&mut self, loads: &FluidLoads) -> Result<(), SolverError> {
+        SolidSolver::set_loads(self, loads)
     }
 
-    fn substep(&mut self, h: f64, _k: u64) -> Option<BlowUp> {
-        let singular = self.verlet_substep(h);
-        self.check_blow_up(singular)
+    fn integrate(&mut self, h: f64) -> Option<BlowUp> {
+        let bad = self.verlet_substep(h);
+        self.check_blow_up(bad)
     }
 
-    fn stats(&mut self) -> StepStats {
+    fn stats(&self) -> StepStats {
         SolidSolver::stats(self)
     }
-    fn sent(&self) -> SolidKinematics {
-        self.kinematics()
+    fn probe(&self, k: usize) -> f64 {
+        SolidSolver::probe(self, k)
     }
-    fn probe_values(&self) -> Vec<f64> {
-        SolidSolver::probe_values(self)
+    fn probe_count(&self) -> usize {
+        self.cfg.probes.len()
     }
     fn snapshot(&self, particles: bool) -> SolidSnapshot {
         SolidSolver::snapshot(self, particles)
-    }
-    fn save_state(&self) -> cosim_proto::SolverState {
-        SolidSolver::save_state(self)
-    }
-    fn restore_state(&mut self, state: &cosim_proto::SolverState) -> Result<f64, SolidError> {
-        SolidSolver::restore_state(self, state)
     }
 }

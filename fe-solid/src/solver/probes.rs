@@ -60,12 +60,8 @@ impl FeSolver {
         }
     }
 
-    pub fn probe_values(&self) -> Vec<f64> {
-        (0..self.cfg.probes.len()).map(|k| self.probe(k)).collect()
-    }
-
     pub fn snapshot(&self, particles: bool) -> SolidSnapshot {
-        let mut s = SolidSnapshot { t: self.t, probe_values: self.probe_values(), ..Default::default() };
+        let mut s = SolidSnapshot { t: self.t, probe_values: cosim_proto::Solver::probe_values(self), ..Default::default() };
         if particles {
             for p in 0..self.len() {
                 let node = self.mesh.particle_node(p);

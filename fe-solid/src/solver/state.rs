@@ -18,14 +18,17 @@ impl FeSolver {
         digest(&self.cfg.encode_to_vec())
     }
 
-    pub fn save_state(&self) -> SolverState {
+}
+
+impl cosim_proto::Checkpointed for FeSolver {
+    fn save_state(&self) -> SolverState {
         let mut a = StateArrays::default();
         a.put("x", xy(&self.x)).put("v", xy(&self.v)).put("a", xy(&self.a)).put("fluid", xy(&self.fluid)).put("t", [self.t]);
         a.put_integers("step", [self.step]);
         SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
     }
 
-    pub fn restore_state(&mut self, s: &SolverState) -> Result<f64, FeError> {
+    fn restore_state(&mut self, s: &SolverState) -> Result<f64, FeError> {
         let a = s.arrays(FORMAT, VERSION, self.config_digest()).map_err(FeError::State)?;
         let n = self.x.len();
         let read = |name: &str| -> Result<Vec<V2>, FeError> {

@@ -19,59 +19,6 @@ impl FluidSolver {
         digest(&self.cfg.encode_to_vec())
     }
 
-    /// The state a later RestoreState continues from bit for bit.
-    pub fn save_state(&self) -> SolverState {
-        let p = &self.parts;
-        let mut a = StateArrays::default();
-        a.put_integers("counts", [p.n_fluid, p.n_wall, p.n_solid].map(|n| n as u64));
-        a.put_integers("id", p.id.iter().map(|&i| i as u64));
-        for (name, v) in [("x", &p.x), ("y", &p.y), ("vx", &p.vx), ("vy", &p.vy), ("rho", &p.rho), ("p", &p.p)] {
-            a.put(name, v.iter().copied());
-        }
-        for (name, v) in [("drho", &p.drho), ("ax", &p.ax), ("ay", &p.ay), ("mass", &p.mass), ("dummy_ax", &p.dummy_ax), ("dummy_ay", &p.dummy_ay), ("dummy_volume", &p.dummy_volume)] {
-            a.put(name, v.iter().copied());
-        }
-        a.put("clock", [self.t, self.escaped_mass, self.wall_reaction[0], self.wall_reaction[1], self.solid_exchange.0]);
-        a.put_integers("step", [self.step]);
-        a.put("solid_exchange", self.solid_exchange.1.iter().flatten().copied());
-        a.put_integers("iface_index", self.iface.iter().map(|f| f.0 as u64));
-        a.put("iface", self.iface.iter().flat_map(|f| [f.1[0], f.1[1], f.2]));
-        a.put_integers("iface_normal_set", self.iface_normal.iter().map(|n| n.is_some() as u64));
-        a.put("iface_normal", self.iface_normal.iter().flat_map(|n| n.unwrap_or_default()));
-        a.put("loads_pressure", self.loads.pressure.iter().copied());
-        a.put("loads_force_x", self.loads.force_x.iter().copied());
-        a.put("loads_force_y", self.loads.force_y.iter().copied());
-        SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
-    }
-
-    /// Takes a state SaveState gave under the same configuration; the stable
-    /// step after it.
-    pub fn restore_state(&mut self, s: &SolverState) -> Result<f64, FluidError> {
-        let a = s.arrays(FORMAT, VERSION, self.config_digest()).map_err(FluidError::State)?;
-        if let Err(e) = self.restore_arrays(&a) {
-            // Part of the state may be in: no further step from it.
-            self.advancing.halted = Some(format!("a RestoreState failed ({e}); Configure again"));
-            return Err(FluidError::State(format!("state not restored: {e}")));
-        }
-        self.advancing.halted = None;
-        // The grid and the pair caches at the stored positions, then the
-        // stored rates and loads over what that pass computed.
-        self.evaluate_in_place();
-        let v = |name: &str| a.values(name, None).map_err(FluidError::State);
-        let p = &mut self.parts;
-        p.ax.copy_from_slice(v("ax")?);
-        p.ay.copy_from_slice(v("ay")?);
-        p.p.copy_from_slice(v("p")?);
-        p.rho.copy_from_slice(v("rho")?);
-        p.update_pair_factors();
-        self.loads.pressure.copy_from_slice(v("loads_pressure")?);
-        self.loads.force_x.copy_from_slice(v("loads_force_x")?);
-        self.loads.force_y.copy_from_slice(v("loads_force_y")?);
-        let clock = v("clock")?;
-        self.wall_reaction = [clock[2], clock[3]];
-        Ok(self.stable_dt())
-    }
-
     fn restore_arrays(&mut self, a: &StateArrays) -> Result<(), String> {
         let counts = a.integers("counts", Some(3))?;
         let (nf, nw, ns) = (counts[0] as usize, counts[1] as usize, counts[2] as usize);
@@ -115,5 +62,60 @@ impl FluidSolver {
         }
         self.blow_up = None;
         Ok(())
+    }
+}
+
+impl cosim_proto::Checkpointed for FluidSolver {
+    /// The state a later RestoreState continues from bit for bit.
+    fn save_state(&self) -> SolverState {
+        let p = &self.parts;
+        let mut a = StateArrays::default();
+        a.put_integers("counts", [p.n_fluid, p.n_wall, p.n_solid].map(|n| n as u64));
+        a.put_integers("id", p.id.iter().map(|&i| i as u64));
+        for (name, v) in [("x", &p.x), ("y", &p.y), ("vx", &p.vx), ("vy", &p.vy), ("rho", &p.rho), ("p", &p.p)] {
+            a.put(name, v.iter().copied());
+        }
+        for (name, v) in [("drho", &p.drho), ("ax", &p.ax), ("ay", &p.ay), ("mass", &p.mass), ("dummy_ax", &p.dummy_ax), ("dummy_ay", &p.dummy_ay), ("dummy_volume", &p.dummy_volume)] {
+            a.put(name, v.iter().copied());
+        }
+        a.put("clock", [self.t, self.escaped_mass, self.wall_reaction[0], self.wall_reaction[1], self.solid_exchange.0]);
+        a.put_integers("step", [self.step]);
+        a.put("solid_exchange", self.solid_exchange.1.iter().flatten().copied());
+        a.put_integers("iface_index", self.iface.iter().map(|f| f.0 as u64));
+        a.put("iface", self.iface.iter().flat_map(|f| [f.1[0], f.1[1], f.2]));
+        a.put_integers("iface_normal_set", self.iface_normal.iter().map(|n| n.is_some() as u64));
+        a.put("iface_normal", self.iface_normal.iter().flat_map(|n| n.unwrap_or_default()));
+        a.put("loads_pressure", self.loads.pressure.iter().copied());
+        a.put("loads_force_x", self.loads.force_x.iter().copied());
+        a.put("loads_force_y", self.loads.force_y.iter().copied());
+        SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
+    }
+
+    /// Takes a state SaveState gave under the same configuration; the stable
+    /// step after it.
+    fn restore_state(&mut self, s: &SolverState) -> Result<f64, FluidError> {
+        let a = s.arrays(FORMAT, VERSION, self.config_digest()).map_err(FluidError::State)?;
+        if let Err(e) = self.restore_arrays(&a) {
+            // Part of the state may be in: no further step from it.
+            self.advancing.halted = Some(format!("a RestoreState failed ({e}); Configure again"));
+            return Err(FluidError::State(format!("state not restored: {e}")));
+        }
+        self.advancing.halted = None;
+        // The grid and the pair caches at the stored positions, then the
+        // stored rates and loads over what that pass computed.
+        self.evaluate_in_place();
+        let v = |name: &str| a.values(name, None).map_err(FluidError::State);
+        let p = &mut self.parts;
+        p.ax.copy_from_slice(v("ax")?);
+        p.ay.copy_from_slice(v("ay")?);
+        p.p.copy_from_slice(v("p")?);
+        p.rho.copy_from_slice(v("rho")?);
+        p.update_pair_factors();
+        self.loads.pressure.copy_from_slice(v("loads_pressure")?);
+        self.loads.force_x.copy_from_slice(v("loads_force_x")?);
+        self.loads.force_y.copy_from_slice(v("loads_force_y")?);
+        let clock = v("clock")?;
+        self.wall_reaction = [clock[2], clock[3]];
+        Ok(self.stable_dt())
     }
 }

@@ -3,6 +3,7 @@
 //! cell order, with moving walls, with either pair sweep and with the
 //! kernel-gradient correction; and a state is refused under another
 //! configuration or format.
+use wcsph::Checkpointed as _;
 use wcsph::Solver as _;
 use crate::common;
 use common::*;

@@ -23,8 +23,11 @@ impl SolidSolver {
         digest(&self.cfg.encode_to_vec())
     }
 
+}
+
+impl cosim_proto::Checkpointed for SolidSolver {
     /// The state a later RestoreState continues from bit for bit.
-    pub fn save_state(&self) -> SolverState {
+    fn save_state(&self) -> SolverState {
         let mut a = StateArrays::default();
         a.put("x", xy(&self.x)).put("v", xy(&self.v)).put("a", xy(&self.a)).put("fluid_acc", xy(&self.fluid_acc)).put("t", [self.t]);
         a.put_integers("step", [self.step]);
@@ -33,7 +36,7 @@ impl SolidSolver {
 
     /// Takes a state SaveState gave under the same configuration; the stable
     /// step after it.
-    pub fn restore_state(&mut self, s: &SolverState) -> Result<f64, SolidError> {
+    fn restore_state(&mut self, s: &SolverState) -> Result<f64, SolidError> {
         let a = s.arrays(FORMAT, VERSION, self.config_digest()).map_err(SolidError::State)?;
         let n = self.len();
         let read = |name: &str| -> Result<Vec<V2>, SolidError> {

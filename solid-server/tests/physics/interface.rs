@@ -2,6 +2,7 @@
 //! pressure integrates to over a body's interface particles, with the paper's
 //! corners left out and with the `interface_corners` option; and the total
 //! fluid load `fluid_force_x/_y` and `fluid_moment` probes read back.
+use tlsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::{FluidLoads, ProbeKind, SolidBody, SolidMaterial};

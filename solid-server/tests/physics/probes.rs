@@ -3,6 +3,7 @@
 //! linear in space exactly anywhere on the body, its corner and its faces
 //! included, where the nearest particle lies dp / 2 inside.
 
+use tlsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::{ProbeKind, SolidMaterial};

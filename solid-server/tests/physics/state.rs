@@ -3,6 +3,7 @@
 //! ramped tip load, with the paper's scheme and with the mirror clamp and
 //! the second-order gradient; and a state is refused under another
 //! configuration.
+use tlsph::Checkpointed as _;
 use tlsph::Solver as _;
 use crate::common;
 use common::*;

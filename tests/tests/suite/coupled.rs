@@ -3,6 +3,7 @@
 //! solvers in this process (`common::Coupling`).
 
 use crate::common::Coupling;
+use cosim_proto::Solver as _;
 
 /// The plate of cases/hydrostatic_elastic_plate.toml, geometrically
 /// nonlinear (its clamped ends make it stretch as it sags), under its own
