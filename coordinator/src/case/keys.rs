@@ -51,6 +51,7 @@ use Role::{Option as Opt, Paper, Run, Scene};
 
 /// One line per key, in the order of `docs/cases.md`.
 pub const NOTES: &[Note] = &[
+    n("preset", "", "paper or validated", "sections 2-4 (paper)", Opt),
     n("name", "", "a file-name stem", "", Run),
     n("gravity", "m/s²", "finite, |g| <= 1e3", "Eq. 11, 8, 24", Scene),
     n("domain", "m", "x1 > x0, y1 > y0", "", Scene),

@@ -9,11 +9,14 @@ pub mod contract;
 mod fuzz;
 pub mod geometry;
 pub mod keys;
+pub mod preset;
 pub mod probe;
 pub mod schema;
 pub mod validate;
 
+pub use preset::Preset;
 pub use schema::*;
+use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
@@ -108,6 +111,12 @@ pub fn parse(path: &Path, text: String, overrides: &[String]) -> Result<LoadedCa
         apply_override(&mut table, o, path)?;
     }
     no_replaced_key(&table, path)?;
+    // The preset's keys go under the case's (and its overrides'): theirs win.
+    let preset = match table.get("preset") {
+        None => Preset::default(),
+        Some(v) => Preset::deserialize(v.clone()).map_err(|e| err(path, "preset", e.to_string().trim().replace('\n', " ")))?,
+    };
+    preset.apply(&mut table);
     if let Some((key, v)) = first_non_finite(&toml::Value::Table(table.clone()), String::new()) {
         return Err(err(path, &key, format!("must be a finite number, got {v}")));
     }

@@ -20,6 +20,11 @@ pub type R4 = [f64; 4];
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
+    /// The method the case starts from: "paper" (the paper's scheme, every
+    /// default) or "validated" (the shipped coupled cases' settings); the
+    /// case's own keys win over its preset's (`case/preset.rs` lists them).
+    #[serde(default)]
+    pub preset: super::Preset,
     /// Stem of every output file (NAME.mcap, NAME_probes.csv, ...); default: the case file's stem.
     pub name: Option<String>,
     /// Gravity [gx, gy].
