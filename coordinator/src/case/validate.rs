@@ -444,12 +444,13 @@ mod tests {
     use crate::case::load;
     use crate::case::testing::{cases_dir, refused};
 
-    /// A case that names no choice gets the paper's for each, whether the
-    /// key is missing or its table empty: the contract's old booleans all
-    /// off, as they were without the keys.
+    /// A case on the paper's preset that names no choice gets the paper's
+    /// for each, whether the key is missing or its table empty: the
+    /// contract's old booleans all off, as they were without the keys.
     #[test]
     fn a_missing_choice_is_the_papers() {
-        for (name, sets) in [("hydrostatic.toml", &[][..]), ("hydrostatic_elastic_plate.toml", &["fluid.wall={}", "coupling.interface_force={}", "solid.gradient=plain"][..])] {
+        let plate = ["preset=\"paper\"", "fluid.wall={}", "coupling.interface_force={}", "solid.gradient=plain"];
+        for (name, sets) in [("hydrostatic.toml", &[][..]), ("hydrostatic_elastic_plate.toml", &plate[..])] {
             let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             let lc = crate::case::load(&cases_dir().join(name), &sets).unwrap();
             let f = crate::case::contract::fluid_config(&lc.case, None).unwrap();
