@@ -23,7 +23,7 @@ pub struct Case {
     /// The method the case starts from: "paper" (the paper's scheme, every
     /// default) or "validated" (the shipped coupled cases' settings); the
     /// case's own keys win over its preset's (`case/preset.rs` lists them).
-    #[serde(default)]
+    #[serde(default = "default::preset")]
     pub preset: super::Preset,
     /// Stem of every output file (NAME.mcap, NAME_probes.csv, ...); default: the case file's stem.
     pub name: Option<String>,
@@ -685,6 +685,9 @@ pub struct ExternalSolver {
 /// Each default of a key, in one place (the paper's from `cosim_proto::paper`).
 pub(crate) mod default {
     use cosim_proto::paper;
+    pub fn preset() -> super::super::Preset {
+        super::super::Preset::Paper
+    }
     pub fn gravity() -> [f64; 2] {
         [0.0, paper::GRAVITY_Y]
     }
