@@ -28,7 +28,7 @@ pub const CONTRACT_VERSION: u32 = ContractVersion::Current as u32;
 pub const MAX_MESSAGE_BYTES: usize = 512 * 1024 * 1024;
 
 /// Why a solver library refuses a call. Its server answers each with a
-/// status (`cosim_serve::solver_service!`): Config and Request
+/// status (`cosim_serve::status`): Config and Request
 /// INVALID_ARGUMENT, Deadline DEADLINE_EXCEEDED, State and Unsupported
 /// FAILED_PRECONDITION.
 #[derive(Debug, thiserror::Error)]
