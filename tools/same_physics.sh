@@ -10,8 +10,11 @@
 # directory (kept under target/same-physics/ for the next call). The working
 # tree is built as it is. END_TIME (default 0.05 s) caps each case's
 # run.end_time; probes are sampled every END_TIME / 20. CASE names (file
-# stems) restrict the comparison to those cases; the base's outputs are
-# kept per end time, for every case.
+# stems) restrict the comparison (and the runs) to those cases; the base's
+# outputs are kept per end time and case. An END_TIME past a case's own runs
+# it to its end: `tools/same_physics.sh bd70cb0 10 hydrostatic_elastic_plate
+# elastic_gate elastic_gate_e1mpa dam_break_elastic_obstacle` compares the
+# coupled cases over their whole length.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=${1:?usage: tools/same_physics.sh BASE [END_TIME]}
@@ -40,14 +43,16 @@ selected() { # name
     return 1
 }
 
-run_all() { # bin_dir cases_dir out_dir [all]
-    local bin=$1 cases=$2 out=$3 all=${4:-}
-    rm -rf "$out"
+run_all() { # bin_dir cases_dir out_dir [keep]
+    local bin=$1 cases=$2 out=$3 keep=${4:-}
+    [ -n "$keep" ] || rm -rf "$out"
     mkdir -p "$out"
     for c in "$cases"/*.toml; do
         local name case_end
         name=$(basename "$c" .toml)
-        [ -n "$all" ] || selected "$name" || continue
+        selected "$name" || continue
+        # A kept output (the base's) is run once per end time.
+        [ -n "$keep" ] && [ -f "$out/$name.done" ] && continue
         case_end=$(sed -n 's/^end_time *= *\([0-9.eE+-]*\).*/\1/p' "$c" | head -1)
         case_end=$(awk -v a="$case_end" -v b="$end" 'BEGIN { print (a < b) ? a : b }')
         local dt
@@ -55,15 +60,13 @@ run_all() { # bin_dir cases_dir out_dir [all]
         "$bin/cosim" run "$c" --quiet --out "$out/$name" --set run.end_time="$case_end" --set run.probe_interval="$dt" --set run.vtk=false --set run.log_every=0 >"$out/$name.txt" 2>&1 || {
             echo "$name: cosim exited $? ($out/$name.txt)" >&2
         }
+        [ -z "$keep" ] || touch "$out/$name.done"
     done
 }
 
-# The base commit's outputs are kept for the next call with the same end time.
+# The base commit's outputs are kept, case by case, for the next call with the same end time.
 base_out="$work/out-$rev-$end"
-if [ ! -f "$base_out/done" ]; then
-    run_all "$work/target-$rev/release" "$tree/cases" "$base_out" all
-    touch "$base_out/done"
-fi
+run_all "$work/target-$rev/release" "$tree/cases" "$base_out" keep
 # The working tree's binaries copied, so that a build during the runs does not change them.
 rm -rf "$work/bin-head"
 mkdir -p "$work/bin-head"
