@@ -100,13 +100,12 @@ pub trait Solver: Retake + Checkpointed + Send + Sized + 'static {
         }
         let start = Instant::now();
         let stop = self.advancing().stop.clone();
-        let (t0, t_end) = match Self::SUBSTEPPING {
-            Substepping::Equal => (self.time(), self.time() + dt),
-            Substepping::Adaptive => (t, t + dt),
-        };
-        let stepped = match Self::SUBSTEPPING {
-            Substepping::Equal => equal_substeps(self, t0, dt, &stop),
-            Substepping::Adaptive => adaptive_substeps(self, t_end, dt, &stop),
+        let (t_end, stepped) = match Self::SUBSTEPPING {
+            Substepping::Equal => {
+                let t0 = self.time();
+                (t0 + dt, equal_substeps(self, t0, dt, &stop))
+            }
+            Substepping::Adaptive => (t + dt, adaptive_substeps(self, t + dt, dt, &stop)),
         };
         let (taken, blow_up) = stepped.map_err(|why| {
             self.advancing().halted = Some(why.clone());

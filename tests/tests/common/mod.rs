@@ -50,6 +50,8 @@ pub struct Coupling {
     /// The coupled time, s, and the steps taken.
     pub t: f64,
     pub steps: u64,
+    /// Drives the step's futures (an in-process Advance is ready at once).
+    runtime: tokio::runtime::Runtime,
 }
 
 impl Coupling {
@@ -62,7 +64,7 @@ impl Coupling {
     pub fn over((f, s, kin): (FluidSolver, SolidSolver, SolidKinematics), scheme: Scheme) -> Coupling {
         use prost::Message;
         let summary = cosim::RunSummary { steps: cosim::sinks::summary::Steps { coupling_particles: kin.len() as u64, ..Default::default() }, ..Default::default() };
-        Coupling { fluid: InProcess::new(Role::Fluid, "fluid", f), solid: InProcess::new(Role::Solid, "solid", s), scheme, kinematics: kin.encode_to_vec().into(), summary, t: 0.0, steps: 0 }
+        Coupling { fluid: InProcess::new(Role::Fluid, "fluid", f), solid: InProcess::new(Role::Solid, "solid", s), scheme, kinematics: kin.encode_to_vec().into(), summary, t: 0.0, steps: 0, runtime: tokio::runtime::Builder::new_current_thread().build().expect("a runtime") }
     }
 
     /// The scheme's step length from the solvers' stable steps (Eq. 24).
@@ -74,8 +76,7 @@ impl Coupling {
     pub fn step(&mut self, dt: f64) {
         let n_coupling = self.summary.steps.coupling_particles as usize;
         let mut c = Coupled { fluid: &mut self.fluid, solid: &mut self.solid, kinematics: self.kinematics.clone(), log: None, log_every: 1, summary: &mut self.summary, n_coupling };
-        let rt = tokio::runtime::Builder::new_current_thread().build().expect("a runtime");
-        let answers = rt.block_on(self.scheme.step(&mut c, self.steps, self.t, dt, false)).unwrap_or_else(|e| panic!("step {}: {e}", self.steps));
+        let answers = self.runtime.block_on(self.scheme.step(&mut c, self.steps, self.t, dt, false)).unwrap_or_else(|e| panic!("step {}: {e}", self.steps));
         self.kinematics = c.kinematics;
         if let Some(b) = answers.blow_up("fluid", "solid") {
             panic!("step {}, t = {} s: {b:?}", self.steps, self.t);
