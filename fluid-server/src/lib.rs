@@ -9,6 +9,7 @@
 //! - Eq. 4 continuity, Eq. 5 momentum, Eq. 6-7 artificial viscosity: [`forces`]
 //! - Eq. 8 dummy-particle pressure: [`boundary`]
 //! - Eq. 22-23 interface force, momentum-conserving option: [`coupling`]
+//! - prescribed wall motion (section 5.1's cosine, a time series): [`motion`]
 //! - Eq. 24 time step (fluid terms): [`solver::FluidSolver::stable_dt`]
 //! - beyond the paper, the kernel-gradient correction (option): [`correction`]
 
@@ -17,6 +18,7 @@ pub mod correction;
 pub mod coupling;
 pub mod eos;
 pub mod forces;
+pub mod motion;
 pub mod particles;
 pub mod probes;
 pub mod solver;

@@ -27,6 +27,7 @@ use crate::correction::{correction_matrix, gather_band_moments, moment_band, Cor
 use crate::coupling::{interface_pressure_force, normal_part, pairwise_reaction_force};
 use crate::eos::Tait;
 use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_cached_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams, Plain};
+use crate::motion::wall_motion;
 use crate::particles::Particles;
 use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidConfigureResponse, FluidDescription, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, Substepping, WallMotion};
 use rayon::prelude::*;
@@ -83,7 +84,14 @@ pub struct FluidSolver {
     pub t: f64,
     pub step: u64,
     g: [f64; 2],
-    motion: Option<WallMotion>,
+    /// Prescribed wall motions: the tank's (moving every wall of
+    /// `wall_blocks` and `wall_shapes`, and the probe points), then each
+    /// moving wall's; `mover[k]` is wall particle k's (`FIXED`: none), and
+    /// `moved` each motion's (S, v, a) at the last `move_walls`.
+    motions: Vec<WallMotion>,
+    tank_moves: bool,
+    mover: Vec<u16>,
+    moved: Vec<(f64, f64, f64)>,
     /// Interface of the solid: coupling index, outward normal, segment length.
     iface: Vec<(usize, [f64; 2], f64)>,
     /// The outward normal of each coupling particle that has one (interface
@@ -125,13 +133,8 @@ pub struct FluidSolver {
     kept: Option<Box<retake::Kept>>,
 }
 
-/// Prescribed wall displacement S(t) - S(0) = A cos(2 pi t / T) - A, with its
-/// exact velocity and acceleration (section 5.1).
-pub fn wall_motion(m: &WallMotion, t: f64) -> (f64, f64, f64) {
-    let w = 2.0 * std::f64::consts::PI / m.period;
-    let (s, c) = (w * t).sin_cos();
-    (m.amplitude * (c - 1.0), -m.amplitude * w * s, -m.amplitude * w * w * c)
-}
+/// `FluidSolver::mover` of a wall particle that stays where it is.
+pub(crate) const FIXED: u16 = u16::MAX;
 
 impl FluidSolver {
     /// Builds the solver in the stages of `setup`: the checks, the fluid
@@ -148,20 +151,33 @@ impl FluidSolver {
         self.eos.p0
     }
 
+    /// The tank's motion, which the probe points follow.
+    fn tank_motion(&self) -> Option<&WallMotion> {
+        self.tank_moves.then(|| &self.motions[0])
+    }
+
     /// Moves the wall dummies to their prescribed position at time t.
     fn move_walls(&mut self, t: f64) {
-        let Some(m) = self.motion else { return };
-        let (s, v, a) = wall_motion(&m, t);
+        if self.motions.is_empty() {
+            return;
+        }
+        for (now, m) in self.moved.iter_mut().zip(&self.motions) {
+            *now = wall_motion(m, t);
+        }
         let p = &mut self.parts;
-        let (nf, nw) = (p.n_fluid, p.n_wall);
-        for k in 0..nw {
-            let (ox, oy) = if m.axis == 0 { (s, 0.0) } else { (0.0, s) };
+        let nf = p.n_fluid;
+        for (k, &g) in self.mover.iter().enumerate() {
+            if g == FIXED {
+                continue;
+            }
+            let (axis, (s, v, a)) = (self.motions[g as usize].axis, self.moved[g as usize]);
+            let (ox, oy) = if axis == 0 { (s, 0.0) } else { (0.0, s) };
             p.x[nf + k] = p.wall_x0[k] + ox;
             p.y[nf + k] = p.wall_y0[k] + oy;
-            p.vx[nf + k] = if m.axis == 0 { v } else { 0.0 };
-            p.vy[nf + k] = if m.axis == 0 { 0.0 } else { v };
-            p.dummy_ax[k] = if m.axis == 0 { a } else { 0.0 };
-            p.dummy_ay[k] = if m.axis == 0 { 0.0 } else { a };
+            p.vx[nf + k] = if axis == 0 { v } else { 0.0 };
+            p.vy[nf + k] = if axis == 0 { 0.0 } else { v };
+            p.dummy_ax[k] = if axis == 0 { a } else { 0.0 };
+            p.dummy_ay[k] = if axis == 0 { 0.0 } else { a };
         }
     }
 
@@ -316,11 +332,17 @@ impl FluidSolver {
         self.kick(half);
         // Walls at mid-step velocity for the continuity pass (positions stay
         // those of the last grid; the pass shifts everything by dt/2 v).
-        if let Some(m) = self.motion {
-            let (_, v, _) = wall_motion(&m, self.t + half);
+        if !self.motions.is_empty() {
+            for (now, m) in self.moved.iter_mut().zip(&self.motions) {
+                *now = wall_motion(m, self.t + half);
+            }
             let p = &mut self.parts;
-            for k in 0..p.n_wall {
-                if m.axis == 0 {
+            for (k, &g) in self.mover.iter().enumerate() {
+                if g == FIXED {
+                    continue;
+                }
+                let v = self.moved[g as usize].1;
+                if self.motions[g as usize].axis == 0 {
                     p.vx[nf + k] = v
                 } else {
                     p.vy[nf + k] = v

@@ -498,3 +498,34 @@ pub mod bounds {
         }
     }
 }
+
+impl WallMotion {
+    /// Why a motion cannot be run, if it cannot: a cosine needs a positive
+    /// period, a time series increasing times from 0, as many finite
+    /// displacements from 0; either an axis 0 or 1.
+    pub fn invalid(&self) -> Option<String> {
+            let m = self;
+        if m.axis > 1 {
+            return Some(format!("axis must be 0 or 1, got {}", m.axis));
+        }
+        if m.times.is_empty() {
+            if !(m.period > 0.0 && m.period.is_finite() && m.amplitude.is_finite()) {
+                return Some("a cosine motion needs period > 0 and a finite amplitude".into());
+            }
+            return None;
+        }
+        if m.times.len() != m.displacements.len() {
+            return Some(format!("{} times but {} displacements", m.times.len(), m.displacements.len()));
+        }
+        if m.times[0] != 0.0 || m.displacements[0] != 0.0 {
+            return Some(format!("a time series starts at t = 0 with displacement 0, got ({}, {})", m.times[0], m.displacements[0]));
+        }
+        if let Some(k) = (1..m.times.len()).find(|&k| !(m.times[k] > m.times[k - 1] && m.times[k].is_finite())) {
+            return Some(format!("times must increase: times[{k}] = {} after {}", m.times[k], m.times[k - 1]));
+        }
+        if let Some(k) = m.displacements.iter().position(|d| !d.is_finite()) {
+            return Some(format!("displacements[{k}] is not finite"));
+        }
+        None
+    }
+}

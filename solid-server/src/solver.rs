@@ -40,7 +40,11 @@ struct Body {
     nu: f64,
     plane_strain: bool,
     hooke: Hooke2D,
+    /// c_s = sqrt(E / rho0) of Eq. 21 and 24.
     c: f64,
+    /// The dilatational (P) wave speed sqrt((lambda + 2 mu) / rho0), the
+    /// fastest of the material: nearly 4 c_s at nu = 0.49 in plane strain.
+    c_p: f64,
 }
 
 pub struct SolidSolver {
@@ -94,10 +98,6 @@ pub struct SolidSolver {
     kept: Option<retake::Kept>,
 }
 
-/// Fraction of the Verlet stability limit 2 / omega_max used with the
-/// second-order gradient (room for stiffening under large strain and for the
-/// artificial viscosity).
-const EIGEN_SAFETY: f64 = 0.8;
 
 fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
     r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
@@ -125,11 +125,13 @@ impl SolidSolver {
         self.bodies.iter().map(|b| b.c).fold(0.0, f64::max)
     }
 
-    /// Eq. 24, solid term: cfl h / c_s (paper: 0.8 h / c_s). With the
-    /// second-order gradient the weights at the free end's corners are larger
-    /// than grad W and 0.8 h / c_s is not stable (measured: the linear
-    /// cantilever diverges above cfl 0.5), so the step is also bounded by
-    /// 0.8 x 2 / omega_max of the discrete stiffness (power iteration at set-up).
+    /// Eq. 24, solid term: cfl h / c_s (paper: 0.8 h / c_s), also bounded by
+    /// cfl x 2 / omega_max of the discrete stiffness (power iteration at
+    /// set-up). c_s = sqrt(E / rho) is not the fastest wave: at nu = 0.49 in
+    /// plane strain the dilatational one is 4 c_s, and 0.8 h / c_s diverges;
+    /// with the second-order gradient the weights at the free end's corners
+    /// are larger than grad W and the linear cantilever diverges above cfl
+    /// 0.5. The eigenvalue holds every such case.
     pub fn stable_dt(&self) -> f64 {
         let dt = self.cfg.cfl * self.h / self.sound_speed();
         self.dt_eigen.map_or(dt, |d| d.min(dt))
@@ -287,7 +289,9 @@ impl SolidSolver {
         if let Some(i) = singular {
             return Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: deformation gradient singular or stress not finite") });
         }
-        let (c, d) = (self.sound_speed(), &self.domain);
+        // A particle faster than the fastest wave of its material: c_s is
+        // not that bound for a nearly incompressible one.
+        let (c, d) = (self.bodies.iter().map(|b| b.c_p).fold(0.0, f64::max), &self.domain);
         let why = |i: usize| sph::lattice::out_of_bounds(self.x[i].x, self.x[i].y, self.v[i].x, self.v[i].y, d, c);
         let i = first_index(self.len(), |i| why(i).is_some())?;
         Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: {}", why(i).unwrap_or_default()) })

@@ -7,6 +7,14 @@ fn rect(r: &R4) -> pb::Rect {
     pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }
 }
 
+pub fn wall_motion(m: &super::Motion) -> pb::WallMotion {
+    let axis = m.axis as u32;
+    match m.kind {
+        super::MotionKind::Cosine => pb::WallMotion { amplitude: m.amplitude.unwrap_or(0.0), period: m.period.unwrap_or(0.0), axis, ..Default::default() },
+        super::MotionKind::TimeSeries => pb::WallMotion { axis, times: m.samples.iter().map(|s| s.0).collect(), displacements: m.samples.iter().map(|s| s.1).collect(), ..Default::default() },
+    }
+}
+
 /// The probes one solver answers, in the case's order.
 pub fn probes_of(case: &Case, side: Side) -> Vec<pb::Probe> {
     case.probes.iter().filter(|p| p.kind.side() == side).map(probe).collect()
@@ -53,7 +61,8 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         fluid_blocks: f.blocks.iter().map(rect).collect(),
         wall_blocks: walls,
         wall_shapes,
-        wall_motion: f.motion.as_ref().map(|m| pb::WallMotion { amplitude: m.amplitude, period: m.period, axis: m.axis as u32 }),
+        wall_motion: f.motion.as_ref().map(wall_motion),
+        moving_walls: f.moving_walls.iter().map(|w| pb::MovingWall { shape: Some(w.shape.pb()), motion: Some(wall_motion(&w.motion)) }).collect(),
         domain: Some(rect(&case.domain)),
         probes: probes_of(case, Side::Fluid),
         solid: None,

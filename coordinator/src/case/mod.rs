@@ -127,9 +127,26 @@ pub fn parse(path: &Path, text: String, overrides: &[String]) -> Result<LoadedCa
         let key = if key.is_empty() || key == "." { "-".to_string() } else { key };
         err(path, &key, e.into_inner().to_string().trim().replace('\n', " "))
     })?;
-    let lc = LoadedCase { path: path.to_path_buf(), text, overrides: overrides.to_vec(), case };
+    let mut lc = LoadedCase { path: path.to_path_buf(), text, overrides: overrides.to_vec(), case };
+    read_motions(&mut lc)?;
     validate::validate(&lc)?;
     Ok(lc)
+}
+
+/// Each time-series motion's samples, from its file (read as a reference
+/// curve is: inside the case's tree, numbers through its column).
+fn read_motions(lc: &mut LoadedCase) -> Result<(), CaseError> {
+    let dir = lc.dir().to_path_buf();
+    let Some(f) = lc.case.fluid.as_mut() else { return Ok(()) };
+    let tank = f.motion.as_mut().map(|m| ("fluid.motion".to_string(), m));
+    let walls = f.moving_walls.iter_mut().enumerate().map(|(k, w)| (format!("fluid.moving_walls[{k}].motion"), &mut w.motion));
+    for (key, m) in tank.into_iter().chain(walls) {
+        if let (MotionKind::TimeSeries, Some(file)) = (m.kind, &m.file) {
+            let r = Reference { file: file.clone(), column: m.column, time_scale: 1.0, value_scale: 1.0, label: None };
+            m.samples = read_reference(&dir, &r).map_err(|e| err(&lc.path, &format!("{key}.file"), e))?;
+        }
+    }
+    Ok(())
 }
 
 /// Keys that were one choice split over booleans, and the key and value

@@ -128,16 +128,50 @@ pub struct Tank {
     pub layers: Option<usize>,
 }
 
+/// A prescribed wall motion: a displacement along one axis.
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Motion {
-    /// A of the tank's prescribed displacement S = A cos(2 pi t / T), applied to every wall.
-    pub amplitude: f64,
-    /// T of S = A cos(2 pi t / T).
-    pub period: f64,
-    /// The axis the tank moves along.
+    /// The law of the displacement S(t).
+    #[serde(default)]
+    pub kind: MotionKind,
+    /// `cosine`: A of S = A cos(2 pi t / T) - A.
+    pub amplitude: Option<f64>,
+    /// `cosine`: T of S = A cos(2 pi t / T) - A.
+    pub period: Option<f64>,
+    /// `time_series`: whitespace-separated file of time (column 0, s) and displacement (m); `#` lines are comments. Relative to the case file.
+    pub file: Option<String>,
+    /// `time_series`: the displacement's column.
+    #[serde(default = "default::value_column")]
+    pub column: usize,
+    /// The axis the walls move along.
     #[serde(default)]
     pub axis: Axis,
+    /// `time_series`: the file's samples (t, S), read when the case is loaded.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub samples: Vec<(f64, f64)>,
+}
+
+/// The law of a prescribed displacement.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionKind {
+    /// S = A cos(2 pi t / T) - A (the sloshing tank, section 5.1).
+    #[default]
+    Cosine,
+    /// S from a file of (t, S) samples starting at (0, 0), between them a cubic Hermite interpolation (continuous velocity), after the last the wall at rest (a gate's measured lift).
+    TimeSeries,
+}
+
+/// A wall with a motion of its own (a gate), filled with dummy particles.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MovingWall {
+    /// The wall's region (a rectangle [x0, y0, x1, y1], a circle or a polygon) at t = 0.
+    pub shape: Region,
+    /// How it moves.
+    pub motion: Motion,
 }
 
 /// The axis a prescribed motion moves along: 0 (x) or 1 (y) in a case file.
@@ -286,7 +320,11 @@ pub struct Fluid {
     /// Extra walls (rectangles, circles, polygons), filled with dummy particles.
     #[serde(default)]
     pub walls: Vec<Region>,
+    /// The prescribed motion of every wall of the tank and of `walls` (probe points move with it).
     pub motion: Option<Motion>,
+    /// Walls that move on their own (a gate), each with its motion.
+    #[serde(default)]
+    pub moving_walls: Vec<MovingWall>,
     /// Height of the free surface for the initial hydrostatic pressure (0: each block's top).
     #[serde(default)]
     pub still_water_level: f64,

@@ -214,6 +214,16 @@ fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if f.solid_acceleration == super::SolidAcceleration::Normal && f.kind == super::InterfaceForceKind::MomentumConserving {
         return Err(err(ck.file, "coupling.interface_force.solid_acceleration", "\"normal\" acts on Eq. 22's pressure, which kind = \"momentum_conserving\" replaces: \"whole\" or \"none\" with it"));
     }
+    // What only Eq. 22's segments carry has no effect on the pairwise reaction.
+    let coupled = lc.case.fluid.is_some() && lc.case.solid.is_some();
+    if coupled && f.kind == super::InterfaceForceKind::MomentumConserving {
+        if !f.suction {
+            return Err(err(ck.file, "coupling.interface_force.suction", "false floors Eq. 22's pressure, which kind = \"momentum_conserving\" replaces: it would have no effect"));
+        }
+        if lc.case.solid.as_ref().is_some_and(|s| s.interface_corners) {
+            return Err(err(ck.file, "solid.interface_corners", "gives the corners Eq. 22's segments, which kind = \"momentum_conserving\" does not use (its force acts on every coupling particle): it would have no effect"));
+        }
+    }
     implicit(ck, lc)
 }
 
@@ -314,7 +324,43 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         }
     }
     if let Some(m) = &fl.motion {
-        ck.positive("fluid.motion.period", m.period)?;
+        motion(ck, "fluid.motion", m)?;
+    }
+    for (k, w) in fl.moving_walls.iter().enumerate() {
+        let key = format!("fluid.moving_walls[{k}]");
+        ck.region(&format!("{key}.shape"), &w.shape, Some(&lc.case.domain))?;
+        motion(ck, &format!("{key}.motion"), &w.motion)?;
+    }
+    Ok(())
+}
+
+/// A motion's keys are those of its kind, its samples (read at load) a
+/// series the fluid can run: from (0, 0), times increasing.
+fn motion(ck: &Checks, key: &str, m: &super::Motion) -> Result<(), CaseError> {
+    use super::MotionKind;
+    let (cosine, series) = (m.amplitude.is_some() || m.period.is_some(), m.file.is_some());
+    match m.kind {
+        MotionKind::Cosine => {
+            if series {
+                return Err(err(ck.file, &format!("{key}.file"), "belongs to kind = \"time_series\"; a cosine takes amplitude and period"));
+            }
+            let (Some(a), Some(p)) = (m.amplitude, m.period) else {
+                return Err(err(ck.file, &format!("{key}.{}", if m.amplitude.is_none() { "amplitude" } else { "period" }), "a cosine motion needs amplitude and period"));
+            };
+            ck.positive(&format!("{key}.period"), p)?;
+            let _ = a;
+        }
+        MotionKind::TimeSeries => {
+            if cosine {
+                return Err(err(ck.file, &format!("{key}.{}", if m.amplitude.is_some() { "amplitude" } else { "period" }), "belongs to kind = \"cosine\"; a time series takes file (and column)"));
+            }
+            if !series {
+                return Err(err(ck.file, &format!("{key}.file"), "a time series needs its file"));
+            }
+            if let Some(why) = super::contract::wall_motion(m).invalid() {
+                return Err(err(ck.file, &format!("{key}.file"), why));
+            }
+        }
     }
     Ok(())
 }
@@ -507,6 +553,10 @@ mod tests {
             ("hydrostatic.toml", &["probes.0.time_scale=2"], "probes[0].time_label"),
             // An option that would do nothing in the case.
             ("elastic_gate_full_eq8.toml", &["coupling.interface_force.kind=momentum_conserving"], "coupling.interface_force.solid_acceleration"),
+            ("dam_break_elastic_obstacle.toml", &["solid.interface_corners=true"], "solid.interface_corners"),
+            ("dam_break_elastic_obstacle.toml", &["coupling.interface_force.suction=false"], "coupling.interface_force.suction"),
+            ("dam_break_elastic_plate.toml", &["fluid.moving_walls.0.motion.amplitude=0.1"], "fluid.moving_walls[0].motion.amplitude"),
+            ("sloshing_tank.toml", &["fluid.motion.file=\"x.tsv\""], "fluid.motion.file"),
         ] {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }

@@ -140,7 +140,7 @@ impl FluidSolver {
     }
 
     fn probe(&self, pr: &Probe) -> f64 {
-        let shift = match &self.motion {
+        let shift = match self.tank_motion() {
             Some(m) => {
                 let s = wall_motion(m, self.t).0;
                 if m.axis == 0 {

@@ -22,6 +22,14 @@ pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, Flui
     Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into()] })
 }
 
+fn moving_wall_shape(k: usize, w: &cosim_proto::MovingWall) -> Result<sph::Shape, FluidError> {
+    let shape = w.shape.as_ref().and_then(|s| s.kind.as_ref()).map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("moving_walls[{k}] has no shape")))?;
+    match shape.invalid() {
+        Some(why) => Err(FluidError::Config(format!("moving_walls[{k}]: {why}"))),
+        None => Ok(shape),
+    }
+}
+
 fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
     r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
 }
@@ -84,7 +92,6 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
             return bad(format!("{which} {r:?} lies outside the domain {domain:?}"));
         }
     }
-    sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
     let g = [cfg.gravity_x, cfg.gravity_y];
     let gnorm = (g[0] * g[0] + g[1] * g[1]).sqrt();
     let h = cfg.h_factor * cfg.dp;
@@ -105,11 +112,25 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
         Err(_) => return bad(format!("unknown eos_reference {}", cfg.eos_reference)),
     };
     let eos = Tait { rho0: cfg.rho0, p0, gamma: cfg.gamma };
-    if let Some(m) = &cfg.wall_motion {
-        if !(m.period > 0.0 && m.amplitude.is_finite() && m.axis <= 1) {
-            return bad("wall_motion needs period > 0, finite amplitude, axis 0 or 1".into());
-        }
+    if let Some(why) = cfg.wall_motion.as_ref().and_then(cosim_proto::WallMotion::invalid) {
+        return bad(format!("wall_motion: {why}"));
     }
+    bounds::items("moving_walls", cfg.moving_walls.len()).map_err(FluidError::Config)?;
+    for (k, w) in cfg.moving_walls.iter().enumerate() {
+        let shape = moving_wall_shape(k, w)?;
+        let m = w.motion.as_ref().ok_or_else(|| FluidError::Config(format!("moving_walls[{k}] has no motion")))?;
+        if let Some(why) = m.invalid() {
+            return bad(format!("moving_walls[{k}].motion: {why}"));
+        }
+        // Over the whole of its motion, inside the domain.
+        let (b, (lo, hi)) = (shape.bounds(), crate::motion::reach(m));
+        let (dx, dy) = if m.axis == 0 { ([lo, hi], [0.0; 2]) } else { ([0.0; 2], [lo, hi]) };
+        if !(domain.contains(b.x0 + dx[0], b.y0 + dy[0]) && domain.contains(b.x1 + dx[1], b.y1 + dy[1])) {
+            return bad(format!("moving_walls[{k}] {b:?} leaves the domain {domain:?} as it moves (displacements {lo} to {hi} along axis {})", m.axis));
+        }
+        filled.push(b);
+    }
+    sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
     Ok(Scheme { domain, kernel, h, c, eos, g, gnorm, symmetric })
 }
 
@@ -158,7 +179,7 @@ fn fluid_particles(cfg: &FluidConfig, sc: &Scheme, parts: &mut Particles) -> Res
 /// fit), so that blocks meeting at a corner leave no seam; then all of them
 /// trimmed at once to the layers within the kernel's reach of where the
 /// fluid can be.
-fn wall_particles(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles) -> Result<(), FluidError> {
+fn wall_particles(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles) -> Result<Vec<u16>, FluidError> {
     let dp = cfg.dp;
     let blocks: Vec<Rect> = cfg.wall_blocks.iter().map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
     let (mut wall_at, mut wall_area) = (Vec::new(), Vec::new());
@@ -186,15 +207,34 @@ fn wall_particles(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles) -> 
     }
     let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
     let keep = walls_within_reach(&fluid_at, &shapes, &wall_at, kernel.support(), dp);
+    let tank = if cfg.wall_motion.is_some() { 0 } else { FIXED };
+    let mut mover = Vec::new();
     for (([x, y], area), _) in wall_at.into_iter().zip(wall_area).zip(keep).filter(|(_, k)| *k) {
         parts.x.push(x);
         parts.y.push(y);
         parts.wall_x0.push(x);
         parts.wall_y0.push(y);
         parts.dummy_volume.push(area);
+        mover.push(tank);
+    }
+    // Moving walls whole: the fluid may meet any part of them.
+    let first = u16::from(cfg.wall_motion.is_some());
+    for (k, w) in cfg.moving_walls.iter().enumerate() {
+        let pts = moving_wall_shape(k, w)?.fill(dp);
+        if pts.is_empty() {
+            return Err(FluidError::Config(format!("moving_walls[{k}] holds no lattice point at dp = {dp}")));
+        }
+        for [x, y] in pts {
+            parts.x.push(x);
+            parts.y.push(y);
+            parts.wall_x0.push(x);
+            parts.wall_y0.push(y);
+            parts.dummy_volume.push(dp * dp);
+            mover.push(first + k as u16);
+        }
     }
     parts.n_wall = parts.x.len() - parts.n_fluid;
-    Ok(())
+    Ok(mover)
 }
 
 /// Every per-particle array at its length, at rest.
@@ -216,14 +256,14 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
     let sc = check(&cfg)?;
     let mut parts = Particles::default();
     fluid_particles(&cfg, &sc, &mut parts)?;
-    wall_particles(&cfg, &sc.kernel, &mut parts)?;
+    let mover = wall_particles(&cfg, &sc.kernel, &mut parts)?;
     size_arrays(&mut parts, cfg.rho0);
     let mass_by_id = vec![0.0; parts.n_fluid];
     // The grid covers the domain plus one cell; a moving tank moves inside it.
     let (domain, kernel, s) = (sc.domain, sc.kernel, sc.kernel.support());
     let grid = CellGrid::with_span([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s, 2);
     let pair = PairParams::new(kernel, sc.c, cfg.alpha, sc.g, cfg.rho0, cfg.density_diffusion);
-    let motion = cfg.wall_motion;
+    let motions: Vec<cosim_proto::WallMotion> = cfg.wall_motion.iter().chain(cfg.moving_walls.iter().filter_map(|w| w.motion.as_ref())).cloned().collect();
     let mut solver = FluidSolver {
         parts,
         kernel,
@@ -236,7 +276,10 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
         t: 0.0,
         step: 0,
         g: sc.g,
-        motion,
+        tank_moves: cfg.wall_motion.is_some(),
+        moved: vec![(0.0, 0.0, 0.0); motions.len()],
+        motions,
+        mover,
         iface: Vec::new(),
         iface_normal: Vec::new(),
         loads: FluidLoads::default(),

@@ -3,6 +3,7 @@
 mod common;
 mod conservation;
 mod hydrostatic;
+mod moving_wall;
 mod penetration;
 mod probes;
 mod state;

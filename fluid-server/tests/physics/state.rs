@@ -18,7 +18,7 @@ fn scene(sweep: PairSweep, correction: bool, moving: bool) -> FluidConfig {
     cfg.kernel_correction = correction;
     cfg.density_diffusion = 0.1;
     if moving {
-        cfg.wall_motion = Some(WallMotion { amplitude: 0.02, period: 0.3, axis: 0 });
+        cfg.wall_motion = Some(WallMotion { amplitude: 0.02, period: 0.3, axis: 0, ..Default::default() });
     }
     cfg
 }

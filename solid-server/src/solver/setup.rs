@@ -89,7 +89,7 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
             return bad(format!("bodies[{b}] {r:?} lies outside the domain {domain:?}"));
         }
         let hooke = Hooke2D::new(m.youngs_modulus, m.poisson_ratio, sb.plane_strain);
-        lay.bodies.push(Body { rho0: m.rho0, youngs: m.youngs_modulus, nu: m.poisson_ratio, plane_strain: sb.plane_strain, hooke, c: (m.youngs_modulus / m.rho0).sqrt() });
+        lay.bodies.push(Body { rho0: m.rho0, youngs: m.youngs_modulus, nu: m.poisson_ratio, plane_strain: sb.plane_strain, c: (m.youngs_modulus / m.rho0).sqrt(), c_p: (hooke.p_modulus() / m.rho0).sqrt(), hooke });
         let first = lay.x0.len();
         let pts = shape.fill(dp);
         if pts.is_empty() {
@@ -328,11 +328,9 @@ pub(super) fn build(cfg: SolidConfig) -> Result<SolidSolver, SolidError> {
     if let Some(i) = solver.accelerations() {
         return Err(SolidError::Config(format!("deformation gradient singular at particle {i} in the reference state")));
     }
-    if solver.cfg.tlsph_options().second_order_gradient || solver.cfg.tlsph_options().mirror_clamp {
-        let w2 = solver.largest_stiffness_eigenvalue(200);
-        // No free particle (or no stiffness): the cfl bound stands alone.
-        solver.dt_eigen = (w2.is_finite() && w2 > 0.0).then(|| EIGEN_SAFETY * 2.0 / w2.sqrt());
-    }
+    let w2 = solver.largest_stiffness_eigenvalue(200);
+    // No free particle (or no stiffness): the cfl bound stands alone.
+    solver.dt_eigen = (w2.is_finite() && w2 > 0.0).then(|| solver.cfg.cfl * 2.0 / w2.sqrt());
     Ok(solver)
 }
 
