@@ -73,9 +73,19 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
         (Some(p), Some(cfg)) => Some(p.call::<_, pb::FluidDescription>("Describe", cfg).await.map_err(refused(Role::Fluid))?),
         _ => None,
     };
-    if let (Some(d), Some(p), true) = (&described, s.fluid.as_ref(), case.coupling.implicit().is_some()) {
-        if !d.options.iter().any(|o| o == "retake") {
+    if let (Some(d), Some(p)) = (&described, s.fluid.as_ref()) {
+        let takes = |o: &str| d.options.iter().any(|x| x == o);
+        if case.coupling.implicit().is_some() && !takes("retake") {
             return Err(format!("{}: coupling.scheme: {} does not take retakes (Take), which the implicit scheme needs", lc.path.display(), p.name()));
+        }
+        // A fluid of contract 2.2 would run the case without its gate.
+        let f = case.fluid.as_ref();
+        let series = f.is_some_and(|f| f.motion.as_ref().is_some_and(|m| m.kind == crate::case::MotionKind::TimeSeries));
+        if f.is_some_and(|f| !f.moving_walls.is_empty()) && !takes("moving_walls") {
+            return Err(format!("{}: fluid.moving_walls: {} does not move walls of their own (its Describe lists the options [{}])", lc.path.display(), p.name(), d.options.join(", ")));
+        }
+        if series && !takes("moving_walls") {
+            return Err(format!("{}: fluid.motion.kind: {} does not take a time-series motion (its Describe lists the options [{}])", lc.path.display(), p.name(), d.options.join(", ")));
         }
     }
     let mut negotiated = capabilities::Negotiated::default();

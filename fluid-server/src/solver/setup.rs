@@ -19,7 +19,7 @@ pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, Flui
         }
     }
     let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp).support();
-    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into()] })
+    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into(), "moving_walls".into()] })
 }
 
 fn moving_wall_shape(k: usize, w: &cosim_proto::MovingWall) -> Result<sph::Shape, FluidError> {

@@ -34,10 +34,15 @@ pub struct Plate {
 /// Paper 5.2: L = 0.2, H = 0.02, rho = 1000, K = 3.25e6, nu = 0.3975,
 /// E = 1.998e6, plane strain, v_tip = 0.01 c0 in the first mode.
 pub fn oscillating_plate(h_over_dp: f64, base: impl Fn(f64) -> SolidConfig) -> Plate {
+    oscillating_plate_nu(h_over_dp, 0.3975, base)
+}
+
+/// The same plate (E, rho, c0 and v_tip kept) with Poisson's ratio `nu`.
+pub fn oscillating_plate_nu(h_over_dp: f64, nu: f64, base: impl Fn(f64) -> SolidConfig) -> Plate {
     let (l, hh) = (0.2, 0.02);
     let dp = hh / h_over_dp;
     let c0 = (3.25e6f64 / 1000.0).sqrt();
-    let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: 1.998e6, poisson_ratio: 0.3975 };
+    let mat = SolidMaterial { rho0: 1000.0, youngs_modulus: 1.998e6, poisson_ratio: nu };
     let layers = sph::wall_layers(3.0 * 1.33 * dp, dp);
     let mut cfg = beam(base(dp), l, hh, layers, mat, true, 1.0);
     cfg.initial_velocity = Some(cosim_proto::PlateModeVelocity { x_clamp: 0.0, length: l, kl: 1.875, v_tip: 0.01 * c0 });

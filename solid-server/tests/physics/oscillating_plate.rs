@@ -3,6 +3,61 @@ use crate::common;
 use common::*;
 use tlsph::SolidSolver;
 
+/// Nearly incompressible rubber at the default step (Eq. 24 bounded by the
+/// stiffness eigenvalue, whose dilatational wave at nu = 0.49 is 4 c_s and
+/// at 0.499 13 c_s): in every gradient mode the plate (H/dp = 10) swings to
+/// its first peak without blowing up, and with the shipped cases' scheme
+/// (quadratic gradient, mirror clamp) its period, from its release through
+/// zero (it starts there, moving up) to its next upward crossing, is
+/// Euler-Bernoulli's for the plane-strain modulus E / (1 - nu^2) within 2 %.
+#[test]
+fn nearly_incompressible_plate_swings_at_its_beam_frequency() {
+    let modes: [(&str, fn(&mut cosim_proto::SolidConfig)); 3] = [
+        ("plain", |_| {}),
+        ("bonet_lok", |c| c.tlsph_mut().kernel_correction = true),
+        ("quadratic", |c| {
+            c.tlsph_mut().second_order_gradient = true;
+            c.tlsph_mut().mirror_clamp = true;
+        }),
+    ];
+    for nu in [0.49, 0.499] {
+        let t_eb = 72.39 * ((1.0 - nu * nu) / (1.0 - 0.3975f64 * 0.3975)).sqrt();
+        for (name, set) in modes {
+            let plate = oscillating_plate_nu(10.0, nu, |dp| {
+                let mut c = paper_solid(dp);
+                set(&mut c);
+                c
+            });
+            let scale = plate.c0 / plate.l;
+            let period = nu == 0.49 && name == "quadratic";
+            let until = if period { 1.1 } else { 0.3 } * t_eb / scale;
+            let mut s = SolidSolver::new(plate.cfg).unwrap();
+            let (mut peak, mut last, mut down, mut up) = (0.0f64, 0.0, None, None);
+            while s.t < until && up.is_none() {
+                let t0 = s.t;
+                let (_, _, st) = s.advance(t0, t_eb / scale / 200.0, None).unwrap();
+                assert!(st.blow_up.is_none(), "nu {nu}, {name}: {:?}", st.blow_up);
+                let y = s.probe_values()[0];
+                peak = peak.max(y.abs());
+                if last > 0.0 && y <= 0.0 {
+                    down = Some(s.t);
+                }
+                if down.is_some() && last < 0.0 && y >= 0.0 {
+                    up = Some(t0 + (s.t - t0) * -last / (y - last));
+                }
+                last = y;
+            }
+            let a = peak / plate.l;
+            println!("nu {nu}, {name}: A/L = {a:.4}, {} steps{}", s.step, up.map_or(String::new(), |t| format!(", t c/L = {:.2} against {t_eb:.2} ({:+.2} %)", t * scale, (t * scale / t_eb - 1.0) * 100.0)));
+            assert!(a > 0.08 && a < 0.15, "nu {nu}, {name}: amplitude {a}");
+            if period {
+                let p = up.expect("one full swing") * scale;
+                assert!((p / t_eb - 1.0).abs() < 0.02, "nu {nu}, {name}: period {p} against {t_eb}");
+            }
+        }
+    }
+}
+
 /// Runs the plate for `periods` analytical periods and returns (t c/L, A/L).
 fn run(plate: Plate, periods: f64) -> (f64, f64, u64) {
     let t_an = 72.39 * plate.l / plate.c0;
