@@ -349,6 +349,9 @@ impl FluidSolver {
                 }
             }
         }
+        if self.cfg.wall_no_penetration {
+            self.hold_out();
+        }
         {
             let p = &mut self.parts;
             let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
@@ -381,6 +384,35 @@ impl FluidSolver {
         self.step += 1;
         self.evaluate();
         self.kick(half);
+    }
+
+    /// Option `wall_no_penetration`: each fluid particle within dp / 2 of a
+    /// dummy (wall or solid) and approaching it loses the approaching part
+    /// of its velocity relative to that dummy, w.n n with n the unit vector
+    /// from the dummy to it, dummy by dummy in the grid's order (a gather:
+    /// each particle writes only its own velocity). Momentum is not passed
+    /// on to the solid: the correction acts where Eq. 8's pressure has
+    /// failed, on a few particles of an impact.
+    fn hold_out(&mut self) {
+        let p = &mut self.parts;
+        let nf = p.n_fluid;
+        let reach2 = 0.25 * self.cfg.dp * self.cfg.dp;
+        let (x, y, grid) = (&p.x, &p.y, &self.grid);
+        let (fvx, dvx) = p.vx.split_at_mut(nf);
+        let (fvy, dvy) = p.vy.split_at_mut(nf);
+        fvx.par_iter_mut().zip(fvy.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (vx, vy))| {
+            grid.for_each_neighbour(x[i], y[i], reach2, x, y, |j, dx, dy, r2| {
+                if j < nf || r2 == 0.0 {
+                    return;
+                }
+                let (wx, wy) = (*vx - dvx[j - nf], *vy - dvy[j - nf]);
+                let wn = (wx * dx + wy * dy) / r2;
+                if wn < 0.0 {
+                    *vx -= wn * dx;
+                    *vy -= wn * dy;
+                }
+            });
+        });
     }
 
     fn kick(&mut self, h: f64) {

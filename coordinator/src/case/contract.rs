@@ -53,6 +53,7 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         wall_pressure_floor: f.wall.pressure_floor,
         remove_escaped: f.remove_escaped,
         no_wall_attraction: !f.wall.attraction,
+        wall_no_penetration: f.wall.no_penetration,
         kernel_correction: f.kernel_correction,
         jitter: f.jitter,
         seed: f.seed,

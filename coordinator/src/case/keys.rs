@@ -78,6 +78,7 @@ pub const NOTES: &[Note] = &[
     n("fluid.density_diffusion", "", "0 to 1", "Eq. 4 (delta-SPH term added)", Opt),
     n("fluid.wall.kind", "", "adami", "§2.2, Eq. 8-9", Paper),
     n("fluid.wall.pressure_floor", "", "", "Eq. 8", Opt),
+    n("fluid.wall.no_penetration", "", "", "Eq. 8 (false)", Opt),
     n("fluid.wall.attraction", "", "", "Eq. 5, 8 (true)", Paper),
     n("fluid.remove_escaped", "", "", "", Opt),
     n("fluid.kernel_correction", "", "needs pair_sweep = symmetric", "Eq. 5", Opt),

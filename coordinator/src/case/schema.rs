@@ -343,13 +343,16 @@ pub struct Wall {
     /// false: the fluid-dummy pressure terms floored at 0, so that no wall attracts the fluid (option; true: the paper's).
     #[serde(default = "default::yes")]
     pub attraction: bool,
+    /// A fluid particle within dp / 2 of a dummy (wall or solid) and approaching it loses that part of its relative velocity before each drift (option: the walls hold the fluid out where Eq. 8's pressure lets it through; false: the paper's).
+    #[serde(default)]
+    pub no_penetration: bool,
 }
 
 /// A case without `fluid.wall` gets the paper's walls (as one with an
 /// empty table does: the fields' defaults are these).
 impl Default for Wall {
     fn default() -> Self {
-        Wall { kind: WallKind::default(), pressure_floor: false, attraction: true }
+        Wall { kind: WallKind::default(), pressure_floor: false, attraction: true, no_penetration: false }
     }
 }
 
