@@ -124,3 +124,30 @@ fn with_no_wall_attraction_a_fluid_particle_in_tension_is_not_drawn_into_the_sol
     assert_eq!(speeds[1], 0.0, "with it, no pull at all: {speeds:?}");
     assert!(speeds[2] < -1e-6, "and a particle under pressure is still pushed off (-x): {speeds:?}");
 }
+
+/// `wall_no_penetration`: a fluid particle 0.4 dp from a tank wall's first
+/// layer, moving at it at 1 m/s (placed there, as an impact leaves one):
+/// over a step of 1 us, with the option its velocity toward the wall is
+/// gone (left: under 1 % of it), without it kept (within 1 %).
+#[test]
+fn no_penetration_takes_the_approach_out_of_a_particle_at_a_wall() {
+    let w = 0.1;
+    let after = |hold: bool| {
+        let mut cfg = with_tank(paper_fluid(DP, 0.5), w, 0.1);
+        cfg.gravity_y = 0.0;
+        cfg.fluid_blocks.push(prect(w - 4.0 * DP, 0.05, w - 3.0 * DP, 0.05 + DP));
+        cfg.wall_no_penetration = hold;
+        let mut s = FluidSolver::new(cfg).unwrap();
+        // The wall's first layer is at x = w + dp / 2; the particle's row
+        // is level with one of its particles.
+        s.parts.x[0] = w + 0.1 * DP;
+        s.parts.vx[0] = 1.0;
+        let (_, _, st) = s.advance(s.t, 1e-6, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+        s.parts.vx[0]
+    };
+    let (free, held) = (after(false), after(true));
+    println!("velocity toward the wall after 1 us: {free:.4} m/s without, {held:.4} m/s with no_penetration");
+    assert!((free - 1.0).abs() < 0.01, "{free}");
+    assert!(held.abs() < 0.01, "{held}");
+}
