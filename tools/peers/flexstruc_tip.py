@@ -60,7 +60,7 @@ def main():
         rows.append((t, ux, uy))
     with open(dest, "w") as f:
         f.write(f"# {label}: the plate's tip displacement, the mean of particles {tip} of its top row\n")
-        f.write(f"# (initially at {[first[i] for i in tip]}), from {run}\n# t [s], ux [m], uy [m]\n")
+        f.write(f"# (initially at {[first[i] for i in tip]}), from its particle CSVs every 0.01 s\n# t [s], ux [m], uy [m]\n")
         for t, ux, uy in rows:
             f.write(f"{t:.6f}\t{ux:.6e}\t{uy:.6e}\n")
     peak = max(rows, key=lambda r: r[1])
