@@ -27,7 +27,6 @@ use crate::correction::{correction_matrix, gather_band_moments, moment_band, Cor
 use crate::coupling::{interface_pressure_force, normal_part, pairwise_reaction_force};
 use crate::eos::Tait;
 use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_cached_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams, Plain};
-use crate::motion::wall_motion;
 use crate::particles::Particles;
 use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidConfigureResponse, FluidDescription, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, Substepping, WallMotion};
 use rayon::prelude::*;
@@ -39,6 +38,7 @@ mod retake;
 mod setup;
 mod solid_dummies;
 mod state;
+mod walls;
 pub use setup::describe;
 
 /// The pair loop's view of the particle arrays (`no_wall_attraction`: no
@@ -149,36 +149,6 @@ impl FluidSolver {
     }
     pub fn p0(&self) -> f64 {
         self.eos.p0
-    }
-
-    /// The tank's motion, which the probe points follow.
-    fn tank_motion(&self) -> Option<&WallMotion> {
-        self.tank_moves.then(|| &self.motions[0])
-    }
-
-    /// Moves the wall dummies to their prescribed position at time t.
-    fn move_walls(&mut self, t: f64) {
-        if self.motions.is_empty() {
-            return;
-        }
-        for (now, m) in self.moved.iter_mut().zip(&self.motions) {
-            *now = wall_motion(m, t);
-        }
-        let p = &mut self.parts;
-        let nf = p.n_fluid;
-        for (k, &g) in self.mover.iter().enumerate() {
-            if g == FIXED {
-                continue;
-            }
-            let (axis, (s, v, a)) = (self.motions[g as usize].axis, self.moved[g as usize]);
-            let (ox, oy) = if axis == 0 { (s, 0.0) } else { (0.0, s) };
-            p.x[nf + k] = p.wall_x0[k] + ox;
-            p.y[nf + k] = p.wall_y0[k] + oy;
-            p.vx[nf + k] = if axis == 0 { v } else { 0.0 };
-            p.vy[nf + k] = if axis == 0 { 0.0 } else { v };
-            p.dummy_ax[k] = if axis == 0 { a } else { 0.0 };
-            p.dummy_ay[k] = if axis == 0 { 0.0 } else { a };
-        }
     }
 
     /// The evaluation pipeline at the current state (see the module docs).
@@ -332,23 +302,7 @@ impl FluidSolver {
         self.kick(half);
         // Walls at mid-step velocity for the continuity pass (positions stay
         // those of the last grid; the pass shifts everything by dt/2 v).
-        if !self.motions.is_empty() {
-            for (now, m) in self.moved.iter_mut().zip(&self.motions) {
-                *now = wall_motion(m, self.t + half);
-            }
-            let p = &mut self.parts;
-            for (k, &g) in self.mover.iter().enumerate() {
-                if g == FIXED {
-                    continue;
-                }
-                let v = self.moved[g as usize].1;
-                if self.motions[g as usize].axis == 0 {
-                    p.vx[nf + k] = v
-                } else {
-                    p.vy[nf + k] = v
-                }
-            }
-        }
+        self.walls_at_velocity(self.t + half);
         if self.cfg.wall_no_penetration {
             self.hold_out();
         }
@@ -384,35 +338,6 @@ impl FluidSolver {
         self.step += 1;
         self.evaluate();
         self.kick(half);
-    }
-
-    /// Option `wall_no_penetration`: each fluid particle within dp / 2 of a
-    /// dummy (wall or solid) and approaching it loses the approaching part
-    /// of its velocity relative to that dummy, w.n n with n the unit vector
-    /// from the dummy to it, dummy by dummy in the grid's order (a gather:
-    /// each particle writes only its own velocity). Momentum is not passed
-    /// on to the solid: the correction acts where Eq. 8's pressure has
-    /// failed, on a few particles of an impact.
-    fn hold_out(&mut self) {
-        let p = &mut self.parts;
-        let nf = p.n_fluid;
-        let reach2 = 0.25 * self.cfg.dp * self.cfg.dp;
-        let (x, y, grid) = (&p.x, &p.y, &self.grid);
-        let (fvx, dvx) = p.vx.split_at_mut(nf);
-        let (fvy, dvy) = p.vy.split_at_mut(nf);
-        fvx.par_iter_mut().zip(fvy.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (vx, vy))| {
-            grid.for_each_neighbour(x[i], y[i], reach2, x, y, |j, dx, dy, r2| {
-                if j < nf || r2 == 0.0 {
-                    return;
-                }
-                let (wx, wy) = (*vx - dvx[j - nf], *vy - dvy[j - nf]);
-                let wn = (wx * dx + wy * dy) / r2;
-                if wn < 0.0 {
-                    *vx -= wn * dx;
-                    *vy -= wn * dy;
-                }
-            });
-        });
     }
 
     fn kick(&mut self, h: f64) {

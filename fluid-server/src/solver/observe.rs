@@ -142,7 +142,7 @@ impl FluidSolver {
     fn probe(&self, pr: &Probe) -> f64 {
         let shift = match self.tank_motion() {
             Some(m) => {
-                let s = wall_motion(m, self.t).0;
+                let s = crate::motion::wall_motion(m, self.t).0;
                 if m.axis == 0 {
                     [s, 0.0]
                 } else {
