@@ -19,6 +19,19 @@ impl FluidSolver {
 
     /// Moves the wall dummies to their prescribed position at time t.
     pub(super) fn move_walls(&mut self, t: f64) {
+        self.drive_walls(t, true);
+    }
+
+    /// The moving walls' velocities at time t, their positions left where
+    /// they are (the continuity pass at mid-step).
+    pub(super) fn walls_at_velocity(&mut self, t: f64) {
+        self.drive_walls(t, false);
+    }
+
+    /// Each moving wall dummy's velocity at time t along its motion's axis
+    /// (zero across it), and with `positions` its displacement and its
+    /// acceleration (Eq. 8's a_d) too.
+    fn drive_walls(&mut self, t: f64, positions: bool) {
         if self.motions.is_empty() {
             return;
         }
@@ -30,34 +43,13 @@ impl FluidSolver {
                 continue;
             }
             let (axis, (s, v, a)) = (self.motions[g as usize].axis, self.moved[g as usize]);
-            let (ox, oy) = if axis == 0 { (s, 0.0) } else { (0.0, s) };
-            p.x[nf + k] = p.wall_x0[k] + ox;
-            p.y[nf + k] = p.wall_y0[k] + oy;
-            p.vx[nf + k] = if axis == 0 { v } else { 0.0 };
-            p.vy[nf + k] = if axis == 0 { 0.0 } else { v };
-            p.dummy_ax[k] = if axis == 0 { a } else { 0.0 };
-            p.dummy_ay[k] = if axis == 0 { 0.0 } else { a };
-        }
-    }
-
-    /// The moving walls' velocities at time t, their positions left where
-    /// they are (the continuity pass at mid-step).
-    pub(super) fn walls_at_velocity(&mut self, t: f64) {
-        if self.motions.is_empty() {
-            return;
-        }
-        self.motions_at(t);
-        let p = &mut self.parts;
-        let nf = p.n_fluid;
-        for (k, &g) in self.mover.iter().enumerate() {
-            if g == FIXED {
-                continue;
-            }
-            let v = self.moved[g as usize].1;
-            if self.motions[g as usize].axis == 0 {
-                p.vx[nf + k] = v
-            } else {
-                p.vy[nf + k] = v
+            let along = |q: f64| if axis == 0 { (q, 0.0) } else { (0.0, q) };
+            (p.vx[nf + k], p.vy[nf + k]) = along(v);
+            if positions {
+                let (ox, oy) = along(s);
+                p.x[nf + k] = p.wall_x0[k] + ox;
+                p.y[nf + k] = p.wall_y0[k] + oy;
+                (p.dummy_ax[k], p.dummy_ay[k]) = along(a);
             }
         }
     }
