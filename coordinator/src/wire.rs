@@ -75,7 +75,7 @@ mod tests {
     }
 
     fn loads() -> pb::FluidLoads {
-        pb::FluidLoads { pressure: vec![1.0, 2.0], force_x: vec![3.0, 4.0], force_y: vec![5.0, 6.0] }
+        pb::FluidLoads { pressure: vec![1.0, 2.0], force_x: vec![3.0, 4.0], force_y: vec![5.0, 6.0], ..Default::default() }
     }
 
     fn stats() -> pb::StepStats {

@@ -8,7 +8,7 @@ use cosim_proto::*;
 use fesolid::FeSolver;
 
 fn r(x0: f64, y0: f64, x1: f64, y1: f64) -> Option<Rect> {
-    Some(Rect { x0, y0, x1, y1 })
+    Some(Rect { x0, y0, x1, y1, ..Default::default() })
 }
 
 /// A cantilever L x H clamped at x < 0 (its clamped part 2 dp long).
@@ -64,7 +64,7 @@ fn cantilever_tip_load_matches_beam_theory() {
         c.loads = vec![Load { region: r(l - dp, -hh / 2.0, l, hh / 2.0), fx: 0.0, fy: p, ramp_time: 0.02 }];
         // Near critical for the first mode (omega_1 = 3.516 sqrt(EI / (rho A L^4)) = 101 rad/s).
         c.damping = 200.0;
-        c.probes = vec![Probe { name: "tip".into(), kind: ProbeKind::ProbeDisplacementY as i32, x: l, y: 0.0, interpolate: true }];
+        c.probes = vec![Probe { name: "tip".into(), kind: ProbeKind::ProbeDisplacementY as i32, x: l, y: 0.0, interpolate: true, ..Default::default() }];
         let mut s = FeSolver::new(c).unwrap();
         run(&mut s, 0.15, 1e-3);
         let nu = 0.3;
@@ -131,7 +131,7 @@ fn a_rewound_solid_retakes_bit_for_bit() {
     run(&mut b, 0.004, dt);
     b.take(Take::Tentative as i32).unwrap();
     let m = b.coupling.len();
-    let push = FluidLoads { pressure: vec![1e3; m], force_x: vec![2.0; m], force_y: vec![-1.0; m] };
+    let push = FluidLoads { pressure: vec![1e3; m], force_x: vec![2.0; m], force_y: vec![-1.0; m], ..Default::default() };
     for k in 4..8 {
         b.advance(k as f64 * dt, dt, Some(&push)).unwrap();
     }

@@ -15,7 +15,7 @@ fn main() {
     println!("| kernel | particles | median pass [ms] | M particle-steps/s |");
     println!("|---|---|---|---|");
     for (name, kind) in [("gaussian", KernelKind::Gaussian), ("wendland_c2", KernelKind::WendlandC2)] {
-        let k = Kernel::new(kind, 1.33 * dp);
+        let k = Kernel::new(kind, 1.33 * dp, 2);
         let l = layout(&k, dp);
         let mut out = vec![[0.0; 3]; l.x.len()];
         for _ in 0..5 {

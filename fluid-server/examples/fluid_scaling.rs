@@ -17,12 +17,12 @@ mod floor;
 
 mod common;
 
-use wcsph::Solver as _;
 use clap::Parser;
 use sph::{Kernel, KernelKind};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
+use wcsph::Solver as _;
 
 #[derive(Parser)]
 struct Args {
@@ -73,7 +73,7 @@ fn kernel_name(wendland: bool) -> &'static str {
 fn state_hash(s: &wcsph::FluidSolver) -> u64 {
     let p = &s.parts;
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for v in [&p.x, &p.y, &p.vx, &p.vy, &p.rho] {
+    for v in [&p.x[0], &p.x[1], &p.v[0], &p.v[1], &p.rho] {
         for x in v.iter() {
             h = (h ^ x.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
         }
@@ -94,7 +94,7 @@ fn run(set: Setting, work: f64) -> Result<Run, String> {
     let (_, _, st) = s.advance(dt0, span, None).map_err(|e| e.to_string())?;
     let step_wall = t0.elapsed().as_secs_f64();
 
-    let k = Kernel::new(if set.wendland { KernelKind::WendlandC2 } else { KernelKind::Gaussian }, 1.33 * set.dp);
+    let k = Kernel::new(if set.wendland { KernelKind::WendlandC2 } else { KernelKind::Gaussian }, 1.33 * set.dp, 2);
     let l = floor::layout(&k, set.dp);
     let mut out = vec![[0.0; 3]; l.x.len()];
     floor::bare_pair_loop(&l, &k, &mut out);

@@ -1,6 +1,7 @@
 //! Dummy-particle boundary condition of Adami, Hu and Adams (2012), Eq. 8-9.
 
 use crate::eos::Tait;
+use sph::math::dot;
 use sph::{CellGrid, Kernel};
 
 /// Eq. 8: pressure of dummy particle d from its fluid neighbours f,
@@ -17,40 +18,42 @@ use sph::{CellGrid, Kernel};
 /// water was pushed up).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn adami_wall_pressure(
-    xd: f64,
-    yd: f64,
-    a_d: [f64; 2],
-    g: [f64; 2],
+pub fn adami_wall_pressure<const D: usize>(
+    xd: [f64; D],
+    a_d: [f64; D],
+    g: [f64; D],
     kernel: &Kernel,
-    grid: &CellGrid,
-    x: &[f64],
-    y: &[f64],
+    grid: &CellGrid<D>,
+    x: [&[f64]; D],
     p: &[f64],
     rho: &[f64],
     n_fluid: usize,
     eos: &Tait,
-    outward: Option<[f64; 2]>,
+    outward: Option<[f64; D]>,
 ) -> (f64, f64) {
     let r2max = kernel.support() * kernel.support();
-    let (mut sw, mut spw, mut srx, mut sry) = (0.0, 0.0, 0.0, 0.0);
-    grid.for_each_neighbour_below(xd, yd, r2max, x, y, |f, dx, dy, r2| {
+    let (mut sw, mut spw, mut sr) = (0.0, 0.0, [0.0; D]);
+    grid.for_each_neighbour_below(xd, r2max, x, |f, d, r2| {
         let facing = match outward {
-            Some(n) => -(dx * n[0] + dy * n[1]) > 0.0,
+            Some(n) => -dot(&d, &n) > 0.0,
             None => true,
         };
         if f < n_fluid && facing {
             let w = kernel.w_r2(r2);
             sw += w;
             spw += p[f] * w;
-            // (dx, dy) = r_d - r_f
-            srx += rho[f] * dx * w;
-            sry += rho[f] * dy * w;
+            for k in 0..D {
+                sr[k] += rho[f] * d[k] * w;
+            }
         }
     });
     if sw <= 0.0 {
         return (0.0, eos.rho0);
     }
-    let pd = (spw + (g[0] - a_d[0]) * srx + (g[1] - a_d[1]) * sry) / sw;
+    let mut num = spw + (g[0] - a_d[0]) * sr[0];
+    for k in 1..D {
+        num += (g[k] - a_d[k]) * sr[k];
+    }
+    let pd = num / sw;
     (pd, eos.density(pd))
 }

@@ -7,7 +7,7 @@ use cosim_proto::{fluid_solver_server::FluidSolverServer, MAX_MESSAGE_BYTES};
 #[tokio::main(flavor = "current_thread")]
 async fn main() {
     cosim_serve::main("fluid-server", "WCSPH fluid solver, served over gRPC (cosim.v1.FluidSolver)", |host| {
-        FluidSolverServer::new(cosim_serve::Server::<wcsph::FluidSolver>::new(host, "fluid")).max_decoding_message_size(MAX_MESSAGE_BYTES).max_encoding_message_size(MAX_MESSAGE_BYTES)
+        FluidSolverServer::new(cosim_serve::Server::<wcsph::AnyFluid>::new(host, "fluid")).max_decoding_message_size(MAX_MESSAGE_BYTES).max_encoding_message_size(MAX_MESSAGE_BYTES)
     })
     .await
 }

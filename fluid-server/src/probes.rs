@@ -1,13 +1,15 @@
 //! Fluid probes.
 
 use crate::particles::Particles;
-use sph::{CellGrid, Kernel, Rect};
+use sph::lattice::Aabb;
+use sph::math::slices;
+use sph::{CellGrid, Kernel};
 
 /// Kernel-sum fluid fraction c(x, y) = sum_f (m / rho_f) W(|r - r_f|): about 1
 /// inside the fluid, falling to 0 across the free surface.
-fn fluid_fraction(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
+fn fluid_fraction<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &CellGrid<D>, k: &Kernel) -> f64 {
     let mut c = 0.0;
-    grid.for_each_neighbour_below(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
+    grid.for_each_neighbour_below(at, k.support() * k.support(), slices(&p.x), |j, _, r2| {
         if j < p.n_fluid {
             c += p.mass[j] / p.rho[j] * k.w_r2(r2);
         }
@@ -20,26 +22,32 @@ fn fluid_fraction(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) 
 /// h/4, the first crossing is located by linear interpolation (so spray above
 /// the surface does not count unless it forms a layer as thick as the kernel).
 /// Returns the domain bottom when there is no fluid at x.
-pub fn surface_elevation(px: f64, p: &Particles, grid: &CellGrid, k: &Kernel, domain: Rect) -> f64 {
+pub fn surface_elevation<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &CellGrid<D>, k: &Kernel, domain: &Aabb<D>) -> f64 {
     let step = 0.25 * k.h;
-    let mut y = domain.y1;
-    let mut c_above = fluid_fraction(px, y, p, grid, k);
-    while y > domain.y0 {
+    let up = D - 1;
+    let height = |y: f64| {
+        let mut q = at;
+        q[up] = y;
+        q
+    };
+    let mut y = domain.hi[up];
+    let mut c_above = fluid_fraction(height(y), p, grid, k);
+    while y > domain.lo[up] {
         let y_below = y - step;
-        let c = fluid_fraction(px, y_below, p, grid, k);
+        let c = fluid_fraction(height(y_below), p, grid, k);
         if c >= 0.5 && c_above < 0.5 {
             return y_below + step * (c - 0.5) / (c - c_above);
         }
         y = y_below;
         c_above = c;
     }
-    domain.y0
+    domain.lo[up]
 }
 
 /// Pressure at a point, Shepard-interpolated from fluid particles (0 in air).
-pub fn pressure_at(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
+pub fn pressure_at<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &CellGrid<D>, k: &Kernel) -> f64 {
     let (mut sw, mut spw) = (0.0, 0.0);
-    grid.for_each_neighbour_below(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
+    grid.for_each_neighbour_below(at, k.support() * k.support(), slices(&p.x), |j, _, r2| {
         if j < p.n_fluid {
             let w = p.mass[j] / p.rho[j] * k.w_r2(r2);
             sw += w;
@@ -61,17 +69,17 @@ pub fn pressure_at(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel)
 /// fluid, Eq. 8), so at a wall the value is extrapolated from the fluid's
 /// side. Where the fluid particles do not fix a plane (in air, a thin
 /// sheet), the Shepard average.
-pub fn pressure_fitted(px: f64, py: f64, p: &Particles, grid: &CellGrid, k: &Kernel) -> f64 {
-    let (mut nb, mut ids) = (Vec::new(), Vec::new());
-    grid.for_each_neighbour_below(px, py, k.support() * k.support(), &p.x, &p.y, |j, _, _, r2| {
+pub fn pressure_fitted<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &CellGrid<D>, k: &Kernel) -> f64 {
+    let (mut nb, mut ids): (Vec<([f64; D], f64)>, Vec<usize>) = (Vec::new(), Vec::new());
+    grid.for_each_neighbour_below(at, k.support() * k.support(), slices(&p.x), |j, _, r2| {
         if j < p.n_fluid {
-            nb.push((p.x[j] - px, p.y[j] - py, p.mass[j] / p.rho[j] * k.w_r2(r2)));
+            nb.push((std::array::from_fn(|c| p.x[c][j] - at[c]), p.mass[j] / p.rho[j] * k.w_r2(r2)));
             ids.push(j);
         }
     });
     let mut w = Vec::new();
     if !sph::mls::linear_weights(&nb, k.h, &mut w) {
-        return pressure_at(px, py, p, grid, k);
+        return pressure_at(at, p, grid, k);
     }
     // In neighbour-visit order, which the cell list fixes: thread-count independent.
     ids.iter().zip(&w).map(|(&j, wj)| wj * p.p[j]).sum()

@@ -23,23 +23,33 @@
 //! gathers over all its neighbours (`forces::momentum_rate`).
 
 use crate::boundary::adami_wall_pressure;
-use crate::correction::{correction_matrix, gather_band_moments, moment_band, Corrected, Sym2};
+use crate::correction::{correction_matrix, gather_band_moments, identity, moment_band, Corrected, Sym};
 use crate::coupling::{interface_pressure_force, normal_part, pairwise_reaction_force};
 use crate::eos::Tait;
 use crate::forces::{continuity_band, continuity_rate, gather_band_sums, momentum_band, momentum_cached_band, momentum_rate, BandPairs, ChunkPairs, PairInputs, PairParams, Plain};
 use crate::particles::Particles;
-use cosim_proto::{BlowUp, EosReference, FluidConfig, FluidConfigureResponse, FluidDescription, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats, Substepping, WallMotion};
+use cosim_proto::{
+    BlowUp, EosReference, FluidConfig, FluidConfigureResponse, FluidDescription, FluidLoads, FluidSnapshot, Kernel as ProtoKernel, PairSweep, Probe, ProbeKind, SolidKinematics, StepStats,
+    Substepping, WallMotion,
+};
 use rayon::prelude::*;
+use sph::lattice::Aabb;
+use sph::math::{norm2, slices};
 use sph::reduce::{first_index, fixed_order_sum, max_of};
-use sph::{fill_rect, tile_rect, walls_within_reach, CellGrid, Kernel, KernelKind, Rect};
+use sph::{CellGrid, Kernel, KernelKind};
 
+mod any;
 mod observe;
 mod retake;
 mod setup;
 mod solid_dummies;
 mod state;
 mod walls;
-pub use setup::describe;
+pub use any::AnyFluid;
+pub use setup::{describe, dimension};
+
+/// The 2-D fluid, as the 2-D tests and tools name it.
+pub type FluidSolver = Fluid<2>;
 
 /// The pair loop's view of the particle arrays (`no_wall_attraction`: no
 /// fluid-dummy pair attracts). A macro, not a function: it borrows the fields
@@ -47,10 +57,8 @@ pub use setup::describe;
 macro_rules! pair_inputs {
     ($p:expr, $no_wall_attraction:expr) => {
         PairInputs {
-            x: &$p.x,
-            y: &$p.y,
-            vx: &$p.vx,
-            vy: &$p.vy,
+            x: slices(&$p.x),
+            v: slices(&$p.v),
             rho: &$p.rho,
             p: &$p.p,
             dummy_volume: &$p.dummy_volume,
@@ -71,19 +79,21 @@ const RESORT_EVERY: u64 = 20;
 /// Fluid particles per task of the pair loops (fixed: results do not depend on threads).
 const CHUNK: usize = 512;
 
-pub struct FluidSolver {
+/// The fluid in `D` = 2 or 3 dimensions (`AnyFluid` picks D from the
+/// configuration).
+pub struct Fluid<const D: usize> {
     pub cfg: FluidConfig,
-    pub parts: Particles,
+    pub parts: Particles<D>,
     kernel: Kernel,
     eos: Tait,
-    pair: PairParams,
-    grid: CellGrid,
-    domain: Rect,
+    pair: PairParams<D>,
+    grid: CellGrid<D>,
+    domain: Aabb<D>,
     pub c: f64,
     pub h: f64,
     pub t: f64,
     pub step: u64,
-    g: [f64; 2],
+    g: [f64; D],
     /// Prescribed wall motions: the tank's (moving every wall of
     /// `wall_blocks` and `wall_shapes`, and the probe points), then each
     /// moving wall's; `mover[k]` is wall particle k's (`FIXED`: none), and
@@ -92,27 +102,30 @@ pub struct FluidSolver {
     tank_moves: bool,
     mover: Vec<u16>,
     moved: Vec<(f64, f64, f64)>,
-    /// Interface of the solid: coupling index, outward normal, segment length.
-    iface: Vec<(usize, [f64; 2], f64)>,
+    /// Interface of the solid: coupling index, outward normal, segment
+    /// length (a face's area in 3-D).
+    iface: Vec<(usize, [f64; D], f64)>,
     /// The outward normal of each coupling particle that has one (interface
     /// particles but corners), for the penetration check.
-    iface_normal: Vec<Option<[f64; 2]>>,
+    iface_normal: Vec<Option<[f64; D]>>,
     /// Loads of the last evaluation (length n_solid).
     pub loads: FluidLoads,
+    /// Each fluid particle's acceleration as the pair pass leaves it.
+    rows: Vec<[f64; D]>,
     /// The re-sort's buffers (`Particles::permute_fluid`).
     scratch: Vec<f64>,
     id_scratch: Vec<u32>,
     pairs: Vec<ChunkPairs>,
     /// The symmetric sweep's bands (option `pair_sweep`).
-    bands: Vec<BandPairs>,
+    bands: Vec<BandPairs<D>>,
     symmetric: bool,
     /// Option `kernel_correction`: each fluid particle's L of the last
     /// evaluation (`correction.rs`); empty when off.
-    correction: Vec<Sym2>,
-    wall_reaction: [f64; 2],
+    correction: Vec<Sym>,
+    wall_reaction: [f64; D],
     /// Momentum-conserving option: the pairwise reaction on each wall or
     /// solid dummy of the last evaluation (kept to spare an allocation per step).
-    reaction: Vec<[f64; 2]>,
+    reaction: Vec<[f64; D]>,
     blow_up: Option<BlowUp>,
     /// When the Advance in progress must stop, and why the solver stopped if one did.
     advancing: cosim_proto::Advancing,
@@ -122,21 +135,22 @@ pub struct FluidSolver {
     escaped: (u64, Option<BlowUp>),
     penetration: Option<BlowUp>,
     /// The solid's coupling particles as last exchanged: time, and per
-    /// particle x, y, vx, vy, ax, ay (for the extrapolation between exchanges).
-    solid_exchange: (f64, Vec<[f64; 6]>),
+    /// particle position, velocity and acceleration (for the extrapolation
+    /// between exchanges).
+    solid_exchange: (f64, Vec<[[f64; D]; 3]>),
     /// `total_mass`'s buffer: the stored particles' masses by id (ids run
     /// 0..n at set-up), kept between calls; and the mass removed so far with
     /// `remove_escaped`.
     mass_by_id: Vec<f64>,
     escaped_mass: f64,
     /// The state a tentative step started from (`Retake`), once one has.
-    kept: Option<Box<retake::Kept>>,
+    kept: Option<Box<retake::Kept<D>>>,
 }
 
-/// `FluidSolver::mover` of a wall particle that stays where it is.
+/// `Fluid::mover` of a wall particle that stays where it is.
 pub(crate) const FIXED: u16 = u16::MAX;
 
-impl FluidSolver {
+impl<const D: usize> Fluid<D> {
     /// Builds the solver in the stages of `setup`: the checks, the fluid
     /// lattice at hydrostatic pressure, the wall dummies within reach, the
     /// solid's coupling particles, a first evaluation.
@@ -166,20 +180,21 @@ impl FluidSolver {
         let p = &mut self.parts;
         let (nf, nd) = (p.n_fluid, p.n_dummy());
         // Fluid first in each cell: the dummies' sums walk the fluid alone.
-        self.grid.rebuild_split(&p.x, &p.y, nf);
+        self.grid.rebuild_split(slices(&p.x), nf);
         let eos = self.eos;
         // Equation of state (Eq. 3).
         p.p[..nf].par_iter_mut().zip(p.rho[..nf].par_iter()).with_min_len(1024).for_each(|(pp, &r)| *pp = eos.pressure(r));
         // Dummy pressure and density (Eq. 8-9).
         {
-            let (x, y, grid, kernel, g) = (&p.x, &p.y, &self.grid, &self.kernel, self.g);
+            let (x, grid, kernel, g) = (slices(&p.x), &self.grid, &self.kernel, self.g);
             let (fp, frho) = p.p.split_at_mut(nf);
             let (fr, drh) = p.rho.split_at_mut(nf);
             let (fp, fr): (&[f64], &[f64]) = (fp, fr);
-            let (dax, day) = (&p.dummy_ax, &p.dummy_ay);
+            let da = slices(&p.dummy_a);
             let floor = self.cfg.wall_pressure_floor;
             frho[..nd].par_iter_mut().zip(drh[..nd].par_iter_mut()).enumerate().with_min_len(256).for_each(|(k, (pd, rd))| {
-                let (pp, rr) = adami_wall_pressure(x[nf + k], y[nf + k], [dax[k], day[k]], g, kernel, grid, x, y, fp, fr, nf, &eos, None);
+                let xd = std::array::from_fn(|c| x[c][nf + k]);
+                let (pp, rr) = adami_wall_pressure(xd, std::array::from_fn(|c| da[c][k]), g, kernel, grid, x, fp, fr, nf, &eos, None);
                 if floor && pp < 0.0 {
                     (*pd, *rd) = (0.0, eos.density(0.0));
                 } else {
@@ -192,6 +207,10 @@ impl FluidSolver {
         let inp = pair_inputs!(p, self.cfg.no_wall_attraction);
         let (grid, pair) = (&self.grid, &self.pair);
         let corrected = self.cfg.kernel_correction;
+        // Each fluid particle's acceleration into `rows`, then into its
+        // component arrays.
+        let rows = &mut self.rows;
+        rows.resize(nf, [0.0; D]);
         if self.symmetric {
             self.bands.resize_with(grid.n_bands(), BandPairs::default);
             if corrected {
@@ -199,43 +218,44 @@ impl FluidSolver {
                 // particle's L, then the momentum over the cached pairs.
                 self.bands.par_iter_mut().enumerate().with_max_len(1).for_each(|(k, band)| moment_band(k, grid, &inp, pair, band));
                 let bands = &self.bands;
-                self.correction.resize(nf, [1.0, 0.0, 1.0]);
-                self.correction.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, l)| *l = correction_matrix(gather_band_moments(i, grid, bands)));
+                self.correction.resize(nf, identity(D));
+                self.correction.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, l)| *l = correction_matrix::<D>(gather_band_moments(i, grid, bands)));
                 let grad = Corrected { l: &self.correction, n_fluid: nf };
                 self.bands.par_iter_mut().with_max_len(1).for_each(|band| momentum_cached_band(&inp, pair, &grad, band));
             } else {
                 self.bands.par_iter_mut().enumerate().with_max_len(1).for_each(|(k, band)| momentum_band(k, grid, &inp, pair, band));
             }
             let (bands, g) = (&self.bands, self.g);
-            p.ax[..nf].par_iter_mut().zip(p.ay[..nf].par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (ax, ay))| {
-                let [a, b] = gather_band_sums(i, grid, bands);
-                *ax = a + g[0];
-                *ay = b + g[1];
+            rows.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, a)| {
+                let s = gather_band_sums(i, grid, bands);
+                *a = std::array::from_fn(|k| s[k] + g[k]);
             });
         } else {
             self.pairs.resize_with(nf.div_ceil(CHUNK), ChunkPairs::default);
-            p.ax.par_chunks_mut(CHUNK).zip(p.ay.par_chunks_mut(CHUNK)).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, ((ax, ay), cache))| {
+            rows.par_chunks_mut(CHUNK).zip(self.pairs.par_iter_mut()).enumerate().for_each(|(c, (a, cache))| {
                 cache.clear();
-                for k in 0..ax.len() {
+                for k in 0..a.len() {
                     cache.start.push(cache.j.len() as u32);
-                    let (a, b) = momentum_rate(c * CHUNK + k, grid, &inp, pair, cache);
-                    ax[k] = a;
-                    ay[k] = b;
+                    a[k] = momentum_rate(c * CHUNK + k, grid, &inp, pair, cache);
                 }
                 cache.start.push(cache.j.len() as u32);
             });
         }
+        let rows = &self.rows;
+        for (k, a) in p.a.iter_mut().enumerate() {
+            a[..nf].par_iter_mut().zip(rows.par_iter()).with_min_len(4096).for_each(|(a, r)| *a = r[k]);
+        }
         if self.cfg.momentum_conserving_interface {
             // Walls and solid dummies in one pass; the walls' total in index order.
             let f = &mut self.reaction;
-            f.resize(nd, [0.0; 2]);
+            f.resize(nd, [0.0; D]);
             if corrected {
                 let grad = Corrected { l: &self.correction, n_fluid: nf };
                 f.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, f)| *f = pairwise_reaction_force(nf + k, grid, &inp, pair, &grad));
             } else {
                 f.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, f)| *f = pairwise_reaction_force(nf + k, grid, &inp, pair, &Plain));
             }
-            self.wall_reaction = [f[..p.n_wall].iter().map(|v| v[0]).sum(), f[..p.n_wall].iter().map(|v| v[1]).sum()];
+            self.wall_reaction = std::array::from_fn(|c| f[..p.n_wall].iter().map(|v| v[c]).sum());
         }
         // Loads for the solid (Eq. 22 or the pairwise reaction).
         let ns = p.n_solid;
@@ -246,24 +266,22 @@ impl FluidSolver {
             if self.cfg.momentum_conserving_interface {
                 let f = &self.reaction[base - nf..];
                 for k in 0..ns {
-                    loads.force_x[k] = f[k][0];
-                    loads.force_y[k] = f[k][1];
+                    set_force(loads, k, f[k]);
                 }
             } else {
-                loads.force_x.iter_mut().for_each(|v| *v = 0.0);
-                loads.force_y.iter_mut().for_each(|v| *v = 0.0);
-                let (x, y, kernel, g, eos) = (&p.x, &p.y, &self.kernel, self.g, &self.eos);
-                let (dax, day, nw) = (&p.dummy_ax, &p.dummy_ay, p.n_wall);
+                for v in [&mut loads.force_x, &mut loads.force_y, &mut loads.force_z] {
+                    v.iter_mut().for_each(|v| *v = 0.0);
+                }
+                let (x, kernel, g, eos) = (slices(&p.x), &self.kernel, self.g, &self.eos);
+                let (da, nw) = (slices(&p.dummy_a), p.n_wall);
                 let normal_a = self.cfg.normal_solid_acceleration;
                 for &(k, n, ds) in &self.iface {
                     let d = base + k;
-                    let a = [dax[nw + k], day[nw + k]];
+                    let a = std::array::from_fn(|c| da[c][nw + k]);
                     let a = if normal_a { normal_part(a, n) } else { a };
-                    let (pk, _) = adami_wall_pressure(x[d], y[d], a, g, kernel, grid, x, y, &p.p, &p.rho, nf, eos, Some(n));
+                    let (pk, _) = adami_wall_pressure(std::array::from_fn(|c| x[c][d]), a, g, kernel, grid, x, &p.p, &p.rho, nf, eos, Some(n));
                     let pk = if self.cfg.no_interface_suction { pk.max(0.0) } else { pk };
-                    let f = interface_pressure_force(pk, ds, n);
-                    loads.force_x[k] = f[0];
-                    loads.force_y[k] = f[1];
+                    set_force(loads, k, interface_pressure_force(pk, ds, n));
                 }
             }
         }
@@ -273,7 +291,8 @@ impl FluidSolver {
     /// rebuild gives the order).
     fn resort(&mut self) {
         let nf = self.parts.n_fluid;
-        self.grid.rebuild(&self.parts.x[..nf], &self.parts.y[..nf]);
+        let x = &self.parts.x;
+        self.grid.rebuild(std::array::from_fn(|k| &x[k][..nf]));
         self.parts.permute_fluid(self.grid.sorted_indices(), &mut self.scratch, &mut self.id_scratch);
     }
 
@@ -281,7 +300,7 @@ impl FluidSolver {
     pub fn stable_dt(&self) -> f64 {
         let vmax = self.v_max();
         let acoustic = self.cfg.cfl * self.h / (self.c + vmax);
-        let gn = (self.g[0] * self.g[0] + self.g[1] * self.g[1]).sqrt();
+        let gn = norm2(&self.g).sqrt();
         if gn > 0.0 {
             acoustic.min(0.25 * (self.h / gn).sqrt())
         } else {
@@ -291,11 +310,11 @@ impl FluidSolver {
 
     pub fn v_max(&self) -> f64 {
         let p = &self.parts;
-        max_of(p.n_fluid, |i| (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt())
+        max_of(p.n_fluid, |i| norm2(&p.vel(i)).sqrt())
     }
 
-    /// One Stormer-Verlet step of size dt (see the module docs).
-    /// One kick-drift-kick substep of the fluid (Eq. 1-9).
+    /// One kick-drift-kick substep of the fluid (Eq. 1-9): Stormer-Verlet of
+    /// size dt (see the module docs).
     fn verlet_substep(&mut self, dt: f64) {
         let nf = self.parts.n_fluid;
         let half = 0.5 * dt;
@@ -315,8 +334,8 @@ impl FluidSolver {
                 let (bands, grid, rho) = (&self.bands, &self.grid, &p.rho);
                 let coef = pair.delta * pair.kernel.h * pair.c;
                 p.drho[..nf].par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, dr)| {
-                    let [div, diff] = gather_band_sums(i, grid, bands);
-                    *dr = rho[i] * div + coef * diff;
+                    let s = gather_band_sums(i, grid, bands);
+                    *dr = rho[i] * s[0] + coef * s[1];
                 });
             } else {
                 p.drho.par_chunks_mut(CHUNK).zip(self.pairs.par_iter()).enumerate().for_each(|(c, (dr, cache))| {
@@ -326,13 +345,11 @@ impl FluidSolver {
                     }
                 });
             }
-            let (x, y, rho) = (&mut p.x[..nf], &mut p.y[..nf], &mut p.rho[..nf]);
-            let (vx, vy, dr) = (&p.vx, &p.vy, &p.drho);
-            x.par_iter_mut().zip(y.par_iter_mut()).zip(rho.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, ((x, y), r))| {
-                *r += dt * dr[i];
-                *x += dt * vx[i];
-                *y += dt * vy[i];
-            });
+            let (rho, dr) = (&mut p.rho[..nf], &p.drho);
+            rho.par_iter_mut().zip(dr.par_iter()).with_min_len(1024).for_each(|(r, d)| *r += dt * d);
+            for (x, v) in p.x.iter_mut().zip(&p.v) {
+                x[..nf].par_iter_mut().zip(v.par_iter()).with_min_len(1024).for_each(|(x, v)| *x += dt * v);
+            }
         }
         self.t += dt;
         self.step += 1;
@@ -343,11 +360,9 @@ impl FluidSolver {
     fn kick(&mut self, h: f64) {
         let p = &mut self.parts;
         let nf = p.n_fluid;
-        let (ax, ay) = (&p.ax, &p.ay);
-        p.vx[..nf].par_iter_mut().zip(p.vy[..nf].par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (vx, vy))| {
-            *vx += h * ax[i];
-            *vy += h * ay[i];
-        });
+        for (v, a) in p.v.iter_mut().zip(&p.a) {
+            v[..nf].par_iter_mut().zip(a.par_iter()).with_min_len(1024).for_each(|(v, a)| *v += h * a);
+        }
     }
 
     /// Option `remove_escaped`: removes the fluid particles outside the domain
@@ -355,17 +370,16 @@ impl FluidSolver {
     /// without them. Returns how many, and the first (lowest id) as a record.
     fn remove_escaped(&mut self) -> Option<(u64, BlowUp)> {
         let (p, d) = (&self.parts, &self.domain);
-        let out = |i: usize| p.x[i].is_finite() && p.y[i].is_finite() && !d.contains(p.x[i], p.y[i]);
+        let out = |i: usize| {
+            let x = p.pos(i);
+            x.iter().all(|c| c.is_finite()) && !d.contains(&x)
+        };
         first_index(p.n_fluid, out)?;
         let nf = p.n_fluid;
         let (gone, kept): (Vec<u32>, Vec<u32>) = (0..nf as u32).partition(|&i| out(i as usize));
         let k = *gone.iter().min_by_key(|&&i| p.id[i as usize]).unwrap() as usize;
-        let first = BlowUp {
-            step: self.step,
-            time: self.t,
-            particle: p.id[k] as u64,
-            reason: format!("fluid particle {} left the domain at ({:.6}, {:.6}): removed (fluid.remove_escaped)", p.id[k], p.x[k], p.y[k]),
-        };
+        let first =
+            BlowUp { step: self.step, time: self.t, particle: p.id[k] as u64, reason: format!("fluid particle {} left the domain at {}: removed (fluid.remove_escaped)", p.id[k], point(&p.pos(k))) };
         self.escaped_mass += gone.iter().map(|&i| p.mass[i as usize]).sum::<f64>();
         let perm: Vec<u32> = kept.into_iter().chain(gone.iter().copied()).collect();
         self.parts.permute_fluid(&perm, &mut self.scratch, &mut self.id_scratch);
@@ -379,25 +393,37 @@ impl FluidSolver {
         let p = &self.parts;
         let d = &self.domain;
         let c = self.c;
-        let bad = |i: usize| {
-            let v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
-            !(p.x[i].is_finite() && p.y[i].is_finite() && v2.is_finite() && p.rho[i].is_finite()) || !d.contains(p.x[i], p.y[i]) || v2 > c * c
-        };
+        let finite = |i: usize| p.pos(i).iter().all(|v| v.is_finite()) && norm2(&p.vel(i)).is_finite() && p.rho[i].is_finite();
+        let bad = |i: usize| !finite(i) || !d.contains(&p.pos(i)) || norm2(&p.vel(i)) > c * c;
         let i = first_index(p.n_fluid, bad)?;
-        let v = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
-        let reason = if !(p.x[i].is_finite() && p.y[i].is_finite() && v.is_finite() && p.rho[i].is_finite()) {
+        let v = norm2(&p.vel(i)).sqrt();
+        let reason = if !finite(i) {
             "NaN or infinite state".to_string()
-        } else if !d.contains(p.x[i], p.y[i]) {
-            format!("left the domain at ({:.6}, {:.6})", p.x[i], p.y[i])
+        } else if !d.contains(&p.pos(i)) {
+            format!("left the domain at {}", point(&p.pos(i)))
         } else {
             format!("speed {v:.4} m/s above the sound speed {c:.4} m/s")
         };
         Some(BlowUp { step: self.step, time: self.t, particle: p.id[i] as u64, reason: format!("fluid particle {}: {reason}", p.id[i]) })
     }
-
 }
 
-impl cosim_proto::Solver for FluidSolver {
+/// A point as the reports print it: (x, y) or (x, y, z), to the micrometre.
+pub(crate) fn point<const D: usize>(p: &[f64; D]) -> String {
+    let c: Vec<String> = p.iter().map(|v| format!("{v:.6}")).collect();
+    format!("({})", c.join(", "))
+}
+
+/// Coupling particle k's force into the loads' component arrays.
+fn set_force<const D: usize>(loads: &mut FluidLoads, k: usize, f: [f64; D]) {
+    loads.force_x[k] = f[0];
+    loads.force_y[k] = f[1];
+    if D == 3 {
+        loads.force_z[k] = f[2];
+    }
+}
+
+impl<const D: usize> cosim_proto::Solver for Fluid<D> {
     type Config = FluidConfig;
     type Configured = FluidConfigureResponse;
     type Partner = SolidKinematics;
@@ -408,11 +434,17 @@ impl cosim_proto::Solver for FluidSolver {
     const SUBSTEPPING: Substepping = Substepping::Adaptive;
 
     fn configure(cfg: FluidConfig) -> Result<Self, FluidError> {
-        FluidSolver::new(cfg)
+        Fluid::new(cfg)
     }
 
     fn configured(&self) -> FluidConfigureResponse {
-        FluidConfigureResponse { fluid_particles: self.parts.n_fluid as u64, wall_particles: self.parts.n_wall as u64, stable_dt: self.stable_dt(), sound_speed: self.c, kernel_support: self.kernel().support() }
+        FluidConfigureResponse {
+            fluid_particles: self.parts.n_fluid as u64,
+            wall_particles: self.parts.n_wall as u64,
+            stable_dt: self.stable_dt(),
+            sound_speed: self.c,
+            kernel_support: self.kernel().support(),
+        }
     }
 
     fn describe(cfg: &FluidConfig) -> Result<FluidDescription, FluidError> {
@@ -421,7 +453,7 @@ impl cosim_proto::Solver for FluidSolver {
 
     cosim_proto::solver_clock!();
     fn stable_dt(&self) -> f64 {
-        FluidSolver::stable_dt(self)
+        Fluid::stable_dt(self)
     }
 
     /// The solid's coupling particles as dummies, held until the next
@@ -466,7 +498,7 @@ impl cosim_proto::Solver for FluidSolver {
     }
 
     fn stats(&mut self) -> StepStats {
-        FluidSolver::stats(self)
+        Fluid::stats(self)
     }
 
     fn annotate(&mut self, stats: &mut StepStats) {
@@ -483,9 +515,9 @@ impl cosim_proto::Solver for FluidSolver {
         self.loads.clone()
     }
     fn probe_values(&self) -> Vec<f64> {
-        FluidSolver::probe_values(self)
+        Fluid::probe_values(self)
     }
     fn snapshot(&self, particles: bool) -> FluidSnapshot {
-        FluidSolver::snapshot(self, particles)
+        Fluid::snapshot(self, particles)
     }
 }

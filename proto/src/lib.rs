@@ -502,11 +502,11 @@ pub mod bounds {
 impl WallMotion {
     /// Why a motion cannot be run, if it cannot: a cosine needs a positive
     /// period, a time series increasing times from 0, as many finite
-    /// displacements from 0; either an axis 0 or 1.
+    /// displacements from 0; an axis 0, 1 or 2.
     pub fn invalid(&self) -> Option<String> {
-            let m = self;
-        if m.axis > 1 {
-            return Some(format!("axis must be 0 or 1, got {}", m.axis));
+        let m = self;
+        if m.axis > 2 {
+            return Some(format!("axis must be 0, 1 or 2 (z, 3-D only), got {}", m.axis));
         }
         if m.times.is_empty() {
             if !(m.period > 0.0 && m.period.is_finite() && m.amplitude.is_finite()) {

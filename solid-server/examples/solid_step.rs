@@ -15,15 +15,15 @@ fn main() {
         tlsph: Some(cosim_proto::TlsphOptions { h_factor: 1.33, alpha: 0.1, kernel_correction: corrected, ..Default::default() }),
         cfl: 0.8,
         bodies: vec![SolidBody {
-            rect: Some(Rect { x0: -cl, y0: -0.01, x1: 0.2, y1: 0.01 }),
+            rect: Some(Rect { x0: -cl, y0: -0.01, x1: 0.2, y1: 0.01, ..Default::default() }),
             material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1.998e6, poisson_ratio: 0.3975 }),
             plane_strain: true,
             thickness: 1.0,
             shape: None,
         }],
-        clamps: vec![Clamp { region: Some(Rect { x0: -1.0, y0: -1.0, x1: 0.0, y1: 1.0 }), shape: None }],
+        clamps: vec![Clamp { region: Some(Rect { x0: -1.0, y0: -1.0, x1: 0.0, y1: 1.0, ..Default::default() }), shape: None }],
         initial_velocity: Some(PlateModeVelocity { x_clamp: 0.0, length: 0.2, kl: 1.875, v_tip: 0.57 }),
-        domain: Some(Rect { x0: -1.0, y0: -1.0, x1: 1.0, y1: 1.0 }),
+        domain: Some(Rect { x0: -1.0, y0: -1.0, x1: 1.0, y1: 1.0, ..Default::default() }),
         ..Default::default()
     };
     let mut s = tlsph::SolidSolver::new(cfg).unwrap();

@@ -1,4 +1,5 @@
-//! Two-dimensional smoothing kernels W(r, h) and their gradients.
+//! Smoothing kernels W(r, h) and their gradients, in two and three dimensions
+//! (the same function of q = r / h; only the normalisation differs).
 //!
 //! A new kernel is a `KernelKind` here (value, gradient, support) and a
 //! variant of `Kernel` in the case schema and in the contract; the fluid's
@@ -11,6 +12,8 @@ use exp2_table::EXP2_TABLE;
 
 /// exp(-9): the Gaussian at its truncation radius 3h.
 const GAUSS_TAIL: f64 = 1.2340980408667956e-4;
+/// erf(3), for the 3-D Gaussian's normalisation.
+const ERF_3: f64 = 0.999_977_909_503_001_4;
 
 /// exp(x) for x in [-700, 700], inlined (no libm call): x = (m + j/512) ln 2 + r
 /// with |r| <= ln 2 / 1024, exp(x) = 2^m 2^(j/512) p(r), p the degree-4 Taylor
@@ -52,22 +55,32 @@ pub enum KernelKind {
 pub struct Kernel {
     pub kind: KernelKind,
     pub h: f64,
+    /// 2 or 3.
+    pub dim: usize,
     support: f64,
     norm: f64,
     inv_h2: f64,
 }
 
 impl Kernel {
-    pub fn new(kind: KernelKind, h: f64) -> Self {
+    /// The kernel of smoothing length h in `dim` (2 or 3) dimensions.
+    pub fn new(kind: KernelKind, h: f64, dim: usize) -> Self {
+        assert!(dim == 2 || dim == 3, "kernels are 2-D or 3-D, not {dim}-D");
         let inv_h2 = 1.0 / (h * h);
-        let (support, norm) = match kind {
+        let inv_h3 = inv_h2 / h;
+        let (support, norm) = match (kind, dim) {
             // (exp(-q^2) - exp(-9)) / (pi h^2 (1 - 10 exp(-9))): the Gaussian truncated at
             // q = 3, shifted by its tail value so W is continuous there and
             // renormalised so the disk integrates to 1 (a 1e-4 change).
-            KernelKind::Gaussian => (3.0 * h, inv_h2 / (PI * (1.0 - 10.0 * GAUSS_TAIL))),
-            KernelKind::WendlandC2 => (2.0 * h, 7.0 * inv_h2 / (4.0 * PI)),
+            (KernelKind::Gaussian, 2) => (3.0 * h, inv_h2 / (PI * (1.0 - 10.0 * GAUSS_TAIL))),
+            // The same over the ball: int_0^3 4 pi q^2 (exp(-q^2) - exp(-9)) dq
+            // = pi^(3/2) erf(3) - 6 pi exp(-9) - 36 pi exp(-9).
+            (KernelKind::Gaussian, _) => (3.0 * h, inv_h3 / (PI.powf(1.5) * ERF_3 - 42.0 * PI * GAUSS_TAIL)),
+            // Wendland (1995) C2, (1 - q/2)^4 (2q + 1): 7 / (4 pi h^2) in 2-D, 21 / (16 pi h^3) in 3-D.
+            (KernelKind::WendlandC2, 2) => (2.0 * h, 7.0 * inv_h2 / (4.0 * PI)),
+            (KernelKind::WendlandC2, _) => (2.0 * h, 21.0 * inv_h3 / (16.0 * PI)),
         };
-        Kernel { kind, h, support, norm, inv_h2 }
+        Kernel { kind, h, dim, support, norm, inv_h2 }
     }
 
     /// Radius beyond which W = 0.
@@ -129,7 +142,7 @@ mod tests {
     /// and the first moment sum (r_j - r_i) x grad_i W dA -> identity.
     fn moments(kind: KernelKind) -> (f64, [f64; 2], [[f64; 2]; 2]) {
         let h = 1.0;
-        let k = Kernel::new(kind, h);
+        let k = Kernel::new(kind, h, 2);
         let d = 0.02;
         let n = (k.support() / d).ceil() as i64 + 1;
         let (mut s, mut g, mut m) = (0.0, [0.0; 2], [[0.0; 2]; 2]);
@@ -165,6 +178,40 @@ mod tests {
         }
     }
 
+    /// The 3-D kernels over a lattice: sum W dV -> 1 and the first moment
+    /// -> identity (the consistency the pair sums rely on).
+    #[test]
+    fn kernels_are_normalised_in_3d() {
+        for kind in [KernelKind::Gaussian, KernelKind::WendlandC2] {
+            let k = Kernel::new(kind, 1.0, 3);
+            let d = 0.04;
+            let n = (k.support() / d).ceil() as i64 + 1;
+            let (mut s, mut m) = (0.0, [[0.0; 3]; 3]);
+            for i in -n..=n {
+                for j in -n..=n {
+                    for l in -n..=n {
+                        let r = [i as f64 * d + 0.3 * d, j as f64 * d + 0.1 * d, l as f64 * d + 0.2 * d];
+                        let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+                        let (w, f) = k.w_and_grad_factor_r2(r2);
+                        s += w * d * d * d;
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                m[a][b] += r[a] * (-f * r[b]) * d * d * d;
+                            }
+                        }
+                    }
+                }
+            }
+            assert!((s - 1.0).abs() < 1e-6, "{kind:?}: integral of W = {s}");
+            for a in 0..3 {
+                for b in 0..3 {
+                    let want = if a == b { 1.0 } else { 0.0 };
+                    assert!((m[a][b] - want).abs() < 1e-4, "{kind:?}: {m:?}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn fast_exp_matches_libm() {
         let mut worst: f64 = 0.0;
@@ -182,7 +229,7 @@ mod tests {
     #[test]
     fn gradient_matches_finite_difference() {
         for kind in [KernelKind::Gaussian, KernelKind::WendlandC2] {
-            let k = Kernel::new(kind, 0.7);
+            let k = Kernel::new(kind, 0.7, 2);
             for &r in &[0.1, 0.5, 1.0, 1.3, 1.9] {
                 let e = 1e-6;
                 let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);

@@ -1,4 +1,4 @@
-//! Particle lattices filling rectangles.
+//! Particle lattices filling rectangles (boxes in 3-D).
 
 /// Axis-aligned rectangle [x0, x1] x [y0, y1].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +24,71 @@ impl Rect {
     }
 }
 
+/// An axis-aligned box [lo, hi] in `D` dimensions (a rectangle in 2-D).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb<const D: usize> {
+    pub lo: [f64; D],
+    pub hi: [f64; D],
+}
+
+impl<const D: usize> Aabb<D> {
+    /// Whether p is inside (the boundary counts as inside).
+    pub fn contains(&self, p: &[f64; D]) -> bool {
+        (0..D).all(|k| p[k] >= self.lo[k] && p[k] <= self.hi[k])
+    }
+    /// The box's extent along each axis.
+    pub fn size(&self) -> [f64; D] {
+        std::array::from_fn(|k| self.hi[k] - self.lo[k])
+    }
+    /// Positive and finite along every axis.
+    pub fn is_solid(&self) -> bool {
+        self.size().iter().all(|&w| w > 0.0 && w.is_finite())
+    }
+}
+
+impl From<Rect> for Aabb<2> {
+    fn from(r: Rect) -> Self {
+        Aabb { lo: [r.x0, r.y0], hi: [r.x1, r.y1] }
+    }
+}
+
+/// Points at cell centres of a lattice of spacing `dp` filling `b`:
+/// lo + (i + 1/2) dp along each axis, x fastest, then y, then z.
+pub fn fill_box<const D: usize>(b: &Aabb<D>, dp: f64) -> Vec<[f64; D]> {
+    let n: [usize; D] = std::array::from_fn(|k| cells_across(b.hi[k] - b.lo[k], dp));
+    lattice_points(n, |k, i| b.lo[k] + (i as f64 + 0.5) * dp)
+}
+
+/// Points tiling `b` exactly (see `tile_rect`), and the cell volume.
+pub fn tile_box<const D: usize>(b: &Aabb<D>, dp: f64) -> (Vec<[f64; D]>, f64) {
+    let n: [usize; D] = std::array::from_fn(|k| ((b.hi[k] - b.lo[k]) / dp).round().max(1.0) as usize);
+    let d: [f64; D] = std::array::from_fn(|k| (b.hi[k] - b.lo[k]) / n[k] as f64);
+    let mut cell = d[0];
+    for k in 1..D {
+        cell *= d[k];
+    }
+    (lattice_points(n, |k, i| b.lo[k] + (i as f64 + 0.5) * d[k]), cell)
+}
+
+/// The points of an n[0] x n[1] (x n[2]) lattice, coordinate k of index i
+/// given by `at`, x fastest.
+fn lattice_points<const D: usize>(n: [usize; D], at: impl Fn(usize, usize) -> f64) -> Vec<[f64; D]> {
+    let total: usize = n.iter().product();
+    let mut out = Vec::with_capacity(total);
+    let mut idx = [0usize; D];
+    for _ in 0..total {
+        out.push(std::array::from_fn(|k| at(k, idx[k])));
+        for k in 0..D {
+            idx[k] += 1;
+            if idx[k] < n[k] {
+                break;
+            }
+            idx[k] = 0;
+        }
+    }
+    out
+}
+
 /// The most lattice sites of spacing dp a solver's domain may hold: its cell
 /// grid spans the domain (2-4 sites a cell, 12 bytes a cell), so this bounds
 /// the grid to about 1 GB.
@@ -40,16 +105,22 @@ pub const MAX_PARTICLES: f64 = 2.0e7;
 /// walls or bodies) hold at most [`MAX_PARTICLES`]; the error gives the count
 /// and what to change.
 pub fn check_lattice_size(domain: &Rect, blocks: &[Rect], dp: f64) -> Result<(), String> {
+    let blocks: Vec<Aabb<2>> = blocks.iter().map(|&b| b.into()).collect();
+    check_box_size(&Aabb::from(*domain), &blocks, dp)
+}
+
+/// `check_lattice_size` for boxes in `D` dimensions.
+pub fn check_box_size<const D: usize>(domain: &Aabb<D>, blocks: &[Aabb<D>], dp: f64) -> Result<(), String> {
     // (Numbers as a person writes them: 1e-300, not its 300 digits.)
     let shown = |v: f64| if v == 0.0 || (1e-4..1e6).contains(&v.abs()) { format!("{v}") } else { format!("{v:e}") };
-    let sites = |r: &Rect| (r.width() / dp) * (r.height() / dp);
+    let sites = |r: &Aabb<D>| r.size().iter().fold(1.0, |n, w| n * (w / dp));
     let d = sites(domain);
     if !(d.is_finite() && d <= MAX_DOMAIN_SITES) {
+        let size: Vec<String> = domain.size().iter().map(|&w| shown(w)).collect();
         return Err(format!(
-            "dp = {} puts {d:.3e} particle spacings in the {} x {} m domain, more than the {MAX_DOMAIN_SITES:.0e} its cell grid is sized for: use a larger dp or a smaller domain",
+            "dp = {} puts {d:.3e} particle spacings in the {} m domain, more than the {MAX_DOMAIN_SITES:.0e} its cell grid is sized for: use a larger dp or a smaller domain",
             shown(dp),
-            shown(domain.width()),
-            shown(domain.height())
+            size.join(" x ")
         ));
     }
     let n: f64 = blocks.iter().map(sites).sum();
@@ -72,14 +143,7 @@ pub fn cells_across(len: f64, dp: f64) -> usize {
 /// Points at cell centres of a lattice of spacing `dp` filling `r`:
 /// x0 + (i + 1/2) dp, y0 + (j + 1/2) dp, row by row from the bottom.
 pub fn fill_rect(r: &Rect, dp: f64) -> Vec<[f64; 2]> {
-    let (nx, ny) = (cells_across(r.width(), dp), cells_across(r.height(), dp));
-    let mut out = Vec::with_capacity(nx * ny);
-    for j in 0..ny {
-        for i in 0..nx {
-            out.push([r.x0 + (i as f64 + 0.5) * dp, r.y0 + (j as f64 + 0.5) * dp]);
-        }
-    }
-    out
+    fill_box(&Aabb::from(*r), dp)
 }
 
 /// Points tiling `r` exactly: round(width / dp) by round(height / dp) cells
@@ -88,16 +152,7 @@ pub fn fill_rect(r: &Rect, dp: f64) -> Vec<[f64; 2]> {
 /// would leave a gap of 0.67 dp at its end, which a fast particle can slip
 /// through at a wall corner). Returns the points and the cell area.
 pub fn tile_rect(r: &Rect, dp: f64) -> (Vec<[f64; 2]>, f64) {
-    let nx = (r.width() / dp).round().max(1.0) as usize;
-    let ny = (r.height() / dp).round().max(1.0) as usize;
-    let (dx, dy) = (r.width() / nx as f64, r.height() / ny as f64);
-    let mut out = Vec::with_capacity(nx * ny);
-    for j in 0..ny {
-        for i in 0..nx {
-            out.push([r.x0 + (i as f64 + 0.5) * dx, r.y0 + (j as f64 + 0.5) * dy]);
-        }
-    }
-    (out, dx * dy)
+    tile_box(&Aabb::from(*r), dp)
 }
 
 /// Which wall particles the fluid can ever reach: the fluid lives in the

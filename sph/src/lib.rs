@@ -3,6 +3,7 @@
 
 pub mod kernel;
 pub mod lattice;
+pub mod math;
 pub mod mls;
 pub mod neighbours;
 pub mod reduce;

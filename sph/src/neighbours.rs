@@ -1,22 +1,30 @@
-//! Cell-linked-list neighbour search: a uniform grid of cells as wide as the
-//! kernel support, rebuilt each step by a stable counting sort of particles by
-//! cell. All buffers are kept between rebuilds (no allocation per step once
-//! the particle count is steady). Neighbours of a point are visited in a fixed
-//! order (cell rows bottom to top, then sorted order within a row), so sums over
-//! them are bit-for-bit repeatable whatever the thread count.
+//! Cell-linked-list neighbour search in `D` = 2 or 3 dimensions: a uniform
+//! grid of cells as wide as the kernel support (or a fraction of it), rebuilt
+//! each step by a stable counting sort of particles by cell. All buffers are
+//! kept between rebuilds (no allocation per step once the particle count is
+//! steady). Neighbours of a point are visited in a fixed order (planes, then
+//! rows, bottom to top, then sorted order within a row), so sums over them are
+//! bit-for-bit repeatable whatever the thread count.
+//!
+//! The grid is held as three levels of cells: (x, y, z) in 3-D and (x, 1, y)
+//! in 2-D, so that cells are numbered row by row within planes stacked along
+//! the last axis, and one walk serves both dimensions (a 2-D grid is a single
+//! plane of rows). The pair sweep's bands are slabs of planes along that
+//! last axis: a band's pairs reach only the next band, which is what a split
+//! of the grid over processes by slabs with a one-band halo needs.
 
 use rayon::prelude::*;
 
 #[derive(Clone, Debug)]
-pub struct CellGrid {
-    origin: [f64; 2],
+pub struct CellGrid<const D: usize> {
+    origin: [f64; D],
     cell: f64,
     inv_cell: f64,
     /// Cells scanned on each side of a point's own cell (support = span * cell).
     span: usize,
-    nx: usize,
-    ny: usize,
-    /// Start of each cell in `sorted`; length nx * ny + 1.
+    /// Cells along the three levels: [nx, ny, nz] in 3-D, [nx, 1, ny] in 2-D.
+    n: [usize; 3],
+    /// Start of each cell in `sorted`; length n0 n1 n2 + 1.
     cell_start: Vec<u32>,
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
@@ -26,7 +34,7 @@ pub struct CellGrid {
     cursor: Vec<u32>,
     /// End of each cell's leading group in `sorted`: the particles with index
     /// below the `n_first` of the last rebuild (the sort is stable, so they
-    /// come first in their cell). Length nx * ny.
+    /// come first in their cell). One per cell.
     first_end: Vec<u32>,
     /// Per-chunk totals of the parallel prefix sum.
     chunk_sums: Vec<u32>,
@@ -58,42 +66,56 @@ fn running_totals_in_place(c: &mut [u32], sums: &mut Vec<u32>) {
     });
 }
 
-impl CellGrid {
+/// The grid level of each axis: x, y, z in 3-D; x and the last level in 2-D.
+#[inline(always)]
+const fn level_of(d: usize, axis: usize) -> usize {
+    if d == 2 && axis == 1 {
+        2
+    } else {
+        axis
+    }
+}
+
+impl<const D: usize> CellGrid<D> {
     /// A grid covering [lo, hi] with cells as wide as `cell` (the kernel support).
-    pub fn new(lo: [f64; 2], hi: [f64; 2], cell: f64) -> Self {
+    pub fn new(lo: [f64; D], hi: [f64; D], cell: f64) -> Self {
         Self::with_span(lo, hi, cell, 1)
     }
 
     /// A grid for searches within `support`, with cells support / span wide:
-    /// span = 2 scans 5 x 5 half-size cells, an area of 6.25 support^2 instead
-    /// of 9, so fewer candidates are tested and rejected.
-    pub fn with_span(lo: [f64; 2], hi: [f64; 2], support: f64, span: usize) -> Self {
+    /// span = 2 scans 5 x 5 half-size cells in 2-D, an area of 6.25 support^2
+    /// instead of 9 (5^3 of 15.6 support^3 instead of 27 in 3-D), so fewer
+    /// candidates are tested and rejected.
+    pub fn with_span(lo: [f64; D], hi: [f64; D], support: f64, span: usize) -> Self {
+        assert!(D == 2 || D == 3, "a cell grid is 2-D or 3-D");
         let span = span.max(1);
         let cell = support / span as f64;
-        assert!(cell > 0.0 && hi[0] >= lo[0] && hi[1] >= lo[1]);
-        let nx = (((hi[0] - lo[0]) / cell).floor() as usize + 1).max(1);
-        let ny = (((hi[1] - lo[1]) / cell).floor() as usize + 1).max(1);
+        assert!(cell > 0.0 && (0..D).all(|a| hi[a] >= lo[a]));
+        let mut n = [1usize; 3];
+        for a in 0..D {
+            n[level_of(D, a)] = (((hi[a] - lo[a]) / cell).floor() as usize + 1).max(1);
+        }
+        let nc = n[0] * n[1] * n[2];
         CellGrid {
             origin: lo,
             cell,
             inv_cell: 1.0 / cell,
             span,
-            nx,
-            ny,
-            cell_start: vec![0; nx * ny + 1],
+            n,
+            cell_start: vec![0; nc + 1],
             sorted: Vec::new(),
             cell_of: Vec::new(),
             position: Vec::new(),
-            cursor: vec![0; nx * ny],
-            first_end: vec![0; nx * ny],
+            cursor: vec![0; nc],
+            first_end: vec![0; nc],
             chunk_sums: Vec::new(),
         }
     }
 
     /// Becomes a copy of `o` in the buffers it has (a retake's rewind).
-    pub fn copy_from(&mut self, o: &CellGrid) {
-        let CellGrid { origin, cell, inv_cell, span, nx, ny, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
-        (self.origin, self.cell, self.inv_cell, self.span, self.nx, self.ny) = (*origin, *cell, *inv_cell, *span, *nx, *ny);
+    pub fn copy_from(&mut self, o: &CellGrid<D>) {
+        let CellGrid { origin, cell, inv_cell, span, n, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
+        (self.origin, self.cell, self.inv_cell, self.span, self.n) = (*origin, *cell, *inv_cell, *span, *n);
         for (d, s) in [
             (&mut self.cell_start, cell_start),
             (&mut self.sorted, sorted),
@@ -111,39 +133,40 @@ impl CellGrid {
         self.cell
     }
 
-    pub fn dims(&self) -> (usize, usize) {
-        (self.nx, self.ny)
+    /// Cells along each axis.
+    pub fn dims(&self) -> [usize; D] {
+        std::array::from_fn(|a| self.n[level_of(D, a)])
     }
 
-    /// Cell coordinates of a point, clamped to the grid (a particle outside the
-    /// grid is a blow-up the solver reports; clamping keeps the search safe).
+    /// Cell coordinates of a point along each axis, clamped to the grid (a
+    /// particle outside the grid is a blow-up the solver reports; clamping
+    /// keeps the search safe).
     #[inline]
-    pub fn cell_coords(&self, x: f64, y: f64) -> (usize, usize) {
-        self.clone_shape().cell_coords(x, y)
+    pub fn cell_coords(&self, p: [f64; D]) -> [usize; D] {
+        let l = self.clone_shape().levels(p);
+        std::array::from_fn(|a| l[level_of(D, a)])
     }
 
-    /// Re-sorts the particles at positions (x, y) into cells.
-    pub fn rebuild(&mut self, x: &[f64], y: &[f64]) {
-        self.rebuild_split(x, y, x.len());
+    /// Re-sorts the particles at positions `pos` (one slice per axis) into cells.
+    pub fn rebuild(&mut self, pos: [&[f64]; D]) {
+        self.rebuild_split(pos, pos[0].len());
     }
 
     /// Re-sorts into cells as `rebuild`, and records in each cell where the
     /// particles with index below `n_first` end, for
     /// `for_each_neighbour_below` (fluid first, then walls and solid dummies:
     /// a dummy's sums run over the fluid only).
-    pub fn rebuild_split(&mut self, x: &[f64], y: &[f64], n_first: usize) {
-        let n = x.len();
+    pub fn rebuild_split(&mut self, pos: [&[f64]; D], n_first: usize) {
+        let n = pos[0].len();
         let n_first = n_first.min(n);
-        assert_eq!(n, y.len());
+        assert!(pos.iter().all(|c| c.len() == n));
         self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
         self.position.resize(n, 0);
-        let nx = self.nx;
         let g = self.clone_shape();
         let cells: &mut [u32] = &mut self.cell_of;
         cells.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, c)| {
-            let (cx, cy) = g.cell_coords(x[i], y[i]);
-            *c = (cy * nx + cx) as u32;
+            *c = g.index(g.levels(std::array::from_fn(|a| pos[a][i]))) as u32;
         });
         // Stable counting sort: counts, their prefix sum (in parallel: a grid
         // has many more cells than particles), then the scatter in index order.
@@ -152,7 +175,7 @@ impl CellGrid {
             self.cell_start[c as usize + 1] += 1;
         }
         running_totals_in_place(&mut self.cell_start, &mut self.chunk_sums);
-        let nc = self.nx * self.ny;
+        let nc = self.n[0] * self.n[1] * self.n[2];
         self.cursor.par_chunks_mut(SCAN_CHUNK).zip(self.cell_start[..nc].par_chunks(SCAN_CHUNK)).for_each(|(d, s)| d.copy_from_slice(s));
         for (i, &c) in self.cell_of[..n_first].iter().enumerate() {
             let slot = &mut self.cursor[c as usize];
@@ -169,8 +192,8 @@ impl CellGrid {
         }
     }
 
-    fn clone_shape(&self) -> GridShape {
-        GridShape { origin: self.origin, inv_cell: self.inv_cell, nx: self.nx, ny: self.ny }
+    fn clone_shape(&self) -> GridShape<D> {
+        GridShape { origin: self.origin, inv_cell: self.inv_cell, n: self.n }
     }
 
     /// Particle indices in cell order (a permutation that makes storage cell-ordered).
@@ -178,28 +201,33 @@ impl CellGrid {
         &self.sorted
     }
 
-    /// The cells a search from (px, py) scans: columns x_lo..=x_hi and rows
-    /// y_lo..=y_hi, `span` on each side of its own, within the grid.
-    #[inline]
-    fn window(&self, px: f64, py: f64) -> (usize, usize, usize, usize) {
-        let (cx, cy) = self.cell_coords(px, py);
-        let sp = self.span;
-        let x_lo = cx.saturating_sub(sp);
-        let x_hi = (cx + sp).min(self.nx - 1);
-        let y_lo = cy.saturating_sub(sp);
-        let y_hi = (cy + sp).min(self.ny - 1);
-        (x_lo, x_hi, y_lo, y_hi)
+    /// The first cell of row (plane z, row y) at the grid's levels.
+    #[inline(always)]
+    fn row(&self, z: usize, y: usize) -> usize {
+        (z * self.n[1] + y) * self.n[0]
     }
 
-    /// Calls `f(j, dx, dy, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
-    /// where (dx, dy) = p - x_j. `r2max` must not exceed (span * cell size)^2.
+    /// The cells a search from p scans, per level: lo..=hi, `span` on each
+    /// side of its own cell, within the grid.
     #[inline]
-    pub fn for_each_neighbour<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
-        let (x_lo, x_hi, y_lo, y_hi) = self.window(px, py);
-        for row in y_lo..=y_hi {
-            let a = self.cell_start[row * self.nx + x_lo] as usize;
-            let b = self.cell_start[row * self.nx + x_hi + 1] as usize;
-            scan(&self.sorted[a..b], px, py, r2max, x, y, &mut f);
+    fn window(&self, p: [f64; D]) -> ([usize; 3], [usize; 3]) {
+        let c = self.clone_shape().levels(p);
+        let sp = self.span;
+        (std::array::from_fn(|l| c[l].saturating_sub(sp)), std::array::from_fn(|l| (c[l] + sp).min(self.n[l] - 1)))
+    }
+
+    /// Calls `f(j, d, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
+    /// where d = p - x_j. `r2max` must not exceed (span * cell size)^2.
+    #[inline]
+    pub fn for_each_neighbour<F: FnMut(usize, [f64; D], f64)>(&self, p: [f64; D], r2max: f64, pos: [&[f64]; D], mut f: F) {
+        let (lo, hi) = self.window(p);
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                let row = self.row(z, y);
+                let a = self.cell_start[row + lo[0]] as usize;
+                let b = self.cell_start[row + hi[0] + 1] as usize;
+                scan(&self.sorted[a..b], p, r2max, pos, &mut f);
+            }
         }
     }
 
@@ -209,97 +237,122 @@ impl CellGrid {
     /// gives), without testing the others: cell by cell, each cell's leading
     /// group.
     #[inline]
-    pub fn for_each_neighbour_below<F: FnMut(usize, f64, f64, f64)>(&self, px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], mut f: F) {
-        let (x_lo, x_hi, y_lo, y_hi) = self.window(px, py);
-        for row in y_lo..=y_hi {
-            for c in row * self.nx + x_lo..=row * self.nx + x_hi {
-                let a = self.cell_start[c] as usize;
-                let b = self.first_end[c] as usize;
-                scan(&self.sorted[a..b], px, py, r2max, x, y, &mut f);
+    pub fn for_each_neighbour_below<F: FnMut(usize, [f64; D], f64)>(&self, p: [f64; D], r2max: f64, pos: [&[f64]; D], mut f: F) {
+        let (lo, hi) = self.window(p);
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                let row = self.row(z, y);
+                for c in row + lo[0]..=row + hi[0] {
+                    let a = self.cell_start[c] as usize;
+                    let b = self.first_end[c] as usize;
+                    scan(&self.sorted[a..b], p, r2max, pos, &mut f);
+                }
             }
         }
     }
 
-    /// Bands of the pair sweep: rows of cells `span` tall, bottom to top.
+    /// Bands of the pair sweep: slabs of cells `span` thick along the last
+    /// axis, bottom to top.
     pub fn n_bands(&self) -> usize {
-        self.ny.div_ceil(self.span)
+        self.n[2].div_ceil(self.span)
     }
 
     /// The positions in `sorted_indices` of band k's particles: a contiguous
-    /// range, as cells are numbered row by row (k may be n_bands: empty).
+    /// range, as cells are numbered plane by plane (k may be n_bands: empty).
     #[inline]
     pub fn band_positions(&self, k: usize) -> (usize, usize) {
-        let row = |r: usize| self.cell_start[r.min(self.ny) * self.nx] as usize;
-        (row(k * self.span), row((k + 1) * self.span))
+        let plane = |r: usize| self.cell_start[r.min(self.n[2]) * self.n[1] * self.n[0]] as usize;
+        (plane(k * self.span), plane((k + 1) * self.span))
     }
 
     /// The band of particle i and its position in `sorted_indices`.
     #[inline]
     pub fn band_and_position(&self, i: usize) -> (usize, usize) {
-        ((self.cell_of[i] as usize / self.nx) / self.span, self.position[i] as usize)
+        ((self.cell_of[i] as usize / (self.n[0] * self.n[1])) / self.span, self.position[i] as usize)
     }
 
     /// Visits once each unordered pair {a, b} with r2 = |x_a - x_b|^2 < r2max
     /// whose first cell in the half stencil lies in band k, but pairs of two
     /// particles at or past the `n_first` of the last `rebuild_split` (two
     /// dummies): for each particle a of the band, `v.open(pa, a)`, then
-    /// `v.pair(.., pb, b, dx, dy, r2)` for its pairs, then `v.close`
-    /// (pa, pb: positions in `sorted_indices`; (dx, dy) = x_a - x_b). The
-    /// half stencil of a cell: the particles after a in a's own cell, the
-    /// next `span` cells of its row, and the 2 span + 1 cells around its
-    /// column in each of the `span` rows above. So b lies in band k or k + 1:
-    /// a sweep of band k reaches only the positions of bands k and k + 1,
-    /// whatever the other bands do, and every pair is visited once over all
-    /// bands, in a fixed order. `r2max` must not exceed (span * cell size)^2.
-    pub fn sweep_band<V: PairVisitor>(&self, k: usize, r2max: f64, x: &[f64], y: &[f64], v: &mut V) {
-        let (nx, ny, sp) = (self.nx, self.ny, self.span);
-        let mut batch = Batch::new();
-        let r1 = ((k + 1) * sp).min(ny);
-        for row in k * sp..r1 {
-            let up = (row + sp).min(ny - 1);
-            for cx in 0..nx {
-                let c = row * nx + cx;
-                let (s, fe, e) = (self.cell_start[c] as usize, self.first_end[c] as usize, self.cell_start[c + 1] as usize);
-                if s == e {
-                    continue;
-                }
-                let (x_lo, x_hi) = (cx.saturating_sub(sp), (cx + sp).min(nx - 1));
-                for pa in s..e {
-                    let a = self.sorted[pa] as usize;
-                    let (xa, ya) = (x[a], y[a]);
-                    let mut own = v.open(pa, a);
-                    // a's candidates, range by range, into one batch (a
-                    // second only if they overflow it), so that its pairs
-                    // run as one loop: one loop exit per particle to
-                    // mispredict, not one per range.
-                    let visit = |lo: usize, hi: usize, v: &mut V, own: &mut V::Own, batch: &mut Batch| {
-                        for (chunk, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
-                            if batch.n + js.len() > BATCH_CAP {
-                                batch.flush(v, own);
-                            }
-                            batch.filter(lo + chunk * BATCH, js, xa, ya, r2max, x, y);
-                        }
-                    };
-                    if pa < fe {
-                        // A leading (fluid) particle meets everything.
-                        visit(pa + 1, self.cell_start[row * nx + x_hi + 1] as usize, v, &mut own, &mut batch);
-                        for r in row + 1..=up {
-                            visit(self.cell_start[r * nx + x_lo] as usize, self.cell_start[r * nx + x_hi + 1] as usize, v, &mut own, &mut batch);
-                        }
-                    } else {
-                        // A dummy meets the leading group of each cell only
-                        // (in its own cell, those come before it).
-                        for cc in c + 1..=row * nx + x_hi {
-                            visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, v, &mut own, &mut batch);
-                        }
-                        for r in row + 1..=up {
-                            for cc in r * nx + x_lo..=r * nx + x_hi {
-                                visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, v, &mut own, &mut batch);
-                            }
-                        }
+    /// `v.pair(.., pb, b, d, r2)` for its pairs, then `v.close`
+    /// (pa, pb: positions in `sorted_indices`; d = x_a - x_b). The half
+    /// stencil of a cell: the particles after a in a's own cell, the next
+    /// `span` cells of its row, the 2 span + 1 cells around its column in
+    /// each of the `span` rows above in its plane, and the (2 span + 1)^2
+    /// cells around it in each of the `span` planes above (in 2-D, a single
+    /// plane of rows: the rows above). So b lies in band k or k + 1: a sweep
+    /// of band k reaches only the positions of bands k and k + 1, whatever
+    /// the other bands do, and every pair is visited once over all bands, in
+    /// a fixed order. `r2max` must not exceed (span * cell size)^2.
+    pub fn sweep_band<V: PairVisitor<D>>(&self, k: usize, r2max: f64, pos: [&[f64]; D], v: &mut V) {
+        let ([n0, n1, n2], sp) = (self.n, self.span);
+        let mut batch = Batch::<D>::new();
+        let z1 = ((k + 1) * sp).min(n2);
+        for z in k * sp..z1 {
+            let z_up = (z + sp).min(n2 - 1);
+            for y in 0..n1 {
+                let (y_lo, y_up) = (y.saturating_sub(sp), (y + sp).min(n1 - 1));
+                let row = self.row(z, y);
+                for cx in 0..n0 {
+                    let c = row + cx;
+                    let (s, fe, e) = (self.cell_start[c] as usize, self.first_end[c] as usize, self.cell_start[c + 1] as usize);
+                    if s == e {
+                        continue;
                     }
-                    batch.flush(v, &mut own);
-                    v.close(pa, a, own);
+                    let (x_lo, x_hi) = (cx.saturating_sub(sp), (cx + sp).min(n0 - 1));
+                    for pa in s..e {
+                        let a = self.sorted[pa] as usize;
+                        let pa_x: [f64; D] = std::array::from_fn(|ax| pos[ax][a]);
+                        let mut own = v.open(pa, a);
+                        // a's candidates, range by range, into one batch (a
+                        // second only if they overflow it), so that its pairs
+                        // run as one loop: one loop exit per particle to
+                        // mispredict, not one per range.
+                        let visit = |lo: usize, hi: usize, v: &mut V, own: &mut V::Own, batch: &mut Batch<D>| {
+                            for (chunk, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
+                                if batch.n + js.len() > BATCH_CAP {
+                                    batch.flush(v, own);
+                                }
+                                batch.filter(lo + chunk * BATCH, js, pa_x, r2max, pos);
+                            }
+                        };
+                        if pa < fe {
+                            // A leading (fluid) particle meets everything:
+                            // the rest of its row, the rows above in its
+                            // plane, the planes above.
+                            visit(pa + 1, self.cell_start[row + x_hi + 1] as usize, v, &mut own, &mut batch);
+                            for yy in y + 1..=y_up {
+                                let r = self.row(z, yy);
+                                visit(self.cell_start[r + x_lo] as usize, self.cell_start[r + x_hi + 1] as usize, v, &mut own, &mut batch);
+                            }
+                            for zz in z + 1..=z_up {
+                                for yy in y_lo..=y_up {
+                                    let r = self.row(zz, yy);
+                                    visit(self.cell_start[r + x_lo] as usize, self.cell_start[r + x_hi + 1] as usize, v, &mut own, &mut batch);
+                                }
+                            }
+                        } else {
+                            // A dummy meets the leading group of each cell only
+                            // (in its own cell, those come before it).
+                            let leading = |r: usize, lo: usize, v: &mut V, own: &mut V::Own, batch: &mut Batch<D>| {
+                                for cc in r + lo..=r + x_hi {
+                                    visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, v, own, batch);
+                                }
+                            };
+                            leading(row, cx + 1, v, &mut own, &mut batch);
+                            for yy in y + 1..=y_up {
+                                leading(self.row(z, yy), x_lo, v, &mut own, &mut batch);
+                            }
+                            for zz in z + 1..=z_up {
+                                for yy in y_lo..=y_up {
+                                    leading(self.row(zz, yy), x_lo, v, &mut own, &mut batch);
+                                }
+                            }
+                        }
+                        batch.flush(v, &mut own);
+                        v.close(pa, a, own);
+                    }
                 }
             }
         }
@@ -309,10 +362,10 @@ impl CellGrid {
 /// What `CellGrid::sweep_band` calls: per particle a, `open` (its own state:
 /// values held for its pairs, its own sums), `pair` for each of its pairs,
 /// then `close`.
-pub trait PairVisitor {
+pub trait PairVisitor<const D: usize> {
     type Own;
     fn open(&mut self, pa: usize, a: usize) -> Self::Own;
-    fn pair(&mut self, own: &mut Self::Own, pb: usize, b: usize, dx: f64, dy: f64, r2: f64);
+    fn pair(&mut self, own: &mut Self::Own, pb: usize, b: usize, d: [f64; D], r2: f64);
     fn close(&mut self, pa: usize, a: usize, own: Self::Own);
 }
 
@@ -328,38 +381,37 @@ const BATCH_CAP: usize = 128;
 /// half of those scanned), so the filter and the pair terms that follow run
 /// as two loops whose branches it can predict. The same pairs in the same
 /// order as the test-and-call scan, so the same sums bit for bit.
-struct Batch {
+struct Batch<const D: usize> {
     /// Each kept candidate's position in the sorted order.
     pos: [u32; BATCH_CAP],
     j: [u32; BATCH_CAP],
-    dx: [f64; BATCH_CAP],
-    dy: [f64; BATCH_CAP],
+    d: [[f64; BATCH_CAP]; D],
     r2: [f64; BATCH_CAP],
     /// Pairs held.
     n: usize,
 }
 
-impl Batch {
+impl<const D: usize> Batch<D> {
     fn new() -> Self {
-        Batch { pos: [0; BATCH_CAP], j: [0; BATCH_CAP], dx: [0.0; BATCH_CAP], dy: [0.0; BATCH_CAP], r2: [0.0; BATCH_CAP], n: 0 }
+        Batch { pos: [0; BATCH_CAP], j: [0; BATCH_CAP], d: [[0.0; BATCH_CAP]; D], r2: [0.0; BATCH_CAP], n: 0 }
     }
 
     /// Adds, in order, the candidates `js` (at positions `lo..`, at most
     /// BATCH_CAP - n of them) with r2 = |p - x_j|^2 < r2max, each with
-    /// (dx, dy) = p - x_j.
+    /// d = p - x_j.
     #[inline(always)]
-    fn filter(&mut self, lo: usize, js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64]) {
+    fn filter(&mut self, lo: usize, js: &[u32], p: [f64; D], r2max: f64, x: [&[f64]; D]) {
         let mut n = self.n;
         for (at, &j) in js.iter().enumerate() {
-            let dx = px - x[j as usize];
-            let dy = py - y[j as usize];
-            let r2 = dx * dx + dy * dy;
+            let d: [f64; D] = std::array::from_fn(|a| p[a] - x[a][j as usize]);
+            let r2 = crate::math::norm2(&d);
             // n < BATCH_CAP (the caller's bound), so the mask only drops the bounds checks.
             let slot = n & (BATCH_CAP - 1);
             self.pos[slot] = (lo + at) as u32;
             self.j[slot] = j;
-            self.dx[slot] = dx;
-            self.dy[slot] = dy;
+            for a in 0..D {
+                self.d[a][slot] = d[a];
+            }
             self.r2[slot] = r2;
             n += (r2 < r2max) as usize;
         }
@@ -368,46 +420,53 @@ impl Batch {
 
     /// The held pairs to `v`, in order; empties the batch.
     #[inline(always)]
-    fn flush<V: PairVisitor>(&mut self, v: &mut V, own: &mut V::Own) {
+    fn flush<V: PairVisitor<D>>(&mut self, v: &mut V, own: &mut V::Own) {
         for slot in 0..self.n.min(BATCH_CAP) {
-            v.pair(own, self.pos[slot] as usize, self.j[slot] as usize, self.dx[slot], self.dy[slot], self.r2[slot]);
+            v.pair(own, self.pos[slot] as usize, self.j[slot] as usize, std::array::from_fn(|a| self.d[a][slot]), self.r2[slot]);
         }
         self.n = 0;
     }
 }
 
-/// Calls `f(j, dx, dy, r2)` for each j of `js` within sqrt(r2max) of (px, py).
+/// Calls `f(j, d, r2)` for each j of `js` within sqrt(r2max) of p.
 #[inline(always)]
-fn scan<F: FnMut(usize, f64, f64, f64)>(js: &[u32], px: f64, py: f64, r2max: f64, x: &[f64], y: &[f64], f: &mut F) {
+fn scan<const D: usize, F: FnMut(usize, [f64; D], f64)>(js: &[u32], p: [f64; D], r2max: f64, x: [&[f64]; D], f: &mut F) {
     for &j in js {
         let j = j as usize;
-        let dx = px - x[j];
-        let dy = py - y[j];
-        let r2 = dx * dx + dy * dy;
+        let d: [f64; D] = std::array::from_fn(|a| p[a] - x[a][j]);
+        let r2 = crate::math::norm2(&d);
         if r2 < r2max {
-            f(j, dx, dy, r2);
+            f(j, d, r2);
         }
     }
 }
 
 #[derive(Clone, Copy)]
-struct GridShape {
-    origin: [f64; 2],
+struct GridShape<const D: usize> {
+    origin: [f64; D],
     inv_cell: f64,
-    nx: usize,
-    ny: usize,
+    n: [usize; 3],
 }
 
-impl GridShape {
+impl<const D: usize> GridShape<D> {
+    /// A point's cell at the grid's three levels.
     #[inline]
-    fn cell_coords(&self, x: f64, y: f64) -> (usize, usize) {
+    fn levels(&self, p: [f64; D]) -> [usize; 3] {
         // floor, then clamp to the grid, without a call to libm's floor (the
         // baseline x86-64 target has no rounding instruction): `as` truncates
         // towards zero and saturates, sending negatives and NaN to 0, and
         // truncation is floor for the non-negative rest.
-        let cx = (((x - self.origin[0]) * self.inv_cell) as usize).min(self.nx - 1);
-        let cy = (((y - self.origin[1]) * self.inv_cell) as usize).min(self.ny - 1);
-        (cx, cy)
+        let mut l = [0usize; 3];
+        for a in 0..D {
+            let lv = level_of(D, a);
+            l[lv] = (((p[a] - self.origin[a]) * self.inv_cell) as usize).min(self.n[lv] - 1);
+        }
+        l
+    }
+
+    #[inline(always)]
+    fn index(&self, l: [usize; 3]) -> usize {
+        (l[2] * self.n[1] + l[1]) * self.n[0] + l[0]
     }
 }
 
@@ -416,6 +475,57 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// Every check of the search against brute force, for points `x` (one
+    /// Vec per axis) in a grid over [lo, hi].
+    fn check_against_brute_force<const D: usize>(x: &[Vec<f64>; D], lo: [f64; D], hi: [f64; D], radius: f64) -> Result<(), TestCaseError> {
+        let n = x[0].len();
+        let pos: [&[f64]; D] = std::array::from_fn(|a| x[a].as_slice());
+        let pt = |i: usize| -> [f64; D] { std::array::from_fn(|a| x[a][i]) };
+        let dist2 = |i: usize, j: usize| crate::math::norm2(&crate::math::sub(&pt(i), &pt(j)));
+        for span in [1, 2, 3] {
+            let mut g = CellGrid::<D>::with_span(lo, hi, radius, span);
+            g.rebuild(pos);
+            let n_first = n / 3;
+            let mut gs = g.clone();
+            gs.rebuild_split(pos, n_first);
+            let r2 = radius * radius;
+            for i in 0..n {
+                let mut found = Vec::new();
+                g.for_each_neighbour(pt(i), r2, pos, |j, _, _| found.push(j));
+                found.sort();
+                let brute: Vec<usize> = (0..n).filter(|&j| dist2(i, j) < r2).collect();
+                prop_assert_eq!(found, brute);
+                // The leading group alone, in the order the full walk visits it.
+                let mut all = Vec::new();
+                gs.for_each_neighbour(pt(i), r2, pos, |j, _, _| {
+                    if j < n_first {
+                        all.push(j)
+                    }
+                });
+                let mut below = Vec::new();
+                gs.for_each_neighbour_below(pt(i), r2, pos, |j, _, _| below.push(j));
+                prop_assert_eq!(below, all);
+            }
+            // The band sweep: every pair once (but two past n_first), b in
+            // band k or k + 1, positions consistent with the indices.
+            let mut pairs = sweep_pairs(&gs, r2, pos);
+            let m = pairs.len();
+            pairs.sort();
+            pairs.dedup();
+            prop_assert_eq!(m, pairs.len());
+            let mut brute = Vec::new();
+            for a in 0..n {
+                for b in a + 1..n {
+                    if dist2(a, b) < r2 && (a < n_first || b < n_first) {
+                        brute.push((a, b));
+                    }
+                }
+            }
+            prop_assert_eq!(pairs, brute);
+        }
+        Ok(())
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         /// The cell list finds exactly the pairs brute force finds, also for points
@@ -423,75 +533,41 @@ mod tests {
         #[test]
         fn matches_brute_force(pts in proptest::collection::vec((-0.4f64..1.4, -0.3f64..1.1), 1..400),
                                radius in 0.01f64..0.3) {
-            let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
-            let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
-            for span in [1, 2, 3] {
-            let mut g = CellGrid::with_span([-0.2, -0.1], [1.2, 0.9], radius, span);
-            g.rebuild(&x, &y);
-            let n_first = x.len() / 3;
-            let mut gs = g.clone();
-            gs.rebuild_split(&x, &y, n_first);
-            let r2 = radius * radius;
-            for i in 0..x.len() {
-                let mut found = Vec::new();
-                g.for_each_neighbour(x[i], y[i], r2, &x, &y, |j, _, _, _| found.push(j));
-                found.sort();
-                let brute: Vec<usize> = (0..x.len()).filter(|&j| {
-                    let (dx, dy) = (x[i] - x[j], y[i] - y[j]);
-                    dx * dx + dy * dy < r2
-                }).collect();
-                prop_assert_eq!(found, brute);
-                // The leading group alone, in the order the full walk visits it.
-                let mut all = Vec::new();
-                gs.for_each_neighbour(x[i], y[i], r2, &x, &y, |j, _, _, _| if j < n_first { all.push(j) });
-                let mut below = Vec::new();
-                gs.for_each_neighbour_below(x[i], y[i], r2, &x, &y, |j, _, _, _| below.push(j));
-                prop_assert_eq!(below, all);
-            }
-            // The band sweep: every pair once (but two past n_first), b in
-            // band k or k + 1, positions consistent with the indices.
-            let mut pairs = sweep_pairs(&gs, r2, &x, &y);
-            let n = pairs.len();
-            pairs.sort();
-            pairs.dedup();
-            prop_assert_eq!(n, pairs.len());
-            let mut brute = Vec::new();
-            for a in 0..x.len() {
-                for b in a + 1..x.len() {
-                    let (dx, dy) = (x[a] - x[b], y[a] - y[b]);
-                    if dx * dx + dy * dy < r2 && (a < n_first || b < n_first) {
-                        brute.push((a, b));
-                    }
-                }
-            }
-            prop_assert_eq!(pairs, brute);
-            }
+            let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect()];
+            check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius)?;
+        }
+
+        /// The same in 3-D.
+        #[test]
+        fn matches_brute_force_in_3d(pts in proptest::collection::vec((-0.4f64..1.4, -0.3f64..0.8, -0.2f64..0.9), 1..300),
+                                     radius in 0.05f64..0.4) {
+            let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect(), pts.iter().map(|p| p.2).collect()];
+            check_against_brute_force(&x, [-0.2, -0.1, 0.0], [1.2, 0.6, 0.7], radius)?;
         }
     }
 
     /// Every band's pairs as (min, max) indices, each band checked by `Collect`.
-    fn sweep_pairs(g: &CellGrid, r2: f64, x: &[f64], y: &[f64]) -> Vec<(usize, usize)> {
+    fn sweep_pairs<const D: usize>(g: &CellGrid<D>, r2: f64, x: [&[f64]; D]) -> Vec<(usize, usize)> {
         let mut pairs = Vec::new();
         for k in 0..g.n_bands() {
             let (lo, _) = g.band_positions(k);
             let (_, hi) = g.band_positions(k + 1);
-            let mut v = Collect { g, k, lo, hi, x, y, pairs: &mut pairs };
-            g.sweep_band(k, r2, x, y, &mut v);
+            let mut v = Collect { g, k, lo, hi, x, pairs: &mut pairs };
+            g.sweep_band(k, r2, x, &mut v);
         }
         pairs
     }
 
-    struct Collect<'a> {
-        g: &'a CellGrid,
+    struct Collect<'a, const D: usize> {
+        g: &'a CellGrid<D>,
         k: usize,
         lo: usize,
         hi: usize,
-        x: &'a [f64],
-        y: &'a [f64],
+        x: [&'a [f64]; D],
         pairs: &'a mut Vec<(usize, usize)>,
     }
 
-    impl PairVisitor for Collect<'_> {
+    impl<const D: usize> PairVisitor<D> for Collect<'_, D> {
         /// (pa, a, the last pb visited).
         type Own = (usize, usize, usize);
         fn open(&mut self, pa: usize, a: usize) -> (usize, usize, usize) {
@@ -499,16 +575,17 @@ mod tests {
             assert_eq!(self.g.band_and_position(a), (self.k, pa));
             (pa, a, pa)
         }
-        fn pair(&mut self, own: &mut (usize, usize, usize), pb: usize, b: usize, dx: f64, dy: f64, r2: f64) {
+        fn pair(&mut self, own: &mut (usize, usize, usize), pb: usize, b: usize, d: [f64; D], r2: f64) {
             let a = own.1;
             // a's pairs in storage order, after a itself (the order of the
             // sums, so a change in it would show here).
             assert!(pb > own.2, "pairs of {a} out of order");
             own.2 = pb;
-            assert_eq!(r2, dx * dx + dy * dy);
+            assert_eq!(r2, crate::math::norm2(&d));
             assert_eq!(self.g.sorted_indices()[pb] as usize, b);
             assert!(pb >= self.lo && pb < self.hi && self.g.band_and_position(b).0 <= self.k + 1);
-            assert_eq!((dx, dy), (self.x[a] - self.x[b], self.y[a] - self.y[b]));
+            let want: [f64; D] = std::array::from_fn(|ax| self.x[ax][a] - self.x[ax][b]);
+            assert_eq!(d, want);
             self.pairs.push((a.min(b), a.max(b)));
         }
         fn close(&mut self, pa: usize, a: usize, own: (usize, usize, usize)) {
@@ -526,8 +603,8 @@ mod tests {
         let y: Vec<f64> = (0..n).map(|i| 0.5 + 0.01 * ((i * 53 % 97) as f64 / 97.0)).collect();
         let r2 = 0.1 * 0.1;
         let mut g = CellGrid::with_span([0.0, 0.0], [1.0, 1.0], 0.1, 2);
-        g.rebuild_split(&x, &y, n);
-        let mut pairs = sweep_pairs(&g, r2, &x, &y);
+        g.rebuild_split([&x, &y], n);
+        let mut pairs = sweep_pairs(&g, r2, [&x, &y]);
         assert_eq!(pairs.len(), n * (n - 1) / 2);
         pairs.sort();
         pairs.dedup();
@@ -539,7 +616,12 @@ mod tests {
         let x = vec![0.9, 0.1, 0.5, 0.1, 0.9];
         let y = vec![0.1, 0.1, 0.1, 0.1, 0.1];
         let mut g = CellGrid::new([0.0, 0.0], [1.0, 1.0], 0.3);
-        g.rebuild(&x, &y);
+        g.rebuild([&x, &y]);
         assert_eq!(g.sorted_indices(), &[1, 3, 2, 0, 4]);
+        // In 3-D, cells are numbered row by row within planes along z.
+        let z = vec![0.9, 0.9, 0.1, 0.1, 0.1];
+        let mut g3 = CellGrid::new([0.0; 3], [1.0; 3], 0.3);
+        g3.rebuild([&x, &y, &z]);
+        assert_eq!(g3.sorted_indices(), &[3, 2, 4, 1, 0]);
     }
 }

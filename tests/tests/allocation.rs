@@ -80,7 +80,7 @@ fn step_allocations() {
 /// what the scene needs.
 fn warmed_plate(kernel_correction: bool) -> (FluidSolver, SolidSolver, SolidKinematics) {
     let (mut fc, sc) = common::scene("hydrostatic_elastic_plate.toml", &[&format!("fluid.kernel_correction={kernel_correction}")]);
-    fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02, interpolate: false });
+    fc.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: 0.1, y: 0.02, interpolate: false, ..Default::default() });
     let mut run = common::Coupling::over(common::solvers((fc, sc)), common::scheme("hydrostatic_elastic_plate.toml", &[]));
     for _ in 0..50 {
         run.step(run.step_size());

@@ -4,7 +4,7 @@ use super::{Case, ProbeSpec, Side, R4};
 use cosim_proto as pb;
 
 fn rect(r: &R4) -> pb::Rect {
-    pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }
+    pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3], ..Default::default() }
 }
 
 pub fn wall_motion(m: &super::Motion) -> pb::WallMotion {
@@ -21,7 +21,7 @@ pub fn probes_of(case: &Case, side: Side) -> Vec<pb::Probe> {
 }
 
 fn probe(p: &ProbeSpec) -> pb::Probe {
-    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y, interpolate: p.interpolate }
+    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y, interpolate: p.interpolate, ..Default::default() }
 }
 
 /// The fluid's Configure. `described`: the fluid's own description of its
@@ -73,6 +73,8 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         normal_solid_acceleration: c.interface_force.solid_acceleration == super::SolidAcceleration::Normal,
         no_interface_suction: !c.interface_force.suction,
         penetration_warn_only: c.penetration_warn_only,
+        dimension: 2,
+        gravity_z: 0.0,
     })
 }
 

@@ -37,7 +37,7 @@ impl Region {
     pub fn pb(&self) -> pb::Shape {
         use pb::shape::Kind;
         let kind = match self {
-            Region::Rect(r) => Kind::Rect(pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3] }),
+            Region::Rect(r) => Kind::Rect(pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3], ..Default::default() }),
             Region::Circle { circle: [cx, cy, r] } => Kind::Circle(pb::Circle { cx: *cx, cy: *cy, r: *r }),
             Region::Polygon { polygon } => Kind::Polygon(pb::Polygon { x: polygon.iter().map(|p| p[0]).collect(), y: polygon.iter().map(|p| p[1]).collect() }),
         };
@@ -51,9 +51,9 @@ pub fn tank_walls(t: &Tank, dp: f64, layers: u32) -> [pb::Rect; 3] {
     let lt = layers as f64 * dp;
     let (x0, y0) = (t.origin[0], t.origin[1]);
     [
-        pb::Rect { x0: x0 - lt, y0: y0 - lt, x1: x0, y1: y0 + t.height },
-        pb::Rect { x0: x0 + t.width, y0: y0 - lt, x1: x0 + t.width + lt, y1: y0 + t.height },
-        pb::Rect { x0, y0: y0 - lt, x1: x0 + t.width, y1: y0 },
+        pb::Rect { x0: x0 - lt, y0: y0 - lt, x1: x0, y1: y0 + t.height, ..Default::default() },
+        pb::Rect { x0: x0 + t.width, y0: y0 - lt, x1: x0 + t.width + lt, y1: y0 + t.height, ..Default::default() },
+        pb::Rect { x0, y0: y0 - lt, x1: x0 + t.width, y1: y0, ..Default::default() },
     ]
 }
 

@@ -17,7 +17,7 @@ const STATIC_TOLERANCE: f64 = 0.05;
 
 fn cantilever(takes_tlsph: bool) -> pb::SolidConfig {
     let hh = ROWS * DP;
-    let rect = |x0, y0, x1, y1| Some(pb::Rect { x0, y0, x1, y1 });
+    let rect = |x0, y0, x1, y1| Some(pb::Rect { x0, y0, x1, y1, ..Default::default() });
     let body = pb::SolidBody {
         rect: rect(-4.0 * DP, -hh / 2.0, L, hh / 2.0),
         material: Some(pb::SolidMaterial { rho0: RHO, youngs_modulus: E, poisson_ratio: NU }),
@@ -34,7 +34,7 @@ fn cantilever(takes_tlsph: bool) -> pb::SolidConfig {
         bodies: vec![body],
         clamps: vec![pb::Clamp { region: rect(-1.0, -1.0, 0.0, 1.0), shape: None }],
         coupling_reach: 4.0 * DP,
-        probes: vec![pb::Probe { name: "tip".into(), kind: pb::ProbeKind::ProbeDisplacementY as i32, x: L - DP / 2.0, y: 0.0, interpolate: false }],
+        probes: vec![pb::Probe { name: "tip".into(), kind: pb::ProbeKind::ProbeDisplacementY as i32, x: L - DP / 2.0, y: 0.0, interpolate: false, ..Default::default() }],
         domain: rect(-1.0, -1.0, 1.0, 1.0),
         ..Default::default()
     }
@@ -55,7 +55,7 @@ fn tip_loads(k: &pb::SolidKinematics, scale: f64) -> pb::FluidLoads {
     let n = k.len();
     let tip: Vec<bool> = (0..n).map(|i| k.x[i] > L - DP).collect();
     let count = tip.iter().filter(|&&t| t).count().max(1) as f64;
-    pb::FluidLoads { pressure: vec![0.0; n], force_x: vec![0.0; n], force_y: (0..n).map(|i| if tip[i] { scale * TIP_LOAD / count } else { 0.0 }).collect() }
+    pb::FluidLoads { pressure: vec![0.0; n], force_x: vec![0.0; n], force_y: (0..n).map(|i| if tip[i] { scale * TIP_LOAD / count } else { 0.0 }).collect(), ..Default::default() }
 }
 
 fn advance_req(t: f64, dt: f64, loads: pb::FluidLoads) -> pb::SolidAdvanceRequest {

@@ -234,7 +234,7 @@ mod tests {
 
     #[test]
     fn the_first_differing_value_is_named() {
-        let a = pb::FluidLoads { pressure: vec![1.0, 2.0, 3.0], force_x: vec![0.0; 3], force_y: vec![0.0; 3] };
+        let a = pb::FluidLoads { pressure: vec![1.0, 2.0, 3.0], force_x: vec![0.0; 3], force_y: vec![0.0; 3], ..Default::default() };
         let mut b = a.clone();
         b.pressure[2] = f64::from_bits(3.0f64.to_bits() + 1);
         b.force_y[0] = 1.0;

@@ -14,7 +14,7 @@ pub struct Layout {
     vy: Vec<f64>,
     rho: Vec<f64>,
     p: Vec<f64>,
-    grid: CellGrid,
+    grid: CellGrid<2>,
     /// Particle mass, kg/m (rho0 dp^2).
     m: f64,
 }
@@ -25,11 +25,11 @@ pub fn layout(kernel: &Kernel, dp: f64) -> Layout {
     let mut grid = CellGrid::with_span([-s, -s], [1.0 + s, 2.0 + s], s, 2);
     let x0: Vec<f64> = pts.iter().map(|p| p[0]).collect();
     let y0: Vec<f64> = pts.iter().map(|p| p[1]).collect();
-    grid.rebuild(&x0, &y0);
+    grid.rebuild([&x0, &y0]);
     let order = grid.sorted_indices().to_vec();
     let x: Vec<f64> = order.iter().map(|&i| x0[i as usize]).collect();
     let y: Vec<f64> = order.iter().map(|&i| y0[i as usize]).collect();
-    grid.rebuild(&x, &y);
+    grid.rebuild([&x, &y]);
     let n = x.len();
     let c = 44.3;
     let rho: Vec<f64> = y.iter().map(|&yy| 1000.0 * (1.0 + 1000.0 * 9.8 * (2.0 - yy) / (1000.0 * c * c))).collect();
@@ -46,7 +46,7 @@ pub fn bare_pair_loop(l: &Layout, k: &Kernel, out: &mut [[f64; 3]]) {
         let (xi, yi, vxi, vyi, rhoi) = (l.x[i], l.y[i], l.vx[i], l.vy[i], l.rho[i]);
         let pi = l.p[i] / (rhoi * rhoi);
         let (mut d, mut ax, mut ay) = (0.0, 0.0, 0.0);
-        l.grid.for_each_neighbour(xi, yi, r2max, &l.x, &l.y, |j, dx, dy, r2| {
+        l.grid.for_each_neighbour([xi, yi], r2max, [&l.x, &l.y], |j, [dx, dy], r2| {
             if j == i {
                 return;
             }

@@ -10,7 +10,7 @@ pub fn dam_break_config(dp: f64, wendland: bool, gather: bool) -> FluidConfig {
     let h = 1.33 * dp;
     let support = if wendland { 2.0 * h } else { 3.0 * h };
     let layers = sph::wall_layers(support, dp);
-    let walls = sph::tank_walls([0.0, 0.0], 4.0, 3.0, dp, layers).into_iter().map(|r| Rect { x0: r.x0, y0: r.y0, x1: r.x1, y1: r.y1 }).collect();
+    let walls = sph::tank_walls([0.0, 0.0], 4.0, 3.0, dp, layers).into_iter().map(|r| Rect { x0: r.x0, y0: r.y0, x1: r.x1, y1: r.y1, ..Default::default() }).collect();
     FluidConfig {
         contract_version: cosim_proto::CONTRACT_VERSION,
         dp,
@@ -24,9 +24,9 @@ pub fn dam_break_config(dp: f64, wendland: bool, gather: bool) -> FluidConfig {
         cfl: 0.25,
         kernel: wendland as i32,
         pair_sweep: gather as i32,
-        fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 1.0, y1: 2.0 }],
+        fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 1.0, y1: 2.0, ..Default::default() }],
         wall_blocks: walls,
-        domain: Some(Rect { x0: -0.2, y0: -0.2, x1: 4.2, y1: 4.0 }),
+        domain: Some(Rect { x0: -0.2, y0: -0.2, x1: 4.2, y1: 4.0, ..Default::default() }),
         ..Default::default()
     }
 }

@@ -2,8 +2,9 @@
 //! snapshots, and the penetration check of the interface.
 
 use super::*;
+use sph::math::dot;
 
-impl FluidSolver {
+impl<const D: usize> Fluid<D> {
     /// A fluid particle inside the solid: behind the surface of its nearest
     /// interface particle (within dp) by more than dp / 4, or, with no
     /// interface particle within dp, closer than dp / 4 to any solid particle
@@ -17,45 +18,52 @@ impl FluidSolver {
             return None;
         }
         let base = p.first_solid();
-        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        let (mut lo, mut hi) = ([f64::MAX; D], [f64::MIN; D]);
         for k in base..base + p.n_solid {
-            lo = [lo[0].min(p.x[k]), lo[1].min(p.y[k])];
-            hi = [hi[0].max(p.x[k]), hi[1].max(p.y[k])];
+            for c in 0..D {
+                lo[c] = lo[c].min(p.x[c][k]);
+                hi[c] = hi[c].max(p.x[c][k]);
+            }
         }
         let dp = self.cfg.dp;
         let normal = &self.iface_normal;
+        let x = slices(&p.x);
         // What decides for fluid particle i: the nearest interface particle
         // within dp (index, offset, normal) or, with none, a solid particle
         // within dp / 4 (deep).
-        let verdict = |i: usize| -> Option<(usize, [f64; 2], Option<[f64; 2]>)> {
-            if p.x[i] < lo[0] - dp || p.x[i] > hi[0] + dp || p.y[i] < lo[1] - dp || p.y[i] > hi[1] + dp {
+        let verdict = |i: usize| -> Option<(usize, [f64; D], Option<[f64; D]>)> {
+            let xi = p.pos(i);
+            if (0..D).any(|c| xi[c] < lo[c] - dp || xi[c] > hi[c] + dp) {
                 return None;
             }
-            let (mut face, mut deep): (Option<(usize, f64, f64, f64, [f64; 2])>, Option<(usize, f64, f64)>) = (None, None);
-            self.grid.for_each_neighbour(p.x[i], p.y[i], dp * dp, &p.x, &p.y, |j, dx, dy, r2| {
+            let (mut face, mut deep): (Option<(usize, [f64; D], f64, [f64; D])>, Option<(usize, [f64; D])>) = (None, None);
+            self.grid.for_each_neighbour(xi, dp * dp, x, |j, d, r2| {
                 if j < base {
                     return;
                 }
                 match normal[j - base] {
-                    Some(n) if face.is_none_or(|f| r2 < f.3) => face = Some((j - base, dx, dy, r2, n)),
+                    Some(n) if face.is_none_or(|f| r2 < f.2) => face = Some((j - base, d, r2, n)),
                     Some(_) => {}
-                    None if r2 < 0.0625 * dp * dp && deep.is_none() => deep = Some((j - base, dx, dy)),
+                    None if r2 < 0.0625 * dp * dp && deep.is_none() => deep = Some((j - base, d)),
                     None => {}
                 }
             });
             match face {
-                Some((k, dx, dy, _, n)) => (dx * n[0] + dy * n[1] < -0.25 * dp).then_some((k, [dx, dy], Some(n))),
-                None => deep.map(|(k, dx, dy)| (k, [dx, dy], None)),
+                Some((k, d, _, n)) => (dot(&d, &n) < -0.25 * dp).then_some((k, d, Some(n))),
+                None => deep.map(|(k, d)| (k, d, None)),
             }
         };
         let hit = first_index(p.n_fluid, |i| verdict(i).is_some())?;
         let (k, d, n) = verdict(hit)?;
-        let (sx, sy) = (p.x[base + k], p.y[base + k]);
+        let s = point(&p.pos(base + k));
         let why = match n {
-            Some(n) => format!("{:.3} dp behind the face of coupling particle {k} at ({sx:.6}, {sy:.6}), normal ({:.3}, {:.3})", -(d[0] * n[0] + d[1] * n[1]) / dp, n[0], n[1]),
-            None => format!("{:.3} dp from coupling particle {k} at ({sx:.6}, {sy:.6}), no interface particle within dp", d[0].hypot(d[1]) / dp),
+            Some(n) => {
+                let nn: Vec<String> = n.iter().map(|v| format!("{v:.3}")).collect();
+                format!("{:.3} dp behind the face of coupling particle {k} at {s}, normal ({})", -dot(&d, &n) / dp, nn.join(", "))
+            }
+            None => format!("{:.3} dp from coupling particle {k} at {s}, no interface particle within dp", norm2(&d).sqrt() / dp),
         };
-        Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at ({:.6}, {:.6}): {why}", p.id[hit], p.x[hit], p.y[hit]) })
+        Some(BlowUp { step: self.step, time: self.t, particle: p.id[hit] as u64, reason: format!("fluid particle {} entered the solid at {}: {why}", p.id[hit], point(&p.pos(hit))) })
     }
 
     pub fn stats(&mut self) -> StepStats {
@@ -65,9 +73,10 @@ impl FluidSolver {
         let n = p.n_fluid;
         StepStats {
             v_max: self.v_max(),
-            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])),
-            momentum_x: fixed_order_sum(n, |i| m[i] * p.vx[i]),
-            momentum_y: fixed_order_sum(n, |i| m[i] * p.vy[i]),
+            kinetic_energy: fixed_order_sum(n, |i| 0.5 * m[i] * norm2(&p.vel(i))),
+            momentum_x: fixed_order_sum(n, |i| m[i] * p.v[0][i]),
+            momentum_y: fixed_order_sum(n, |i| m[i] * p.v[1][i]),
+            momentum_z: if D == 3 { fixed_order_sum(n, |i| m[i] * p.v[2][i]) } else { 0.0 },
             mass,
             ..Default::default()
         }
@@ -121,16 +130,16 @@ impl FluidSolver {
 
     /// Fluid mass times acceleration summed (N/m): with the force balance of
     /// the momentum-conserving interface this equals M g plus the reactions.
-    pub fn total_fluid_force(&self) -> [f64; 2] {
+    pub fn total_fluid_force(&self) -> [f64; D] {
         let p = &self.parts;
         let m = &p.mass;
-        [fixed_order_sum(p.n_fluid, |i| m[i] * p.ax[i]), fixed_order_sum(p.n_fluid, |i| m[i] * p.ay[i])]
+        std::array::from_fn(|c| fixed_order_sum(p.n_fluid, |i| m[i] * p.a[c][i]))
     }
 
     /// Reaction of every wall dummy at the last evaluation (N/m), the same
     /// pairwise form as the solid's; computed only with the momentum-conserving
     /// interface (otherwise zero).
-    pub fn total_wall_reaction(&self) -> [f64; 2] {
+    pub fn total_wall_reaction(&self) -> [f64; D] {
         self.wall_reaction
     }
 
@@ -140,33 +149,28 @@ impl FluidSolver {
     }
 
     fn probe(&self, pr: &Probe) -> f64 {
-        let shift = match self.tank_motion() {
-            Some(m) => {
-                let s = crate::motion::wall_motion(m, self.t).0;
-                if m.axis == 0 {
-                    [s, 0.0]
-                } else {
-                    [0.0, s]
-                }
-            }
-            None => [0.0, 0.0],
-        };
+        let mut shift = [0.0; D];
+        if let Some(m) = self.tank_motion() {
+            shift[m.axis as usize] = crate::motion::wall_motion(m, self.t).0;
+        }
         // Probe positions are in the tank's frame: they move with the walls.
-        let (px, py) = (pr.x + shift[0], pr.y + shift[1]);
+        let at: [f64; D] = crate::solver::setup::point_of(pr.x, pr.y, pr.z);
+        let at: [f64; D] = std::array::from_fn(|c| at[c] + shift[c]);
+        let up = D - 1;
         match ProbeKind::try_from(pr.kind) {
-            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(px, &self.parts, self.grid_fluid(), &self.kernel, self.domain) - shift[1],
-            Ok(ProbeKind::ProbePressure) if pr.interpolate => crate::probes::pressure_fitted(px, py, &self.parts, self.grid_fluid(), &self.kernel),
-            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(px, py, &self.parts, self.grid_fluid(), &self.kernel),
+            Ok(ProbeKind::ProbeSurfaceElevation) => crate::probes::surface_elevation(at, &self.parts, self.grid_fluid(), &self.kernel, &self.domain) - shift[up],
+            Ok(ProbeKind::ProbePressure) if pr.interpolate => crate::probes::pressure_fitted(at, &self.parts, self.grid_fluid(), &self.kernel),
+            Ok(ProbeKind::ProbePressure) => crate::probes::pressure_at(at, &self.parts, self.grid_fluid(), &self.kernel),
             Ok(ProbeKind::ProbeFrontX) => {
                 let p = &self.parts;
-                (0..p.n_fluid).map(|i| p.x[i]).fold(f64::NEG_INFINITY, f64::max) - shift[0]
+                (0..p.n_fluid).map(|i| p.x[0][i]).fold(f64::NEG_INFINITY, f64::max) - shift[0]
             }
             _ => f64::NAN,
         }
     }
 
     /// The current grid (rebuilt at the last evaluation; positions have not moved since).
-    fn grid_fluid(&self) -> &CellGrid {
+    fn grid_fluid(&self) -> &CellGrid<D> {
         &self.grid
     }
 
@@ -180,10 +184,11 @@ impl FluidSolver {
             let mut order: Vec<usize> = (0..nf).collect();
             order.sort_unstable_by_key(|&k| p.id[k]);
             order.extend(nf..n);
-            s.x = order.iter().map(|&i| p.x[i]).collect();
-            s.y = order.iter().map(|&i| p.y[i]).collect();
-            s.vx = order.iter().map(|&i| p.vx[i]).collect();
-            s.vy = order.iter().map(|&i| p.vy[i]).collect();
+            let pick = |v: &Vec<f64>| order.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+            (s.x, s.y, s.vx, s.vy) = (pick(&p.x[0]), pick(&p.x[1]), pick(&p.v[0]), pick(&p.v[1]));
+            if D == 3 {
+                (s.z, s.vz) = (pick(&p.x[2]), pick(&p.v[2]));
+            }
             s.pressure = order.iter().map(|&i| p.p[i]).collect();
             s.density = order.iter().map(|&i| p.rho[i]).collect();
             s.fluid_count = nf as u64;

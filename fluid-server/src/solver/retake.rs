@@ -3,28 +3,28 @@
 //! Unlike RestoreState, which rebuilds the pair caches with an evaluation,
 //! a rewind copies them back too: a retake costs two copies, no evaluation.
 
-use super::FluidSolver;
+use super::Fluid;
 use crate::forces::{BandPairs, ChunkPairs};
 use crate::particles::Particles;
 use cosim_proto::{BlowUp, FluidLoads, Retake};
 use sph::CellGrid;
 
 /// Everything an Advance changes (the rest is configuration).
-pub(super) struct Kept {
-    parts: Particles,
-    grid: CellGrid,
+pub(super) struct Kept<const D: usize> {
+    parts: Particles<D>,
+    grid: CellGrid<D>,
     t: f64,
     step: u64,
-    iface: Vec<(usize, [f64; 2], f64)>,
-    iface_normal: Vec<Option<[f64; 2]>>,
+    iface: Vec<(usize, [f64; D], f64)>,
+    iface_normal: Vec<Option<[f64; D]>>,
     loads: FluidLoads,
     pairs: Vec<ChunkPairs>,
-    bands: Vec<BandPairs>,
-    correction: Vec<crate::correction::Sym2>,
-    wall_reaction: [f64; 2],
-    reaction: Vec<[f64; 2]>,
+    bands: Vec<BandPairs<D>>,
+    correction: Vec<crate::correction::Sym>,
+    wall_reaction: [f64; D],
+    reaction: Vec<[f64; D]>,
     blow_up: Option<BlowUp>,
-    solid_exchange: (f64, Vec<[f64; 6]>),
+    solid_exchange: (f64, Vec<[[f64; D]; 3]>),
     mass_by_id: Vec<f64>,
     escaped_mass: f64,
 }
@@ -36,8 +36,8 @@ fn copy_each<T: Default>(dst: &mut Vec<T>, src: &[T], copy: impl Fn(&mut T, &T))
     dst.iter_mut().zip(src).for_each(|(d, s)| copy(d, s));
 }
 
-impl Kept {
-    fn of(s: &FluidSolver) -> Kept {
+impl<const D: usize> Kept<D> {
+    fn of(s: &Fluid<D>) -> Kept<D> {
         Kept {
             parts: s.parts.clone(),
             grid: s.grid.clone(),
@@ -71,6 +71,7 @@ macro_rules! exchange_state {
         d.loads.pressure.clone_from(&s.loads.pressure);
         d.loads.force_x.clone_from(&s.loads.force_x);
         d.loads.force_y.clone_from(&s.loads.force_y);
+        d.loads.force_z.clone_from(&s.loads.force_z);
         copy_each(&mut d.pairs, &s.pairs, ChunkPairs::copy_from);
         copy_each(&mut d.bands, &s.bands, BandPairs::copy_from);
         d.correction.clone_from(&s.correction);
@@ -82,7 +83,7 @@ macro_rules! exchange_state {
     }};
 }
 
-impl Retake for FluidSolver {
+impl<const D: usize> Retake for Fluid<D> {
     fn keep(&mut self) {
         match self.kept.take() {
             Some(mut k) => {

@@ -1,4 +1,4 @@
-//! Setting up a [`FluidSolver`] from its configuration, in named stages.
+//! Setting up a [`Fluid`] from its configuration, in named stages.
 
 use super::*;
 
@@ -18,36 +18,93 @@ pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, Flui
             return Err(FluidError::Config(format!("{name} must be positive and finite, got {v}")));
         }
     }
-    let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp).support();
-    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into(), "moving_walls".into()] })
+    let dim = dimension(cfg)?;
+    let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp, dim).support();
+    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into(), "moving_walls".into()], dimensions: vec![2, 3] })
 }
 
-fn moving_wall_shape(k: usize, w: &cosim_proto::MovingWall) -> Result<sph::Shape, FluidError> {
-    let shape = w.shape.as_ref().and_then(|s| s.kind.as_ref()).map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("moving_walls[{k}] has no shape")))?;
-    match shape.invalid() {
-        Some(why) => Err(FluidError::Config(format!("moving_walls[{k}]: {why}"))),
-        None => Ok(shape),
+/// The configuration's dimension: 2 (or unset) or 3.
+pub fn dimension(cfg: &FluidConfig) -> Result<usize, FluidError> {
+    match cfg.dimension {
+        0 | 2 => Ok(2),
+        3 => Ok(3),
+        d => Err(FluidError::Config(format!("dimension must be 2 or 3, got {d}"))),
     }
 }
 
-fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
-    r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
+/// A contract rectangle as a box of this dimension (z0, z1 in 3-D).
+pub(super) fn aabb<const D: usize>(r: &cosim_proto::Rect) -> Aabb<D> {
+    let (lo, hi) = ([r.x0, r.y0, r.z0], [r.x1, r.y1, r.z1]);
+    Aabb { lo: std::array::from_fn(|k| lo[k]), hi: std::array::from_fn(|k| hi[k]) }
+}
+
+/// A contract point (x, y and, in 3-D, z).
+pub(super) fn point_of<const D: usize>(x: f64, y: f64, z: f64) -> [f64; D] {
+    let p = [x, y, z];
+    std::array::from_fn(|k| p[k])
+}
+
+/// The moving wall's region: a shape in 2-D, a box (the shape's rectangle
+/// with its z extent) in 3-D.
+fn moving_wall_region<const D: usize>(k: usize, w: &cosim_proto::MovingWall) -> Result<Region<D>, FluidError> {
+    if D == 3 {
+        return match w.shape.as_ref().and_then(|s| s.kind.as_ref()) {
+            Some(cosim_proto::shape::Kind::Rect(r)) => {
+                let b = aabb::<D>(r);
+                if b.is_solid() {
+                    Ok(Region::Box(b))
+                } else {
+                    Err(FluidError::Config(format!("moving_walls[{k}]: a box needs finite x1 > x0, y1 > y0 and z1 > z0")))
+                }
+            }
+            _ => Err(FluidError::Config(format!("moving_walls[{k}]: a 3-D moving wall is a box (a rect with z0, z1)"))),
+        };
+    }
+    let shape = w.shape.as_ref().and_then(|s| s.kind.as_ref()).map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("moving_walls[{k}] has no shape")))?;
+    match shape.invalid() {
+        Some(why) => Err(FluidError::Config(format!("moving_walls[{k}]: {why}"))),
+        None => Ok(Region::Shape(shape)),
+    }
+}
+
+/// A region filled with wall dummies: a 2-D shape or a box.
+enum Region<const D: usize> {
+    Shape(sph::Shape),
+    Box(Aabb<D>),
+}
+
+impl<const D: usize> Region<D> {
+    fn bounds(&self) -> Aabb<D> {
+        match self {
+            Region::Shape(s) => {
+                let b = s.bounds();
+                aabb(&cosim_proto::Rect { x0: b.x0, y0: b.y0, x1: b.x1, y1: b.y1, ..Default::default() })
+            }
+            Region::Box(b) => *b,
+        }
+    }
+    fn fill(&self, dp: f64) -> Vec<[f64; D]> {
+        match self {
+            Region::Shape(s) => s.fill(dp).into_iter().map(|p| std::array::from_fn(|k| p[k])).collect(),
+            Region::Box(b) => sph::lattice::fill_box(b, dp),
+        }
+    }
 }
 
 /// The discretisation the configuration asks for, checked: domain, kernel,
 /// sound speed (section 2.2), Tait's Eq. 3, the pair sweep.
-struct Scheme {
-    domain: Rect,
+struct Scheme<const D: usize> {
+    domain: Aabb<D>,
     kernel: Kernel,
     h: f64,
     c: f64,
     eos: Tait,
-    g: [f64; 2],
+    g: [f64; D],
     gnorm: f64,
     symmetric: bool,
 }
 
-fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
+fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     let bad = |s: String| Err(FluidError::Config(s));
     if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
         return Err(FluidError::Unsupported(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION)));
@@ -59,43 +116,51 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
     for (name, v, r) in cfg.ranges() {
         bounds::check(name, v, r).map_err(FluidError::Config)?;
     }
-    bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(FluidError::Config)?;
+    if D == 2 {
+        bounds::gravity(cfg.gravity_x, cfg.gravity_y).map_err(FluidError::Config)?;
+    } else {
+        bounds::gravity(cfg.gravity_x.hypot(cfg.gravity_y), cfg.gravity_z).map_err(FluidError::Config)?;
+    }
     for (name, n) in [("fluid_blocks", cfg.fluid_blocks.len()), ("wall_blocks", cfg.wall_blocks.len()), ("wall_shapes", cfg.wall_shapes.len()), ("probes", cfg.probes.len())] {
         bounds::items(name, n).map_err(FluidError::Config)?;
     }
+    if D == 3 && !cfg.wall_shapes.is_empty() {
+        return bad("wall_shapes are 2-D: a 3-D configuration's walls are wall_blocks (boxes)".into());
+    }
     bounds::length("still_water_level", cfg.still_water_level).map_err(FluidError::Config)?;
-    let domain = rect(&cfg.domain).ok_or_else(|| FluidError::Config("domain missing".into()))?;
-    if !(domain.width() > 0.0 && domain.height() > 0.0) {
-        return bad("domain must have positive width and height".into());
+    let domain = cfg.domain.as_ref().map(aabb::<D>).ok_or_else(|| FluidError::Config("domain missing".into()))?;
+    if !domain.is_solid() {
+        return bad(if D == 2 { "domain must have positive width and height".into() } else { "domain must have a positive extent along x, y and z".into() });
     }
     for (k, p) in cfg.probes.iter().enumerate() {
-        if !domain.contains(p.x, p.y) {
-            return bad(format!("probes[{k}] ({}, {}) lies outside the domain", p.x, p.y));
+        if !domain.contains(&point_of(p.x, p.y, p.z)) {
+            let at = if D == 2 { format!("({}, {})", p.x, p.y) } else { format!("({}, {}, {})", p.x, p.y, p.z) };
+            return bad(format!("probes[{k}] {at} lies outside the domain"));
         }
         cosim_proto::ProbeKind::answered(p.kind, &cosim_proto::ProbeKind::FLUID, k).map_err(FluidError::Config)?;
     }
     // Every block and wall shape is counted by its bounds (what `fill`
     // lays its lattice over) and must lie in the domain (the walls' reach
     // is flood-filled over their bounds), before anything is allocated.
-    let mut filled: Vec<Rect> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
+    let mut filled: Vec<Aabb<D>> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(aabb::<D>).collect();
     for (k, s) in cfg.wall_shapes.iter().enumerate() {
         let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
         if let Some(why) = shape.invalid() {
             return bad(format!("wall_shapes[{k}]: {why}"));
         }
-        filled.push(shape.bounds());
+        filled.push(Region::<D>::Shape(shape).bounds());
     }
     let (nf, nw) = (cfg.fluid_blocks.len(), cfg.wall_blocks.len());
     for (k, r) in filled.iter().enumerate().skip(nf) {
-        if !(domain.contains(r.x0, r.y0) && domain.contains(r.x1, r.y1)) {
+        if !(domain.contains(&r.lo) && domain.contains(&r.hi)) {
             let which = if k < nf + nw { format!("wall_blocks[{}]", k - nf) } else { format!("wall_shapes[{}]", k - nf - nw) };
-            return bad(format!("{which} {r:?} lies outside the domain {domain:?}"));
+            return bad(format!("{which} {} lies outside the domain {}", show_box(r), show_box(&domain)));
         }
     }
-    let g = [cfg.gravity_x, cfg.gravity_y];
-    let gnorm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+    let g: [f64; D] = point_of(cfg.gravity_x, cfg.gravity_y, cfg.gravity_z);
+    let gnorm = norm2(&g).sqrt();
     let h = cfg.h_factor * cfg.dp;
-    let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h);
+    let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h, D);
     let symmetric = match PairSweep::try_from(cfg.pair_sweep) {
         Ok(PairSweep::Symmetric) => true,
         Ok(PairSweep::Gather) => false,
@@ -116,31 +181,62 @@ fn check(cfg: &FluidConfig) -> Result<Scheme, FluidError> {
         return bad(format!("wall_motion: {why}"));
     }
     bounds::items("moving_walls", cfg.moving_walls.len()).map_err(FluidError::Config)?;
+    for (k, m) in cfg.wall_motion.iter().chain(cfg.moving_walls.iter().filter_map(|w| w.motion.as_ref())).enumerate() {
+        if m.axis as usize >= D {
+            return bad(format!(
+                "{}: axis {} is not an axis of a {D}-D configuration",
+                if k == 0 && cfg.wall_motion.is_some() { "wall_motion".to_string() } else { "a moving wall's motion".to_string() },
+                m.axis
+            ));
+        }
+    }
     for (k, w) in cfg.moving_walls.iter().enumerate() {
-        let shape = moving_wall_shape(k, w)?;
+        let region = moving_wall_region::<D>(k, w)?;
         let m = w.motion.as_ref().ok_or_else(|| FluidError::Config(format!("moving_walls[{k}] has no motion")))?;
         if let Some(why) = m.invalid() {
             return bad(format!("moving_walls[{k}].motion: {why}"));
         }
         // Over the whole of its motion, inside the domain.
-        let (b, (lo, hi)) = (shape.bounds(), crate::motion::reach(m));
-        let (dx, dy) = if m.axis == 0 { ([lo, hi], [0.0; 2]) } else { ([0.0; 2], [lo, hi]) };
-        if !(domain.contains(b.x0 + dx[0], b.y0 + dy[0]) && domain.contains(b.x1 + dx[1], b.y1 + dy[1])) {
-            return bad(format!("moving_walls[{k}] {b:?} leaves the domain {domain:?} as it moves (displacements {lo} to {hi} along axis {})", m.axis));
+        let (b, (lo, hi)) = (region.bounds(), crate::motion::reach(m));
+        let (mut from, mut to) = (b.lo, b.hi);
+        from[m.axis as usize] += lo;
+        to[m.axis as usize] += hi;
+        if !(domain.contains(&from) && domain.contains(&to)) {
+            return bad(format!("moving_walls[{k}] {} leaves the domain {} as it moves (displacements {lo} to {hi} along axis {})", show_box(&b), show_box(&domain), m.axis));
         }
         filled.push(b);
     }
-    sph::check_lattice_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
+    sph::lattice::check_box_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
     Ok(Scheme { domain, kernel, h, c, eos, g, gnorm, symmetric })
 }
 
+/// A box as the messages print it: the 2-D contract's `Rect { .. }` (as
+/// they have always read), or its corners in 3-D.
+fn show_box<const D: usize>(b: &Aabb<D>) -> String {
+    if D == 2 {
+        format!("{:?}", sph::Rect::new(b.lo[0], b.lo[1], b.hi[0], b.hi[1]))
+    } else {
+        format!("[{}, {}]", super::point(&b.lo), super::point(&b.hi))
+    }
+}
+
+/// The volume of a lattice cell of side dp (an area in 2-D).
+fn cell_volume<const D: usize>(dp: f64) -> f64 {
+    if D == 2 {
+        dp * dp
+    } else {
+        dp * dp * dp
+    }
+}
+
 /// Fluid, initialised hydrostatically: p = rho0 |g| (surface - y), rho from
-/// Eq. 9, and mass rho dp^2 so that every particle's volume m / rho is its
-/// lattice cell. (A uniform mass rho0 dp^2 on the uniform lattice makes the
-/// SPH pressure gradient rho0 / rho too weak at depth: a resting column then
-/// holds a bed pressure 1.7 % above rho g H at c_f = 10 sqrt(gH), at every
-/// resolution; with consistent masses it is the weight of the column.)
-fn fluid_particles(cfg: &FluidConfig, sc: &Scheme, parts: &mut Particles) -> Result<(), FluidError> {
+/// Eq. 9, and mass rho dp^D so that every particle's volume m / rho is its
+/// lattice cell (the height is y in 2-D, z in 3-D). (A uniform mass rho0
+/// dp^2 on the uniform lattice makes the SPH pressure gradient rho0 / rho
+/// too weak at depth: a resting column then holds a bed pressure 1.7 %
+/// above rho g H at c_f = 10 sqrt(gH), at every resolution; with consistent
+/// masses it is the weight of the column.)
+fn fluid_particles<const D: usize>(cfg: &FluidConfig, sc: &Scheme<D>, parts: &mut Particles<D>) -> Result<(), FluidError> {
     use rand::{RngExt, SeedableRng};
     let dp = cfg.dp;
     if !cosim_proto::bounds::JITTER.contains(&cfg.jitter) {
@@ -148,27 +244,33 @@ fn fluid_particles(cfg: &FluidConfig, sc: &Scheme, parts: &mut Particles) -> Res
     }
     // (Drawn even at zero jitter, which then adds exact zeros: one path.)
     let mut jitter = rand_xorshift::XorShiftRng::seed_from_u64(cfg.seed);
+    let up = D - 1;
     for b in &cfg.fluid_blocks {
-        let r = Rect::new(b.x0, b.y0, b.x1, b.y1);
-        if !(r.width() > 0.0 && r.height() > 0.0) {
-            return Err(FluidError::Config(format!("fluid block {r:?} is empty")));
+        let r = aabb::<D>(b);
+        if !(r.size().iter().all(|&w| w > 0.0)) {
+            return Err(FluidError::Config(format!("fluid block {} is empty", show_box(&r))));
         }
-        if !(sc.domain.contains(r.x0, r.y0) && sc.domain.contains(r.x1, r.y1)) {
-            return Err(FluidError::Config(format!("fluid block {r:?} lies outside the domain {:?}", sc.domain)));
+        if !(sc.domain.contains(&r.lo) && sc.domain.contains(&r.hi)) {
+            return Err(FluidError::Config(format!("fluid block {} lies outside the domain {}", show_box(&r), show_box(&sc.domain))));
         }
-        let surface = if cfg.still_water_level > 0.0 { cfg.still_water_level } else { r.y1 };
-        for [x, y] in fill_rect(&r, dp) {
-            let (x, y) = (x + cfg.jitter * dp * jitter.random_range(-1.0..1.0), y + cfg.jitter * dp * jitter.random_range(-1.0..1.0));
-            let ph = cfg.rho0 * sc.gnorm * (surface - y).max(0.0);
-            parts.x.push(x);
-            parts.y.push(y);
+        let surface = if cfg.still_water_level > 0.0 { cfg.still_water_level } else { r.hi[up] };
+        for q in sph::lattice::fill_box(&r, dp) {
+            let mut x = q;
+            for k in 0..D {
+                x[k] = q[k] + cfg.jitter * dp * jitter.random_range(-1.0..1.0);
+            }
+            let ph = cfg.rho0 * sc.gnorm * (surface - x[up]).max(0.0);
+            for k in 0..D {
+                parts.x[k].push(x[k]);
+            }
             let rho = sc.eos.density(ph);
             parts.rho.push(rho);
             parts.p.push(ph);
-            parts.mass.push(rho * dp * dp);
+            // (rho dp) dp, as the 2-D mass has always been rounded.
+            parts.mass.push(if D == 2 { rho * dp * dp } else { rho * dp * dp * dp });
         }
     }
-    parts.n_fluid = parts.x.len();
+    parts.n_fluid = parts.len();
     if parts.n_fluid == 0 {
         return Err(FluidError::Config("no fluid particles".into()));
     }
@@ -176,84 +278,90 @@ fn fluid_particles(cfg: &FluidConfig, sc: &Scheme, parts: &mut Particles) -> Res
 }
 
 /// Wall dummies (Eq. 8-9's): each block tiled exactly (spacing stretched to
-/// fit), so that blocks meeting at a corner leave no seam; then all of them
-/// trimmed at once to the layers within the kernel's reach of where the
-/// fluid can be.
-fn wall_particles(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles) -> Result<Vec<u16>, FluidError> {
+/// fit), so that blocks meeting at a corner leave no seam; then, in 2-D, all
+/// of them trimmed at once to the layers within the kernel's reach of where
+/// the fluid can be (a 3-D case's walls are laid as thick as that reach).
+fn wall_particles<const D: usize>(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles<D>) -> Result<Vec<u16>, FluidError> {
     let dp = cfg.dp;
-    let blocks: Vec<Rect> = cfg.wall_blocks.iter().map(|b| Rect::new(b.x0, b.y0, b.x1, b.y1)).collect();
-    let (mut wall_at, mut wall_area) = (Vec::new(), Vec::new());
-    for &r in &blocks {
-        if !(r.width() > 0.0 && r.height() > 0.0 && r.width().is_finite() && r.height().is_finite()) {
-            return Err(FluidError::Config(format!("wall block {r:?} is empty")));
+    let blocks: Vec<Aabb<D>> = cfg.wall_blocks.iter().map(aabb::<D>).collect();
+    let (mut wall_at, mut wall_area): (Vec<[f64; D]>, Vec<f64>) = (Vec::new(), Vec::new());
+    for r in &blocks {
+        if !r.is_solid() {
+            return Err(FluidError::Config(format!("wall block {} is empty", show_box(r))));
         }
-        let (pts, area) = tile_rect(&r, dp);
+        let (pts, area) = sph::lattice::tile_box(r, dp);
         wall_area.extend(std::iter::repeat_n(area, pts.len()));
         wall_at.extend(pts);
     }
-    let mut shapes: Vec<sph::Shape> = blocks.iter().map(|&r| sph::Shape::Rect(r)).collect();
+    let mut shapes: Vec<sph::Shape> = blocks.iter().map(|b| sph::Shape::Rect(sph::Rect::new(b.lo[0], b.lo[1], b.hi[0], b.hi[1]))).collect();
     for (k, s) in cfg.wall_shapes.iter().enumerate() {
         let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
         if let Some(why) = shape.invalid() {
             return Err(FluidError::Config(format!("wall_shapes[{k}]: {why}")));
         }
-        let pts = shape.fill(dp);
+        let pts = Region::<D>::Shape(shape.clone()).fill(dp);
         if pts.is_empty() {
             return Err(FluidError::Config(format!("wall_shapes[{k}] holds no lattice point at dp = {dp}")));
         }
-        wall_area.extend(std::iter::repeat_n(dp * dp, pts.len()));
+        wall_area.extend(std::iter::repeat_n(cell_volume::<D>(dp), pts.len()));
         wall_at.extend(pts);
         shapes.push(shape);
     }
-    let fluid_at: Vec<[f64; 2]> = parts.x.iter().zip(&parts.y).map(|(&x, &y)| [x, y]).collect();
-    let keep = walls_within_reach(&fluid_at, &shapes, &wall_at, kernel.support(), dp);
+    let keep = if D == 2 {
+        let plane = |p: &[f64; D]| [p[0], p[1]];
+        let fluid_at: Vec<[f64; 2]> = (0..parts.n_fluid).map(|i| plane(&parts.pos(i))).collect();
+        let wall_2d: Vec<[f64; 2]> = wall_at.iter().map(plane).collect();
+        sph::walls_within_reach(&fluid_at, &shapes, &wall_2d, kernel.support(), dp)
+    } else {
+        vec![true; wall_at.len()]
+    };
     let tank = if cfg.wall_motion.is_some() { 0 } else { FIXED };
     let mut mover = Vec::new();
-    for (([x, y], area), _) in wall_at.into_iter().zip(wall_area).zip(keep).filter(|(_, k)| *k) {
-        parts.x.push(x);
-        parts.y.push(y);
-        parts.wall_x0.push(x);
-        parts.wall_y0.push(y);
+    for ((x, area), _) in wall_at.into_iter().zip(wall_area).zip(keep).filter(|(_, k)| *k) {
+        for k in 0..D {
+            parts.x[k].push(x[k]);
+            parts.wall_x0[k].push(x[k]);
+        }
         parts.dummy_volume.push(area);
         mover.push(tank);
     }
     // Moving walls whole: the fluid may meet any part of them.
     let first = u16::from(cfg.wall_motion.is_some());
     for (k, w) in cfg.moving_walls.iter().enumerate() {
-        let pts = moving_wall_shape(k, w)?.fill(dp);
+        let pts = moving_wall_region::<D>(k, w)?.fill(dp);
         if pts.is_empty() {
             return Err(FluidError::Config(format!("moving_walls[{k}] holds no lattice point at dp = {dp}")));
         }
-        for [x, y] in pts {
-            parts.x.push(x);
-            parts.y.push(y);
-            parts.wall_x0.push(x);
-            parts.wall_y0.push(y);
-            parts.dummy_volume.push(dp * dp);
+        for x in pts {
+            for c in 0..D {
+                parts.x[c].push(x[c]);
+                parts.wall_x0[c].push(x[c]);
+            }
+            parts.dummy_volume.push(cell_volume::<D>(dp));
             mover.push(first + k as u16);
         }
     }
-    parts.n_wall = parts.x.len() - parts.n_fluid;
+    parts.n_wall = parts.len() - parts.n_fluid;
     Ok(mover)
 }
 
 /// Every per-particle array at its length, at rest.
-fn size_arrays(parts: &mut Particles, rho0: f64) {
-    let n = parts.x.len();
-    parts.vx = vec![0.0; n];
-    parts.vy = vec![0.0; n];
+fn size_arrays<const D: usize>(parts: &mut Particles<D>, rho0: f64) {
+    let n = parts.len();
+    parts.v = std::array::from_fn(|_| vec![0.0; n]);
     parts.rho.resize(n, rho0);
     parts.p.resize(n, 0.0);
-    parts.dummy_ax = vec![0.0; parts.n_wall];
-    parts.dummy_ay = vec![0.0; parts.n_wall];
+    parts.dummy_a = std::array::from_fn(|_| vec![0.0; parts.n_wall]);
     parts.drho = vec![0.0; parts.n_fluid];
-    parts.ax = vec![0.0; parts.n_fluid];
-    parts.ay = vec![0.0; parts.n_fluid];
+    parts.a = std::array::from_fn(|_| vec![0.0; parts.n_fluid]);
     parts.id = (0..parts.n_fluid as u32).collect();
 }
 
-pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
-    let sc = check(&cfg)?;
+pub(super) fn build<const D: usize>(cfg: FluidConfig) -> Result<Fluid<D>, FluidError> {
+    if dimension(&cfg)? != D {
+        return Err(FluidError::Config(format!("a {D}-D fluid configured with dimension {}", cfg.dimension)));
+    }
+    let sc = check::<D>(&cfg)?;
     let mut parts = Particles::default();
     fluid_particles(&cfg, &sc, &mut parts)?;
     let mover = wall_particles(&cfg, &sc.kernel, &mut parts)?;
@@ -261,10 +369,10 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
     let mass_by_id = vec![0.0; parts.n_fluid];
     // The grid covers the domain plus one cell; a moving tank moves inside it.
     let (domain, kernel, s) = (sc.domain, sc.kernel, sc.kernel.support());
-    let grid = CellGrid::with_span([domain.x0 - s, domain.y0 - s], [domain.x1 + s, domain.y1 + s], s, 2);
+    let grid = CellGrid::with_span(domain.lo.map(|v| v - s), domain.hi.map(|v| v + s), s, 2);
     let pair = PairParams::new(kernel, sc.c, cfg.alpha, sc.g, cfg.rho0, cfg.density_diffusion);
     let motions: Vec<cosim_proto::WallMotion> = cfg.wall_motion.iter().chain(cfg.moving_walls.iter().filter_map(|w| w.motion.as_ref())).cloned().collect();
-    let mut solver = FluidSolver {
+    let mut solver = Fluid {
         parts,
         kernel,
         eos: sc.eos,
@@ -283,13 +391,14 @@ pub(super) fn build(cfg: FluidConfig) -> Result<FluidSolver, FluidError> {
         iface: Vec::new(),
         iface_normal: Vec::new(),
         loads: FluidLoads::default(),
+        rows: Vec::new(),
         scratch: Vec::new(),
         id_scratch: Vec::new(),
         pairs: Vec::new(),
         bands: Vec::new(),
         symmetric: sc.symmetric,
         correction: Vec::new(),
-        wall_reaction: [0.0; 2],
+        wall_reaction: [0.0; D],
         reaction: Vec::new(),
         blow_up: None,
         advancing: Default::default(),

@@ -7,14 +7,14 @@
 //! and then puts back the rates, which also depend on the velocities of the
 //! half step and cannot be recomputed after the closing kick.
 
-use super::{FluidError, FluidSolver};
+use super::{Fluid, FluidError};
 use cosim_proto::{digest, SolverState, StateArrays};
 use prost::Message;
 
 pub const FORMAT: &str = "cosim.fluid-server.state";
 pub const VERSION: u32 = 1;
 
-impl FluidSolver {
+impl<const D: usize> Fluid<D> {
     fn config_digest(&self) -> u64 {
         digest(&self.cfg.encode_to_vec())
     }
@@ -39,25 +39,32 @@ impl FluidSolver {
             return Err(format!("`id`[{i}] = {} out of range", ids[i]));
         }
         let p = &mut self.parts;
-        (p.n_fluid, p.x, p.y, p.vx, p.vy, p.rho, p.p) = (nf, finite("x", n)?, finite("y", n)?, finite("vx", n)?, finite("vy", n)?, finite("rho", n)?, finite("p", n)?);
-        (p.drho, p.ax, p.ay, p.mass) = (finite("drho", nf)?, finite("ax", nf)?, finite("ay", nf)?, finite("mass", nf)?);
-        (p.dummy_ax, p.dummy_ay, p.dummy_volume) = (finite("dummy_ax", nd)?, finite("dummy_ay", nd)?, finite("dummy_volume", nd)?);
+        p.n_fluid = nf;
+        for c in 0..D {
+            p.x[c] = finite(AXES[c], n)?;
+            p.v[c] = finite(&format!("v{}", AXES[c]), n)?;
+            p.a[c] = finite(&format!("a{}", AXES[c]), nf)?;
+            p.dummy_a[c] = finite(&format!("dummy_a{}", AXES[c]), nd)?;
+        }
+        (p.rho, p.p) = (finite("rho", n)?, finite("p", n)?);
+        (p.drho, p.mass) = (finite("drho", nf)?, finite("mass", nf)?);
+        p.dummy_volume = finite("dummy_volume", nd)?;
         p.id = ids.iter().map(|&i| i as u32).collect();
-        let clock = finite("clock", 5)?;
-        (self.t, self.escaped_mass, self.solid_exchange.0) = (clock[0], clock[1], clock[4]);
+        let clock = finite("clock", 3 + D)?;
+        (self.t, self.escaped_mass, self.solid_exchange.0) = (clock[0], clock[1], clock[2 + D]);
         self.step = a.integers("step", Some(1))?[0];
-        let ex = finite("solid_exchange", 6 * ns)?;
-        self.solid_exchange.1 = ex.chunks_exact(6).map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]]).collect();
+        let ex = finite("solid_exchange", 3 * D * ns)?;
+        self.solid_exchange.1 = ex.chunks_exact(3 * D).map(|c| std::array::from_fn(|q| std::array::from_fn(|k| c[q * D + k]))).collect();
         let index = a.integers("iface_index", None)?;
-        let faces = finite("iface", 3 * index.len())?;
+        let faces = finite("iface", (D + 1) * index.len())?;
         if let Some(k) = index.iter().position(|&i| i as usize >= ns) {
             return Err(format!("`iface_index`[{k}] = {} out of range", index[k]));
         }
-        self.iface = index.iter().zip(faces.chunks_exact(3)).map(|(&i, f)| (i as usize, [f[0], f[1]], f[2])).collect();
+        self.iface = index.iter().zip(faces.chunks_exact(D + 1)).map(|(&i, f)| (i as usize, std::array::from_fn(|k| f[k]), f[D])).collect();
         let set = a.integers("iface_normal_set", Some(ns))?;
-        let normals = finite("iface_normal", 2 * ns)?;
-        self.iface_normal = set.iter().zip(normals.chunks_exact(2)).map(|(&s, n)| (s != 0).then_some([n[0], n[1]])).collect();
-        for name in ["loads_pressure", "loads_force_x", "loads_force_y"] {
+        let normals = finite("iface_normal", D * ns)?;
+        self.iface_normal = set.iter().zip(normals.chunks_exact(D)).map(|(&s, n)| (s != 0).then_some(std::array::from_fn(|k| n[k]))).collect();
+        for name in LOADS[..1 + D].iter() {
             finite(name, ns)?;
         }
         self.blow_up = None;
@@ -65,29 +72,45 @@ impl FluidSolver {
     }
 }
 
-impl cosim_proto::Checkpointed for FluidSolver {
+/// The axes' names, as the state's arrays are named.
+const AXES: [&str; 3] = ["x", "y", "z"];
+const LOADS: [&str; 4] = ["loads_pressure", "loads_force_x", "loads_force_y", "loads_force_z"];
+
+impl<const D: usize> cosim_proto::Checkpointed for Fluid<D> {
     /// The state a later RestoreState continues from bit for bit.
     fn save_state(&self) -> SolverState {
         let p = &self.parts;
         let mut a = StateArrays::default();
         a.put_integers("counts", [p.n_fluid, p.n_wall, p.n_solid].map(|n| n as u64));
         a.put_integers("id", p.id.iter().map(|&i| i as u64));
-        for (name, v) in [("x", &p.x), ("y", &p.y), ("vx", &p.vx), ("vy", &p.vy), ("rho", &p.rho), ("p", &p.p)] {
+        for c in 0..D {
+            a.put(AXES[c], p.x[c].iter().copied());
+        }
+        for c in 0..D {
+            a.put(&format!("v{}", AXES[c]), p.v[c].iter().copied());
+        }
+        for (name, v) in [("rho", &p.rho), ("p", &p.p), ("drho", &p.drho)] {
             a.put(name, v.iter().copied());
         }
-        for (name, v) in [("drho", &p.drho), ("ax", &p.ax), ("ay", &p.ay), ("mass", &p.mass), ("dummy_ax", &p.dummy_ax), ("dummy_ay", &p.dummy_ay), ("dummy_volume", &p.dummy_volume)] {
-            a.put(name, v.iter().copied());
+        for c in 0..D {
+            a.put(&format!("a{}", AXES[c]), p.a[c].iter().copied());
         }
-        a.put("clock", [self.t, self.escaped_mass, self.wall_reaction[0], self.wall_reaction[1], self.solid_exchange.0]);
+        a.put("mass", p.mass.iter().copied());
+        for c in 0..D {
+            a.put(&format!("dummy_a{}", AXES[c]), p.dummy_a[c].iter().copied());
+        }
+        a.put("dummy_volume", p.dummy_volume.iter().copied());
+        a.put("clock", [self.t, self.escaped_mass].into_iter().chain(self.wall_reaction).chain([self.solid_exchange.0]));
         a.put_integers("step", [self.step]);
-        a.put("solid_exchange", self.solid_exchange.1.iter().flatten().copied());
+        a.put("solid_exchange", self.solid_exchange.1.iter().flatten().flatten().copied());
         a.put_integers("iface_index", self.iface.iter().map(|f| f.0 as u64));
-        a.put("iface", self.iface.iter().flat_map(|f| [f.1[0], f.1[1], f.2]));
+        a.put("iface", self.iface.iter().flat_map(|f| f.1.into_iter().chain([f.2])));
         a.put_integers("iface_normal_set", self.iface_normal.iter().map(|n| n.is_some() as u64));
-        a.put("iface_normal", self.iface_normal.iter().flat_map(|n| n.unwrap_or_default()));
-        a.put("loads_pressure", self.loads.pressure.iter().copied());
-        a.put("loads_force_x", self.loads.force_x.iter().copied());
-        a.put("loads_force_y", self.loads.force_y.iter().copied());
+        a.put("iface_normal", self.iface_normal.iter().flat_map(|n| n.unwrap_or([0.0; D])));
+        let l = &self.loads;
+        for (name, v) in LOADS.iter().zip([&l.pressure, &l.force_x, &l.force_y, &l.force_z]).take(1 + D) {
+            a.put(name, v.iter().copied());
+        }
         SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
     }
 
@@ -106,16 +129,20 @@ impl cosim_proto::Checkpointed for FluidSolver {
         self.evaluate_in_place();
         let v = |name: &str| a.values(name, None).map_err(FluidError::State);
         let p = &mut self.parts;
-        p.ax.copy_from_slice(v("ax")?);
-        p.ay.copy_from_slice(v("ay")?);
+        for c in 0..D {
+            p.a[c].copy_from_slice(v(&format!("a{}", AXES[c]))?);
+        }
         p.p.copy_from_slice(v("p")?);
         p.rho.copy_from_slice(v("rho")?);
         p.update_pair_factors();
         self.loads.pressure.copy_from_slice(v("loads_pressure")?);
         self.loads.force_x.copy_from_slice(v("loads_force_x")?);
         self.loads.force_y.copy_from_slice(v("loads_force_y")?);
+        if D == 3 {
+            self.loads.force_z.copy_from_slice(v("loads_force_z")?);
+        }
         let clock = v("clock")?;
-        self.wall_reaction = [clock[2], clock[3]];
+        self.wall_reaction = std::array::from_fn(|c| clock[2 + c]);
         Ok(self.stable_dt())
     }
 }

@@ -3,8 +3,9 @@
 
 use super::*;
 use crate::motion::wall_motion;
+use sph::math::dot;
 
-impl FluidSolver {
+impl<const D: usize> Fluid<D> {
     /// Each motion's (S, v, a) at time t, into `moved`.
     fn motions_at(&mut self, t: f64) {
         for (now, m) in self.moved.iter_mut().zip(&self.motions) {
@@ -42,14 +43,16 @@ impl FluidSolver {
             if g == FIXED {
                 continue;
             }
-            let (axis, (s, v, a)) = (self.motions[g as usize].axis, self.moved[g as usize]);
-            let along = |q: f64| if axis == 0 { (q, 0.0) } else { (0.0, q) };
-            (p.vx[nf + k], p.vy[nf + k]) = along(v);
+            let (axis, (s, v, a)) = (self.motions[g as usize].axis as usize, self.moved[g as usize]);
+            let along = |q: f64, c: usize| if c == axis { q } else { 0.0 };
+            for c in 0..D {
+                p.v[c][nf + k] = along(v, c);
+            }
             if positions {
-                let (ox, oy) = along(s);
-                p.x[nf + k] = p.wall_x0[k] + ox;
-                p.y[nf + k] = p.wall_y0[k] + oy;
-                (p.dummy_ax[k], p.dummy_ay[k]) = along(a);
+                for c in 0..D {
+                    p.x[c][nf + k] = p.wall_x0[c][k] + along(s, c);
+                    p.dummy_a[c][k] = along(a, c);
+                }
             }
         }
     }
@@ -65,21 +68,29 @@ impl FluidSolver {
         let p = &mut self.parts;
         let nf = p.n_fluid;
         let reach2 = 0.25 * self.cfg.dp * self.cfg.dp;
-        let (x, y, grid) = (&p.x, &p.y, &self.grid);
-        let (fvx, dvx) = p.vx.split_at_mut(nf);
-        let (fvy, dvy) = p.vy.split_at_mut(nf);
-        fvx.par_iter_mut().zip(fvy.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (vx, vy))| {
-            grid.for_each_neighbour(x[i], y[i], reach2, x, y, |j, dx, dy, r2| {
+        let (x, grid) = (slices(&p.x), &self.grid);
+        // The fluid's velocities into rows, corrected, and back.
+        let rows = &mut self.rows;
+        rows.resize(nf, [0.0; D]);
+        let v = slices(&p.v);
+        rows.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, vi)| {
+            *vi = std::array::from_fn(|c| v[c][i]);
+            grid.for_each_neighbour(std::array::from_fn(|c| x[c][i]), reach2, x, |j, d, r2| {
                 if j < nf || r2 == 0.0 {
                     return;
                 }
-                let (wx, wy) = (*vx - dvx[j - nf], *vy - dvy[j - nf]);
-                let wn = (wx * dx + wy * dy) / r2;
+                let w: [f64; D] = std::array::from_fn(|c| vi[c] - v[c][j]);
+                let wn = dot(&w, &d) / r2;
                 if wn < 0.0 {
-                    *vx -= wn * dx;
-                    *vy -= wn * dy;
+                    for c in 0..D {
+                        vi[c] -= wn * d[c];
+                    }
                 }
             });
         });
+        let rows = &self.rows;
+        for (c, v) in p.v.iter_mut().enumerate() {
+            v[..nf].par_iter_mut().zip(rows.par_iter()).with_min_len(4096).for_each(|(v, r)| *v = r[c]);
+        }
     }
 }

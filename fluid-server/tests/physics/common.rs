@@ -3,7 +3,7 @@
 use cosim_proto::{FluidConfig, Probe, ProbeKind, Rect as PRect};
 
 pub fn prect(x0: f64, y0: f64, x1: f64, y1: f64) -> PRect {
-    PRect { x0, y0, x1, y1 }
+    PRect { x0, y0, x1, y1, ..Default::default() }
 }
 
 /// The paper's scheme (`cosim_proto::paper`).
@@ -24,5 +24,5 @@ pub fn with_tank(mut c: FluidConfig, w: f64, ht: f64) -> FluidConfig {
 }
 
 pub fn probe(name: &str, kind: ProbeKind, x: f64, y: f64) -> Probe {
-    Probe { name: name.into(), kind: kind as i32, x, y, interpolate: false }
+    Probe { name: name.into(), kind: kind as i32, x, y, interpolate: false, ..Default::default() }
 }

@@ -1,8 +1,8 @@
-use wcsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::PairSweep;
 use wcsph::FluidSolver;
+use wcsph::Solver as _;
 
 /// A 0.4 x 0.4 m blob in a 4 x 4 m domain, no walls, no gravity.
 fn free_blob() -> cosim_proto::FluidConfig {
@@ -31,9 +31,9 @@ fn blob_momentum(correction: bool) {
     // Give it a velocity field: uniform drift plus a vortex.
     let n = s.parts.n_fluid;
     for i in 0..n {
-        let (x, y) = (s.parts.x[i], s.parts.y[i]);
-        s.parts.vx[i] = 0.3 - 2.0 * y;
-        s.parts.vy[i] = 0.1 + 2.0 * x;
+        let (x, y) = (s.parts.x[0][i], s.parts.x[1][i]);
+        s.parts.v[0][i] = 0.3 - 2.0 * y;
+        s.parts.v[1][i] = 0.1 + 2.0 * x;
     }
     let st0 = s.stats();
     for _ in 0..20 {
@@ -90,14 +90,14 @@ fn symmetric_sweep_matches_the_gather() {
         let mut s = FluidSolver::new(cfg).unwrap();
         // A velocity field, so that the viscosity and continuity terms are not zero.
         for i in 0..s.parts.n_fluid {
-            let (x, y) = (s.parts.x[i], s.parts.y[i]);
-            s.parts.vx[i] = 0.5 * y - 0.2 * x;
-            s.parts.vy[i] = 0.3 * x;
+            let (x, y) = (s.parts.x[0][i], s.parts.x[1][i]);
+            s.parts.v[0][i] = 0.5 * y - 0.2 * x;
+            s.parts.v[1][i] = 0.3 * x;
         }
         let dt = s.stable_dt();
         s.advance(0.0, dt, None).unwrap();
         let nf = s.parts.n_fluid;
-        (s.parts.ax[..nf].to_vec(), s.parts.ay[..nf].to_vec(), s.parts.drho[..nf].to_vec())
+        (s.parts.a[0][..nf].to_vec(), s.parts.a[1][..nf].to_vec(), s.parts.drho[..nf].to_vec())
     };
     let (a, b) = (run(PairSweep::Symmetric), run(PairSweep::Gather));
     let worst = |u: &[f64], v: &[f64]| {
@@ -134,9 +134,9 @@ fn pair_counts_match_brute_force() {
         cfg.pair_sweep = sweep as i32;
         let mut s = FluidSolver::new(cfg).unwrap();
         s.advance(0.0, 0.02, None).unwrap();
-        let (nf, n) = (s.parts.n_fluid, s.parts.x.len());
+        let (nf, n) = (s.parts.n_fluid, s.parts.len());
         let r2max = s.kernel().support().powi(2);
-        let (x, y) = (&s.parts.x, &s.parts.y);
+        let (x, y) = (&s.parts.x[0], &s.parts.x[1]);
         let mut brute = [0u64; 2];
         for i in 0..nf {
             for j in i + 1..n {
@@ -150,7 +150,7 @@ fn pair_counts_match_brute_force() {
     }
     // The lattice: 44 neighbours (i^2 + j^2 <= 15) in the blob's interior.
     let s = FluidSolver::new(free_blob()).unwrap();
-    let (x, y, nf) = (&s.parts.x, &s.parts.y, s.parts.n_fluid);
+    let (x, y, nf) = (&s.parts.x[0], &s.parts.x[1], s.parts.n_fluid);
     let r2max = s.kernel().support().powi(2);
     let centre = (0..nf).min_by(|&a, &b| (x[a].powi(2) + y[a].powi(2)).total_cmp(&(x[b].powi(2) + y[b].powi(2)))).unwrap();
     let near = (0..nf).filter(|&j| j != centre && (x[centre] - x[j]).powi(2) + (y[centre] - y[j]).powi(2) < r2max).count();
@@ -248,7 +248,7 @@ fn escaped_particles_stop_the_run_or_are_removed() {
     assert!(removed > 0 && n > 0, "some but not all removed: {removed} of {n0}");
     assert_eq!(n as u64 + removed, n0 as u64);
     assert!((s.total_mass() + s.escaped_mass() - m0).abs() <= 1e-12 * m0, "mass balance");
-    assert!((0..n).all(|i| s.parts.y[i] >= -0.25), "no particle left outside");
+    assert!((0..n).all(|i| s.parts.x[1][i] >= -0.25), "no particle left outside");
     let snap = s.snapshot(true);
     assert_eq!(snap.fluid_count as usize, n);
 }

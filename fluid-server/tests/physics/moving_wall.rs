@@ -33,7 +33,7 @@ fn a_gate_holds_a_column_until_its_time_series_lifts_it() {
     // The gate's dummies (the last of the walls, all kept) where the series puts them.
     let p = &s.parts;
     let first_gate = p.n_fluid + n_wall - gate_particles;
-    let shift = p.y[first_gate] - p.wall_y0[n_wall - gate_particles];
+    let shift = p.x[1][first_gate] - p.wall_x0[1][n_wall - gate_particles];
     println!("front held at {held:.4} m to 0.3 s, {front:.3} m at 0.6 s; gate raised {shift:.4} m");
     assert!((shift - 0.5).abs() < 1e-12, "gate raised {shift}");
     assert!(held < 0.2, "the gate let the column through while it was closed: front at {held}");

@@ -1,10 +1,10 @@
 //! The check that no fluid particle enters the solid (`fluid_inside_solid`):
 //! which particle it names, and what decided.
-use wcsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::SolidKinematics;
 use wcsph::FluidSolver;
+use wcsph::Solver as _;
 
 const DP: f64 = 0.01;
 
@@ -117,8 +117,8 @@ fn with_no_wall_attraction_a_fluid_particle_in_tension_is_not_drawn_into_the_sol
         s.parts.rho[0] = rho * 1000.0;
         let dt = 0.2 * s.stable_dt();
         s.advance(0.0, dt, None).unwrap();
-        assert!(s.parts.vy[0].abs() < 1e-15, "symmetric about the face's middle row but for round-off: {}", s.parts.vy[0]);
-        speeds.push(s.parts.vx[0]);
+        assert!(s.parts.v[1][0].abs() < 1e-15, "symmetric about the face's middle row but for round-off: {}", s.parts.v[1][0]);
+        speeds.push(s.parts.v[0][0]);
     }
     assert!(speeds[0] > 1e-6, "without the option the particle in tension is drawn towards the face (+x): {speeds:?}");
     assert_eq!(speeds[1], 0.0, "with it, no pull at all: {speeds:?}");
@@ -140,11 +140,11 @@ fn no_penetration_takes_the_approach_out_of_a_particle_at_a_wall() {
         let mut s = FluidSolver::new(cfg).unwrap();
         // The wall's first layer is at x = w + dp / 2; the particle's row
         // is level with one of its particles.
-        s.parts.x[0] = w + 0.1 * DP;
-        s.parts.vx[0] = 1.0;
+        s.parts.x[0][0] = w + 0.1 * DP;
+        s.parts.v[0][0] = 1.0;
         let (_, _, st) = s.advance(s.t, 1e-6, None).unwrap();
         assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
-        s.parts.vx[0]
+        s.parts.v[0][0]
     };
     let (free, held) = (after(false), after(true));
     println!("velocity toward the wall after 1 us: {free:.4} m/s without, {held:.4} m/s with no_penetration");

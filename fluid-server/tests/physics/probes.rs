@@ -25,7 +25,7 @@ fn an_interpolated_pressure_reads_a_linear_field_exactly() {
     let mut s = FluidSolver::new(cfg).unwrap();
     let f = |x: f64, y: f64| 1000.0 * 9.81 * (depth - y) + 50.0 * x;
     for j in 0..s.parts.n_fluid {
-        s.parts.p[j] = f(s.parts.x[j], s.parts.y[j]);
+        s.parts.p[j] = f(s.parts.x[0][j], s.parts.x[1][j]);
     }
     let v = s.probe_values();
     for (k, &(x, y)) in points.iter().enumerate() {

@@ -19,7 +19,7 @@ pub(super) type Ghost = (usize, Vec<(usize, f64)>);
 /// two rows), else the linear moving-least-squares fit over the body's free
 /// particles within the kernel's support of the image.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clamped: &[bool], grid: &CellGrid, xs: &[f64], ys: &[f64], kernel: &Kernel, dp: f64) -> Result<Vec<Ghost>, SolidError> {
+pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clamped: &[bool], grid: &CellGrid<2>, xs: &[f64], ys: &[f64], kernel: &Kernel, dp: f64) -> Result<Vec<Ghost>, SolidError> {
     let n = x0.len();
     let support = kernel.support();
     let coord = |p: &V2, axis: usize| if axis == 0 { p.x } else { p.y };
@@ -28,7 +28,7 @@ pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clampe
     // The image's weights: a free particle of the body at m, or the fit.
     let image_of = |j: usize, m: V2| -> Option<Vec<(usize, f64)>> {
         let (mut exact, mut ids) = (None, Vec::new());
-        grid.for_each_neighbour(m.x, m.y, support * support, xs, ys, |k, _, _, r2| {
+        grid.for_each_neighbour([m.x, m.y], support * support, [xs, ys], |k, _, r2| {
             if !clamped[k] && body_of[k] == body_of[j] {
                 if r2 <= (1e-3 * dp).powi(2) {
                     exact = Some(k);

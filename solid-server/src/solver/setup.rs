@@ -53,7 +53,7 @@ fn check(cfg: &SolidConfig) -> Result<(Rect, Kernel), SolidError> {
         Ok(ProtoKernel::WendlandC2) => KernelKind::WendlandC2,
         Err(_) => return bad(format!("unknown kernel {}", cfg.tlsph_options().kernel)),
     };
-    Ok((domain, Kernel::new(kind, cfg.tlsph_options().h_factor * cfg.dp)))
+    Ok((domain, Kernel::new(kind, cfg.tlsph_options().h_factor * cfg.dp, 2)))
 }
 
 /// The bodies' particles on their lattices, and each body's outer layer.
@@ -89,7 +89,15 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
             return bad(format!("bodies[{b}] {r:?} lies outside the domain {domain:?}"));
         }
         let hooke = Hooke2D::new(m.youngs_modulus, m.poisson_ratio, sb.plane_strain);
-        lay.bodies.push(Body { rho0: m.rho0, youngs: m.youngs_modulus, nu: m.poisson_ratio, plane_strain: sb.plane_strain, c: (m.youngs_modulus / m.rho0).sqrt(), c_p: (hooke.p_modulus() / m.rho0).sqrt(), hooke });
+        lay.bodies.push(Body {
+            rho0: m.rho0,
+            youngs: m.youngs_modulus,
+            nu: m.poisson_ratio,
+            plane_strain: sb.plane_strain,
+            c: (m.youngs_modulus / m.rho0).sqrt(),
+            c_p: (hooke.p_modulus() / m.rho0).sqrt(),
+            hooke,
+        });
         let first = lay.x0.len();
         let pts = shape.fill(dp);
         if pts.is_empty() {
@@ -123,7 +131,7 @@ fn lay_bodies(cfg: &SolidConfig, domain: &Rect) -> Result<Layout, SolidError> {
 struct Reference {
     start: Vec<usize>,
     pairs: Vec<RefPair>,
-    grid: CellGrid,
+    grid: CellGrid<2>,
     xs: Vec<f64>,
     ys: Vec<f64>,
 }
@@ -134,12 +142,12 @@ fn reference_pairs(kernel: &Kernel, x0: &[V2], body_of: &[u16], vol0: &[f64]) ->
     let mut grid = CellGrid::new(lo, hi, s);
     let xs: Vec<f64> = x0.iter().map(|p| p.x).collect();
     let ys: Vec<f64> = x0.iter().map(|p| p.y).collect();
-    grid.rebuild(&xs, &ys);
+    grid.rebuild([&xs, &ys]);
     let mut start = vec![0usize; n + 1];
     let mut pairs = Vec::new();
     for i in 0..n {
         let mut list = Vec::new();
-        grid.for_each_neighbour(xs[i], ys[i], s * s, &xs, &ys, |j, dx, dy, r2| {
+        grid.for_each_neighbour([xs[i], ys[i]], s * s, [&xs, &ys], |j, [dx, dy], r2| {
             if j != i && body_of[j] == body_of[i] {
                 let (w, gf) = kernel.w_and_grad_factor_r2(r2);
                 let grad = V2::new(gf * dx, gf * dy);
@@ -370,7 +378,7 @@ fn material_points(cfg: &SolidConfig, kernel: &Kernel, x0: &[V2], body_of: &[u16
 /// weights (`sph::mls::linear_weights`), or None where they fix no plane:
 /// the probes' material points and the mirror clamp's images.
 pub(super) fn linear_fit_at(at: V2, ids: Vec<usize>, x0: &[V2], kernel: &Kernel) -> Option<Vec<(usize, f64)>> {
-    let nb: Vec<(f64, f64, f64)> = ids.iter().map(|&j| (x0[j].x - at.x, x0[j].y - at.y, kernel.w_r2((x0[j] - at).norm_squared()))).collect();
+    let nb: Vec<([f64; 2], f64)> = ids.iter().map(|&j| ([x0[j].x - at.x, x0[j].y - at.y], kernel.w_r2((x0[j] - at).norm_squared()))).collect();
     let mut w = Vec::new();
     sph::mls::linear_weights(&nb, kernel.h, &mut w).then(|| ids.into_iter().zip(w).collect())
 }

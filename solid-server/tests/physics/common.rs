@@ -3,11 +3,11 @@
 use cosim_proto::{Clamp, Probe, ProbeKind, Rect, SolidBody, SolidConfig, SolidMaterial};
 
 pub fn prect(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
-    Rect { x0, y0, x1, y1 }
+    Rect { x0, y0, x1, y1, ..Default::default() }
 }
 
 pub fn probe(name: &str, kind: ProbeKind, x: f64, y: f64) -> Probe {
-    Probe { name: name.into(), kind: kind as i32, x, y, interpolate: false }
+    Probe { name: name.into(), kind: kind as i32, x, y, interpolate: false, ..Default::default() }
 }
 
 /// The paper's solid scheme (`cosim_proto::paper`).

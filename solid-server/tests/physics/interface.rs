@@ -2,11 +2,11 @@
 //! pressure integrates to over a body's interface particles, with the paper's
 //! corners left out and with the `interface_corners` option; and the total
 //! fluid load `fluid_force_x/_y` and `fluid_moment` probes read back.
-use tlsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::{FluidLoads, ProbeKind, SolidBody, SolidMaterial};
 use tlsph::SolidSolver;
+use tlsph::Solver as _;
 
 const DP: f64 = 0.01;
 const NX: usize = 6;
@@ -70,7 +70,7 @@ fn corners_complete_the_buoyancy_of_a_block() {
 fn fluid_force_probes_read_the_total_load_on_the_body() {
     let mut s = block(false);
     let n = s.kinematics().len();
-    let loads = FluidLoads { pressure: vec![0.0; n], force_x: (0..n).map(|i| 0.25 * i as f64).collect(), force_y: (0..n).map(|i| -1.0 - (i % 3) as f64).collect() };
+    let loads = FluidLoads { pressure: vec![0.0; n], force_x: (0..n).map(|i| 0.25 * i as f64).collect(), force_y: (0..n).map(|i| -1.0 - (i % 3) as f64).collect(), ..Default::default() };
     s.set_loads(&loads).unwrap();
     let want = (loads.force_x.iter().sum::<f64>(), loads.force_y.iter().sum::<f64>());
     let k = s.kinematics();

@@ -3,11 +3,11 @@
 //! ramped tip load, with the paper's scheme and with the mirror clamp and
 //! the second-order gradient; and a state is refused under another
 //! configuration.
-use tlsph::Checkpointed as _;
-use tlsph::Solver as _;
 use crate::common;
 use common::*;
 use cosim_proto::{FluidLoads, Load, SolidConfig};
+use tlsph::Checkpointed as _;
+use tlsph::Solver as _;
 use tlsph::{SolidError, SolidSolver};
 
 fn plate(options: bool) -> SolidConfig {
@@ -24,7 +24,7 @@ fn steps(s: &mut SolidSolver, n: usize) {
     for _ in 0..n {
         let m = s.coupling.len();
         let w = (s.t * 1e4).round();
-        let loads = FluidLoads { pressure: vec![w; m], force_x: (0..m).map(|k| 1e-3 * w * k as f64).collect(), force_y: vec![-0.01 * w; m] };
+        let loads = FluidLoads { pressure: vec![w; m], force_x: (0..m).map(|k| 1e-3 * w * k as f64).collect(), force_y: vec![-0.01 * w; m], ..Default::default() };
         let (_, _, st) = s.advance(s.t, 1e-4, Some(&loads)).unwrap();
         assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
     }
@@ -77,7 +77,7 @@ fn a_rewound_solid_retakes_bit_for_bit() {
         steps(&mut b, 20);
         b.take(Take::Tentative as i32).unwrap();
         let m = b.coupling.len();
-        let other = FluidLoads { pressure: vec![5.0; m], force_x: vec![0.3; m], force_y: vec![-0.2; m] };
+        let other = FluidLoads { pressure: vec![5.0; m], force_x: vec![0.3; m], force_y: vec![-0.2; m], ..Default::default() };
         for _ in 0..30 {
             b.advance(b.t, 1.5e-4, Some(&other)).unwrap();
         }

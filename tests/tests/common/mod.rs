@@ -64,7 +64,16 @@ impl Coupling {
     pub fn over((f, s, kin): (FluidSolver, SolidSolver, SolidKinematics), scheme: Scheme) -> Coupling {
         use prost::Message;
         let summary = cosim::RunSummary { steps: cosim::sinks::summary::Steps { coupling_particles: kin.len() as u64, ..Default::default() }, ..Default::default() };
-        Coupling { fluid: InProcess::new(Role::Fluid, "fluid", f), solid: InProcess::new(Role::Solid, "solid", s), scheme, kinematics: kin.encode_to_vec().into(), summary, t: 0.0, steps: 0, runtime: tokio::runtime::Builder::new_current_thread().build().expect("a runtime") }
+        Coupling {
+            fluid: InProcess::new(Role::Fluid, "fluid", f),
+            solid: InProcess::new(Role::Solid, "solid", s),
+            scheme,
+            kinematics: kin.encode_to_vec().into(),
+            summary,
+            t: 0.0,
+            steps: 0,
+            runtime: tokio::runtime::Builder::new_current_thread().build().expect("a runtime"),
+        }
     }
 
     /// The scheme's step length from the solvers' stable steps (Eq. 24).

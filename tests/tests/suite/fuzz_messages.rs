@@ -34,7 +34,7 @@ fn fluid_fields() -> Vec<(&'static str, fn(&mut FluidConfig, f64))> {
         ("fluid_blocks[0].x1", |c, v| c.fluid_blocks[0].x1 = v),
         ("wall_blocks[0].y0", |c, v| c.wall_blocks[0].y0 = v),
         ("domain.x1", |c, v| c.domain.as_mut().unwrap().x1 = v),
-        ("probes[0].x", |c, v| c.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: v, y: 0.05, interpolate: false })),
+        ("probes[0].x", |c, v| c.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbePressure as i32, x: v, y: 0.05, interpolate: false, ..Default::default() })),
         ("solid.x[0]", |c, v| c.solid.as_mut().unwrap().x[0] = v),
         ("solid.volume[0]", |c, v| c.solid.as_mut().unwrap().volume[0] = v),
     ]
@@ -57,7 +57,7 @@ fn solid_fields() -> Vec<(&'static str, fn(&mut SolidConfig, f64))> {
         ("damping", |c, v| c.damping = v),
         ("coupling_reach", |c, v| c.coupling_reach = v),
         ("domain.y0", |c, v| c.domain.as_mut().unwrap().y0 = v),
-        ("probes[0].y", |c, v| c.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbeDisplacementY as i32, x: 0.1, y: v, interpolate: false })),
+        ("probes[0].y", |c, v| c.probes.push(Probe { name: "p".into(), kind: ProbeKind::ProbeDisplacementY as i32, x: 0.1, y: v, interpolate: false, ..Default::default() })),
     ]
 }
 
@@ -122,7 +122,7 @@ fn hostile_configure_and_advance_calls_never_panic() {
     assert_eq!(accepted, legitimate, "Configure values taken (left) against those that are legitimate (right)");
     // Advance: hostile t and dt, then partner data of the wrong length or not finite.
     let (mut f, mut s, kin) = common::solvers(plate());
-    let loads = FluidLoads { pressure: vec![0.0; kin.len()], force_x: vec![0.0; kin.len()], force_y: vec![0.0; kin.len()] };
+    let loads = FluidLoads { pressure: vec![0.0; kin.len()], force_x: vec![0.0; kin.len()], force_y: vec![0.0; kin.len()], ..Default::default() };
     for (t, dt) in [(0.0, f64::NAN), (0.0, 0.0), (0.0, -1e-4), (f64::NAN, 1e-4), (1.0, 1e-4), (0.0, f64::INFINITY)] {
         calls += 2;
         refused += usize::from(!survives(&format!("fluid Advance t = {t}, dt = {dt}"), || f.advance(t, dt, Some(&kin))));

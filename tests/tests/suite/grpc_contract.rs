@@ -20,7 +20,7 @@ fn start_with(name: &str, flags: &[&str]) -> (std::process::Child, String) {
 }
 
 fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Option<Rect> {
-    Some(Rect { x0, y0, x1, y1 })
+    Some(Rect { x0, y0, x1, y1, ..Default::default() })
 }
 
 #[tokio::test]
@@ -35,7 +35,7 @@ async fn fluid_server_rejects_malformed_requests_with_status_codes() {
     let e = c.advance(FluidAdvanceRequest { t: 0.0, dt: 1e-3, solid: None, probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::FailedPrecondition, "{e:?}");
     // Impossible configuration.
-    let mut cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(-0.01, 0.2) };
+    let mut cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1, ..Default::default() }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(-0.01, 0.2) };
     let e = c.configure(cfg.clone()).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("dp"), "{}", e.message());
@@ -116,11 +116,11 @@ async fn solid_server_rejects_malformed_requests_with_status_codes() {
     let r = c.configure(cfg).await.unwrap().into_inner();
     let n = r.coupling.unwrap().x.len();
     assert!(n > 0);
-    let loads = FluidLoads { pressure: vec![0.0; n + 1], force_x: vec![0.0; n], force_y: vec![0.0; n] };
+    let loads = FluidLoads { pressure: vec![0.0; n + 1], force_x: vec![0.0; n], force_y: vec![0.0; n], ..Default::default() };
     let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     assert!(e.message().contains("pressure"), "{}", e.message());
-    let loads = FluidLoads { pressure: vec![f64::NAN; n], force_x: vec![0.0; n], force_y: vec![0.0; n] };
+    let loads = FluidLoads { pressure: vec![f64::NAN; n], force_x: vec![0.0; n], force_y: vec![0.0; n], ..Default::default() };
     let e = c.advance(SolidAdvanceRequest { t: 0.0, dt: 1e-5, loads: Some(loads), probes: false, ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), tonic::Code::InvalidArgument);
     c.shutdown(ShutdownRequest {}).await.unwrap();
@@ -144,7 +144,7 @@ fn tonic_health_req(service: &str) -> tonic_health::pb::HealthCheckRequest {
 #[tokio::test]
 async fn advance_stream_answers_each_step_as_unary_advance_does() {
     let probe = Probe { kind: ProbeKind::ProbePressure as i32, x: 0.05, y: 0.02, ..Default::default() };
-    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), probes: vec![probe], ..paper_fluid(0.01, 0.1) };
+    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1, ..Default::default() }], domain: rect(-0.1, -0.1, 0.3, 0.3), probes: vec![probe], ..paper_fluid(0.01, 0.1) };
     let (mut ca, aa) = start("fluid-server");
     let (mut cb, ab) = start("fluid-server");
     let mut a = FluidSolverClient::connect(aa).await.unwrap();

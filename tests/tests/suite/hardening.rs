@@ -10,7 +10,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Option<Rect> {
-    Some(Rect { x0, y0, x1, y1 })
+    Some(Rect { x0, y0, x1, y1, ..Default::default() })
 }
 
 fn circle(cx: f64, cy: f64, r: f64) -> Shape {
@@ -39,7 +39,7 @@ fn a_wall_shape_is_counted_before_anything_is_laid() {
     assert!(text(&o).contains("fluid.dp") && text(&o).contains("1.584e8 particles"), "{}", text(&o));
     assert!(took < Duration::from_millis(500), "{took:?}");
 
-    let base = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
+    let base = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1, ..Default::default() }], domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
     for (what, c) in [("a circle of radius 1e4", circle(0.1, 0.1, 1e4)), ("a small circle at x = 1e15", circle(1e15, 0.1, 0.05))] {
         let cfg = FluidConfig { wall_shapes: vec![c], ..base.clone() };
         let e = wcsph::FluidSolver::new(cfg).err().unwrap_or_else(|| panic!("{what} configured"));
@@ -158,8 +158,12 @@ async fn a_cancelled_stream_stops_its_step() {
     let addr = format!("http://{addr}");
     let mut c = FluidSolverClient::connect(addr.clone()).await.unwrap();
     // Water at rest in a tank: it never blows up, so the step would go on for ever.
-    let walls = vec![Rect { x0: -0.04, y0: -0.04, x1: 0.14, y1: 0.0 }, Rect { x0: -0.04, y0: 0.0, x1: 0.0, y1: 0.2 }, Rect { x0: 0.1, y0: 0.0, x1: 0.14, y1: 0.2 }];
-    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1 }], wall_blocks: walls, domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
+    let walls = vec![
+        Rect { x0: -0.04, y0: -0.04, x1: 0.14, y1: 0.0, ..Default::default() },
+        Rect { x0: -0.04, y0: 0.0, x1: 0.0, y1: 0.2, ..Default::default() },
+        Rect { x0: 0.1, y0: 0.0, x1: 0.14, y1: 0.2, ..Default::default() },
+    ];
+    let cfg = FluidConfig { fluid_blocks: vec![Rect { x0: 0.0, y0: 0.0, x1: 0.1, y1: 0.1, ..Default::default() }], wall_blocks: walls, domain: rect(-0.1, -0.1, 0.3, 0.3), ..paper_fluid(0.01, 0.1) };
     c.configure(cfg.clone()).await.unwrap();
     let (tx, rx) = tokio::sync::mpsc::channel(1);
     tx.send(FluidAdvanceRequest { t: 0.0, dt: 1e300, ..Default::default() }).await.unwrap();
