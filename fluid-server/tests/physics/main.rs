@@ -7,3 +7,4 @@ mod moving_wall;
 mod penetration;
 mod probes;
 mod state;
+mod three_d;

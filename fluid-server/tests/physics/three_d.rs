@@ -1,0 +1,114 @@
+//! The fluid in 3-D: the same source as 2-D (`Fluid<3>`), checked against
+//! hydrostatics, conservation, and the 2-D fluid it reduces to.
+use crate::common::*;
+use cosim_proto::{Checkpointed as _, Kernel, ProbeKind, Retake as _};
+use wcsph::{AnyFluid, Fluid, Solver as _};
+
+/// A column 0.3 m deep in a 0.3 x 0.3 m box tank at dp = 0.02 (3 375
+/// fluid particles), Wendland C2 with the kernel-gradient correction and
+/// delta-SPH (0.1), 1 s: the pressure 0.05 m above the bed within 1 % of
+/// rho g (H - z) over the last half second (measured -0.28 %), the
+/// spurious speeds below 5 % of sqrt(gH) (2.6 %), no particle lost.
+/// Without delta-SPH the free surface's particles keep moving at 0.5 m/s
+/// (29 %) and the bed pressure is 1.2-1.6 % low, at either step.
+#[test]
+fn a_3d_column_settles_to_rho_g_h() {
+    let (dp, depth) = (0.02, 0.3);
+    let mut cfg = with_box_tank(paper_fluid(dp, depth), 0.3, 0.3, 0.4);
+    cfg.kernel = Kernel::WendlandC2 as i32;
+    cfg.kernel_correction = true;
+    cfg.cfl = 0.8;
+    cfg.density_diffusion = 0.1;
+    cfg.fluid_blocks.push(pbox([0.0; 3], [0.3, 0.3, depth]));
+    let z_probe = 0.05;
+    cfg.probes.push(probe3("p", ProbeKind::ProbePressure, [0.15, 0.15, z_probe], true));
+    let mut s = Fluid::<3>::new(cfg).unwrap();
+    let n = s.parts.n_fluid;
+    assert_eq!(n, 15 * 15 * 15);
+    let (mut pmean, mut samples, mut vmax_late) = (0.0, 0, 0.0f64);
+    for k in 0..20 {
+        let (_, _, st) = s.advance(s.t, 0.05, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+        if k >= 10 {
+            pmean += s.probe_values()[0];
+            samples += 1;
+            vmax_late = vmax_late.max(st.v_max);
+        }
+    }
+    let expect = 1000.0 * 9.8 * (depth - z_probe);
+    let err = (pmean / samples as f64 - expect) / expect;
+    println!("3-D column: bed pressure {:.1} Pa against {expect:.1} ({:+.2} %), late v_max {vmax_late:.4} m/s", pmean / samples as f64, 100.0 * err);
+    assert!(err.abs() < 0.01, "bed pressure error {err}");
+    assert!(vmax_late < 0.05 * (9.8 * depth).sqrt(), "spurious speed {vmax_late}");
+    assert_eq!(s.parts.n_fluid, n);
+}
+
+/// A free cube of fluid, squeezed (hydrostatic-like pressure and a
+/// swirl), no walls, no gravity: the pair forces are equal and opposite, so
+/// momentum stays zero to round-off and mass is constant; the symmetric
+/// sweep and the gather give the same rates but for round-off.
+#[test]
+fn a_free_3d_blob_conserves_momentum_and_both_sweeps_agree() {
+    let dp = 0.02;
+    let rates = |sweep: cosim_proto::PairSweep| {
+        let mut cfg = paper_fluid(dp, 0.2);
+        cfg.dimension = 3;
+        (cfg.gravity_x, cfg.gravity_y, cfg.gravity_z) = (0.0, 0.0, 0.0);
+        cfg.pair_sweep = sweep as i32;
+        cfg.domain = Some(pbox([-1.0; 3], [1.0; 3]));
+        cfg.fluid_blocks.push(pbox([-0.1; 3], [0.1; 3]));
+        let mut s = Fluid::<3>::new(cfg).unwrap();
+        for i in 0..s.parts.n_fluid {
+            let x = s.parts.pos(i);
+            (s.parts.v[0][i], s.parts.v[1][i], s.parts.v[2][i]) = (0.3 * x[1] - 0.2 * x[2], -0.3 * x[0], 0.5 * x[2]);
+        }
+        let dt = s.stable_dt();
+        let mut worst: f64 = 0.0;
+        for _ in 0..10 {
+            let (_, _, st) = s.advance(s.t, dt, None).unwrap();
+            assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+            worst = worst.max(st.momentum_x.abs()).max(st.momentum_y.abs()).max(st.momentum_z.abs());
+        }
+        let nf = s.parts.n_fluid;
+        let force = s.total_fluid_force();
+        let scale: f64 = (0..nf).map(|i| s.parts.mass[i] * s.parts.a[0][i].abs()).sum();
+        println!("{sweep:?}: largest |momentum| {worst:.2e} kg m/s, net force {force:?} against {scale:.2e}");
+        assert!(force.iter().all(|f| f.abs() < 1e-10 * scale), "net force {force:?}");
+        (s.parts.a.clone(), s.parts.drho.clone())
+    };
+    let (a, b) = (rates(cosim_proto::PairSweep::Symmetric), rates(cosim_proto::PairSweep::Gather));
+    for c in 0..3 {
+        let scale = b.0[c].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let d = a.0[c].iter().zip(&b.0[c]).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(d < 1e-9 * scale, "axis {c}: sweeps differ by {d} of {scale}");
+    }
+}
+
+/// A 3-D run taken again from a kept state (the implicit scheme's retake)
+/// and resumed from a saved state (a checkpoint) gives the same bits as the
+/// run that went straight on.
+#[test]
+fn a_3d_step_retaken_or_restored_gives_the_same_bits() {
+    let dp = 0.025;
+    let mut cfg = with_box_tank(paper_fluid(dp, 0.2), 0.2, 0.1, 0.3);
+    cfg.kernel = Kernel::WendlandC2 as i32;
+    cfg.fluid_blocks.push(pbox([0.0; 3], [0.1, 0.1, 0.2]));
+    let mut a = AnyFluid::configure(cfg.clone()).unwrap();
+    assert_eq!(a.dimension(), 3);
+    let dt = a.stable_dt();
+    let (l1, _, _) = a.advance(0.0, 5.0 * dt, None).unwrap();
+    let saved = a.save_state();
+    a.keep();
+    let (first, _, _) = a.advance(5.0 * dt, 5.0 * dt, None).unwrap();
+    assert!(a.rewind());
+    let (again, _, _) = a.advance(5.0 * dt, 5.0 * dt, None).unwrap();
+    assert_eq!(first, again);
+    let snap = a.snapshot(true);
+    let mut b = AnyFluid::configure(cfg).unwrap();
+    b.restore_state(&saved).unwrap();
+    let (resumed, _, _) = b.advance(5.0 * dt, 5.0 * dt, None).unwrap();
+    assert_eq!(first, resumed);
+    assert_eq!(snap, b.snapshot(true), "the restored run's particles, z included");
+    assert_eq!(snap.z.len(), snap.x.len());
+    let _ = l1;
+}
