@@ -74,6 +74,11 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
         _ => None,
     };
     if let (Some(d), Some(p)) = (&described, s.fluid.as_ref()) {
+        if !capabilities::serves(&d.dimensions, case.dim()) {
+            sum.exit = Exit::Refused;
+            let key = if case.external.fluid.is_some() { "external.fluid" } else { "domain" };
+            return Err(format!("{}: {key}: {} serves {:?}-D only (its Describe lists the dimensions {:?}); this case is {}-D", lc.path.display(), p.name(), if d.dimensions.is_empty() { vec![2] } else { d.dimensions.clone() }, d.dimensions, case.dim()));
+        }
         let takes = |o: &str| d.options.iter().any(|x| x == o);
         if case.coupling.implicit().is_some() && !takes("retake") {
             return Err(format!("{}: coupling.scheme: {} does not take retakes (Take), which the implicit scheme needs", lc.path.display(), p.name()));

@@ -145,6 +145,7 @@ impl SolidDescription {
             stress_models: [StressModel::PaperHookeAlmansi, StressModel::StVenantKirchhoff, StressModel::NeoHookean].map(|m| m as i32).to_vec(),
             plane_stress: true,
             plane_strain: true,
+            dimensions: vec![2],
         }
     }
 }

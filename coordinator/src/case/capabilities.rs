@@ -26,6 +26,10 @@ pub fn negotiate(case: &Case, d: Option<&pb::SolidDescription>, name: &str) -> R
         let warning = format!("{name} does not answer Describe: what it takes is unknown, so the case was not checked against it and every option is sent");
         return Ok(Negotiated { tlsph: true, omit_acceleration: true, warnings: vec![warning] });
     };
+    if !serves(&d.dimensions, case.dim()) {
+        let key = if case.external.solid.is_some() { "external.solid" } else { "solid.solver" };
+        return Err((key.into(), format!("{name} serves {} only (its Describe lists the dimensions {:?}); this case is {}-D (its domain has {} numbers)", shown_dims(&d.dimensions), d.dimensions, case.dim(), case.domain.len())));
+    }
     let takes = |o: &str| d.options.iter().any(|x| x == o);
     let lacks = |key: &str, what: &str| (key.to_string(), format!("{name} does not take {what} (its Describe lists the options [{}])", d.options.join(", ")));
     let needs: [(bool, &str, &str, &str); 6] = [
@@ -82,6 +86,22 @@ pub fn negotiate(case: &Case, d: Option<&pb::SolidDescription>, name: &str) -> R
         }
     }
     Ok(Negotiated { tlsph: takes("tlsph"), omit_acceleration: takes("omit_acceleration"), warnings })
+}
+
+/// Whether a solver's Describe `dimensions` (empty: 2 only, as before 3.0) include `dim`.
+pub fn serves(dimensions: &[u32], dim: usize) -> bool {
+    if dimensions.is_empty() {
+        dim == 2
+    } else {
+        dimensions.contains(&(dim as u32))
+    }
+}
+
+fn shown_dims(d: &[u32]) -> String {
+    if d.is_empty() {
+        return "2-D".into();
+    }
+    d.iter().map(|k| format!("{k}-D")).collect::<Vec<_>>().join(" and ")
 }
 
 #[cfg(test)]

@@ -7,6 +7,14 @@ fn rect(r: &R4) -> pb::Rect {
     pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3], ..Default::default() }
 }
 
+/// A block or domain of 4 numbers (a rectangle) or 6 (a 3-D box, [x0, y0, z0, x1, y1, z1]).
+fn block(b: &[f64]) -> pb::Rect {
+    match b {
+        [x0, y0, z0, x1, y1, z1] => pb::Rect { x0: *x0, y0: *y0, z0: *z0, x1: *x1, y1: *y1, z1: *z1 },
+        _ => rect(&std::array::from_fn(|k| b.get(k).copied().unwrap_or(f64::NAN))),
+    }
+}
+
 pub fn wall_motion(m: &super::Motion) -> pb::WallMotion {
     let axis = m.axis as u32;
     match m.kind {
@@ -21,7 +29,7 @@ pub fn probes_of(case: &Case, side: Side) -> Vec<pb::Probe> {
 }
 
 fn probe(p: &ProbeSpec) -> pb::Probe {
-    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y, interpolate: p.interpolate, ..Default::default() }
+    pb::Probe { name: p.name.clone(), kind: p.kind.pb() as i32, x: p.x, y: p.y, z: p.z, interpolate: p.interpolate }
 }
 
 /// The fluid's Configure. `described`: the fluid's own description of its
@@ -31,18 +39,25 @@ fn probe(p: &ProbeSpec) -> pb::Probe {
 pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Option<pb::FluidConfig> {
     let f = case.fluid.as_ref()?;
     let mut walls: Vec<pb::Rect> = f.walls.iter().filter_map(|w| w.rect()).map(rect).collect();
-    let wall_shapes: Vec<pb::Shape> = f.walls.iter().filter(|w| w.rect().is_none()).map(|w| w.pb()).collect();
+    let wall_shapes: Vec<pb::Shape> = f.walls.iter().filter(|w| w.rect().is_none() && w.boxed().is_none()).map(|w| w.pb()).collect();
+    walls.extend(f.walls.iter().filter_map(|w| w.boxed()).map(|b| block(b)));
     if let (Some(t), Some(d)) = (&f.tank, described) {
-        walls.extend(super::geometry::tank_walls(t, f.dp, t.layers.map_or(d.wall_layers, |l| l as u32)));
+        let layers = t.layers.map_or(d.wall_layers, |l| l as u32);
+        if case.dim() == 3 {
+            walls.extend(super::geometry::tank_walls_3d(t, f.dp, layers));
+        } else {
+            walls.extend(super::geometry::tank_walls(t, f.dp, layers));
+        }
     }
+    let g = case.gravity();
     let c = &case.coupling;
     Some(pb::FluidConfig {
         contract_version: pb::CONTRACT_VERSION,
         dp: f.dp,
         h_factor: f.h_factor,
         rho0: f.rho0,
-        gravity_x: case.gravity[0],
-        gravity_y: case.gravity[1],
+        gravity_x: case.gravity()[0],
+        gravity_y: case.gravity()[1],
         depth: f.depth,
         sound_speed_factor: f.sound_speed_factor,
         alpha: f.alpha,
@@ -59,12 +74,12 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         seed: f.seed,
         pair_sweep: f.pair_sweep.pb() as i32,
         cfl: f.cfl,
-        fluid_blocks: f.blocks.iter().map(rect).collect(),
+        fluid_blocks: f.blocks.iter().map(|b| block(b)).collect(),
         wall_blocks: walls,
         wall_shapes,
         wall_motion: f.motion.as_ref().map(wall_motion),
         moving_walls: f.moving_walls.iter().map(|w| pb::MovingWall { shape: Some(w.shape.pb()), motion: Some(wall_motion(&w.motion)) }).collect(),
-        domain: Some(rect(&case.domain)),
+        domain: Some(block(&case.domain)),
         probes: probes_of(case, Side::Fluid),
         solid: None,
         momentum_conserving_interface: c.interface_force.kind == super::InterfaceForceKind::MomentumConserving,
@@ -73,8 +88,8 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         normal_solid_acceleration: c.interface_force.solid_acceleration == super::SolidAcceleration::Normal,
         no_interface_suction: !c.interface_force.suction,
         penetration_warn_only: c.penetration_warn_only,
-        dimension: 2,
-        gravity_z: 0.0,
+        dimension: case.dim() as u32,
+        gravity_z: g[2],
     })
 }
 
@@ -87,8 +102,8 @@ pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb:
         contract_version: pb::CONTRACT_VERSION,
         dp: s.dp,
         tlsph: tlsph.then(|| tlsph_options(s)),
-        gravity_x: case.gravity[0],
-        gravity_y: case.gravity[1],
+        gravity_x: case.gravity()[0],
+        gravity_y: case.gravity()[1],
         bodies: s
             .bodies
             .iter()
@@ -118,7 +133,7 @@ pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb:
         damping: s.damping,
         coupling_reach,
         probes: probes_of(case, Side::Solid),
-        domain: Some(rect(&case.domain)),
+        domain: Some(block(&case.domain)),
     })
 }
 

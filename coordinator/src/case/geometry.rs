@@ -10,11 +10,13 @@ use serde::Deserialize;
 
 /// A wall or a clamp: a rectangle `[x0, y0, x1, y1]`, a circle
 /// `{ circle = [cx, cy, r] }` or a polygon `{ polygon = [[x, y], ...] }`
-/// (vertices in order, either sense), m.
+/// (vertices in order, either sense), m; in a 3-D case a box
+/// `[x0, y0, z0, x1, y1, z1]`.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
-#[serde(untagged, expecting = "a rectangle [x0, y0, x1, y1], { circle = [cx, cy, r] } or { polygon = [[x, y], ...] }")]
+#[serde(untagged, expecting = "a rectangle [x0, y0, x1, y1], { circle = [cx, cy, r] }, { polygon = [[x, y], ...] } or (3-D) a box [x0, y0, z0, x1, y1, z1]")]
 pub enum Region {
     Rect(R4),
+    Box([f64; 6]),
     Circle { circle: [f64; 3] },
     Polygon { polygon: Vec<[f64; 2]> },
 }
@@ -26,9 +28,18 @@ impl Region {
             _ => None,
         }
     }
+    /// The box of a 3-D case's wall.
+    pub fn boxed(&self) -> Option<&[f64; 6]> {
+        match self {
+            Region::Box(b) => Some(b),
+            _ => None,
+        }
+    }
+    /// The plane shape (a 3-D box: its x-y rectangle; 3-D walls are checked as boxes).
     pub fn shape(&self) -> sph::Shape {
         match self {
             Region::Rect(r) => sph::Shape::Rect(sph::Rect::new(r[0], r[1], r[2], r[3])),
+            Region::Box(b) => sph::Shape::Rect(sph::Rect::new(b[0], b[1], b[3], b[4])),
             Region::Circle { circle: [cx, cy, r] } => sph::Shape::Circle { cx: *cx, cy: *cy, r: *r },
             Region::Polygon { polygon } => sph::Shape::Polygon(polygon.clone()),
         }
@@ -38,6 +49,7 @@ impl Region {
         use pb::shape::Kind;
         let kind = match self {
             Region::Rect(r) => Kind::Rect(pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3], ..Default::default() }),
+            Region::Box(b) => Kind::Rect(pb::Rect { x0: b[0], y0: b[1], z0: b[2], x1: b[3], y1: b[4], z1: b[5] }),
             Region::Circle { circle: [cx, cy, r] } => Kind::Circle(pb::Circle { cx: *cx, cy: *cy, r: *r }),
             Region::Polygon { polygon } => Kind::Polygon(pb::Polygon { x: polygon.iter().map(|p| p[0]).collect(), y: polygon.iter().map(|p| p[1]).collect() }),
         };
@@ -45,11 +57,36 @@ impl Region {
     }
 }
 
+/// The five walls of an open 3-D tank (a floor under the whole tank, then
+/// the sides at x0 and x1 and those at y0 and y1 between them), `layers`
+/// particle rows thick at spacing dp, outside its interior.
+pub fn tank_walls_3d(t: &Tank, dp: f64, layers: u32) -> [pb::Rect; 5] {
+    let lt = layers as f64 * dp;
+    let o = t.origin_at(3);
+    let (w, b, h) = (t.width, t.breadth.unwrap_or(0.0), t.height);
+    let bx = |lo: [f64; 3], hi: [f64; 3]| pb::Rect { x0: o[0] + lo[0], y0: o[1] + lo[1], z0: o[2] + lo[2], x1: o[0] + hi[0], y1: o[1] + hi[1], z1: o[2] + hi[2] };
+    [
+        bx([-lt, -lt, -lt], [w + lt, b + lt, 0.0]),
+        bx([-lt, -lt, 0.0], [0.0, b + lt, h]),
+        bx([w, -lt, 0.0], [w + lt, b + lt, h]),
+        bx([0.0, -lt, 0.0], [w, 0.0, h]),
+        bx([0.0, b, 0.0], [w, b + lt, h]),
+    ]
+}
+
+impl Tank {
+    /// The tank's origin with `dim` components (0 where the case gives none).
+    pub fn origin_at(&self, dim: usize) -> Vec<f64> {
+        (0..dim).map(|k| self.origin.get(k).copied().unwrap_or(0.0)).collect()
+    }
+}
+
 /// The three walls of an open tank (left, right, floor), `layers` particle
 /// rows thick at spacing dp, outside its interior.
 pub fn tank_walls(t: &Tank, dp: f64, layers: u32) -> [pb::Rect; 3] {
     let lt = layers as f64 * dp;
-    let (x0, y0) = (t.origin[0], t.origin[1]);
+    let o = t.origin_at(2);
+    let (x0, y0) = (o[0], o[1]);
     [
         pb::Rect { x0: x0 - lt, y0: y0 - lt, x1: x0, y1: y0 + t.height, ..Default::default() },
         pb::Rect { x0: x0 + t.width, y0: y0 - lt, x1: x0 + t.width + lt, y1: y0 + t.height, ..Default::default() },

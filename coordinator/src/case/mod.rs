@@ -13,6 +13,7 @@ pub mod preset;
 pub mod probe;
 pub mod schema;
 pub mod validate;
+mod validate_3d;
 
 pub use preset::Preset;
 pub use schema::*;

@@ -115,6 +115,9 @@ pub struct ProbeSpec {
     /// y of the probe point.
     #[serde(default)]
     pub y: f64,
+    /// z of the probe point (3-D).
+    #[serde(default)]
+    pub z: f64,
     /// Read the field at the point itself by a linear moving-least-squares
     /// fit over the particles within the kernel's support, exact for a
     /// linear field: for the solid's displacement and stress at the material

@@ -27,11 +27,12 @@ pub struct Case {
     pub preset: super::Preset,
     /// Stem of every output file (NAME.mcap, NAME_probes.csv, ...); default: the case file's stem.
     pub name: Option<String>,
-    /// Gravity [gx, gy].
-    #[serde(default = "default::gravity")]
-    pub gravity: [f64; 2],
-    /// Domain [x0, y0, x1, y1]: a particle leaving it is a blow-up.
-    pub domain: R4,
+    /// Gravity [gx, gy], or [gx, gy, gz] in 3-D (default: 9.8 m/s^2 along
+    /// -y in 2-D, along -z in 3-D).
+    pub gravity: Option<Vec<f64>>,
+    /// Domain [x0, y0, x1, y1], or [x0, y0, z0, x1, y1, z1] for a 3-D case
+    /// (its six numbers make the case 3-D): a particle leaving it is a blow-up.
+    pub domain: Vec<f64>,
     /// How long to run and what to write.
     pub run: Run,
     pub fluid: Option<Fluid>,
@@ -42,6 +43,34 @@ pub struct Case {
     pub probes: Vec<ProbeSpec>,
     #[serde(default)]
     pub external: External,
+}
+
+impl Case {
+    /// 2 or 3: the domain's numbers over two (validated to be 4 or 6).
+    pub fn dim(&self) -> usize {
+        if self.domain.len() == 6 {
+            3
+        } else {
+            2
+        }
+    }
+    /// The domain's [x0, y0, x1, y1] (of a 2-D case).
+    pub fn domain_rect(&self) -> R4 {
+        let d = &self.domain;
+        if d.len() == 6 {
+            [d[0], d[1], d[3], d[4]]
+        } else {
+            std::array::from_fn(|k| d.get(k).copied().unwrap_or(f64::NAN))
+        }
+    }
+    /// Gravity as three components (z = 0 in 2-D).
+    pub fn gravity(&self) -> [f64; 3] {
+        match (&self.gravity, self.dim()) {
+            (Some(g), _) => std::array::from_fn(|k| g.get(k).copied().unwrap_or(0.0)),
+            (None, 2) => [0.0, pb::paper::GRAVITY_Y, 0.0],
+            (None, _) => [0.0, 0.0, pb::paper::GRAVITY_Y],
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
@@ -117,12 +146,14 @@ impl LogCompression {
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Tank {
-    /// Lower left inner corner of the open tank.
+    /// Lower left inner corner of the open tank ([x, y], or [x, y, z] in 3-D; default 0).
     #[serde(default)]
-    pub origin: [f64; 2],
-    /// Inner width of the tank.
+    pub origin: Vec<f64>,
+    /// Inner width of the tank (along x).
     pub width: f64,
-    /// Inner height of the tank's side walls.
+    /// 3-D: inner breadth of the tank (along y).
+    pub breadth: Option<f64>,
+    /// Inner height of the tank's side walls (along y, or z in 3-D).
     pub height: f64,
     /// Wall particle layers (default: the fluid's own count to fill its kernel support).
     pub layers: Option<usize>,
@@ -174,13 +205,14 @@ pub struct MovingWall {
     pub motion: Motion,
 }
 
-/// The axis a prescribed motion moves along: 0 (x) or 1 (y) in a case file.
+/// The axis a prescribed motion moves along: 0 (x), 1 (y) or, in 3-D, 2 (z) in a case file.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(try_from = "u32", into = "u32")]
 pub enum Axis {
     #[default]
     X,
     Y,
+    Z,
 }
 
 impl From<Axis> for u32 {
@@ -195,7 +227,8 @@ impl TryFrom<u32> for Axis {
         match a {
             0 => Ok(Axis::X),
             1 => Ok(Axis::Y),
-            _ => Err(format!("must be 0 (x) or 1 (y), got {a}")),
+            2 => Ok(Axis::Z),
+            _ => Err(format!("must be 0 (x), 1 (y) or, in 3-D, 2 (z), got {a}")),
         }
     }
 }
@@ -314,8 +347,8 @@ pub struct Fluid {
     /// The fluid's factor in Eq. 24: dt_f = cfl h / (c_f + v_max).
     #[serde(default = "default::cfl_fluid")]
     pub cfl: f64,
-    /// Rectangles of fluid [x0, y0, x1, y1].
-    pub blocks: Vec<R4>,
+    /// Rectangles of fluid [x0, y0, x1, y1], or boxes [x0, y0, z0, x1, y1, z1] in 3-D.
+    pub blocks: Vec<Vec<f64>>,
     pub tank: Option<Tank>,
     /// Extra walls (rectangles, circles, polygons), filled with dummy particles.
     #[serde(default)]
@@ -328,6 +361,13 @@ pub struct Fluid {
     /// Height of the free surface for the initial hydrostatic pressure (0: each block's top).
     #[serde(default)]
     pub still_water_level: f64,
+}
+
+impl Fluid {
+    /// The blocks as rectangles (of a 2-D case, whose blocks have four numbers).
+    pub fn rects(&self) -> Vec<R4> {
+        self.blocks.iter().map(|b| std::array::from_fn(|k| b.get(k).copied().unwrap_or(f64::NAN))).collect()
+    }
 }
 
 /// The fluid's boundary model: one table, its kind and that kind's settings.
@@ -728,9 +768,6 @@ pub(crate) mod default {
     use cosim_proto::paper;
     pub fn preset() -> super::super::Preset {
         super::super::Preset::Paper
-    }
-    pub fn gravity() -> [f64; 2] {
-        [0.0, paper::GRAVITY_Y]
     }
     pub fn yes() -> bool {
         true

@@ -23,7 +23,7 @@ fn overlap(a: &R4, b: &R4) -> bool {
 fn no_overlaps(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let mut regions: Vec<(String, R4)> = Vec::new();
     if let Some(f) = &lc.case.fluid {
-        regions.extend(f.blocks.iter().enumerate().map(|(k, b)| (format!("fluid.blocks[{k}]"), *b)));
+        regions.extend(f.rects().into_iter().enumerate().map(|(k, b)| (format!("fluid.blocks[{k}]"), b)));
         regions.extend(f.walls.iter().enumerate().filter_map(|(k, b)| Some((format!("fluid.walls[{k}]"), *b.rect()?))));
     }
     if let Some(s) = &lc.case.solid {
@@ -42,12 +42,12 @@ pub(crate) fn inside(r: &R4, d: &R4) -> bool {
 }
 
 /// The checks' vocabulary, bound to the case file.
-struct Checks<'a> {
-    file: &'a Path,
+pub(super) struct Checks<'a> {
+    pub(super) file: &'a Path,
 }
 
 impl Checks<'_> {
-    fn positive(&self, key: &str, v: f64) -> Result<(), CaseError> {
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<(), CaseError> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
@@ -55,10 +55,10 @@ impl Checks<'_> {
         }
     }
     /// Within the range the built-in solvers take (`cosim_proto::bounds`).
-    fn within(&self, key: &str, v: f64, r: cosim_proto::bounds::Range) -> Result<(), CaseError> {
+    pub(super) fn within(&self, key: &str, v: f64, r: cosim_proto::bounds::Range) -> Result<(), CaseError> {
         cosim_proto::bounds::check("it", v, r).map_err(|e| err(self.file, key, e.trim_start_matches("it ").to_string()))
     }
-    fn non_negative(&self, key: &str, v: f64) -> Result<(), CaseError> {
+    pub(super) fn non_negative(&self, key: &str, v: f64) -> Result<(), CaseError> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
@@ -67,7 +67,7 @@ impl Checks<'_> {
     }
     /// A name that is a file-name stem and a CSV field as it stands:
     /// letters, digits, `_`, `-` and `.`, not starting with `.`.
-    fn plain_name(&self, key: &str, v: &str, why: &str) -> Result<(), CaseError> {
+    pub(super) fn plain_name(&self, key: &str, v: &str, why: &str) -> Result<(), CaseError> {
         let ok = !v.is_empty() && !v.starts_with('.') && v.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
         if ok {
             Ok(())
@@ -77,14 +77,14 @@ impl Checks<'_> {
     }
     /// Text for a CSV header or a plot axis: no comma, quote or line break,
     /// so that a CSV reader never splits or joins a header field.
-    fn label(&self, key: &str, v: &str) -> Result<(), CaseError> {
+    pub(super) fn label(&self, key: &str, v: &str) -> Result<(), CaseError> {
         if v.trim().is_empty() || v.contains([',', '"', '\n', '\r']) {
             Err(err(self.file, key, format!("{v:?} must be non-empty text without a comma, a quote or a line break (it heads a CSV column)")))
         } else {
             Ok(())
         }
     }
-    fn rect(&self, key: &str, r: &R4) -> Result<(), CaseError> {
+    pub(super) fn rect(&self, key: &str, r: &R4) -> Result<(), CaseError> {
         if rect_ok(r) {
             Ok(())
         } else {
@@ -93,7 +93,7 @@ impl Checks<'_> {
     }
     /// A rectangle as `rect`; a circle or polygon that is a region, its
     /// bounds inside the domain.
-    fn region(&self, key: &str, r: &super::Region, domain: Option<&R4>) -> Result<(), CaseError> {
+    pub(super) fn region(&self, key: &str, r: &super::Region, domain: Option<&R4>) -> Result<(), CaseError> {
         if let Some(r) = r.rect() {
             return self.rect(key, r);
         }
@@ -123,10 +123,19 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     if let Some(n) = &c.name {
         ck.plain_name("name", n, "names the output files")?;
     }
-    if !(c.gravity.iter().all(|g| g.is_finite()) && c.gravity[0].hypot(c.gravity[1]) <= 1e3) {
-        return Err(err(&lc.path, "gravity", format!("must be finite with |g| <= 1e3 m/s^2, got {:?}", c.gravity)));
+    match c.domain.len() {
+        4 => {}
+        6 => return super::validate_3d::validate(lc),
+        n => return Err(err(&lc.path, "domain", format!("needs 4 numbers [x0, y0, x1, y1] or, for a 3-D case, 6 [x0, y0, z0, x1, y1, z1]; got {n}"))),
     }
-    ck.rect("domain", &c.domain)?;
+    if let Some(g) = c.gravity.as_ref().filter(|g| g.len() != 2) {
+        return Err(err(&lc.path, "gravity", format!("a 2-D case's gravity is [gx, gy], got {} numbers", g.len())));
+    }
+    let g = c.gravity();
+    if !(g.iter().all(|g| g.is_finite()) && g[0].hypot(g[1]) <= 1e3) {
+        return Err(err(&lc.path, "gravity", format!("must be finite with |g| <= 1e3 m/s^2, got {:?}", [g[0], g[1]])));
+    }
+    ck.rect("domain", &c.domain_rect())?;
     run(&ck, lc)?;
     if c.fluid.is_none() && c.solid.is_none() {
         return Err(err(&lc.path, "fluid/solid", "a case needs a [fluid] or a [solid] section"));
@@ -140,7 +149,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
 
 /// An external solver is a command or an address, not both; TLS (`ca`,
 /// `domain`) is for an address, and its CA file must be readable.
-fn external(lc: &LoadedCase) -> Result<(), CaseError> {
+pub(super) fn external(lc: &LoadedCase) -> Result<(), CaseError> {
     for (side, e) in [("fluid", &lc.case.external.fluid), ("solid", &lc.case.external.solid)] {
         let Some(e) = e else { continue };
         let key = |k: &str| format!("external.{side}.{k}");
@@ -178,7 +187,7 @@ fn external(lc: &LoadedCase) -> Result<(), CaseError> {
     Ok(())
 }
 
-fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+pub(super) fn run(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let r = &lc.case.run;
     ck.positive("run.end_time", r.end_time)?;
     ck.positive("run.output_interval", r.output_interval)?;
@@ -282,35 +291,43 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if fl.blocks.is_empty() {
         return Err(err(ck.file, "fluid.blocks", "needs at least one fluid rectangle"));
     }
-    for (k, b) in fl.blocks.iter().enumerate() {
+    if let Some(k) = fl.blocks.iter().position(|b| b.len() != 4) {
+        return Err(err(ck.file, &format!("fluid.blocks[{k}]"), format!("a 2-D case's block is a rectangle [x0, y0, x1, y1], got {} numbers", fl.blocks[k].len())));
+    }
+    if let Some(k) = fl.walls.iter().position(|w| w.boxed().is_some()) {
+        return Err(err(ck.file, &format!("fluid.walls[{k}]"), "is a 3-D box, in a 2-D case (a 4-number domain)"));
+    }
+    let domain = lc.case.domain_rect();
+    for (k, b) in fl.rects().iter().enumerate() {
         let key = format!("fluid.blocks[{k}]");
-        ck.rect_in_domain(&key, b, &lc.case.domain)?;
+        ck.rect_in_domain(&key, b, &domain)?;
         let across = [b[2] - b[0], b[3] - b[1]].map(|l| sph::lattice::cells_across(l, fl.dp));
         if across.iter().any(|&n| n < 2) {
             return Err(err(ck.file, "fluid.dp", format!("{} puts {} x {} particles in fluid.blocks[{k}] {b:?}: a block needs at least 2 across each way (use a smaller dp)", cosim_proto::bounds::shown(fl.dp), across[0], across[1])));
         }
         if let Some(t) = &fl.tank {
-            let tr = [t.origin[0], t.origin[1], t.origin[0] + t.width, t.origin[1] + t.height];
+            let o = t.origin_at(2);
+            let tr = [o[0], o[1], o[0] + t.width, o[1] + t.height];
             if !inside(b, &tr) {
                 return Err(err(ck.file, &key, format!("{b:?} lies outside the tank {tr:?}")));
             }
         }
     }
     for (k, b) in fl.walls.iter().enumerate() {
-        ck.region(&format!("fluid.walls[{k}]"), b, Some(&lc.case.domain))?;
+        ck.region(&format!("fluid.walls[{k}]"), b, Some(&domain))?;
     }
     // The lattices the fluid will lay, counted by their bounds as the
     // solver counts them at Configure, before any is laid here.
-    let mut laid: Vec<sph::Rect> = fl.blocks.iter().map(|r| sph::Rect::new(r[0], r[1], r[2], r[3])).collect();
+    let mut laid: Vec<sph::Rect> = fl.rects().iter().map(|r| sph::Rect::new(r[0], r[1], r[2], r[3])).collect();
     laid.extend(fl.walls.iter().map(|w| w.shape().bounds()));
-    lattice_size(ck, "fluid.dp", &lc.case.domain, &laid, fl.dp)?;
+    lattice_size(ck, "fluid.dp", &domain, &laid, fl.dp)?;
     // A wall or body that is not a rectangle may not cover fluid: no fluid
     // lattice point of a block inside it.
     let bodies: Vec<(String, super::Region)> = lc.case.solid.iter().flat_map(|s| s.bodies.iter().enumerate().map(|(k, b)| (format!("solid.bodies[{k}]"), b.region()))).collect();
     let walls = fl.walls.iter().enumerate().map(|(k, w)| (format!("fluid.walls[{k}]"), w.clone()));
     for (key, w) in walls.chain(bodies).filter(|(_, w)| w.rect().is_none()) {
         let shape = w.shape();
-        for (b, r) in fl.blocks.iter().enumerate() {
+        for (b, r) in fl.rects().iter().enumerate() {
             if sph::fill_rect(&sph::Rect::new(r[0], r[1], r[2], r[3]), fl.dp).iter().any(|p| shape.contains(p[0], p[1])) {
                 return Err(err(ck.file, &key, format!("covers fluid of fluid.blocks[{b}] {r:?}: fluid, walls and bodies may touch but not overlap")));
             }
@@ -324,11 +341,20 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         }
     }
     if let Some(m) = &fl.motion {
+        if m.axis == super::Axis::Z {
+            return Err(err(ck.file, "fluid.motion.axis", "2 (z) is an axis of a 3-D case only"));
+        }
         motion(ck, "fluid.motion", m)?;
     }
     for (k, w) in fl.moving_walls.iter().enumerate() {
         let key = format!("fluid.moving_walls[{k}]");
-        ck.region(&format!("{key}.shape"), &w.shape, Some(&lc.case.domain))?;
+        if w.shape.boxed().is_some() {
+            return Err(err(ck.file, &format!("{key}.shape"), "is a 3-D box, in a 2-D case (a 4-number domain)"));
+        }
+        if w.motion.axis == super::Axis::Z {
+            return Err(err(ck.file, &format!("{key}.motion.axis"), "2 (z) is an axis of a 3-D case only"));
+        }
+        ck.region(&format!("{key}.shape"), &w.shape, Some(&domain))?;
         motion(ck, &format!("{key}.motion"), &w.motion)?;
     }
     Ok(())
@@ -336,7 +362,7 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
 
 /// A motion's keys are those of its kind, its samples (read at load) a
 /// series the fluid can run: from (0, 0), times increasing.
-fn motion(ck: &Checks, key: &str, m: &super::Motion) -> Result<(), CaseError> {
+pub(super) fn motion(ck: &Checks, key: &str, m: &super::Motion) -> Result<(), CaseError> {
     use super::MotionKind;
     let (cosine, series) = (m.amplitude.is_some() || m.period.is_some(), m.file.is_some());
     match m.kind {
@@ -394,8 +420,8 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
             return Err(err(ck.file, &format!("solid.bodies[{k}]"), format!("needs exactly one of rect, circle, polygon (got {given})")));
         }
         match b.region().rect() {
-            Some(r) => ck.rect_in_domain(&key("rect"), r, &lc.case.domain)?,
-            None => ck.region(&format!("solid.bodies[{k}]"), &b.region(), Some(&lc.case.domain))?,
+            Some(r) => ck.rect_in_domain(&key("rect"), r, &lc.case.domain_rect())?,
+            None => ck.region(&format!("solid.bodies[{k}]"), &b.region(), Some(&lc.case.domain_rect()))?,
         }
         ck.within(&key("rho0"), b.rho0, DENSITY)?;
         ck.within(&key("youngs_modulus"), b.youngs_modulus, YOUNGS_MODULUS)?;
@@ -414,7 +440,7 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
             return Err(err(ck.file, "solid.initial_velocity.x_clamp", format!("the mode's span x = {} to {} meets no body: no particle would be given a velocity", cosim_proto::bounds::shown(a), cosim_proto::bounds::shown(b))));
         }
     }
-    lattice_size(ck, "solid.dp", &lc.case.domain, &laid, s.dp)?;
+    lattice_size(ck, "solid.dp", &lc.case.domain_rect(), &laid, s.dp)?;
     for (k, r) in s.clamps.iter().enumerate() {
         // A clamp may reach past the domain: it only selects particles.
         ck.region(&format!("solid.clamps[{k}]"), r, None)?;
@@ -426,15 +452,27 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     Ok(())
 }
 
-fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+pub(super) fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let (f, c) = (&lc.path, &lc.case);
     for (k, p) in c.probes.iter().enumerate() {
         let key = |n: &str| format!("probes[{k}].{n}");
         ck.plain_name(&key("name"), &p.name, "heads the probe's CSV column and names its plot")?;
-        let d = &c.domain;
-        for (n, v, lo, hi) in [("x", p.x, d[0], d[2]), ("y", p.y, d[1], d[3])] {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(err(f, &key(n), format!("({}, {}) must be a finite point inside the domain {d:?}", p.x, p.y)));
+        if c.dim() == 3 {
+            let d = &c.domain;
+            for (n, v, lo, hi) in [("x", p.x, d[0], d[3]), ("y", p.y, d[1], d[4]), ("z", p.z, d[2], d[5])] {
+                if !(v.is_finite() && v >= lo && v <= hi) {
+                    return Err(err(f, &key(n), format!("({}, {}, {}) must be a finite point inside the domain {d:?}", p.x, p.y, p.z)));
+                }
+            }
+        } else {
+            let d = &c.domain_rect();
+            for (n, v, lo, hi) in [("x", p.x, d[0], d[2]), ("y", p.y, d[1], d[3])] {
+                if !(v.is_finite() && v >= lo && v <= hi) {
+                    return Err(err(f, &key(n), format!("({}, {}) must be a finite point inside the domain {d:?}", p.x, p.y)));
+                }
+            }
+            if p.z != 0.0 {
+                return Err(err(f, &key("z"), "belongs to a 3-D case (a 6-number domain)"));
             }
         }
         for (n, v) in [("scale", p.scale), ("time_scale", p.time_scale)] {

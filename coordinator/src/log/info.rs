@@ -37,7 +37,8 @@ pub fn info(path: &Path) -> Result<Info, String> {
     }
     if let Some(f) = &c.fluid {
         let fc = c.fluid_configured.unwrap_or_default();
-        let _ = writeln!(w, "fluid: dp {} m, {} fluid + {} wall particles, c_f {} m/s", f.dp, fc.fluid_particles, fc.wall_particles, fc.sound_speed);
+        let dim = if f.dimension == 3 { "3-D" } else { "2-D" };
+        let _ = writeln!(w, "fluid: {dim}, dp {} m, {} fluid + {} wall particles, c_f {} m/s", f.dp, fc.fluid_particles, fc.wall_particles, fc.sound_speed);
     }
     if let Some(s) = &c.solid {
         let sc = c.solid_configured.clone().unwrap_or_default();

@@ -52,13 +52,13 @@ impl Snapshot {
                 let nf = s.fluid_count as usize;
                 let wall: Vec<f64> = (0..s.x.len()).map(|i| if i < nf { 0.0 } else { 1.0 }).collect();
                 let id: Vec<f64> = (0..s.x.len()).map(|i| if i < nf { s.particle_id.get(i).map_or(i as f64, |&k| k as f64) } else { -1.0 }).collect();
-                write_vtu(path, format, &s.x, &s.y, &[("pressure", &s.pressure), ("density", &s.density), ("wall", &wall), ("particle", &id)], &[("velocity", &s.vx, &s.vy)])
+                write_vtu(path, format, [&s.x, &s.y, &s.z], &[("pressure", &s.pressure), ("density", &s.density), ("wall", &wall), ("particle", &id)], &[("velocity", [&s.vx, &s.vy, &s.vz])])
             }
             Snapshot::Solid(s) => {
                 let clamped: Vec<f64> = s.clamped.iter().map(|&c| c as f64).collect();
                 let id: Vec<f64> = (0..s.x.len()).map(|i| i as f64).collect();
                 let scalars: [(&str, &[f64]); 4] = [("sigma_yy", &s.sigma_yy), ("von_mises", &s.von_mises), ("clamped", &clamped), ("particle", &id)];
-                write_vtu(path, format, &s.x, &s.y, &scalars, &[("displacement", &s.ux, &s.uy), ("velocity", &s.vx, &s.vy)])
+                write_vtu(path, format, [&s.x, &s.y, &[]], &scalars, &[("displacement", [&s.ux, &s.uy, &[]]), ("velocity", [&s.vx, &s.vy, &[]])])
             }
         };
         r.map_err(|e| format!("{}: {e}", path.display()))

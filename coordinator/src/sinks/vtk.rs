@@ -62,14 +62,24 @@ impl Drop for VtkWriter {
 /// How the `.vtu` files hold their numbers (`run.vtk_format`).
 /// Writes one `.vtu` of points (each its own vertex cell) with scalar and
 /// vector point data.
-pub fn write_vtu(path: &Path, format: VtkFormat, x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> std::io::Result<()> {
+/// Points and vectors are their three components' arrays; an empty z (a
+/// 2-D run's) writes 0.
+pub fn write_vtu(path: &Path, format: VtkFormat, x: Xyz, scalars: &[(&str, &[f64])], vectors: &[(&str, Xyz)]) -> std::io::Result<()> {
     match format {
-        VtkFormat::Ascii => crate::files::write_io(path, vtu_ascii(x, y, scalars, vectors)),
-        VtkFormat::Binary => crate::files::write_io(path, vtu_binary(x, y, scalars, vectors)),
+        VtkFormat::Ascii => crate::files::write_io(path, vtu_ascii(x, scalars, vectors)),
+        VtkFormat::Binary => crate::files::write_io(path, vtu_binary(x, scalars, vectors)),
     }
 }
 
-fn vtu_ascii(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> String {
+/// A vector field's x, y and z arrays (z empty in 2-D).
+pub type Xyz<'a> = [&'a [f64]; 3];
+
+#[inline]
+fn z_at(c: &[f64], i: usize) -> f64 {
+    c.get(i).copied().unwrap_or(0.0)
+}
+
+fn vtu_ascii([x, y, z]: Xyz, scalars: &[(&str, &[f64])], vectors: &[(&str, Xyz)]) -> String {
     let n = x.len();
     let mut s = String::with_capacity(n * 64);
     let _ = writeln!(
@@ -78,7 +88,7 @@ fn vtu_ascii(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str,
     );
     s.push_str("<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for i in 0..n {
-        let _ = writeln!(s, "{} {} 0", x[i], y[i]);
+        let _ = writeln!(s, "{} {} {}", x[i], y[i], z_at(z, i));
     }
     s.push_str("</DataArray></Points>\n<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     for i in 0..n {
@@ -100,10 +110,10 @@ fn vtu_ascii(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str,
         }
         s.push_str("\n</DataArray>\n");
     }
-    for (name, vx, vy) in vectors {
+    for (name, [vx, vy, vz]) in vectors {
         let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"3\" format=\"ascii\">");
         for i in 0..vx.len() {
-            let _ = write!(s, "{} {} 0 ", vx[i], vy[i]);
+            let _ = write!(s, "{} {} {} ", vx[i], vy[i], z_at(vz, i));
         }
         s.push_str("\n</DataArray>\n");
     }
@@ -121,16 +131,16 @@ fn append_array<const W: usize>(data: &mut Vec<u8>, count: usize, values: impl I
     at
 }
 
-/// (x, y, 0) triples, little-endian.
-fn xyz<'a>(x: &'a [f64], y: &'a [f64]) -> impl Iterator<Item = [u8; 8]> + 'a {
-    x.iter().zip(y).flat_map(|(a, b)| [a.to_le_bytes(), b.to_le_bytes(), 0f64.to_le_bytes()])
+/// (x, y, z) triples, little-endian (z = 0 where z is empty).
+fn xyz<'a>([x, y, z]: Xyz<'a>) -> impl Iterator<Item = [u8; 8]> + 'a {
+    x.iter().zip(y).enumerate().flat_map(move |(i, (a, b))| [a.to_le_bytes(), b.to_le_bytes(), z_at(z, i).to_le_bytes()])
 }
 
 /// The same file with every array in one appended raw block: each array is
 /// a UInt64 byte count followed by its values, little-endian, at the
 /// `offset` its DataArray names (counted from the byte after the `_`).
-fn vtu_binary(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str, &[f64], &[f64])]) -> Vec<u8> {
-    let n = x.len();
+fn vtu_binary(pos: Xyz, scalars: &[(&str, &[f64])], vectors: &[(&str, Xyz)]) -> Vec<u8> {
+    let n = pos[0].len();
     let mut xml = String::new();
     let mut data = Vec::new();
     let array = |xml: &mut String, kind: &str, name: &str, components: usize, at: usize| {
@@ -143,7 +153,7 @@ fn vtu_binary(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
     );
     xml.push_str("<Points>\n");
-    let at = append_array(&mut data, 3 * n, xyz(x, y));
+    let at = append_array(&mut data, 3 * n, xyz(pos));
     array(&mut xml, "Float64", "", 3, at);
     xml.push_str("</Points>\n<Cells>\n");
     let at = append_array(&mut data, n, (0..n as i64).map(i64::to_le_bytes));
@@ -158,8 +168,8 @@ fn vtu_binary(x: &[f64], y: &[f64], scalars: &[(&str, &[f64])], vectors: &[(&str
         let at = append_array(&mut data, v.len(), v.iter().map(|a| a.to_le_bytes()));
         array(&mut xml, "Float64", name, 1, at);
     }
-    for (name, vx, vy) in vectors {
-        let at = append_array(&mut data, 3 * vx.len(), xyz(vx, vy));
+    for (name, v) in vectors {
+        let at = append_array(&mut data, 3 * v[0].len(), xyz(*v));
         array(&mut xml, "Float64", name, 3, at);
     }
     xml.push_str("</PointData>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_");
@@ -224,8 +234,8 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("cosim-vtu-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let (bin, asc) = (dir.join("b.vtu"), dir.join("a.vtu"));
-        write_vtu(&bin, VtkFormat::Binary, &x, &y, &[("pressure", &p)], &[("velocity", &vx, &vy)]).unwrap();
-        write_vtu(&asc, VtkFormat::Ascii, &x, &y, &[("pressure", &p)], &[("velocity", &vx, &vy)]).unwrap();
+        write_vtu(&bin, VtkFormat::Binary, [&x, &y, &[]], &[("pressure", &p)], &[("velocity", [&vx, &vy, &[]])]).unwrap();
+        write_vtu(&asc, VtkFormat::Ascii, [&x, &y, &[]], &[("pressure", &p)], &[("velocity", [&vx, &vy, &[]])]).unwrap();
         let arrays = read_binary(&std::fs::read(&bin).unwrap());
         let names: Vec<&str> = arrays.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names, ["", "connectivity", "offsets", "types", "pressure", "velocity"]);

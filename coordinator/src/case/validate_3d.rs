@@ -1,0 +1,117 @@
+//! The checks of a 3-D case (a 6-number domain): boxes where a 2-D case
+//! has rectangles, a z in every point, and a fluid the 3-D solvers serve.
+//! A solid section is checked by the solid's own Describe at the run (a
+//! solid that does not serve 3-D is refused there, by name).
+
+use super::validate::{external, motion, probes, run, Checks};
+use super::{err, CaseError, LoadedCase};
+
+/// [x0, y0, z0, x1, y1, z1], finite, with x1 > x0, y1 > y0, z1 > z0.
+fn a_box(ck: &Checks, key: &str, b: &[f64]) -> Result<[f64; 6], CaseError> {
+    let Ok(b) = <[f64; 6]>::try_from(b) else {
+        return Err(err(ck.file, key, format!("a 3-D case's box is [x0, y0, z0, x1, y1, z1], got {} numbers", b.len())));
+    };
+    if !(b.iter().all(|v| v.is_finite()) && b[3] > b[0] && b[4] > b[1] && b[5] > b[2]) {
+        return Err(err(ck.file, key, format!("{b:?} needs finite x1 > x0, y1 > y0 and z1 > z0")));
+    }
+    Ok(b)
+}
+
+fn inside(b: &[f64; 6], d: &[f64; 6]) -> bool {
+    (0..3).all(|k| b[k] >= d[k] && b[k + 3] <= d[k + 3])
+}
+
+fn box_in(ck: &Checks, key: &str, b: &[f64], d: &[f64; 6], what: &str) -> Result<[f64; 6], CaseError> {
+    let b = a_box(ck, key, b)?;
+    if inside(&b, d) {
+        Ok(b)
+    } else {
+        Err(err(ck.file, key, format!("{b:?} lies outside the {what} {d:?}")))
+    }
+}
+
+pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
+    let c = &lc.case;
+    let ck = Checks { file: &lc.path };
+    if let Some(n) = &c.name {
+        ck.plain_name("name", n, "names the output files")?;
+    }
+    if let Some(g) = c.gravity.as_ref().filter(|g| g.len() != 3) {
+        return Err(err(&lc.path, "gravity", format!("a 3-D case's gravity is [gx, gy, gz], got {} numbers", g.len())));
+    }
+    let g = c.gravity();
+    if !(g.iter().all(|g| g.is_finite()) && (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() <= 1e3) {
+        return Err(err(&lc.path, "gravity", format!("must be finite with |g| <= 1e3 m/s^2, got {g:?}")));
+    }
+    let domain = a_box(&ck, "domain", &c.domain)?;
+    run(&ck, lc)?;
+    let Some(fl) = &c.fluid else {
+        return Err(err(&lc.path, "fluid", "a 3-D case needs a [fluid] section"));
+    };
+    ck.positive("fluid.dp", fl.dp)?;
+    if let Some(cfg) = super::contract::fluid_config(c, None) {
+        for (key, v, r) in cfg.ranges() {
+            ck.within(&format!("fluid.{key}"), v, r)?;
+        }
+    }
+    if fl.kernel_correction && fl.pair_sweep != super::PairSweep::Symmetric {
+        return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
+    }
+    if fl.blocks.is_empty() {
+        return Err(err(ck.file, "fluid.blocks", "needs at least one fluid box"));
+    }
+    let tank = match &fl.tank {
+        Some(t) => {
+            ck.positive("fluid.tank.width", t.width)?;
+            ck.positive("fluid.tank.breadth", t.breadth.ok_or_else(|| err(ck.file, "fluid.tank.breadth", "a 3-D tank needs its breadth (along y)"))?)?;
+            ck.positive("fluid.tank.height", t.height)?;
+            if t.layers == Some(0) {
+                return Err(err(ck.file, "fluid.tank.layers", "must be at least 1"));
+            }
+            if !t.origin.is_empty() && t.origin.len() != 3 {
+                return Err(err(ck.file, "fluid.tank.origin", format!("a 3-D tank's origin is [x, y, z], got {} numbers", t.origin.len())));
+            }
+            let o = t.origin_at(3);
+            Some([o[0], o[1], o[2], o[0] + t.width, o[1] + t.breadth.unwrap_or(0.0), o[2] + t.height])
+        }
+        None => None,
+    };
+    let mut laid = Vec::new();
+    for (k, b) in fl.blocks.iter().enumerate() {
+        let key = format!("fluid.blocks[{k}]");
+        let b = box_in(&ck, &key, b, &domain, "domain")?;
+        let across: Vec<usize> = (0..3).map(|a| sph::lattice::cells_across(b[a + 3] - b[a], fl.dp)).collect();
+        if across.iter().any(|&n| n < 2) {
+            return Err(err(ck.file, "fluid.dp", format!("{} puts {} x {} x {} particles in {key} {b:?}: a block needs at least 2 across each way (use a smaller dp)", cosim_proto::bounds::shown(fl.dp), across[0], across[1], across[2])));
+        }
+        if let Some(t) = &tank {
+            if !inside(&b, t) {
+                return Err(err(ck.file, &key, format!("{b:?} lies outside the tank {t:?}")));
+            }
+        }
+        laid.push(b);
+    }
+    for (k, w) in fl.walls.iter().enumerate() {
+        let key = format!("fluid.walls[{k}]");
+        let Some(b) = w.boxed() else {
+            return Err(err(ck.file, &key, "a 3-D case's wall is a box [x0, y0, z0, x1, y1, z1]"));
+        };
+        laid.push(box_in(&ck, &key, b, &domain, "domain")?);
+    }
+    if let Some(m) = &fl.motion {
+        motion(&ck, "fluid.motion", m)?;
+    }
+    for (k, w) in fl.moving_walls.iter().enumerate() {
+        let key = format!("fluid.moving_walls[{k}]");
+        let Some(b) = w.shape.boxed() else {
+            return Err(err(ck.file, &format!("{key}.shape"), "a 3-D case's moving wall is a box [x0, y0, z0, x1, y1, z1]"));
+        };
+        laid.push(box_in(&ck, &format!("{key}.shape"), b, &domain, "domain")?);
+        motion(&ck, &format!("{key}.motion"), &w.motion)?;
+    }
+    let aabb = |b: &[f64; 6]| sph::lattice::Aabb { lo: [b[0], b[1], b[2]], hi: [b[3], b[4], b[5]] };
+    let laid: Vec<_> = laid.iter().map(aabb).collect();
+    sph::lattice::check_box_size(&aabb(&domain), &laid, fl.dp).map_err(|e| err(ck.file, "fluid.dp", e))?;
+    external(lc)?;
+    probes(&ck, lc)
+}
