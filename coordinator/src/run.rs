@@ -100,7 +100,11 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
             p.adopt_name(&d.name);
             p.identity.version = d.version.clone();
         }
-        negotiated = capabilities::negotiate(case, d.as_ref(), p.name()).map_err(|(key, reason)| format!("{}: {key}: {reason}", lc.path.display()))?;
+        negotiated = capabilities::negotiate(case, d.as_ref(), p.name()).map_err(|(key, reason)| {
+            // The case asks what this solid does not do: a bad case for it (exit 2).
+            sum.exit = Exit::Refused;
+            format!("{}: {key}: {reason}", lc.path.display())
+        })?;
     }
     let mut stable = Stable { fluid: f64::INFINITY, solid: f64::INFINITY };
     let solid_cfg = contract::solid_config(case, described.as_ref().map_or(0.0, |d| d.kernel_support), negotiated.tlsph).map(|mut c| {

@@ -385,6 +385,8 @@ DESCRIPTION = pb.SolidDescription(
     stress_models=[pb.STRESS_MODEL_PAPER_HOOKE_ALMANSI, pb.STRESS_MODEL_ST_VENANT_KIRCHHOFF, pb.STRESS_MODEL_NEO_HOOKEAN],
     plane_stress=True,
     plane_strain=True,
+    # A beam in the plane: 2-D only (3.0), so a 3-D case is refused on it.
+    dimensions=[2],
 )
 
 

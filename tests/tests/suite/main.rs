@@ -23,4 +23,5 @@ mod other_solids;
 mod signals;
 mod stress;
 mod sweep;
+mod three_d;
 mod tls;

@@ -44,6 +44,30 @@ fn a_case_needing_what_the_solver_lacks_is_refused_by_key() {
     let o = run_case("elastic_gate.toml", &out, &["run.end_time=0.01", "solid.damping=1", beam.as_str()]);
     assert!(!o.status.success());
     assert!(text(&o).contains("elastic_gate.toml: solid.damping: python-beam does not take damping"), "{}", text(&o));
+    assert_eq!(o.status.code(), Some(2), "a case the solver cannot run is refused as a bad case");
+}
+
+/// A 3-D case with a solid: a solid whose Describe does not list 3 among
+/// its dimensions (the Python beam, the built-in TLSPH for now) is refused
+/// with exit 2, by key, before anything is configured.
+#[test]
+fn a_2d_only_solid_is_refused_on_a_3d_case() {
+    let dir = tmp("h3-solid");
+    let case = dir.join("h3s.toml");
+    let text3 = std::fs::read_to_string(repo().join("cases/hydrostatic_3d.toml")).unwrap().replace("name = \"hydrostatic_3d\"", "name = \"h3s\"");
+    let solid = "\n[solid]\ndp = 0.02\nbodies = [{ rect = [0.1, 0.0, 0.12, 0.1], rho0 = 1100.0, youngs_modulus = 1.0e6, poisson_ratio = 0.4 }]\nclamps = [[0.09, -0.05, 0.13, 0.0]]\n";
+    std::fs::write(&case, text3 + solid).unwrap();
+    let beam = python_beam();
+    for (extra, who, key) in [(None, "solid-server", "solid.solver"), (Some(beam.as_str()), "python-beam", "external.solid")] {
+        let mut args = vec!["run".to_string(), case.display().to_string(), "--out".into(), dir.join("out").display().to_string()];
+        if let Some(e) = extra {
+            args.extend(["--set".to_string(), e.to_string()]);
+        }
+        let o = cosim().args(&args).output().unwrap();
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{t}");
+        assert!(t.contains(&format!("h3s.toml: {key}: {who} serves 2-D only")), "{t}");
+    }
 }
 
 /// A run on the finite-element solid is replayed on it (the log names the
