@@ -22,7 +22,8 @@ def parts(run):
         next(f)
         for line in f:
             c = line.split(";")
-            times[int(c[0])] = float(c[1])
+            if len(c) > 1:
+                times[int(c[0])] = float(c[1])
     for path in sorted(glob.glob(os.path.join(run, "data", "PartCsv_*.csv"))):
         k = int(os.path.basename(path)[8:12])
         if k in times:

@@ -177,6 +177,8 @@ impl ProbeSpec {
     /// (validation keeps commas and quotes out of names and labels), so that
     /// any CSV reader splits it as the data.
     pub fn header(&self) -> String {
-        format!("{}: {} at x={} y={}", self.name, self.quantity(), self.x, self.y)
+        // (A 2-D probe's z is 0, as validation holds it: its header is as it was.)
+        let z = if self.z != 0.0 { format!(" z={}", self.z) } else { String::new() };
+        format!("{}: {} at x={} y={}{z}", self.name, self.quantity(), self.x, self.y)
     }
 }
