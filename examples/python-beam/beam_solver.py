@@ -3,7 +3,9 @@
 Euler-Bernoulli cantilever (Hermite elements, Newmark's average
 acceleration), served as cosim.v1.SolidSolver.
 
-It takes one rectangular body clamped at one end of its long axis, and
+It is two-dimensional (its Describe lists the dimensions [2], so cosim
+refuses a 3-D case on it). It takes one rectangular body clamped at one
+end of its long axis, and
 shows every duty of a solid solver: the health service, the LISTENING line,
 the run's token, the stdin watch, Describe, Configure with its refusals,
 Advance (unary and streamed), the coupling particles' kinematics with the
