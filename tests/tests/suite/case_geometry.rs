@@ -52,7 +52,7 @@ fn a_tank_has_the_wall_layers_the_fluid_describes() {
         let walls = &cfg.wall_blocks[fl.walls.len()..];
         assert_eq!(walls.len(), 3);
         let thick = layers as f64 * fl.dp;
-        assert!((walls[0].x1 - walls[0].x0 - thick).abs() < 1e-12 && walls[0].x1 == tank.origin[0], "{kernel}: {:?}", walls[0]);
-        assert!((walls[2].y1 - walls[2].y0 - thick).abs() < 1e-12 && walls[2].y1 == tank.origin[1], "{kernel}: {:?}", walls[2]);
+        assert!((walls[0].x1 - walls[0].x0 - thick).abs() < 1e-12 && walls[0].x1 == tank.origin_at(2)[0], "{kernel}: {:?}", walls[0]);
+        assert!((walls[2].y1 - walls[2].y0 - thick).abs() < 1e-12 && walls[2].y1 == tank.origin_at(2)[1], "{kernel}: {:?}", walls[2]);
     }
 }
