@@ -96,12 +96,12 @@ impl<const D: usize> PairInputs<'_, D> {
     /// Particle i's position.
     #[inline(always)]
     pub fn pos(&self, i: usize) -> [f64; D] {
-        std::array::from_fn(|k| self.x[k][i])
+        sph::math::at(self.x, i)
     }
     /// Particle i's velocity.
     #[inline(always)]
     pub fn vel(&self, i: usize) -> [f64; D] {
-        std::array::from_fn(|k| self.v[k][i])
+        sph::math::at(self.v, i)
     }
     /// (v_i - v_j) . d for particle i's velocity `vi`.
     #[inline(always)]

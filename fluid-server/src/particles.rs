@@ -107,13 +107,13 @@ impl<const D: usize> Particles<D> {
     /// Particle i's position.
     #[inline(always)]
     pub fn pos(&self, i: usize) -> [f64; D] {
-        std::array::from_fn(|k| self.x[k][i])
+        sph::math::at(sph::math::slices(&self.x), i)
     }
 
     /// Particle i's velocity.
     #[inline(always)]
     pub fn vel(&self, i: usize) -> [f64; D] {
-        std::array::from_fn(|k| self.v[k][i])
+        sph::math::at(sph::math::slices(&self.v), i)
     }
 
     /// Refreshes `pair_mass`, `p_rho2` and `volume` from the current
