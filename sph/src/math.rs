@@ -10,12 +10,6 @@
 /// A point or vector in `D` dimensions.
 pub type Vector<const D: usize> = [f64; D];
 
-/// A `D` x `D` matrix, row by row.
-pub type Matrix<const D: usize> = [[f64; D]; D];
-
-/// The dimensions a solver of this project runs in.
-pub const DIMS: [usize; 2] = [2, 3];
-
 /// a . b
 #[inline(always)]
 pub fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
@@ -38,12 +32,6 @@ pub fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
     std::array::from_fn(|k| a[k] - b[k])
 }
 
-/// s a
-#[inline(always)]
-pub fn scale<const D: usize>(s: f64, a: &[f64; D]) -> [f64; D] {
-    std::array::from_fn(|k| s * a[k])
-}
-
 /// The `D` component arrays of particle positions (or velocities), one
 /// `Vec<f64>` per axis.
 pub type Coords<const D: usize> = [Vec<f64>; D];
@@ -58,10 +46,4 @@ pub fn slices<const D: usize>(c: &[Vec<f64>; D]) -> [&[f64]; D] {
 #[inline(always)]
 pub fn at<const D: usize>(c: [&[f64]; D], i: usize) -> [f64; D] {
     std::array::from_fn(|k| c[k][i])
-}
-
-/// The volume of a cube of side dp (an area in 2-D).
-#[inline]
-pub fn cell_volume<const D: usize>(dp: f64) -> f64 {
-    dp.powi(D as i32)
 }

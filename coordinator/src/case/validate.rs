@@ -278,16 +278,7 @@ fn implicit(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
 
 fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(fl) = &lc.case.fluid else { return Ok(()) };
-    ck.positive("fluid.dp", fl.dp)?;
-    // The numbers the fluid bounds, by the case keys of the same names.
-    if let Some(cfg) = super::contract::fluid_config(&lc.case, None) {
-        for (key, v, r) in cfg.ranges() {
-            ck.within(&format!("fluid.{key}"), v, r)?;
-        }
-    }
-    if fl.kernel_correction && fl.pair_sweep != PairSweep::Symmetric {
-        return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
-    }
+    fluid_numbers(ck, lc, fl)?;
     if fl.blocks.is_empty() {
         return Err(err(ck.file, "fluid.blocks", "needs at least one fluid rectangle"));
     }
@@ -356,6 +347,21 @@ fn fluid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         }
         ck.region(&format!("{key}.shape"), &w.shape, Some(&domain))?;
         motion(ck, &format!("{key}.motion"), &w.motion)?;
+    }
+    Ok(())
+}
+
+/// The fluid's numbers, in either dimension: dp, the ranges the fluid
+/// bounds (by the case keys of the same names), the correction's sweep.
+pub(super) fn fluid_numbers(ck: &Checks, lc: &LoadedCase, fl: &super::Fluid) -> Result<(), CaseError> {
+    ck.positive("fluid.dp", fl.dp)?;
+    if let Some(cfg) = super::contract::fluid_config(&lc.case, None) {
+        for (key, v, r) in cfg.ranges() {
+            ck.within(&format!("fluid.{key}"), v, r)?;
+        }
+    }
+    if fl.kernel_correction && fl.pair_sweep != PairSweep::Symmetric {
+        return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! A solid section is checked by the solid's own Describe at the run (a
 //! solid that does not serve 3-D is refused there, by name).
 
-use super::validate::{external, motion, probes, run, Checks};
+use super::validate::{external, fluid_numbers, motion, probes, run, Checks};
 use super::{err, CaseError, LoadedCase};
 
 /// [x0, y0, z0, x1, y1, z1], finite, with x1 > x0, y1 > y0, z1 > z0.
@@ -48,15 +48,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(fl) = &c.fluid else {
         return Err(err(&lc.path, "fluid", "a 3-D case needs a [fluid] section"));
     };
-    ck.positive("fluid.dp", fl.dp)?;
-    if let Some(cfg) = super::contract::fluid_config(c, None) {
-        for (key, v, r) in cfg.ranges() {
-            ck.within(&format!("fluid.{key}"), v, r)?;
-        }
-    }
-    if fl.kernel_correction && fl.pair_sweep != super::PairSweep::Symmetric {
-        return Err(err(ck.file, "fluid.kernel_correction", "needs fluid.pair_sweep = \"symmetric\" (the gather has no pass for the correction matrices)"));
-    }
+    fluid_numbers(&ck, lc, fl)?;
     if fl.blocks.is_empty() {
         return Err(err(ck.file, "fluid.blocks", "needs at least one fluid box"));
     }
