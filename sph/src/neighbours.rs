@@ -12,6 +12,12 @@
 //! plane of rows). The pair sweep's bands are slabs of planes along that
 //! last axis: a band's pairs reach only the next band, which is what a split
 //! of the grid over processes by slabs with a one-band halo needs.
+//!
+//! An axis but the last may be periodic (`with_periods`): its cells then tile
+//! the period exactly, a search window that runs past a face continues at
+//! the other with the point shifted by a period, and every pair is found at
+//! its nearest image. (The last axis carries the sweep's bands, and so stays
+//! bounded: a band's pairs reach only the band above.)
 
 use rayon::prelude::*;
 
@@ -19,7 +25,10 @@ use rayon::prelude::*;
 pub struct CellGrid<const D: usize> {
     origin: [f64; D],
     cell: f64,
-    inv_cell: f64,
+    /// 1 / cell width at each level (a periodic level's cells tile its period).
+    inv_cell: [f64; 3],
+    /// The period of each level (0: bounded).
+    period: [f64; 3],
     /// Cells scanned on each side of a point's own cell (support = span * cell).
     span: usize,
     /// Cells along the three levels: [nx, ny, nz] in 3-D, [nx, 1, ny] in 2-D.
@@ -87,19 +96,37 @@ impl<const D: usize> CellGrid<D> {
     /// instead of 9 (5^3 of 15.6 support^3 instead of 27 in 3-D), so fewer
     /// candidates are tested and rejected.
     pub fn with_span(lo: [f64; D], hi: [f64; D], support: f64, span: usize) -> Self {
+        Self::with_periods(lo, hi, support, span, [false; D])
+    }
+
+    /// As `with_span`, with the axes flagged in `periodic` repeating over
+    /// [lo, hi) (`Periods`): along each, the period split into the fewest
+    /// cells at least support / span wide, and at least 2 span + 1 of them
+    /// (a period over 2.5 supports for span 2), so that a window never meets
+    /// a cell twice. Not the last axis (the bands').
+    pub fn with_periods(lo: [f64; D], hi: [f64; D], support: f64, span: usize, periodic: [bool; D]) -> Self {
         assert!(D == 2 || D == 3, "a cell grid is 2-D or 3-D");
         let span = span.max(1);
         let cell = support / span as f64;
         assert!(cell > 0.0 && (0..D).all(|a| hi[a] >= lo[a]));
-        let mut n = [1usize; 3];
+        assert!(!periodic[D - 1], "the last axis carries the bands: it cannot be periodic");
+        let (mut n, mut inv_cell, mut period) = ([1usize; 3], [1.0 / cell; 3], [0.0; 3]);
         for a in 0..D {
-            n[level_of(D, a)] = (((hi[a] - lo[a]) / cell).floor() as usize + 1).max(1);
+            let (l, len) = (level_of(D, a), hi[a] - lo[a]);
+            if periodic[a] {
+                n[l] = (len / cell).floor() as usize;
+                assert!(n[l] > 2 * span, "a period of {len} holds {} cells of {cell}: at least {} needed", n[l], 2 * span + 1);
+                (inv_cell[l], period[l]) = (n[l] as f64 / len, len);
+            } else {
+                n[l] = ((len / cell).floor() as usize + 1).max(1);
+            }
         }
         let nc = n[0] * n[1] * n[2];
         CellGrid {
             origin: lo,
             cell,
-            inv_cell: 1.0 / cell,
+            inv_cell,
+            period,
             span,
             n,
             cell_start: vec![0; nc + 1],
@@ -114,8 +141,8 @@ impl<const D: usize> CellGrid<D> {
 
     /// Becomes a copy of `o` in the buffers it has (a retake's rewind).
     pub fn copy_from(&mut self, o: &CellGrid<D>) {
-        let CellGrid { origin, cell, inv_cell, span, n, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
-        (self.origin, self.cell, self.inv_cell, self.span, self.n) = (*origin, *cell, *inv_cell, *span, *n);
+        let CellGrid { origin, cell, inv_cell, period, span, n, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
+        (self.origin, self.cell, self.inv_cell, self.period, self.span, self.n) = (*origin, *cell, *inv_cell, *period, *span, *n);
         for (d, s) in [
             (&mut self.cell_start, cell_start),
             (&mut self.sorted, sorted),
@@ -196,6 +223,37 @@ impl<const D: usize> CellGrid<D> {
         GridShape { origin: self.origin, inv_cell: self.inv_cell, n: self.n }
     }
 
+    /// The cells `from..=to` (signed) at level l as at most two runs within
+    /// the grid: a bounded level clips them; a periodic one continues past a
+    /// face at the other, with the shift s the point takes there (p - s is
+    /// the point's image beside those cells: +L past the top, -L below 0).
+    #[inline(always)]
+    fn runs(&self, l: usize, from: isize, to: isize) -> Runs {
+        let n = self.n[l] as isize;
+        let mut r = Runs { len: 0, run: [(0, 0, 0.0); 2] };
+        let mut push = |lo: isize, hi: isize, s: f64| {
+            if lo <= hi {
+                r.run[r.len] = (lo as usize, hi as usize, s);
+                r.len += 1;
+            }
+        };
+        if self.period[l] > 0.0 {
+            push(from.max(-n) + n, (-1).min(to) + n, -self.period[l]);
+            push(from.max(0), to.min(n - 1), 0.0);
+            push(from.max(n) - n, to.min(2 * n - 1) - n, self.period[l]);
+        } else {
+            push(from.max(0), to.min(n - 1), 0.0);
+        }
+        r
+    }
+
+    /// p - s for the shifts of the runs at levels (x, y, z): the point's
+    /// image (p itself, bit for bit, where every shift is 0).
+    #[inline(always)]
+    fn image(p: [f64; D], s: [f64; 3]) -> [f64; D] {
+        std::array::from_fn(|a| p[a] - s[level_of(D, a)])
+    }
+
     /// Particle indices in cell order (a permutation that makes storage cell-ordered).
     pub fn sorted_indices(&self) -> &[u32] {
         &self.sorted
@@ -207,28 +265,16 @@ impl<const D: usize> CellGrid<D> {
         (z * self.n[1] + y) * self.n[0]
     }
 
-    /// The cells a search from p scans, per level: lo..=hi, `span` on each
-    /// side of its own cell, within the grid.
-    #[inline]
-    fn window(&self, p: [f64; D]) -> ([usize; 3], [usize; 3]) {
-        let c = self.clone_shape().levels(p);
-        let sp = self.span;
-        (std::array::from_fn(|l| c[l].saturating_sub(sp)), std::array::from_fn(|l| (c[l] + sp).min(self.n[l] - 1)))
-    }
-
     /// Calls `f(j, d, r2)` for every particle j with r2 = |p - x_j|^2 < r2max,
-    /// where d = p - x_j. `r2max` must not exceed (span * cell size)^2.
+    /// where d = p - x_j (at j's nearest image along a periodic axis).
+    /// `r2max` must not exceed (span * cell size)^2.
     #[inline]
     pub fn for_each_neighbour<F: FnMut(usize, [f64; D], f64)>(&self, p: [f64; D], r2max: f64, pos: [&[f64]; D], mut f: F) {
-        let (lo, hi) = self.window(p);
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
-                let row = self.row(z, y);
-                let a = self.cell_start[row + lo[0]] as usize;
-                let b = self.cell_start[row + hi[0] + 1] as usize;
-                scan(&self.sorted[a..b], p, r2max, pos, &mut f);
-            }
-        }
+        self.for_each_window_row(p, |q, row, x0, x1| {
+            let a = self.cell_start[row + x0] as usize;
+            let b = self.cell_start[row + x1 + 1] as usize;
+            scan(&self.sorted[a..b], q, r2max, pos, &mut f);
+        });
     }
 
     /// As `for_each_neighbour`, over the particles with index below the
@@ -238,14 +284,33 @@ impl<const D: usize> CellGrid<D> {
     /// group.
     #[inline]
     pub fn for_each_neighbour_below<F: FnMut(usize, [f64; D], f64)>(&self, p: [f64; D], r2max: f64, pos: [&[f64]; D], mut f: F) {
-        let (lo, hi) = self.window(p);
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
-                let row = self.row(z, y);
-                for c in row + lo[0]..=row + hi[0] {
-                    let a = self.cell_start[c] as usize;
-                    let b = self.first_end[c] as usize;
-                    scan(&self.sorted[a..b], p, r2max, pos, &mut f);
+        self.for_each_window_row(p, |q, row, x0, x1| {
+            for c in row + x0..=row + x1 {
+                let a = self.cell_start[c] as usize;
+                let b = self.first_end[c] as usize;
+                scan(&self.sorted[a..b], q, r2max, pos, &mut f);
+            }
+        });
+    }
+
+    /// The window a search from p scans, `span` cells on each side of its
+    /// own at each level, as runs of cells along rows: `f(q, row, x0, x1)`
+    /// for the cells x0..=x1 of the row starting at cell `row`, with q the
+    /// point's image beside them. Planes, then rows, bottom to top.
+    #[inline(always)]
+    fn for_each_window_row(&self, p: [f64; D], mut f: impl FnMut([f64; D], usize, usize, usize)) {
+        let c = self.clone_shape().levels(p);
+        let sp = self.span as isize;
+        let [rx, ry, rz] = std::array::from_fn::<Runs, 3, _>(|l| self.runs(l, c[l] as isize - sp, c[l] as isize + sp));
+        for &(z0, z1, sz) in rz.runs() {
+            for z in z0..=z1 {
+                for &(y0, y1, sy) in ry.runs() {
+                    for y in y0..=y1 {
+                        let row = self.row(z, y);
+                        for &(x0, x1, sx) in rx.runs() {
+                            f(Self::image(p, [sx, sy, sz]), row, x0, x1);
+                        }
+                    }
                 }
             }
         }
@@ -286,21 +351,25 @@ impl<const D: usize> CellGrid<D> {
     /// the other bands do, and every pair is visited once over all bands, in
     /// a fixed order. `r2max` must not exceed (span * cell size)^2.
     pub fn sweep_band<V: PairVisitor<D>>(&self, k: usize, r2max: f64, pos: [&[f64]; D], v: &mut V) {
-        let ([n0, n1, n2], sp) = (self.n, self.span);
+        let ([_, n1, n2], sp) = (self.n, self.span);
+        let spi = sp as isize;
         let mut batch = Batch::<D>::new();
         let z1 = ((k + 1) * sp).min(n2);
         for z in k * sp..z1 {
             let z_up = (z + sp).min(n2 - 1);
             for y in 0..n1 {
-                let (y_lo, y_up) = (y.saturating_sub(sp), (y + sp).min(n1 - 1));
+                let yi = y as isize;
+                // The rows above in the plane, and those around y in the planes above.
+                let (above, around) = (self.runs(1, yi + 1, yi + spi), self.runs(1, yi - spi, yi + spi));
                 let row = self.row(z, y);
-                for cx in 0..n0 {
+                for cx in 0..self.n[0] {
                     let c = row + cx;
                     let (s, fe, e) = (self.cell_start[c] as usize, self.first_end[c] as usize, self.cell_start[c + 1] as usize);
                     if s == e {
                         continue;
                     }
-                    let (x_lo, x_hi) = (cx.saturating_sub(sp), (cx + sp).min(n0 - 1));
+                    let xi = cx as isize;
+                    let (ahead, xs) = (self.runs(0, xi + 1, xi + spi), self.runs(0, xi - spi, xi + spi));
                     for pa in s..e {
                         let a = self.sorted[pa] as usize;
                         let pa_x: [f64; D] = std::array::from_fn(|ax| pos[ax][a]);
@@ -308,45 +377,59 @@ impl<const D: usize> CellGrid<D> {
                         // a's candidates, range by range, into one batch (a
                         // second only if they overflow it), so that its pairs
                         // run as one loop: one loop exit per particle to
-                        // mispredict, not one per range.
-                        let visit = |lo: usize, hi: usize, v: &mut V, own: &mut V::Own, batch: &mut Batch<D>| {
+                        // mispredict, not one per range. q: a's image
+                        // beside the range.
+                        let visit = |lo: usize, hi: usize, q: [f64; D], v: &mut V, own: &mut V::Own, batch: &mut Batch<D>| {
                             for (chunk, js) in self.sorted[lo..hi].chunks(BATCH).enumerate() {
                                 if batch.n + js.len() > BATCH_CAP {
                                     batch.flush(v, own);
                                 }
-                                batch.filter(lo + chunk * BATCH, js, pa_x, r2max, pos);
+                                batch.filter(lo + chunk * BATCH, js, q, r2max, pos);
                             }
                         };
-                        if pa < fe {
-                            // A leading (fluid) particle meets everything:
-                            // the rest of its row, the rows above in its
-                            // plane, the planes above.
-                            visit(pa + 1, self.cell_start[row + x_hi + 1] as usize, v, &mut own, &mut batch);
-                            for yy in y + 1..=y_up {
-                                let r = self.row(z, yy);
-                                visit(self.cell_start[r + x_lo] as usize, self.cell_start[r + x_hi + 1] as usize, v, &mut own, &mut batch);
+                        // Each run of cells of a row, as the leading (fluid)
+                        // particle a meets them (all of each cell) or as a
+                        // dummy does (each cell's leading group only).
+                        let dummy = pa >= fe;
+                        let cells = |r: usize, x0: usize, x1: usize, q: [f64; D], v: &mut V, own: &mut V::Own, batch: &mut Batch<D>| {
+                            if dummy {
+                                for cc in r + x0..=r + x1 {
+                                    visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, q, v, own, batch);
+                                }
+                            } else {
+                                visit(self.cell_start[r + x0] as usize, self.cell_start[r + x1 + 1] as usize, q, v, own, batch);
                             }
-                            for zz in z + 1..=z_up {
-                                for yy in y_lo..=y_up {
-                                    let r = self.row(zz, yy);
-                                    visit(self.cell_start[r + x_lo] as usize, self.cell_start[r + x_hi + 1] as usize, v, &mut own, &mut batch);
+                        };
+                        // Its own row: the rest of its cell (for a dummy, the
+                        // leading group comes before it: nothing), then the
+                        // cells ahead; the unshifted run ahead joins the
+                        // cell's rest in one range.
+                        let mut runs_ahead = ahead.runs();
+                        if !dummy {
+                            match runs_ahead.first() {
+                                Some(&(x0, x1, sx)) if sx == 0.0 && x0 == cx + 1 => {
+                                    visit(pa + 1, self.cell_start[row + x1 + 1] as usize, pa_x, v, &mut own, &mut batch);
+                                    runs_ahead = &runs_ahead[1..];
+                                }
+                                _ => visit(pa + 1, e, pa_x, v, &mut own, &mut batch),
+                            }
+                        }
+                        for &(x0, x1, sx) in runs_ahead {
+                            cells(row, x0, x1, Self::image(pa_x, [sx, 0.0, 0.0]), v, &mut own, &mut batch);
+                        }
+                        for &(y0, y1, sy) in above.runs() {
+                            for yy in y0..=y1 {
+                                for &(x0, x1, sx) in xs.runs() {
+                                    cells(self.row(z, yy), x0, x1, Self::image(pa_x, [sx, sy, 0.0]), v, &mut own, &mut batch);
                                 }
                             }
-                        } else {
-                            // A dummy meets the leading group of each cell only
-                            // (in its own cell, those come before it).
-                            let leading = |r: usize, lo: usize, v: &mut V, own: &mut V::Own, batch: &mut Batch<D>| {
-                                for cc in r + lo..=r + x_hi {
-                                    visit(self.cell_start[cc] as usize, self.first_end[cc] as usize, v, own, batch);
-                                }
-                            };
-                            leading(row, cx + 1, v, &mut own, &mut batch);
-                            for yy in y + 1..=y_up {
-                                leading(self.row(z, yy), x_lo, v, &mut own, &mut batch);
-                            }
-                            for zz in z + 1..=z_up {
-                                for yy in y_lo..=y_up {
-                                    leading(self.row(zz, yy), x_lo, v, &mut own, &mut batch);
+                        }
+                        for zz in z + 1..=z_up {
+                            for &(y0, y1, sy) in around.runs() {
+                                for yy in y0..=y1 {
+                                    for &(x0, x1, sx) in xs.runs() {
+                                        cells(self.row(zz, yy), x0, x1, Self::image(pa_x, [sx, sy, 0.0]), v, &mut own, &mut batch);
+                                    }
                                 }
                             }
                         }
@@ -444,8 +527,22 @@ fn scan<const D: usize, F: FnMut(usize, [f64; D], f64)>(js: &[u32], p: [f64; D],
 #[derive(Clone, Copy)]
 struct GridShape<const D: usize> {
     origin: [f64; D],
-    inv_cell: f64,
+    inv_cell: [f64; 3],
     n: [usize; 3],
+}
+
+/// At most two runs of cells along a level, each (first, last, shift).
+#[derive(Clone, Copy)]
+struct Runs {
+    len: usize,
+    run: [(usize, usize, f64); 2],
+}
+
+impl Runs {
+    #[inline(always)]
+    fn runs(&self) -> &[(usize, usize, f64)] {
+        &self.run[..self.len]
+    }
 }
 
 impl<const D: usize> GridShape<D> {
@@ -459,7 +556,7 @@ impl<const D: usize> GridShape<D> {
         let mut l = [0usize; 3];
         for a in 0..D {
             let lv = level_of(D, a);
-            l[lv] = (((p[a] - self.origin[a]) * self.inv_cell) as usize).min(self.n[lv] - 1);
+            l[lv] = (((p[a] - self.origin[a]) * self.inv_cell[lv]) as usize).min(self.n[lv] - 1);
         }
         l
     }
@@ -477,13 +574,18 @@ mod tests {
 
     /// Every check of the search against brute force, for points `x` (one
     /// Vec per axis) in a grid over [lo, hi].
-    fn check_against_brute_force<const D: usize>(x: &[Vec<f64>; D], lo: [f64; D], hi: [f64; D], radius: f64) -> Result<(), TestCaseError> {
+    fn check_against_brute_force<const D: usize>(x: &[Vec<f64>; D], lo: [f64; D], hi: [f64; D], radius: f64, periodic: [bool; D]) -> Result<(), TestCaseError> {
         let n = x[0].len();
         let pos: [&[f64]; D] = std::array::from_fn(|a| x[a].as_slice());
         let pt = |i: usize| -> [f64; D] { std::array::from_fn(|a| x[a][i]) };
-        let dist2 = |i: usize, j: usize| crate::math::norm2(&crate::math::sub(&pt(i), &pt(j)));
+        let periods = crate::Periods::new(lo, hi, periodic);
+        let dist2 = |i: usize, j: usize| crate::math::norm2(&periods.separation(&pt(i), &pt(j)));
         for span in [1, 2, 3] {
-            let mut g = CellGrid::<D>::with_span(lo, hi, radius, span);
+            // (A period must hold 2 span + 1 cells.)
+            if (0..D).any(|a| periodic[a] && (hi[a] - lo[a]) * span as f64 / radius < (2 * span + 1) as f64) {
+                continue;
+            }
+            let mut g = CellGrid::<D>::with_periods(lo, hi, radius, span, periodic);
             g.rebuild(pos);
             let n_first = n / 3;
             let mut gs = g.clone();
@@ -491,7 +593,10 @@ mod tests {
             let r2 = radius * radius;
             for i in 0..n {
                 let mut found = Vec::new();
-                g.for_each_neighbour(pt(i), r2, pos, |j, _, _| found.push(j));
+                g.for_each_neighbour(pt(i), r2, pos, |j, d, r2| {
+                    assert_eq!((d, r2), (periods.separation(&pt(i), &pt(j)), crate::math::norm2(&d)));
+                    found.push(j)
+                });
                 found.sort();
                 let brute: Vec<usize> = (0..n).filter(|&j| dist2(i, j) < r2).collect();
                 prop_assert_eq!(found, brute);
@@ -508,7 +613,7 @@ mod tests {
             }
             // The band sweep: every pair once (but two past n_first), b in
             // band k or k + 1, positions consistent with the indices.
-            let mut pairs = sweep_pairs(&gs, r2, pos);
+            let mut pairs = sweep_pairs(&gs, r2, pos, periods);
             let m = pairs.len();
             pairs.sort();
             pairs.dedup();
@@ -534,7 +639,15 @@ mod tests {
         fn matches_brute_force(pts in proptest::collection::vec((-0.4f64..1.4, -0.3f64..1.1), 1..400),
                                radius in 0.01f64..0.3) {
             let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect()];
-            check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius)?;
+            check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius, [false; 2])?;
+        }
+
+        /// The same with x periodic (pairs at their nearest image).
+        #[test]
+        fn matches_brute_force_periodic(pts in proptest::collection::vec((-0.2f64..1.2, -0.3f64..1.1), 1..400),
+                                        radius in 0.01f64..0.45) {
+            let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect()];
+            check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius, [true, false])?;
         }
 
         /// The same in 3-D.
@@ -542,17 +655,25 @@ mod tests {
         fn matches_brute_force_in_3d(pts in proptest::collection::vec((-0.4f64..1.4, -0.3f64..0.8, -0.2f64..0.9), 1..300),
                                      radius in 0.05f64..0.4) {
             let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect(), pts.iter().map(|p| p.2).collect()];
-            check_against_brute_force(&x, [-0.2, -0.1, 0.0], [1.2, 0.6, 0.7], radius)?;
+            check_against_brute_force(&x, [-0.2, -0.1, 0.0], [1.2, 0.6, 0.7], radius, [false; 3])?;
+        }
+
+        /// The same in 3-D with x and y periodic, or y alone.
+        #[test]
+        fn matches_brute_force_in_3d_periodic(pts in proptest::collection::vec((-0.2f64..1.2, -0.1f64..0.6, -0.2f64..0.9), 1..300),
+                                              radius in 0.05f64..0.23, both in proptest::bool::ANY) {
+            let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect(), pts.iter().map(|p| p.2).collect()];
+            check_against_brute_force(&x, [-0.2, -0.1, 0.0], [1.2, 0.6, 0.7], radius, [both, true, false])?;
         }
     }
 
     /// Every band's pairs as (min, max) indices, each band checked by `Collect`.
-    fn sweep_pairs<const D: usize>(g: &CellGrid<D>, r2: f64, x: [&[f64]; D]) -> Vec<(usize, usize)> {
+    fn sweep_pairs<const D: usize>(g: &CellGrid<D>, r2: f64, x: [&[f64]; D], periods: crate::Periods<D>) -> Vec<(usize, usize)> {
         let mut pairs = Vec::new();
         for k in 0..g.n_bands() {
             let (lo, _) = g.band_positions(k);
             let (_, hi) = g.band_positions(k + 1);
-            let mut v = Collect { g, k, lo, hi, x, pairs: &mut pairs };
+            let mut v = Collect { g, k, lo, hi, x, periods, pairs: &mut pairs };
             g.sweep_band(k, r2, x, &mut v);
         }
         pairs
@@ -564,6 +685,7 @@ mod tests {
         lo: usize,
         hi: usize,
         x: [&'a [f64]; D],
+        periods: crate::Periods<D>,
         pairs: &'a mut Vec<(usize, usize)>,
     }
 
@@ -578,13 +700,14 @@ mod tests {
         fn pair(&mut self, own: &mut (usize, usize, usize), pb: usize, b: usize, d: [f64; D], r2: f64) {
             let a = own.1;
             // a's pairs in storage order, after a itself (the order of the
-            // sums, so a change in it would show here).
-            assert!(pb > own.2, "pairs of {a} out of order");
+            // sums, so a change in it would show here); across a periodic
+            // face, the wrapped cells come after the row's own.
+            assert!(self.periods.any || pb > own.2, "pairs of {a} out of order");
             own.2 = pb;
             assert_eq!(r2, crate::math::norm2(&d));
             assert_eq!(self.g.sorted_indices()[pb] as usize, b);
             assert!(pb >= self.lo && pb < self.hi && self.g.band_and_position(b).0 <= self.k + 1);
-            let want: [f64; D] = std::array::from_fn(|ax| self.x[ax][a] - self.x[ax][b]);
+            let want = self.periods.separation(&std::array::from_fn(|ax| self.x[ax][a]), &std::array::from_fn(|ax| self.x[ax][b]));
             assert_eq!(d, want);
             self.pairs.push((a.min(b), a.max(b)));
         }
@@ -604,7 +727,7 @@ mod tests {
         let r2 = 0.1 * 0.1;
         let mut g = CellGrid::with_span([0.0, 0.0], [1.0, 1.0], 0.1, 2);
         g.rebuild_split([&x, &y], n);
-        let mut pairs = sweep_pairs(&g, r2, [&x, &y]);
+        let mut pairs = sweep_pairs(&g, r2, [&x, &y], crate::Periods::default());
         assert_eq!(pairs.len(), n * (n - 1) / 2);
         pairs.sort();
         pairs.dedup();
