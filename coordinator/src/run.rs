@@ -89,6 +89,10 @@ pub async fn configure(lc: &LoadedCase, s: &mut Solvers, sum: &mut RunSummary) -
         if f.is_some_and(|f| !f.moving_walls.is_empty()) && !takes("moving_walls") {
             return Err(format!("{}: fluid.moving_walls: {} does not move walls of their own (its Describe lists the options [{}])", lc.path.display(), p.name(), d.options.join(", ")));
         }
+        if !case.periodic.is_empty() && !takes("periodic") {
+            sum.exit = Exit::Refused;
+            return Err(format!("{}: periodic: {} takes no periodic axes (its Describe lists the options [{}])", lc.path.display(), p.name(), d.options.join(", ")));
+        }
         if series && !takes("moving_walls") {
             return Err(format!("{}: fluid.motion.kind: {} does not take a time-series motion (its Describe lists the options [{}])", lc.path.display(), p.name(), d.options.join(", ")));
         }

@@ -5,7 +5,7 @@
 //! `continuity_band`, the default).
 
 use sph::math::{dot, norm2};
-use sph::{ArtificialViscosity, CellGrid, Kernel, PairVisitor};
+use sph::{ArtificialViscosity, CellGrid, Kernel, PairVisitor, Periods};
 
 /// Constants of the pair loop.
 #[derive(Clone, Copy, Debug)]
@@ -19,11 +19,13 @@ pub struct PairParams<const D: usize> {
     pub delta: f64,
     /// Eq. 6-7 with this h and c and the artificial viscosity's alpha.
     pub viscosity: ArtificialViscosity,
+    /// The periodic axes: a cached pair's separation at its nearest image.
+    pub periods: Periods<D>,
 }
 
 impl<const D: usize> PairParams<D> {
     pub fn new(kernel: Kernel, c: f64, alpha: f64, g: [f64; D], rho0: f64, delta: f64) -> Self {
-        PairParams { kernel, c, g, rho0, delta, viscosity: ArtificialViscosity::new(kernel.h, alpha, c) }
+        PairParams { kernel, c, g, rho0, delta, viscosity: ArtificialViscosity::new(kernel.h, alpha, c), periods: Periods::default() }
     }
 }
 
@@ -146,7 +148,7 @@ pub fn continuity_rate<const D: usize>(i: usize, js: &[u32], gfs: &[f64], inp: &
     let dcoef = prm.rho0 / (prm.c * prm.c);
     for (&j, &gf) in js.iter().zip(gfs) {
         let j = j as usize;
-        let d: [f64; D] = std::array::from_fn(|k| xi[k] - inp.x[k][j]);
+        let d = prm.periods.separation(&xi, &inp.pos(j));
         let vol_j = inp.volume[j];
         div += vol_j * gf * inp.vr(&vi, j, &d);
         if prm.delta > 0.0 && j < inp.n_fluid {
@@ -353,7 +355,7 @@ pub fn momentum_cached_band<const D: usize, G: PairGradient<D>>(inp: &PairInputs
         let mut sum = [0.0; D];
         for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
             let (b, lb) = (b as usize, lb as usize);
-            let d: [f64; D] = std::array::from_fn(|k| xa[k] - inp.x[k][b]);
+            let d = prm.periods.separation(&xa, &inp.pos(b));
             let r2 = norm2(&d);
             let r = grad.displacement(&ga, b, &d);
             let g: [f64; D] = std::array::from_fn(|k| gf * r[k]);
@@ -399,7 +401,7 @@ pub fn continuity_band<const D: usize>(inp: &PairInputs<D>, prm: &PairParams<D>,
         let (mut div, mut diff) = (0.0, 0.0);
         for (&[b, lb], &gf) in idx[start..end].iter().zip(&gfs[start..end]) {
             let (b, lb) = (b as usize, lb as usize);
-            let d: [f64; D] = std::array::from_fn(|k| xa[k] - inp.x[k][b]);
+            let d = prm.periods.separation(&xa, &inp.pos(b));
             let vr = inp.vr(&va, b, &d);
             div += inp.volume[b] * gf * vr;
             if b < nf {

@@ -73,7 +73,7 @@ pub fn pressure_fitted<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &Ce
     let (mut nb, mut ids): (Vec<([f64; D], f64)>, Vec<usize>) = (Vec::new(), Vec::new());
     grid.for_each_neighbour_below(at, k.support() * k.support(), slices(&p.x), |j, _, r2| {
         if j < p.n_fluid {
-            nb.push((std::array::from_fn(|c| p.x[c][j] - at[c]), p.mass[j] / p.rho[j] * k.w_r2(r2)));
+            nb.push((grid.periods().separation(&p.pos(j), &at), p.mass[j] / p.rho[j] * k.w_r2(r2)));
             ids.push(j);
         }
     });

@@ -347,8 +347,13 @@ impl<const D: usize> Fluid<D> {
             }
             let (rho, dr) = (&mut p.rho[..nf], &p.drho);
             rho.par_iter_mut().zip(dr.par_iter()).with_min_len(1024).for_each(|(r, d)| *r += dt * d);
-            for (x, v) in p.x.iter_mut().zip(&p.v) {
-                x[..nf].par_iter_mut().zip(v.par_iter()).with_min_len(1024).for_each(|(x, v)| *x += dt * v);
+            let periods = self.grid.periods();
+            for (k, (x, v)) in p.x.iter_mut().zip(&p.v).enumerate() {
+                if periods.is_periodic(k) {
+                    x[..nf].par_iter_mut().zip(v.par_iter()).with_min_len(1024).for_each(|(x, v)| *x = periods.wrap(k, *x + dt * v));
+                } else {
+                    x[..nf].par_iter_mut().zip(v.par_iter()).with_min_len(1024).for_each(|(x, v)| *x += dt * v);
+                }
             }
         }
         self.t += dt;

@@ -27,8 +27,9 @@ pub struct CellGrid<const D: usize> {
     cell: f64,
     /// 1 / cell width at each level (a periodic level's cells tile its period).
     inv_cell: [f64; 3],
-    /// The period of each level (0: bounded).
+    /// The period of each level (0: bounded), of `periods`' axes.
     period: [f64; 3],
+    periods: crate::Periods<D>,
     /// Cells scanned on each side of a point's own cell (support = span * cell).
     span: usize,
     /// Cells along the three levels: [nx, ny, nz] in 3-D, [nx, 1, ny] in 2-D.
@@ -127,6 +128,7 @@ impl<const D: usize> CellGrid<D> {
             cell,
             inv_cell,
             period,
+            periods: crate::Periods::new(lo, hi, periodic),
             span,
             n,
             cell_start: vec![0; nc + 1],
@@ -141,8 +143,8 @@ impl<const D: usize> CellGrid<D> {
 
     /// Becomes a copy of `o` in the buffers it has (a retake's rewind).
     pub fn copy_from(&mut self, o: &CellGrid<D>) {
-        let CellGrid { origin, cell, inv_cell, period, span, n, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
-        (self.origin, self.cell, self.inv_cell, self.period, self.span, self.n) = (*origin, *cell, *inv_cell, *period, *span, *n);
+        let CellGrid { origin, cell, inv_cell, period, periods, span, n, cell_start, sorted, cell_of, position, cursor, first_end, chunk_sums } = o;
+        (self.origin, self.cell, self.inv_cell, self.period, self.periods, self.span, self.n) = (*origin, *cell, *inv_cell, *period, *periods, *span, *n);
         for (d, s) in [
             (&mut self.cell_start, cell_start),
             (&mut self.sorted, sorted),
@@ -158,6 +160,11 @@ impl<const D: usize> CellGrid<D> {
 
     pub fn cell_size(&self) -> f64 {
         self.cell
+    }
+
+    /// The periodic axes the grid searches across.
+    pub fn periods(&self) -> &crate::Periods<D> {
+        &self.periods
     }
 
     /// Cells along each axis.

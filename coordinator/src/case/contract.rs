@@ -43,10 +43,11 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
     walls.extend(f.walls.iter().filter_map(|w| w.boxed()).map(|b| block(b)));
     if let (Some(t), Some(d)) = (&f.tank, described) {
         let layers = t.layers.map_or(d.wall_layers, |l| l as u32);
+        let periodic = case.is_periodic();
         if case.dim() == 3 {
-            walls.extend(super::geometry::tank_walls_3d(t, f.dp, layers));
+            walls.extend(super::geometry::tank_walls_3d(t, f.dp, layers, [periodic[0], periodic[1]]));
         } else {
-            walls.extend(super::geometry::tank_walls(t, f.dp, layers));
+            walls.extend(super::geometry::tank_walls(t, f.dp, layers, periodic[0]));
         }
     }
     let g = case.gravity();
@@ -90,6 +91,7 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
         penetration_warn_only: c.penetration_warn_only,
         dimension: case.dim() as u32,
         gravity_z: g[2],
+        periodic_axes: case.periodic.iter().map(|&a| u32::from(a)).collect(),
     })
 }
 

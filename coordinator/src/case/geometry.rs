@@ -59,19 +59,25 @@ impl Region {
 
 /// The five walls of an open 3-D tank (a floor under the whole tank, then
 /// the sides at x0 and x1 and those at y0 and y1 between them), `layers`
-/// particle rows thick at spacing dp, outside its interior.
-pub fn tank_walls_3d(t: &Tank, dp: f64, layers: u32) -> [pb::Rect; 5] {
+/// particle rows thick at spacing dp, outside its interior. Along a periodic
+/// axis the tank has no sides, and the others span its interior exactly
+/// (they meet their images across the faces).
+pub fn tank_walls_3d(t: &Tank, dp: f64, layers: u32, periodic: [bool; 2]) -> Vec<pb::Rect> {
     let lt = layers as f64 * dp;
     let o = t.origin_at(3);
     let (w, b, h) = (t.width, t.breadth.unwrap_or(0.0), t.height);
     let bx = |lo: [f64; 3], hi: [f64; 3]| pb::Rect { x0: o[0] + lo[0], y0: o[1] + lo[1], z0: o[2] + lo[2], x1: o[0] + hi[0], y1: o[1] + hi[1], z1: o[2] + hi[2] };
-    [
-        bx([-lt, -lt, -lt], [w + lt, b + lt, 0.0]),
-        bx([-lt, -lt, 0.0], [0.0, b + lt, h]),
-        bx([w, -lt, 0.0], [w + lt, b + lt, h]),
-        bx([0.0, -lt, 0.0], [w, 0.0, h]),
-        bx([0.0, b, 0.0], [w, b + lt, h]),
-    ]
+    let [ex, ey] = periodic.map(|p| if p { 0.0 } else { lt });
+    let mut walls = vec![bx([-ex, -ey, -lt], [w + ex, b + ey, 0.0])];
+    if !periodic[0] {
+        walls.push(bx([-lt, -ey, 0.0], [0.0, b + ey, h]));
+        walls.push(bx([w, -ey, 0.0], [w + lt, b + ey, h]));
+    }
+    if !periodic[1] {
+        walls.push(bx([0.0, -lt, 0.0], [w, 0.0, h]));
+        walls.push(bx([0.0, b, 0.0], [w, b + lt, h]));
+    }
+    walls
 }
 
 impl Tank {
@@ -82,15 +88,20 @@ impl Tank {
 }
 
 /// The three walls of an open tank (left, right, floor), `layers` particle
-/// rows thick at spacing dp, outside its interior.
-pub fn tank_walls(t: &Tank, dp: f64, layers: u32) -> [pb::Rect; 3] {
+/// rows thick at spacing dp, outside its interior; with x periodic, the
+/// floor alone.
+pub fn tank_walls(t: &Tank, dp: f64, layers: u32, x_periodic: bool) -> Vec<pb::Rect> {
     let lt = layers as f64 * dp;
     let o = t.origin_at(2);
     let (x0, y0) = (o[0], o[1]);
-    [
+    let floor = pb::Rect { x0, y0: y0 - lt, x1: x0 + t.width, y1: y0, ..Default::default() };
+    if x_periodic {
+        return vec![floor];
+    }
+    vec![
         pb::Rect { x0: x0 - lt, y0: y0 - lt, x1: x0, y1: y0 + t.height, ..Default::default() },
         pb::Rect { x0: x0 + t.width, y0: y0 - lt, x1: x0 + t.width + lt, y1: y0 + t.height, ..Default::default() },
-        pb::Rect { x0, y0: y0 - lt, x1: x0 + t.width, y1: y0, ..Default::default() },
+        floor,
     ]
 }
 

@@ -33,6 +33,13 @@ pub struct Case {
     /// Domain [x0, y0, x1, y1], or [x0, y0, z0, x1, y1, z1] for a 3-D case
     /// (its six numbers make the case 3-D): a particle leaving it is a blow-up.
     pub domain: Vec<f64>,
+    /// Axes along which the domain repeats: 0 (x) and, in 3-D, 1 (y); never
+    /// the vertical. A particle leaving at one face comes back at the other,
+    /// and particles meet across the faces (a channel, or a slab of a 2-D
+    /// case a few particles thick). The domain's extent along each is a
+    /// whole number of fluid.dp; a tank has no sides along it.
+    #[serde(default)]
+    pub periodic: Vec<Axis>,
     /// How long to run and what to write.
     pub run: Run,
     pub fluid: Option<Fluid>,
@@ -62,6 +69,10 @@ impl Case {
         } else {
             std::array::from_fn(|k| d.get(k).copied().unwrap_or(f64::NAN))
         }
+    }
+    /// Whether each axis (x, y, z) is periodic.
+    pub fn is_periodic(&self) -> [bool; 3] {
+        std::array::from_fn(|a| self.periodic.iter().any(|&p| p as usize == a))
     }
     /// Gravity as three components (z = 0 in 2-D).
     pub fn gravity(&self) -> [f64; 3] {

@@ -141,10 +141,59 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         return Err(err(&lc.path, "fluid/solid", "a case needs a [fluid] or a [solid] section"));
     }
     fluid(&ck, lc)?;
+    periodic(&ck, lc)?;
     solid(&ck, lc)?;
     no_overlaps(&ck, lc)?;
     external(lc)?;
     probes(&ck, lc)
+}
+
+/// The periodic axes (2-D and 3-D): horizontal, each once, in a case of
+/// fluid alone (the solids take none), each a whole number of fluid.dp
+/// long; a tank spans the domain along them (it has no sides there) and
+/// does not move along them. The fluid checks the extent against its
+/// kernel's support.
+pub(super) fn periodic(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let c = &lc.case;
+    if c.periodic.is_empty() {
+        return Ok(());
+    }
+    let (dim, names) = (c.dim(), ["x", "y", "z"]);
+    let mut seen = [false; 3];
+    for &a in &c.periodic {
+        let a = a as usize;
+        if a + 1 >= dim {
+            let horizontal = if dim == 3 { "0 (x) and 1 (y)" } else { "0 (x)" };
+            return Err(err(ck.file, "periodic", format!("axis {a} ({}) cannot be periodic in a {dim}-D case: only {horizontal} can (the vertical carries the pair sweep's bands)", names[a])));
+        }
+        if std::mem::replace(&mut seen[a], true) {
+            return Err(err(ck.file, "periodic", format!("axis {a} ({}) is given twice", names[a])));
+        }
+    }
+    if c.solid.is_some() || c.external.solid.is_some() {
+        return Err(err(ck.file, "periodic", "the solid solvers take no periodic axes: a periodic case is fluid alone"));
+    }
+    let Some(fl) = &c.fluid else { return Ok(()) };
+    let (lo, hi): (Vec<f64>, Vec<f64>) = (c.domain[..dim].to_vec(), c.domain[dim..].to_vec());
+    for &a in &c.periodic {
+        let a = a as usize;
+        let len = hi[a] - lo[a];
+        let cells = len / fl.dp;
+        if (cells - cells.round()).abs() > 1e-6 * cells.max(1.0) {
+            return Err(err(ck.file, "periodic", format!("the domain's extent along {} is {len}, not a whole number of fluid.dp = {} ({cells:.4}): the lattice would not meet its image across the faces", names[a], fl.dp)));
+        }
+        if let Some(t) = &fl.tank {
+            let (o, size) = (t.origin_at(dim)[a], if a == 0 { t.width } else { t.breadth.unwrap_or(0.0) });
+            if (o - lo[a]).abs() > 1e-9 * len || (size - len).abs() > 1e-9 * len {
+                let key = if a == 0 { "fluid.tank.width" } else { "fluid.tank.breadth" };
+                return Err(err(ck.file, key, format!("along the periodic {} the tank spans [{o}, {}], not the domain's [{}, {}]: a periodic tank has no sides there and spans the period", names[a], o + size, lo[a], hi[a])));
+            }
+        }
+        if fl.motion.as_ref().is_some_and(|m| m.axis as usize == a) {
+            return Err(err(ck.file, "fluid.motion.axis", format!("{} is periodic: the tank cannot move along it", names[a])));
+        }
+    }
+    Ok(())
 }
 
 /// An external solver is a command or an address, not both; TLS (`ca`,

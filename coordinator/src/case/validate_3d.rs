@@ -104,6 +104,7 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     let aabb = |b: &[f64; 6]| sph::lattice::Aabb { lo: [b[0], b[1], b[2]], hi: [b[3], b[4], b[5]] };
     let laid: Vec<_> = laid.iter().map(aabb).collect();
     sph::lattice::check_box_size(&aabb(&domain), &laid, fl.dp).map_err(|e| err(ck.file, "fluid.dp", e))?;
+    super::validate::periodic(&ck, lc)?;
     external(lc)?;
     probes(&ck, lc)
 }

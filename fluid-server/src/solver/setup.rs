@@ -20,7 +20,7 @@ pub fn describe(cfg: &FluidConfig) -> Result<cosim_proto::FluidDescription, Flui
     }
     let dim = dimension(cfg)?;
     let support = Kernel::new(kernel_kind(cfg.kernel)?, cfg.h_factor * cfg.dp, dim).support();
-    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into(), "moving_walls".into()], dimensions: vec![2, 3] })
+    Ok(cosim_proto::FluidDescription { kernel_support: support, wall_layers: sph::wall_layers(support, cfg.dp) as u32, options: vec!["retake".into(), "moving_walls".into(), "periodic".into()], dimensions: vec![2, 3] })
 }
 
 /// The configuration's dimension: 2 (or unset) or 3.
@@ -95,6 +95,8 @@ impl<const D: usize> Region<D> {
 /// sound speed (section 2.2), Tait's Eq. 3, the pair sweep.
 struct Scheme<const D: usize> {
     domain: Aabb<D>,
+    /// The periodic axes (`FluidConfig.periodic_axes`).
+    periodic: [bool; D],
     kernel: Kernel,
     h: f64,
     c: f64,
@@ -161,6 +163,7 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     let gnorm = norm2(&g).sqrt();
     let h = cfg.h_factor * cfg.dp;
     let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h, D);
+    let periodic = periodic_axes::<D>(cfg, &domain, kernel.support())?;
     let symmetric = match PairSweep::try_from(cfg.pair_sweep) {
         Ok(PairSweep::Symmetric) => true,
         Ok(PairSweep::Gather) => false,
@@ -182,12 +185,12 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     }
     bounds::items("moving_walls", cfg.moving_walls.len()).map_err(FluidError::Config)?;
     for (k, m) in cfg.wall_motion.iter().chain(cfg.moving_walls.iter().filter_map(|w| w.motion.as_ref())).enumerate() {
+        let which = if k == 0 && cfg.wall_motion.is_some() { "wall_motion".to_string() } else { "a moving wall's motion".to_string() };
         if m.axis as usize >= D {
-            return bad(format!(
-                "{}: axis {} is not an axis of a {D}-D configuration",
-                if k == 0 && cfg.wall_motion.is_some() { "wall_motion".to_string() } else { "a moving wall's motion".to_string() },
-                m.axis
-            ));
+            return bad(format!("{which}: axis {} is not an axis of a {D}-D configuration", m.axis));
+        }
+        if periodic[m.axis as usize] {
+            return bad(format!("{which}: axis {} is periodic (walls moving along it would leave the domain's period)", m.axis));
         }
     }
     for (k, w) in cfg.moving_walls.iter().enumerate() {
@@ -207,7 +210,35 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
         filled.push(b);
     }
     sph::lattice::check_box_size(&domain, &filled, cfg.dp).map_err(FluidError::Config)?;
-    Ok(Scheme { domain, kernel, h, c, eos, g, gnorm, symmetric })
+    Ok(Scheme { domain, periodic, kernel, h, c, eos, g, gnorm, symmetric })
+}
+
+/// The periodic axes, checked: not the last (the vertical, which carries the
+/// pair sweep's bands), each once, with an extent that is a whole number of
+/// dp (so that the lattice meets its image across the face at dp) and at
+/// least 2.5 supports (the cell grid's 5 half-support cells, so that a pair
+/// has one nearest image).
+fn periodic_axes<const D: usize>(cfg: &FluidConfig, domain: &Aabb<D>, support: f64) -> Result<[bool; D], FluidError> {
+    let bad = |s: String| Err(FluidError::Config(s));
+    let mut periodic = [false; D];
+    for &a in &cfg.periodic_axes {
+        let a = a as usize;
+        if a >= D - 1 {
+            return bad(format!("periodic_axes: axis {a} cannot be periodic in {D}-D: only the horizontal axes can (0{}; the last carries the pair sweep's bands)", if D == 3 { " and 1" } else { "" }));
+        }
+        if std::mem::replace(&mut periodic[a], true) {
+            return bad(format!("periodic_axes: axis {a} given twice"));
+        }
+        let len = domain.size()[a];
+        let cells = len / cfg.dp;
+        if (cells - cells.round()).abs() > 1e-6 * cells.max(1.0) {
+            return bad(format!("periodic_axes: axis {a}: the domain's extent {len} is not a whole number of dp = {} ({cells:.4}): the lattice would not meet its image", cfg.dp));
+        }
+        if ((2.0 * len / support).floor() as usize) < 5 {
+            return bad(format!("periodic_axes: axis {a}: the domain's extent {len} is under 2.5 kernel supports ({:.4}): a pair would meet two images", 2.5 * support));
+        }
+    }
+    Ok(periodic)
 }
 
 /// A box as the messages print it: the 2-D contract's `Rect { .. }` (as
@@ -307,7 +338,8 @@ fn wall_particles<const D: usize>(cfg: &FluidConfig, kernel: &Kernel, parts: &mu
         wall_at.extend(pts);
         shapes.push(shape);
     }
-    let keep = if D == 2 {
+    // (Trimmed only where the distance to the fluid is the plain one.)
+    let keep = if D == 2 && cfg.periodic_axes.is_empty() {
         let plane = |p: &[f64; D]| [p[0], p[1]];
         let fluid_at: Vec<[f64; 2]> = (0..parts.n_fluid).map(|i| plane(&parts.pos(i))).collect();
         let wall_2d: Vec<[f64; 2]> = wall_at.iter().map(plane).collect();
@@ -365,12 +397,23 @@ pub(super) fn build<const D: usize>(cfg: FluidConfig) -> Result<Fluid<D>, FluidE
     let mut parts = Particles::default();
     fluid_particles(&cfg, &sc, &mut parts)?;
     let mover = wall_particles(&cfg, &sc.kernel, &mut parts)?;
+    let outside = (0..parts.len()).find(|&i| {
+        let x = parts.pos(i);
+        (0..D).any(|a| sc.periodic[a] && !(x[a] >= sc.domain.lo[a] && x[a] < sc.domain.hi[a]))
+    });
+    if let Some(i) = outside {
+        return Err(FluidError::Config(format!("a particle at {} lies on or past a periodic face of the domain {}", super::point(&parts.pos(i)), show_box(&sc.domain))));
+    }
     size_arrays(&mut parts, cfg.rho0);
     let mass_by_id = vec![0.0; parts.n_fluid];
-    // The grid covers the domain plus one cell; a moving tank moves inside it.
+    // The grid covers the domain plus one cell (a moving tank moves inside
+    // it), and a periodic axis's period exactly.
     let (domain, kernel, s) = (sc.domain, sc.kernel, sc.kernel.support());
-    let grid = CellGrid::with_span(domain.lo.map(|v| v - s), domain.hi.map(|v| v + s), s, 2);
-    let pair = PairParams::new(kernel, sc.c, cfg.alpha, sc.g, cfg.rho0, cfg.density_diffusion);
+    let margin = |a: usize| if sc.periodic[a] { 0.0 } else { s };
+    let (lo, hi) = (std::array::from_fn(|a| domain.lo[a] - margin(a)), std::array::from_fn(|a| domain.hi[a] + margin(a)));
+    let grid = CellGrid::with_periods(lo, hi, s, 2, sc.periodic);
+    let mut pair = PairParams::new(kernel, sc.c, cfg.alpha, sc.g, cfg.rho0, cfg.density_diffusion);
+    pair.periods = *grid.periods();
     let motions: Vec<cosim_proto::WallMotion> = cfg.wall_motion.iter().chain(cfg.moving_walls.iter().filter_map(|w| w.motion.as_ref())).cloned().collect();
     let mut solver = Fluid {
         parts,

@@ -5,6 +5,7 @@ mod conservation;
 mod hydrostatic;
 mod moving_wall;
 mod penetration;
+mod periodic;
 mod probes;
 mod state;
 mod three_d;
