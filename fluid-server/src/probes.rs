@@ -21,10 +21,12 @@ fn fluid_fraction<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &CellGri
 /// fraction crosses 1/2. Scanned from the top of the domain down in steps of
 /// h/4, the first crossing is located by linear interpolation (so spray above
 /// the surface does not count unless it forms a layer as thick as the kernel).
-/// Returns the domain bottom when there is no fluid at x.
+/// The scan stops at the probe point's own height (the floor a gauge stands
+/// on: its y in 2-D, z in 3-D), which a dry gauge reads.
 pub fn surface_elevation<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &CellGrid<D>, k: &Kernel, domain: &Aabb<D>) -> f64 {
     let step = 0.25 * k.h;
     let up = D - 1;
+    let floor = at[up].max(domain.lo[up]);
     let height = |y: f64| {
         let mut q = at;
         q[up] = y;
@@ -32,7 +34,7 @@ pub fn surface_elevation<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &
     };
     let mut y = domain.hi[up];
     let mut c_above = fluid_fraction(height(y), p, grid, k);
-    while y > domain.lo[up] {
+    while y > floor {
         let y_below = y - step;
         let c = fluid_fraction(height(y_below), p, grid, k);
         if c >= 0.5 && c_above < 0.5 {
@@ -41,7 +43,7 @@ pub fn surface_elevation<const D: usize>(at: [f64; D], p: &Particles<D>, grid: &
         y = y_below;
         c_above = c;
     }
-    domain.lo[up]
+    floor
 }
 
 /// Pressure at a point, Shepard-interpolated from fluid particles (0 in air).

@@ -42,7 +42,9 @@ pub enum Side {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ProbeKind {
-    /// Height of the free surface above the probe's x, m.
+    /// Height of the free surface above the probe's x (x, y in 3-D), m: a
+    /// wave gauge standing at the probe's height (y in 2-D, z in 3-D; the
+    /// floor), which it reads when dry.
     SurfaceElevation,
     /// Fluid pressure at the point (kernel interpolation), Pa.
     Pressure,
