@@ -11,14 +11,23 @@ use serde::Deserialize;
 /// A wall or a clamp: a rectangle `[x0, y0, x1, y1]`, a circle
 /// `{ circle = [cx, cy, r] }` or a polygon `{ polygon = [[x, y], ...] }`
 /// (vertices in order, either sense), m; in a 3-D case a box
-/// `[x0, y0, z0, x1, y1, z1]`.
+/// `[x0, y0, z0, x1, y1, z1]`, or a circle or polygon extruded over
+/// `z = [z0, z1]` (a circle: a vertical cylinder).
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
-#[serde(untagged, expecting = "a rectangle [x0, y0, x1, y1], { circle = [cx, cy, r] }, { polygon = [[x, y], ...] } or (3-D) a box [x0, y0, z0, x1, y1, z1]")]
+#[serde(untagged, expecting = "a rectangle [x0, y0, x1, y1], { circle = [cx, cy, r] }, { polygon = [[x, y], ...] } or (3-D) a box [x0, y0, z0, x1, y1, z1] or a circle or polygon with z = [z0, z1]")]
 pub enum Region {
     Rect(R4),
     Box([f64; 6]),
-    Circle { circle: [f64; 3] },
-    Polygon { polygon: Vec<[f64; 2]> },
+    Circle {
+        circle: [f64; 3],
+        #[serde(default)]
+        z: Option<[f64; 2]>,
+    },
+    Polygon {
+        polygon: Vec<[f64; 2]>,
+        #[serde(default)]
+        z: Option<[f64; 2]>,
+    },
 }
 
 impl Region {
@@ -40,8 +49,15 @@ impl Region {
         match self {
             Region::Rect(r) => sph::Shape::Rect(sph::Rect::new(r[0], r[1], r[2], r[3])),
             Region::Box(b) => sph::Shape::Rect(sph::Rect::new(b[0], b[1], b[3], b[4])),
-            Region::Circle { circle: [cx, cy, r] } => sph::Shape::Circle { cx: *cx, cy: *cy, r: *r },
-            Region::Polygon { polygon } => sph::Shape::Polygon(polygon.clone()),
+            Region::Circle { circle: [cx, cy, r], .. } => sph::Shape::Circle { cx: *cx, cy: *cy, r: *r },
+            Region::Polygon { polygon, .. } => sph::Shape::Polygon(polygon.clone()),
+        }
+    }
+    /// A circle's or a polygon's z extent (3-D).
+    pub fn extent_z(&self) -> Option<[f64; 2]> {
+        match self {
+            Region::Circle { z, .. } | Region::Polygon { z, .. } => *z,
+            _ => None,
         }
     }
     /// The contract's shape (a rectangle goes as a `Rect` where one is taken).
@@ -50,10 +66,11 @@ impl Region {
         let kind = match self {
             Region::Rect(r) => Kind::Rect(pb::Rect { x0: r[0], y0: r[1], x1: r[2], y1: r[3], ..Default::default() }),
             Region::Box(b) => Kind::Rect(pb::Rect { x0: b[0], y0: b[1], z0: b[2], x1: b[3], y1: b[4], z1: b[5] }),
-            Region::Circle { circle: [cx, cy, r] } => Kind::Circle(pb::Circle { cx: *cx, cy: *cy, r: *r }),
-            Region::Polygon { polygon } => Kind::Polygon(pb::Polygon { x: polygon.iter().map(|p| p[0]).collect(), y: polygon.iter().map(|p| p[1]).collect() }),
+            Region::Circle { circle: [cx, cy, r], .. } => Kind::Circle(pb::Circle { cx: *cx, cy: *cy, r: *r }),
+            Region::Polygon { polygon, .. } => Kind::Polygon(pb::Polygon { x: polygon.iter().map(|p| p[0]).collect(), y: polygon.iter().map(|p| p[1]).collect() }),
         };
-        pb::Shape { kind: Some(kind) }
+        let [z0, z1] = self.extent_z().unwrap_or([0.0; 2]);
+        pb::Shape { kind: Some(kind), z0, z1 }
     }
 }
 

@@ -445,8 +445,8 @@ impl Body {
     pub fn region(&self) -> Region {
         match (&self.rect, &self.circle, &self.polygon) {
             (Some(r), _, _) => Region::Rect(*r),
-            (None, Some(c), _) => Region::Circle { circle: *c },
-            (None, None, Some(p)) => Region::Polygon { polygon: p.clone() },
+            (None, Some(c), _) => Region::Circle { circle: *c, z: None },
+            (None, None, Some(p)) => Region::Polygon { polygon: p.clone(), z: None },
             (None, None, None) => Region::Rect([0.0; 4]),
         }
     }

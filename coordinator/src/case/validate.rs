@@ -97,6 +97,9 @@ impl Checks<'_> {
         if let Some(r) = r.rect() {
             return self.rect(key, r);
         }
+        if r.extent_z().is_some() {
+            return Err(err(self.file, &format!("{key}.z"), "extrudes a shape along z, in a 2-D case (a 4-number domain)"));
+        }
         let shape = r.shape();
         if let Some(why) = shape.invalid() {
             return Err(err(self.file, key, why));
@@ -650,6 +653,17 @@ mod tests {
             ("dam_break_elastic_obstacle.toml", &["coupling.interface_force.suction=false"], "coupling.interface_force.suction"),
             ("dam_break_elastic_plate.toml", &["fluid.moving_walls.0.motion.amplitude=0.1"], "fluid.moving_walls[0].motion.amplitude"),
             ("sloshing_tank.toml", &["fluid.motion.file=\"x.tsv\""], "fluid.motion.file"),
+            // Extruded shapes: 3-D only, with z1 > z0, not over the fluid.
+            ("hydrostatic.toml", &["fluid.walls=[{circle=[0.5, 0.5, 0.05], z=[0.0, 1.0]}]"], "fluid.walls[0].z"),
+            ("hydrostatic_3d.toml", &["fluid.walls=[{circle=[0.2, 0.2, 0.05], z=[0.35, 0.32]}]"], "fluid.walls[0].z"),
+            ("hydrostatic_3d.toml", &["fluid.walls=[{circle=[0.2, 0.2, 0.05], z=[0.0, 0.2]}]"], "fluid.walls[0]"),
+            ("hydrostatic_3d.toml", &["fluid.walls=[{circle=[0.2, 0.2, 0.05]}]"], "fluid.walls[0]"),
+            // Periodic axes: horizontal, a whole number of dp, a tank across the period.
+            ("dam_break_slab.toml", &["periodic=[2]"], "periodic"),
+            ("dam_break.toml", &["periodic=[1]"], "periodic"),
+            ("dam_break_slab.toml", &["domain=[-0.2, 0.0, -0.2, 4.2, 0.41, 4.0]"], "periodic"),
+            ("dam_break_slab.toml", &["fluid.tank.breadth=0.3", "fluid.blocks=[[0.0, 0.0, 0.0, 1.0, 0.3, 2.0]]"], "fluid.tank.breadth"),
+            ("dam_break_elastic_obstacle.toml", &["periodic=[0]"], "periodic"),
         ] {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }

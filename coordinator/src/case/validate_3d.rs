@@ -85,10 +85,31 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     }
     for (k, w) in fl.walls.iter().enumerate() {
         let key = format!("fluid.walls[{k}]");
-        let Some(b) = w.boxed() else {
-            return Err(err(ck.file, &key, "a 3-D case's wall is a box [x0, y0, z0, x1, y1, z1]"));
+        if let Some(b) = w.boxed() {
+            laid.push(box_in(&ck, &key, b, &domain, "domain")?);
+            continue;
+        }
+        let Some([z0, z1]) = w.extent_z() else {
+            return Err(err(ck.file, &key, "a 3-D case's wall is a box [x0, y0, z0, x1, y1, z1], or a circle or polygon with z = [z0, z1]"));
         };
-        laid.push(box_in(&ck, &key, b, &domain, "domain")?);
+        let shape = w.shape();
+        if let Some(why) = shape.invalid() {
+            return Err(err(ck.file, &key, why));
+        }
+        if !(z0.is_finite() && z1.is_finite() && z1 > z0) {
+            return Err(err(ck.file, &format!("{key}.z"), format!("must be [z0, z1] with z1 > z0, got [{z0}, {z1}]")));
+        }
+        let b = shape.bounds();
+        let bounds = box_in(&ck, &key, &[b.x0, b.y0, z0, b.x1, b.y1, z1], &domain, "domain")?;
+        // Fluid, walls and bodies may touch but not overlap: no fluid
+        // lattice point of a block inside the shape.
+        for (f, blk) in laid.iter().take(fl.blocks.len()).enumerate() {
+            let cube = sph::lattice::Aabb { lo: [blk[0], blk[1], blk[2]], hi: [blk[3], blk[4], blk[5]] };
+            if sph::lattice::fill_box(&cube, fl.dp).iter().any(|p| p[2] > z0 && p[2] < z1 && shape.contains(p[0], p[1])) {
+                return Err(err(ck.file, &key, format!("covers fluid of fluid.blocks[{f}] {blk:?}: fluid, walls and bodies may touch but not overlap")));
+            }
+        }
+        laid.push(bounds);
     }
     if let Some(m) = &fl.motion {
         motion(&ck, "fluid.motion", m)?;

@@ -67,10 +67,12 @@ fn moving_wall_region<const D: usize>(k: usize, w: &cosim_proto::MovingWall) -> 
     }
 }
 
-/// A region filled with wall dummies: a 2-D shape or a box.
+/// A region filled with wall dummies: a 2-D shape, a box, or (3-D) a plane
+/// shape extruded along z over [z0, z1] (a circle: a vertical cylinder).
 enum Region<const D: usize> {
     Shape(sph::Shape),
     Box(Aabb<D>),
+    Extruded(sph::Shape, f64, f64),
 }
 
 impl<const D: usize> Region<D> {
@@ -81,14 +83,40 @@ impl<const D: usize> Region<D> {
                 aabb(&cosim_proto::Rect { x0: b.x0, y0: b.y0, x1: b.x1, y1: b.y1, ..Default::default() })
             }
             Region::Box(b) => *b,
+            Region::Extruded(s, z0, z1) => {
+                let b = s.bounds();
+                aabb(&cosim_proto::Rect { x0: b.x0, y0: b.y0, x1: b.x1, y1: b.y1, z0: *z0, z1: *z1 })
+            }
         }
     }
+    /// Lattice points of spacing dp inside the region (an extrusion: the
+    /// plane shape's points, layer by layer up z).
     fn fill(&self, dp: f64) -> Vec<[f64; D]> {
         match self {
             Region::Shape(s) => s.fill(dp).into_iter().map(|p| std::array::from_fn(|k| p[k])).collect(),
             Region::Box(b) => sph::lattice::fill_box(b, dp),
+            Region::Extruded(s, z0, z1) => {
+                let plane = s.fill(dp);
+                (0..sph::lattice::cells_across(z1 - z0, dp)).flat_map(|k| plane.iter().map(move |p| point_of(p[0], p[1], z0 + (k as f64 + 0.5) * dp))).collect()
+            }
         }
     }
+}
+
+/// Wall shape k of the configuration as a region of this dimension, checked:
+/// in 3-D its z extent must be a positive interval.
+fn wall_shape<const D: usize>(k: usize, s: &cosim_proto::Shape) -> Result<Region<D>, FluidError> {
+    let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
+    if let Some(why) = shape.invalid() {
+        return Err(FluidError::Config(format!("wall_shapes[{k}]: {why}")));
+    }
+    if D == 2 {
+        return Ok(Region::Shape(shape));
+    }
+    if !(s.z0.is_finite() && s.z1.is_finite() && s.z1 > s.z0) {
+        return Err(FluidError::Config(format!("wall_shapes[{k}]: a 3-D shape is extruded over [z0, z1] and needs finite z1 > z0, got [{}, {}]", s.z0, s.z1)));
+    }
+    Ok(Region::Extruded(shape, s.z0, s.z1))
 }
 
 /// The discretisation the configuration asks for, checked: domain, kernel,
@@ -126,9 +154,6 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     for (name, n) in [("fluid_blocks", cfg.fluid_blocks.len()), ("wall_blocks", cfg.wall_blocks.len()), ("wall_shapes", cfg.wall_shapes.len()), ("probes", cfg.probes.len())] {
         bounds::items(name, n).map_err(FluidError::Config)?;
     }
-    if D == 3 && !cfg.wall_shapes.is_empty() {
-        return bad("wall_shapes are 2-D: a 3-D configuration's walls are wall_blocks (boxes)".into());
-    }
     bounds::length("still_water_level", cfg.still_water_level).map_err(FluidError::Config)?;
     let domain = cfg.domain.as_ref().map(aabb::<D>).ok_or_else(|| FluidError::Config("domain missing".into()))?;
     if !domain.is_solid() {
@@ -146,11 +171,7 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     // is flood-filled over their bounds), before anything is allocated.
     let mut filled: Vec<Aabb<D>> = cfg.fluid_blocks.iter().chain(&cfg.wall_blocks).map(aabb::<D>).collect();
     for (k, s) in cfg.wall_shapes.iter().enumerate() {
-        let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
-        if let Some(why) = shape.invalid() {
-            return bad(format!("wall_shapes[{k}]: {why}"));
-        }
-        filled.push(Region::<D>::Shape(shape).bounds());
+        filled.push(wall_shape::<D>(k, s)?.bounds());
     }
     let (nf, nw) = (cfg.fluid_blocks.len(), cfg.wall_blocks.len());
     for (k, r) in filled.iter().enumerate().skip(nf) {
@@ -326,17 +347,16 @@ fn wall_particles<const D: usize>(cfg: &FluidConfig, kernel: &Kernel, parts: &mu
     }
     let mut shapes: Vec<sph::Shape> = blocks.iter().map(|b| sph::Shape::Rect(sph::Rect::new(b.lo[0], b.lo[1], b.hi[0], b.hi[1]))).collect();
     for (k, s) in cfg.wall_shapes.iter().enumerate() {
-        let shape = s.kind.as_ref().map(cosim_serve::shape).ok_or_else(|| FluidError::Config(format!("wall_shapes[{k}] has no shape")))?;
-        if let Some(why) = shape.invalid() {
-            return Err(FluidError::Config(format!("wall_shapes[{k}]: {why}")));
-        }
-        let pts = Region::<D>::Shape(shape.clone()).fill(dp);
+        let region = wall_shape::<D>(k, s)?;
+        let pts = region.fill(dp);
         if pts.is_empty() {
             return Err(FluidError::Config(format!("wall_shapes[{k}] holds no lattice point at dp = {dp}")));
         }
         wall_area.extend(std::iter::repeat_n(cell_volume::<D>(dp), pts.len()));
         wall_at.extend(pts);
-        shapes.push(shape);
+        if let Region::Shape(shape) | Region::Extruded(shape, ..) = region {
+            shapes.push(shape);
+        }
     }
     // (Trimmed only where the distance to the fluid is the plain one.)
     let keep = if D == 2 && cfg.periodic_axes.is_empty() {

@@ -14,7 +14,7 @@ fn a_gate_holds_a_column_until_its_time_series_lifts_it() {
     let (times, lift) = (vec![0.0, 0.3, 0.35, 0.4, 0.45], vec![0.0, 0.0, 0.05, 0.25, 0.5]);
     let gate = prect(0.2, 0.0, 0.24, 0.4);
     cfg.moving_walls.push(MovingWall {
-        shape: Some(Shape { kind: Some(cosim_proto::shape::Kind::Rect(gate)) }),
+        shape: Some(Shape { kind: Some(cosim_proto::shape::Kind::Rect(gate)), ..Default::default() }),
         motion: Some(WallMotion { axis: 1, times: times.clone(), displacements: lift.clone(), ..Default::default() }),
     });
     cfg.probes.push(probe("front", ProbeKind::ProbeFrontX, 0.0, 0.0));

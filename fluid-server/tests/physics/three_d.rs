@@ -112,3 +112,42 @@ fn a_3d_step_retaken_or_restored_gives_the_same_bits() {
     assert_eq!(snap.z.len(), snap.x.len());
     let _ = l1;
 }
+
+/// A vertical cylinder as a 3-D wall (a circle extruded over [z0, z1]):
+/// its dummies fill it, and a column released beside it runs round it for
+/// 0.4 s without a fluid particle getting inside (dp 0.025, Wendland C2).
+#[test]
+fn a_3d_cylinder_holds_the_fluid_out() {
+    let dp = 0.025;
+    let mut cfg = with_box_tank(paper_fluid(dp, 0.2), 0.3, 0.3, 0.4);
+    cfg.kernel = Kernel::WendlandC2 as i32;
+    cfg.fluid_blocks.push(pbox([0.0; 3], [0.15, 0.3, 0.2]));
+    let (cx, cy, r) = (0.225, 0.15, 0.05);
+    cfg.wall_shapes.push(cosim_proto::Shape { kind: Some(cosim_proto::shape::Kind::Circle(cosim_proto::Circle { cx, cy, r })), z0: 0.0, z1: 0.3 });
+    let n_tank = Fluid::<3>::new({
+        let mut c = cfg.clone();
+        c.wall_shapes.clear();
+        c
+    })
+    .unwrap()
+    .parts
+    .n_wall;
+    let mut s = Fluid::<3>::new(cfg).unwrap();
+    let p = &s.parts;
+    let cylinder: Vec<usize> = (p.n_fluid + n_tank..p.n_fluid + p.n_wall).collect();
+    let expect = std::f64::consts::PI * r * r * 0.3 / (dp * dp * dp);
+    assert!((cylinder.len() as f64 - expect).abs() < 0.15 * expect, "{} dummies in the cylinder, its volume holds {expect:.0}", cylinder.len());
+    for &k in &cylinder {
+        let x = p.pos(k);
+        assert!((x[0] - cx).hypot(x[1] - cy) < r && x[2] > 0.0 && x[2] < 0.3, "a dummy at {x:?} outside the cylinder");
+    }
+    for _ in 0..8 {
+        let (_, _, st) = s.advance(s.t, 0.05, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+    }
+    let p = &s.parts;
+    let reach = (0..p.n_fluid).map(|i| p.pos(i)).filter(|x| x[2] < 0.3).map(|x| (x[0] - cx).hypot(x[1] - cy)).fold(f64::INFINITY, f64::min);
+    println!("cylinder: {} dummies ({expect:.0} by volume); nearest fluid particle {reach:.4} m from its axis (r = {r})", cylinder.len());
+    assert!(reach > r - 0.5 * dp, "a fluid particle {reach} m from the axis, inside the cylinder");
+    assert!(reach < r + 2.0 * dp, "the fluid never reached the cylinder ({reach})");
+}

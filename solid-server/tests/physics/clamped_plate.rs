@@ -95,7 +95,7 @@ fn mirror_clamp_faces_may_lie_anywhere_and_be_arcs() {
     let r = 10.0 * 0.2;
     let circle = move |x: f64, left: bool| {
         let cx = if left { x - r } else { x + r };
-        Clamp { region: None, shape: Some(cosim_proto::Shape { kind: Some(cosim_proto::shape::Kind::Circle(cosim_proto::Circle { cx, cy: -0.0075, r })) }) }
+        Clamp { region: None, shape: Some(cosim_proto::Shape { kind: Some(cosim_proto::shape::Kind::Circle(cosim_proto::Circle { cx, cy: -0.0075, r })), ..Default::default() }) }
     };
     let fixed = rel(sag_between(dp, true, false, a, rect));
     let mirror = rel(sag_between(dp, true, true, a, rect));

@@ -22,7 +22,7 @@ fn body(dp: f64, rect: Option<cosim_proto::Rect>, shape: Option<Kind>) -> SolidC
         material: Some(SolidMaterial { rho0: 1000.0, youngs_modulus: 1e6, poisson_ratio: 0.3 }),
         plane_strain: true,
         thickness: 1.0,
-        shape: shape.map(|k| Shape { kind: Some(k) }),
+        shape: shape.map(|k| Shape { kind: Some(k), ..Default::default() }),
     });
     c.domain = Some(prect(-0.2, -0.2, 0.3, 0.2));
     c

@@ -14,7 +14,7 @@ fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Option<Rect> {
 }
 
 fn circle(cx: f64, cy: f64, r: f64) -> Shape {
-    Shape { kind: Some(shape::Kind::Circle(Circle { cx, cy, r })) }
+    Shape { kind: Some(shape::Kind::Circle(Circle { cx, cy, r })), ..Default::default() }
 }
 
 /// A circle wall of 1.6e8 lattice sites: `cosim check` refuses it with the
