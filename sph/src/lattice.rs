@@ -237,6 +237,74 @@ pub fn walls_within_reach(fluid: &[[f64; 2]], blocks: &[crate::Shape], wall: &[[
         .collect()
 }
 
+/// `walls_within_reach` in 3-D, for walls that are boxes and extruded
+/// shapes (`blocked` says whether a point lies in one; `bounds` is the
+/// walls' bounding box): the region the fluid can be in is flood-filled
+/// (6-connected) on cells of dp / 2 from where the fluid starts, dilated by
+/// the reach (plus the cells' size) as a cube, one axis at a time, and a
+/// wall particle is kept if its cell lies in the dilation. The cube holds
+/// the sphere of the reach, so every particle within reach is kept (and a
+/// few beyond it, at the cube's corners).
+pub fn walls_within_reach_3d(fluid: &[[f64; 3]], bounds: &Aabb<3>, blocked: impl Fn([f64; 3]) -> bool + Sync, wall: &[[f64; 3]], reach: f64, dp: f64) -> Vec<bool> {
+    let cs = 0.5 * dp;
+    let n: [usize; 3] = std::array::from_fn(|a| ((bounds.hi[a] - bounds.lo[a]) / cs).ceil().max(1.0) as usize);
+    let index = |i: [usize; 3]| (i[2] * n[1] + i[1]) * n[0] + i[0];
+    let cell_of = |p: &[f64; 3]| -> Option<[usize; 3]> {
+        let f: [f64; 3] = std::array::from_fn(|a| (p[a] - bounds.lo[a]) / cs);
+        (0..3).all(|a| f[a] >= 0.0 && (f[a] as usize) < n[a]).then(|| std::array::from_fn(|a| f[a] as usize))
+    };
+    let total = n[0] * n[1] * n[2];
+    use rayon::prelude::*;
+    let closed: Vec<bool> = (0..total)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|c| {
+            let i = [c % n[0], (c / n[0]) % n[1], c / (n[0] * n[1])];
+            let x: [f64; 3] = std::array::from_fn(|a| bounds.lo[a] + (i[a] as f64 + 0.5) * cs);
+            // (The last cells may overhang the box: they count as wall.)
+            (0..3).any(|a| x[a] > bounds.hi[a]) || blocked(x)
+        })
+        .collect();
+    let mut reached = vec![false; total];
+    let mut stack = Vec::new();
+    for c in fluid.iter().filter_map(cell_of).map(index) {
+        if !closed[c] && !reached[c] {
+            reached[c] = true;
+            stack.push(c);
+        }
+    }
+    let stride = [1, n[0], n[0] * n[1]];
+    while let Some(c) = stack.pop() {
+        let i = [c % n[0], (c / n[0]) % n[1], c / (n[0] * n[1])];
+        for a in 0..3 {
+            for (ok, nb) in [(i[a] > 0, c.wrapping_sub(stride[a])), (i[a] + 1 < n[a], c + stride[a])] {
+                if ok && !closed[nb] && !reached[nb] {
+                    reached[nb] = true;
+                    stack.push(nb);
+                }
+            }
+        }
+    }
+    // Dilation by k cells along each axis in turn: a cell is in it if a
+    // reached cell lies within k along that axis of one in the last pass.
+    let k = ((reach + 0.5 * dp) / cs).ceil() as usize + 1;
+    let mut near = reached;
+    for a in 0..3 {
+        let mut out = vec![false; total];
+        for c in 0..total {
+            if near[c] {
+                let ia = (c / stride[a]) % n[a];
+                let base = c - ia * stride[a];
+                for j in ia.saturating_sub(k)..=(ia + k).min(n[a] - 1) {
+                    out[base + j * stride[a]] = true;
+                }
+            }
+        }
+        near = out;
+    }
+    wall.iter().map(|p| cell_of(p).is_none_or(|i| near[index(i)])).collect()
+}
+
 /// Wall blocks of an open-topped tank with interior [0, width] x [0, height]
 /// translated by `origin`: `layers` rows of particles on the left, right and
 /// bottom (corners filled), as dummy particles for the fluid.

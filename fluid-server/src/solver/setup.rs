@@ -89,6 +89,14 @@ impl<const D: usize> Region<D> {
             }
         }
     }
+    /// Whether p lies in the region (boundary included).
+    fn contains(&self, p: &[f64; D]) -> bool {
+        match self {
+            Region::Shape(s) => s.contains(p[0], p[1]),
+            Region::Box(b) => b.contains(p),
+            Region::Extruded(s, z0, z1) => p[D - 1] >= *z0 && p[D - 1] <= *z1 && s.contains(p[0], p[1]),
+        }
+    }
     /// Lattice points of spacing dp inside the region (an extrusion: the
     /// plane shape's points, layer by layer up z).
     fn fill(&self, dp: f64) -> Vec<[f64; D]> {
@@ -330,9 +338,9 @@ fn fluid_particles<const D: usize>(cfg: &FluidConfig, sc: &Scheme<D>, parts: &mu
 }
 
 /// Wall dummies (Eq. 8-9's): each block tiled exactly (spacing stretched to
-/// fit), so that blocks meeting at a corner leave no seam; then, in 2-D, all
-/// of them trimmed at once to the layers within the kernel's reach of where
-/// the fluid can be (a 3-D case's walls are laid as thick as that reach).
+/// fit), so that blocks meeting at a corner leave no seam; then all of them
+/// trimmed at once to the layers within the kernel's reach of where the
+/// fluid can be (no dummy beyond it ever enters a sum).
 fn wall_particles<const D: usize>(cfg: &FluidConfig, kernel: &Kernel, parts: &mut Particles<D>) -> Result<Vec<u16>, FluidError> {
     let dp = cfg.dp;
     let blocks: Vec<Aabb<D>> = cfg.wall_blocks.iter().map(aabb::<D>).collect();
@@ -345,7 +353,7 @@ fn wall_particles<const D: usize>(cfg: &FluidConfig, kernel: &Kernel, parts: &mu
         wall_area.extend(std::iter::repeat_n(area, pts.len()));
         wall_at.extend(pts);
     }
-    let mut shapes: Vec<sph::Shape> = blocks.iter().map(|b| sph::Shape::Rect(sph::Rect::new(b.lo[0], b.lo[1], b.hi[0], b.hi[1]))).collect();
+    let mut regions: Vec<Region<D>> = blocks.iter().map(|b| Region::Box(*b)).collect();
     for (k, s) in cfg.wall_shapes.iter().enumerate() {
         let region = wall_shape::<D>(k, s)?;
         let pts = region.fill(dp);
@@ -354,18 +362,35 @@ fn wall_particles<const D: usize>(cfg: &FluidConfig, kernel: &Kernel, parts: &mu
         }
         wall_area.extend(std::iter::repeat_n(cell_volume::<D>(dp), pts.len()));
         wall_at.extend(pts);
-        if let Region::Shape(shape) | Region::Extruded(shape, ..) = region {
-            shapes.push(shape);
-        }
+        regions.push(region);
     }
     // (Trimmed only where the distance to the fluid is the plain one.)
-    let keep = if D == 2 && cfg.periodic_axes.is_empty() {
+    let keep = if !cfg.periodic_axes.is_empty() || regions.is_empty() {
+        vec![true; wall_at.len()]
+    } else if D == 2 {
         let plane = |p: &[f64; D]| [p[0], p[1]];
+        let shapes: Vec<sph::Shape> = regions
+            .iter()
+            .map(|r| match r {
+                Region::Box(b) => sph::Shape::Rect(sph::Rect::new(b.lo[0], b.lo[1], b.hi[0], b.hi[1])),
+                Region::Shape(s) | Region::Extruded(s, ..) => s.clone(),
+            })
+            .collect();
         let fluid_at: Vec<[f64; 2]> = (0..parts.n_fluid).map(|i| plane(&parts.pos(i))).collect();
         let wall_2d: Vec<[f64; 2]> = wall_at.iter().map(plane).collect();
         sph::walls_within_reach(&fluid_at, &shapes, &wall_2d, kernel.support(), dp)
     } else {
-        vec![true; wall_at.len()]
+        let space = |p: &[f64; D]| [p[0], p[1], p[2]];
+        let mut bounds = sph::lattice::Aabb { lo: [f64::MAX; 3], hi: [f64::MIN; 3] };
+        for b in regions.iter().map(Region::bounds) {
+            for a in 0..3 {
+                (bounds.lo[a], bounds.hi[a]) = (bounds.lo[a].min(b.lo[a]), bounds.hi[a].max(b.hi[a]));
+            }
+        }
+        let blocked = |x: [f64; 3]| regions.iter().any(|r| r.contains(&point_of(x[0], x[1], x[2])));
+        let fluid_at: Vec<[f64; 3]> = (0..parts.n_fluid).map(|i| space(&parts.pos(i))).collect();
+        let wall_3d: Vec<[f64; 3]> = wall_at.iter().map(space).collect();
+        sph::lattice::walls_within_reach_3d(&fluid_at, &bounds, blocked, &wall_3d, kernel.support(), dp)
     };
     let tank = if cfg.wall_motion.is_some() { 0 } else { FIXED };
     let mut mover = Vec::new();

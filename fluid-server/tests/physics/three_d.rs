@@ -124,17 +124,10 @@ fn a_3d_cylinder_holds_the_fluid_out() {
     cfg.fluid_blocks.push(pbox([0.0; 3], [0.15, 0.3, 0.2]));
     let (cx, cy, r) = (0.225, 0.15, 0.05);
     cfg.wall_shapes.push(cosim_proto::Shape { kind: Some(cosim_proto::shape::Kind::Circle(cosim_proto::Circle { cx, cy, r })), z0: 0.0, z1: 0.3 });
-    let n_tank = Fluid::<3>::new({
-        let mut c = cfg.clone();
-        c.wall_shapes.clear();
-        c
-    })
-    .unwrap()
-    .parts
-    .n_wall;
     let mut s = Fluid::<3>::new(cfg).unwrap();
     let p = &s.parts;
-    let cylinder: Vec<usize> = (p.n_fluid + n_tank..p.n_fluid + p.n_wall).collect();
+    let in_cylinder = |x: [f64; 3]| (x[0] - cx).hypot(x[1] - cy) < r + dp && x[2] > 0.0;
+    let cylinder: Vec<usize> = (p.n_fluid..p.n_fluid + p.n_wall).filter(|&k| in_cylinder(p.pos(k))).collect();
     let expect = std::f64::consts::PI * r * r * 0.3 / (dp * dp * dp);
     assert!((cylinder.len() as f64 - expect).abs() < 0.15 * expect, "{} dummies in the cylinder, its volume holds {expect:.0}", cylinder.len());
     for &k in &cylinder {
@@ -150,4 +143,43 @@ fn a_3d_cylinder_holds_the_fluid_out() {
     println!("cylinder: {} dummies ({expect:.0} by volume); nearest fluid particle {reach:.4} m from its axis (r = {r})", cylinder.len());
     assert!(reach > r - 0.5 * dp, "a fluid particle {reach} m from the axis, inside the cylinder");
     assert!(reach < r + 2.0 * dp, "the fluid never reached the cylinder ({reach})");
+}
+
+/// Walls drawn thicker than the kernel reaches are trimmed to what the fluid
+/// can reach, and the rates are those of walls drawn as thick as the reach
+/// (to 1e-9 of the largest: the two floors' lattices differ by round-off, as
+/// each is tiled from its own bottom): a tank whose floor is 8 layers deep
+/// (dp 0.025) against the same tank with a floor of the kernel's 3 layers,
+/// over 20 steps. A dummy within reach trimmed away would change the
+/// rates near the floor by percent.
+#[test]
+fn a_thick_3d_wall_is_trimmed_without_changing_a_bit() {
+    let dp = 0.025;
+    let run = |floor_layers: f64| {
+        let mut cfg = with_box_tank(paper_fluid(dp, 0.15), 0.2, 0.15, 0.25);
+        cfg.kernel = Kernel::WendlandC2 as i32;
+        cfg.fluid_blocks.push(pbox([0.0; 3], [0.1, 0.15, 0.15]));
+        let t = 3.0 * dp;
+        cfg.wall_blocks[0] = pbox([-t, -t, -floor_layers * dp], [0.2 + t, 0.15 + t, 0.0]);
+        // (One domain for both: the cell grid, and so the order of the sums, follows it.)
+        let m = cfg.domain.unwrap();
+        cfg.domain = Some(pbox([m.x0, m.y0, -10.0 * dp], [m.x1, m.y1, m.z1]));
+        let mut s = Fluid::<3>::new(cfg).unwrap();
+        let n_wall = s.parts.n_wall;
+        let dt = s.stable_dt();
+        s.advance(0.0, 20.0 * dt, None).unwrap();
+        (n_wall, s.parts.a.clone(), s.parts.drho.clone())
+    };
+    let (thin, thick) = (run(3.0), run(8.0));
+    let drawn = 12 * 10 * 8;
+    println!("floor of 8 layers: {} dummies kept in all, against {} with a floor of 3 ({} drawn in the floor alone)", thick.0, thin.0, drawn);
+    assert!(thick.0 < thin.0 + drawn / 4, "{} dummies kept: the thick floor was not trimmed", thick.0);
+    let worst = |a: &[f64], b: &[f64]| {
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        a.iter().zip(b).fold(0.0f64, |m, (p, q)| m.max((p - q).abs())) / scale
+    };
+    for c in 0..3 {
+        assert!(worst(&thin.1[c], &thick.1[c]) < 1e-9, "axis {c}: rates differ by {} of the largest", worst(&thin.1[c], &thick.1[c]));
+    }
+    assert!(worst(&thin.2, &thick.2) < 1e-9, "density rates differ by {}", worst(&thin.2, &thick.2));
 }
