@@ -285,17 +285,26 @@ impl View {
 }
 
 /// The coupling particles at the start of a step, with the loads the fluid
-/// answered for them, as a `foxglove.PointCloud` (float64 fields, z = 0).
+/// answered for them, as a `foxglove.PointCloud` (float64 fields): x, y, z
+/// (0 in 2-D), the velocity, the pressure and the force, with vz and
+/// force_z after them in 3-D.
 pub fn point_cloud(t_ns: u64, k: &cosim_proto::SolidKinematics, l: &cosim_proto::FluidLoads) -> cosim_proto::foxglove::PointCloud {
     use cosim_proto::foxglove::{packed_element_field::NumericType, PackedElementField, PointCloud, Pose, Quaternion, Vector3};
-    let names = ["x", "y", "z", "vx", "vy", "pressure", "force_x", "force_y"];
+    let three_d = !k.z.is_empty();
+    let names: &[&str] = if three_d { &["x", "y", "z", "vx", "vy", "pressure", "force_x", "force_y", "vz", "force_z"] } else { &["x", "y", "z", "vx", "vy", "pressure", "force_x", "force_y"] };
     let stride = 8 * names.len();
     let n = k.x.len();
     let mut data = Vec::with_capacity(n * stride);
     let g = |a: &[f64], i: usize| a.get(i).copied().unwrap_or(f64::NAN);
     for i in 0..n {
-        for v in [k.x[i], g(&k.y, i), 0.0, g(&k.vx, i), g(&k.vy, i), g(&l.pressure, i), g(&l.force_x, i), g(&l.force_y, i)] {
+        let z = if three_d { g(&k.z, i) } else { 0.0 };
+        for v in [k.x[i], g(&k.y, i), z, g(&k.vx, i), g(&k.vy, i), g(&l.pressure, i), g(&l.force_x, i), g(&l.force_y, i)] {
             data.extend_from_slice(&v.to_le_bytes());
+        }
+        if three_d {
+            for v in [g(&k.vz, i), g(&l.force_z, i)] {
+                data.extend_from_slice(&v.to_le_bytes());
+            }
         }
     }
     PointCloud {
@@ -317,5 +326,32 @@ fn pack_into(buf: &mut Vec<u8>, p: cosim_proto::PackedArrays) -> &[u8] {
 impl Drop for RunLog {
     fn drop(&mut self) {
         let _ = self.finish();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::point_cloud;
+    use cosim_proto::{FluidLoads, SolidKinematics};
+
+    /// The interface view: x, y, z first, each field 8 bytes at its offset;
+    /// z = 0 in 2-D, and in 3-D the z of the kinematics with vz and force_z.
+    #[test]
+    fn the_interface_cloud_carries_z_in_3d() {
+        let field = |c: &cosim_proto::foxglove::PointCloud, i: usize, name: &str| {
+            let j = c.fields.iter().position(|f| f.name == name).unwrap_or_else(|| panic!("no field {name}"));
+            let at = i * c.point_stride as usize + c.fields[j].offset as usize;
+            f64::from_le_bytes(c.data[at..at + 8].try_into().unwrap())
+        };
+        let (x, y) = (vec![0.1, 0.2], vec![0.3, 0.4]);
+        let l = FluidLoads { pressure: vec![5.0, 6.0], force_x: vec![1.0, 2.0], force_y: vec![3.0, 4.0], force_z: vec![7.0, 8.0] };
+        let flat = point_cloud(0, &SolidKinematics { x: x.clone(), y: y.clone(), ..Default::default() }, &FluidLoads { force_z: vec![], ..l.clone() });
+        assert_eq!(flat.fields.len(), 8);
+        assert_eq!((field(&flat, 1, "y"), field(&flat, 1, "z"), field(&flat, 1, "pressure")), (0.4, 0.0, 6.0));
+        let k = SolidKinematics { x, y, z: vec![0.5, 0.6], vz: vec![-1.0, -2.0], ..Default::default() };
+        let c = point_cloud(0, &k, &l);
+        assert_eq!(c.point_stride as usize, 8 * c.fields.len());
+        assert_eq!(c.data.len(), 2 * c.point_stride as usize);
+        assert_eq!((field(&c, 1, "z"), field(&c, 1, "vz"), field(&c, 1, "force_z"), field(&c, 0, "force_x")), (0.6, -2.0, 8.0, 1.0));
     }
 }
