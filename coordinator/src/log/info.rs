@@ -37,7 +37,11 @@ pub fn info(path: &Path) -> Result<Info, String> {
     }
     if let Some(f) = &c.fluid {
         let fc = c.fluid_configured.unwrap_or_default();
-        let dim = if f.dimension == 3 { "3-D" } else { "2-D" };
+        let mut dim = if f.dimension == 3 { "3-D".to_string() } else { "2-D".to_string() };
+        if !f.periodic_axes.is_empty() {
+            let axes: Vec<&str> = f.periodic_axes.iter().map(|&a| ["x", "y", "z"].get(a as usize).copied().unwrap_or("?")).collect();
+            dim = format!("{dim} periodic along {}", axes.join(" and "));
+        }
         let _ = writeln!(w, "fluid: {dim}, dp {} m, {} fluid + {} wall particles, c_f {} m/s", f.dp, fc.fluid_particles, fc.wall_particles, fc.sound_speed);
     }
     if let Some(s) = &c.solid {

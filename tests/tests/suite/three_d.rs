@@ -39,18 +39,20 @@ fn a_3d_run_resumed_from_its_checkpoint_writes_the_same_probes() {
 }
 
 /// `dam_break_slab` at dp 0.05 (a slab 0.5 m = 10 particles thick,
-/// periodic along y, 8 000 fluid particles) to t = 0.2 s against the 2-D
+/// periodic along y, 8 000 fluid particles, as its log says) to t = 0.2 s against the 2-D
 /// dam break at the same spacing: the surge front within 1 % at every probe
 /// row (measured: at most 0.39 %, the slab ahead; its front is the most
 /// advanced of ten copies of each 2-D particle). The tank is cut to 2.1 m
 /// high in both, which the water does not reach by then.
 #[test]
 fn the_dam_break_slab_runs_as_the_2d_dam_break() {
-    let end = ["run.end_time=0.2", "run.vtk=false", "run.log_every=0", "fluid.dp=0.05", "fluid.tank.height=2.1"];
+    let end = ["run.end_time=0.2", "run.vtk=false", "fluid.dp=0.05", "fluid.tank.height=2.1"];
     let (slab, flat) = (tmp("slab"), tmp("slab-2d"));
     let thick = ["domain=[-0.2, 0.0, -0.2, 4.2, 0.5, 4.0]", "fluid.blocks=[[0.0, 0.0, 0.0, 1.0, 0.5, 2.0]]", "fluid.tank.breadth=0.5"];
     let o = run_case("dam_break_slab.toml", &slab, end.iter().chain(&thick));
     assert!(o.status.success(), "{}", text(&o));
+    let info = cosim().args(["log", "info"]).arg(slab.join("dam_break_slab.mcap")).output().unwrap();
+    assert!(text(&info).contains("fluid: 3-D periodic along y, dp 0.05 m, 8000 fluid"), "{}", text(&info));
     let o = run_case("dam_break.toml", &flat, &end);
     assert!(o.status.success(), "{}", text(&o));
     let front = |dir: &std::path::Path, name: &str| csv_column(&std::fs::read_to_string(dir.join(format!("{name}_probes.csv"))).unwrap(), 1);
