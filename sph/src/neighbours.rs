@@ -13,11 +13,12 @@
 //! last axis: a band's pairs reach only the next band, which is what a split
 //! of the grid over processes by slabs with a one-band halo needs.
 //!
-//! An axis but the last may be periodic (`with_periods`): its cells then tile
-//! the period exactly, a search window that runs past a face continues at
-//! the other with the point shifted by a period, and every pair is found at
-//! its nearest image. (The last axis carries the sweep's bands, and so stays
-//! bounded: a band's pairs reach only the band above.)
+//! Any axis may be periodic (`with_periods`): its cells then tile the period
+//! exactly, a search window that runs past a face continues at the other
+//! with the point shifted by a period, and every pair is found at its
+//! nearest image. The pair sweep's bands run along the last axis, so
+//! `sweep_band` needs that axis bounded (a band's pairs reach only the band
+//! above); the searches from a point take any.
 
 use rayon::prelude::*;
 
@@ -104,13 +105,12 @@ impl<const D: usize> CellGrid<D> {
     /// [lo, hi) (`Periods`): along each, the period split into the fewest
     /// cells at least support / span wide, and at least 2 span + 1 of them
     /// (a period over 2.5 supports for span 2), so that a window never meets
-    /// a cell twice. Not the last axis (the bands').
+    /// a cell twice. With the last axis periodic, `sweep_band` is refused.
     pub fn with_periods(lo: [f64; D], hi: [f64; D], support: f64, span: usize, periodic: [bool; D]) -> Self {
         assert!(D == 2 || D == 3, "a cell grid is 2-D or 3-D");
         let span = span.max(1);
         let cell = support / span as f64;
         assert!(cell > 0.0 && (0..D).all(|a| hi[a] >= lo[a]));
-        assert!(!periodic[D - 1], "the last axis carries the bands: it cannot be periodic");
         let (mut n, mut inv_cell, mut period) = ([1usize; 3], [1.0 / cell; 3], [0.0; 3]);
         for a in 0..D {
             let (l, len) = (level_of(D, a), hi[a] - lo[a]);
@@ -358,6 +358,7 @@ impl<const D: usize> CellGrid<D> {
     /// the other bands do, and every pair is visited once over all bands, in
     /// a fixed order. `r2max` must not exceed (span * cell size)^2.
     pub fn sweep_band<V: PairVisitor<D>>(&self, k: usize, r2max: f64, pos: [&[f64]; D], v: &mut V) {
+        assert!(self.period[2] == 0.0, "the bands run along the last axis: it must be bounded for the sweep");
         let ([_, n1, n2], sp) = (self.n, self.span);
         let spi = sp as isize;
         let mut batch = Batch::<D>::new();
@@ -618,6 +619,9 @@ mod tests {
                 gs.for_each_neighbour_below(pt(i), r2, pos, |j, _, _| below.push(j));
                 prop_assert_eq!(below, all);
             }
+            if periodic[D - 1] {
+                continue;
+            }
             // The band sweep: every pair once (but two past n_first), b in
             // band k or k + 1, positions consistent with the indices.
             let mut pairs = sweep_pairs(&gs, r2, pos, periods);
@@ -649,12 +653,13 @@ mod tests {
             check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius, [false; 2])?;
         }
 
-        /// The same with x periodic (pairs at their nearest image).
+        /// The same with x periodic (pairs at their nearest image), or y too
+        /// (the searches from a point; the sweep needs y bounded).
         #[test]
-        fn matches_brute_force_periodic(pts in proptest::collection::vec((-0.2f64..1.2, -0.3f64..1.1), 1..400),
-                                        radius in 0.01f64..0.45) {
+        fn matches_brute_force_periodic(pts in proptest::collection::vec((-0.2f64..1.2, -0.1f64..0.9), 1..400),
+                                        radius in 0.01f64..0.3, both in proptest::bool::ANY) {
             let x = [pts.iter().map(|p| p.0).collect(), pts.iter().map(|p| p.1).collect()];
-            check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius, [true, false])?;
+            check_against_brute_force(&x, [-0.2, -0.1], [1.2, 0.9], radius, [true, both])?;
         }
 
         /// The same in 3-D.

@@ -33,11 +33,12 @@ pub struct Case {
     /// Domain [x0, y0, x1, y1], or [x0, y0, z0, x1, y1, z1] for a 3-D case
     /// (its six numbers make the case 3-D): a particle leaving it is a blow-up.
     pub domain: Vec<f64>,
-    /// Axes along which the domain repeats: 0 (x) and, in 3-D, 1 (y); never
-    /// the vertical. A particle leaving at one face comes back at the other,
-    /// and particles meet across the faces (a channel, or a slab of a 2-D
-    /// case a few particles thick). The domain's extent along each is a
-    /// whole number of fluid.dp; a tank has no sides along it.
+    /// Axes along which the domain repeats: 0 (x), 1 (y), 2 (z, in 3-D). A
+    /// particle leaving at one face comes back at the other, and particles
+    /// meet across the faces (a channel, or a slab of a 2-D case a few
+    /// particles thick). The domain's extent along each is a whole number of
+    /// fluid.dp; a tank has no sides along it. The vertical (y in 2-D, z in
+    /// 3-D) only with fluid.pair_sweep = "gather" and no tank.
     #[serde(default)]
     pub periodic: Vec<Axis>,
     /// How long to run and what to write.

@@ -151,10 +151,10 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     probes(&ck, lc)
 }
 
-/// The periodic axes (2-D and 3-D): horizontal, each once, in a case of
-/// fluid alone (the solids take none), each a whole number of fluid.dp
-/// long; a tank spans the domain along them (it has no sides there) and
-/// does not move along them. The fluid checks the extent against its
+/// The periodic axes (2-D and 3-D): each once, the vertical only with the
+/// gather sweep and no tank, in a case of fluid alone (the solids take
+/// none), each a whole number of fluid.dp long; a tank spans the domain
+/// along them (it has no sides there) and does not move along them. The fluid checks the extent against its
 /// kernel's support.
 pub(super) fn periodic(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let c = &lc.case;
@@ -163,11 +163,17 @@ pub(super) fn periodic(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     }
     let (dim, names) = (c.dim(), ["x", "y", "z"]);
     let mut seen = [false; 3];
+    let gather = c.fluid.as_ref().is_some_and(|f| f.pair_sweep == super::PairSweep::Gather);
     for &a in &c.periodic {
         let a = a as usize;
-        if a + 1 >= dim {
-            let horizontal = if dim == 3 { "0 (x) and 1 (y)" } else { "0 (x)" };
-            return Err(err(ck.file, "periodic", format!("axis {a} ({}) cannot be periodic in a {dim}-D case: only {horizontal} can (the vertical carries the pair sweep's bands)", names[a])));
+        if a >= dim {
+            return Err(err(ck.file, "periodic", format!("axis {a} ({}) is not an axis of a {dim}-D case", names[a])));
+        }
+        if a + 1 == dim && !gather {
+            return Err(err(ck.file, "periodic", format!("axis {a} ({}), the vertical, is periodic only with fluid.pair_sweep = \"gather\" (the symmetric sweep's bands run along it)", names[a])));
+        }
+        if a + 1 == dim && c.fluid.as_ref().is_some_and(|f| f.tank.is_some()) {
+            return Err(err(ck.file, "fluid.tank", format!("a tank has a floor: the vertical {} cannot be periodic with one", names[a])));
         }
         if std::mem::replace(&mut seen[a], true) {
             return Err(err(ck.file, "periodic", format!("axis {a} ({}) is given twice", names[a])));
@@ -660,6 +666,7 @@ mod tests {
             ("hydrostatic_3d.toml", &["fluid.walls=[{circle=[0.2, 0.2, 0.05]}]"], "fluid.walls[0]"),
             // Periodic axes: horizontal, a whole number of dp, a tank across the period.
             ("dam_break_slab.toml", &["periodic=[2]"], "periodic"),
+            ("dam_break_slab.toml", &["periodic=[2]", "fluid.pair_sweep=\"gather\""], "fluid.tank"),
             ("dam_break.toml", &["periodic=[1]"], "periodic"),
             ("dam_break_slab.toml", &["domain=[-0.2, 0.0, -0.2, 4.2, 0.41, 4.0]"], "periodic"),
             ("dam_break_slab.toml", &["fluid.tank.breadth=0.3", "fluid.blocks=[[0.0, 0.0, 0.0, 1.0, 0.3, 2.0]]"], "fluid.tank.breadth"),

@@ -192,12 +192,12 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     let gnorm = norm2(&g).sqrt();
     let h = cfg.h_factor * cfg.dp;
     let kernel = Kernel::new(kernel_kind(cfg.kernel)?, h, D);
-    let periodic = periodic_axes::<D>(cfg, &domain, kernel.support())?;
     let symmetric = match PairSweep::try_from(cfg.pair_sweep) {
         Ok(PairSweep::Symmetric) => true,
         Ok(PairSweep::Gather) => false,
         Err(_) => return bad(format!("unknown pair_sweep {}", cfg.pair_sweep)),
     };
+    let periodic = periodic_axes::<D>(cfg, &domain, kernel.support(), symmetric)?;
     if cfg.kernel_correction && !symmetric {
         return bad("kernel_correction needs pair_sweep SYMMETRIC (the gather has no pass for L)".into());
     }
@@ -242,18 +242,22 @@ fn check<const D: usize>(cfg: &FluidConfig) -> Result<Scheme<D>, FluidError> {
     Ok(Scheme { domain, periodic, kernel, h, c, eos, g, gnorm, symmetric })
 }
 
-/// The periodic axes, checked: not the last (the vertical, which carries the
-/// pair sweep's bands), each once, with an extent that is a whole number of
-/// dp (so that the lattice meets its image across the face at dp) and at
-/// least 2.5 supports (the cell grid's 5 half-support cells, so that a pair
-/// has one nearest image).
-fn periodic_axes<const D: usize>(cfg: &FluidConfig, domain: &Aabb<D>, support: f64) -> Result<[bool; D], FluidError> {
+/// The periodic axes, checked: axes of this dimension, each once, the last
+/// (the vertical) only with the gather sweep (the symmetric sweep's bands
+/// run along it), with an extent that is a whole number of dp (so that the
+/// lattice meets its image across the face at dp) and at least 2.5
+/// supports (the cell grid's 5 half-support cells, so that a pair has one
+/// nearest image).
+fn periodic_axes<const D: usize>(cfg: &FluidConfig, domain: &Aabb<D>, support: f64, symmetric: bool) -> Result<[bool; D], FluidError> {
     let bad = |s: String| Err(FluidError::Config(s));
     let mut periodic = [false; D];
     for &a in &cfg.periodic_axes {
         let a = a as usize;
-        if a >= D - 1 {
-            return bad(format!("periodic_axes: axis {a} cannot be periodic in {D}-D: only the horizontal axes can (0{}; the last carries the pair sweep's bands)", if D == 3 { " and 1" } else { "" }));
+        if a >= D {
+            return bad(format!("periodic_axes: axis {a} is not an axis of a {D}-D configuration"));
+        }
+        if a == D - 1 && symmetric {
+            return bad(format!("periodic_axes: axis {a}, the vertical, is periodic only with pair_sweep GATHER (the symmetric sweep's bands run along it)"));
         }
         if std::mem::replace(&mut periodic[a], true) {
             return bad(format!("periodic_axes: axis {a} given twice"));

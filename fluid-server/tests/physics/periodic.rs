@@ -94,7 +94,7 @@ fn a_stirred_periodic_layer_wraps_and_conserves_momentum() {
 /// that is not a whole number of dp, or under 2.5 kernel supports.
 #[test]
 fn periodic_axes_that_cannot_hold_are_refused() {
-    for (axes, x1, want) in [(vec![1], 0.4, "axis 1 cannot be periodic"), (vec![0], 0.41, "not a whole number of dp"), (vec![0], 0.18, "under 2.5 kernel supports")] {
+    for (axes, x1, want) in [(vec![1], 0.4, "the vertical, is periodic only with pair_sweep GATHER"), (vec![0], 0.41, "not a whole number of dp"), (vec![0], 0.18, "under 2.5 kernel supports")] {
         let mut cfg = periodic_layer(PairSweep::Symmetric);
         cfg.periodic_axes = axes;
         cfg.domain = Some(prect(0.0, -1.0, x1, 1.0));
@@ -102,4 +102,55 @@ fn periodic_axes_that_cannot_hold_are_refused() {
         let e = Fluid::<2>::new(cfg).err().expect("refused").to_string();
         assert!(e.contains(want), "{e}");
     }
+}
+
+/// A 2-D box periodic along both axes (the vertical too, with the gather
+/// sweep), no walls, no gravity, in a shear wave v_x = 0.2 sin(2 pi y / L):
+/// every particle of a row has the rates of the others (no seam along x),
+/// the rows mirror about the middle as the wave does (v_x(L - y) =
+/// -v_x(y), across the y faces as inside), and after 50 steps momentum is
+/// kept to round-off with every particle in the period.
+#[test]
+fn a_box_periodic_along_both_axes_has_no_seam() {
+    let l = 0.4;
+    let mut cfg = paper_fluid(0.02, 0.2);
+    (cfg.gravity_x, cfg.gravity_y) = (0.0, 0.0);
+    cfg.pair_sweep = PairSweep::Gather as i32;
+    cfg.domain = Some(prect(0.0, 0.0, l, l));
+    cfg.periodic_axes = vec![0, 1];
+    cfg.fluid_blocks.push(prect(0.0, 0.0, l, l));
+    let mut s = Fluid::<2>::new(cfg).unwrap();
+    assert_eq!(s.parts.n_fluid, 400);
+    for i in 0..s.parts.n_fluid {
+        s.parts.v[0][i] = 0.2 * (2.0 * std::f64::consts::PI * s.parts.x[1][i] / l).sin();
+    }
+    let m: f64 = s.parts.mass.iter().sum();
+    // Each particle by id: where it started, to find its row and its mirror.
+    let start: Vec<[f64; 2]> = {
+        let mut v = vec![[0.0; 2]; s.parts.n_fluid];
+        for i in 0..s.parts.n_fluid {
+            v[s.parts.id[i] as usize] = s.parts.pos(i);
+        }
+        v
+    };
+    let dt = s.stable_dt();
+    s.advance(0.0, dt, None).unwrap();
+    let p = &s.parts;
+    let scale = (0..p.n_fluid).fold(0.0f64, |m, i| m.max(p.a[0][i].abs()));
+    assert!(scale > 0.0, "the shear must act");
+    let at = |i: usize| start[p.id[i] as usize];
+    for i in 0..p.n_fluid {
+        let [x, y] = at(i);
+        let same_row = (0..p.n_fluid).find(|&j| (at(j)[1] - y).abs() < 1e-6).unwrap();
+        let mirror = (0..p.n_fluid).find(|&j| (at(j)[1] - (l - y)).abs() < 1e-6 && (at(j)[0] - x).abs() < 1e-6).unwrap();
+        assert!((p.a[0][i] - p.a[0][same_row]).abs() <= 1e-9 * scale, "a_x at {:?}: {} against {}", at(i), p.a[0][i], p.a[0][same_row]);
+        assert!((p.a[0][i] + p.a[0][mirror]).abs() <= 1e-9 * scale, "a_x at {:?}: {} against the mirror's {}", at(i), p.a[0][i], p.a[0][mirror]);
+    }
+    for _ in 0..50 {
+        let (_, _, st) = s.advance(s.t, dt, None).unwrap();
+        assert!(st.blow_up.is_none(), "{:?}", st.blow_up);
+        assert!(st.momentum_x.abs() < 1e-12 * m && st.momentum_y.abs() < 1e-12 * m, "momentum ({}, {})", st.momentum_x, st.momentum_y);
+    }
+    let p = &s.parts;
+    assert!((0..p.n_fluid).all(|i| (0.0..l).contains(&p.x[0][i]) && (0.0..l).contains(&p.x[1][i])));
 }
