@@ -32,35 +32,46 @@ fn the_readme_run_command_works_as_written() {
 /// name the case gives it, by the `csv` crate's RFC 4180 reader.
 #[test]
 fn every_shipped_case_writes_a_probe_csv_a_stock_reader_reads() {
-    let mut checked = 0;
-    for entry in std::fs::read_dir(repo().join("cases")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "toml") {
-            continue;
+    let cases: Vec<std::path::PathBuf> = std::fs::read_dir(repo().join("cases")).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "toml")).collect();
+    // Two at a time: a run this short is mostly its processes' start and set-up.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let checked = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(path) = cases.get(k) else { break };
+                check_probe_csv(path);
+                checked.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            });
         }
-        let lc = cosim::load(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
-        // Three rows at most 1 ms apart: the header is the point, not the physics.
-        let r = &lc.case.run;
-        let every = r.probe_interval.unwrap_or(r.output_interval).min(1e-3);
-        let sets = [format!("run.probe_interval={every}"), format!("run.end_time={}", 2.5 * every), "run.vtk=false".into(), "run.log_every=0".into()];
-        let out = tmp(&format!("csv-{}", path.file_stem().unwrap().to_string_lossy()));
-        let o = cosim().arg("run").arg(&path).arg("--out").arg(&out).arg("--quiet").args(sets.iter().flat_map(|s| ["--set", s.as_str()])).output().unwrap();
-        assert!(o.status.success(), "{}: {}", path.display(), text(&o));
-        let csv_path = summary(&out).probes.csv.expect("every shipped case has probes");
-        let mut reader = csv::Reader::from_path(&csv_path).unwrap();
-        let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-        assert_eq!(header.len(), lc.case.probes.len() + 1, "{}: header {header:?}", csv_path.display());
-        assert_eq!(header[0], "t [s]");
-        for (h, p) in header[1..].iter().zip(&lc.case.probes) {
-            assert!(h.starts_with(&format!("{}: ", p.name)), "{}: column {h:?} is not probe {}", csv_path.display(), p.name);
-        }
-        let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", csv_path.display()))).collect();
-        assert!(rows.len() >= 3, "{}: {} rows", csv_path.display(), rows.len());
-        for row in &rows {
-            assert_eq!(row.len(), header.len());
-            assert!(row.iter().all(|v| v.parse::<f64>().is_ok_and(f64::is_finite)), "{}: {row:?}", csv_path.display());
-        }
-        checked += 1;
+    });
+    let checked = checked.into_inner();
+    assert!(checked >= 11 && checked == cases.len(), "{checked} cases");
+}
+
+/// One case of `every_shipped_case_writes_a_probe_csv_a_stock_reader_reads`.
+fn check_probe_csv(path: &std::path::Path) {
+    let lc = cosim::load(path, &[]).unwrap_or_else(|e| panic!("{e}"));
+    // Three rows at most 1 ms apart: the header is the point, not the physics.
+    let r = &lc.case.run;
+    let every = r.probe_interval.unwrap_or(r.output_interval).min(1e-3);
+    let sets = [format!("run.probe_interval={every}"), format!("run.end_time={}", 2.5 * every), "run.vtk=false".into(), "run.log_every=0".into()];
+    let out = tmp(&format!("csv-{}", path.file_stem().unwrap().to_string_lossy()));
+    let o = cosim().arg("run").arg(path).arg("--out").arg(&out).arg("--quiet").args(sets.iter().flat_map(|s| ["--set", s.as_str()])).output().unwrap();
+    assert!(o.status.success(), "{}: {}", path.display(), text(&o));
+    let csv_path = summary(&out).probes.csv.expect("every shipped case has probes");
+    let mut reader = csv::Reader::from_path(&csv_path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header.len(), lc.case.probes.len() + 1, "{}: header {header:?}", csv_path.display());
+    assert_eq!(header[0], "t [s]");
+    for (h, p) in header[1..].iter().zip(&lc.case.probes) {
+        assert!(h.starts_with(&format!("{}: ", p.name)), "{}: column {h:?} is not probe {}", csv_path.display(), p.name);
     }
-    assert!(checked >= 11, "{checked} cases");
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", csv_path.display()))).collect();
+    assert!(rows.len() >= 3, "{}: {} rows", csv_path.display(), rows.len());
+    for row in &rows {
+        assert_eq!(row.len(), header.len());
+        assert!(row.iter().all(|v| v.parse::<f64>().is_ok_and(f64::is_finite)), "{}: {row:?}", csv_path.display());
+    }
 }
