@@ -61,7 +61,7 @@ fn cantilever_tip_load_matches_beam_theory() {
     let (l, hh, e, p) = (0.1, 0.01, 1e7, -0.05);
     for (dp, tol) in [(0.005, 0.01), (0.0025, 0.005)] {
         let mut c = cantilever(dp, l, hh, e, false);
-        c.loads = vec![Load { region: r(l - dp, -hh / 2.0, l, hh / 2.0), fx: 0.0, fy: p, ramp_time: 0.02 }];
+        c.loads = vec![Load { region: r(l - dp, -hh / 2.0, l, hh / 2.0), fx: 0.0, fy: p, ramp_time: 0.02, ..Default::default() }];
         // Near critical for the first mode (omega_1 = 3.516 sqrt(EI / (rho A L^4)) = 101 rad/s).
         c.damping = 200.0;
         c.probes = vec![Probe { name: "tip".into(), kind: ProbeKind::ProbeDisplacementY as i32, x: l, y: 0.0, interpolate: true, ..Default::default() }];

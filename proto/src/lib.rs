@@ -83,11 +83,18 @@ macro_rules! copy_fields {
 
 /// `Retake` for `$solver` by copies of the listed fields into and out of
 /// `self.kept: Option<$kept>`, `$kept` a `Default` struct of the same
-/// fields: the whole state an Advance changes.
+/// fields: the whole state an Advance changes. A solver generic over its
+/// dimension: `retake_by_copy!(const D; Solver<D>; ...)`.
 #[macro_export]
 macro_rules! retake_by_copy {
     ($solver:ty; $($f:ident),* $(,)?) => {
-        impl $crate::Retake for $solver {
+        $crate::retake_by_copy!(@impl [] $solver; $($f),*);
+    };
+    (const $d:ident; $solver:ty; $($f:ident),* $(,)?) => {
+        $crate::retake_by_copy!(@impl [const $d: usize] $solver; $($f),*);
+    };
+    (@impl [$($g:tt)*] $solver:ty; $($f:ident),*) => {
+        impl<$($g)*> $crate::Retake for $solver {
             fn keep(&mut self) {
                 let mut k = self.kept.take().unwrap_or_default();
                 $crate::copy_fields!(k, self; $($f),*);
@@ -175,6 +182,8 @@ impl ProbeKind {
     }
     /// The lattice-pair stretches (2.1), which the TLSPH solid answers.
     pub const PAIR_STRETCH: [ProbeKind; 2] = [ProbeKind::ProbePairStretchMin, ProbeKind::ProbePairStretchMax];
+    /// The 3-D solid's own kind (3.2).
+    pub const SOLID_3D: [ProbeKind; 2] = [ProbeKind::ProbeDisplacementZ, ProbeKind::ProbeFluidForceZ];
 }
 
 impl SolidKinematics {

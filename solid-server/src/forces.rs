@@ -1,9 +1,7 @@
 //! TLSPH pair sums over the fixed reference neighbour list.
 
-use crate::stress::M2;
-use nalgebra::Vector2;
-
-pub type V2 = Vector2<f64>;
+pub use crate::math::V2;
+use crate::math::{Matrix, Vector};
 
 /// One reference neighbour j of particle i: grad_0 W_ij (gradient with
 /// respect to X_i, uncorrected), W_ij, X_j - X_i, and V_0j; and the gradient
@@ -13,13 +11,13 @@ pub type V2 = Vector2<f64>;
 /// Bonet-Lok: gi = B_i grad_0 W_ij, gj = B_j grad_0 W_ij; second order: the
 /// quadratic moving-least-squares weights (see [`quadratic_gradient_weights`]).
 #[derive(Clone, Copy, Debug)]
-pub struct RefPair {
+pub struct RefPair<const D: usize> {
     pub j: u32,
-    pub grad: V2,
-    pub gi: V2,
-    pub gj: V2,
+    pub grad: Vector<D>,
+    pub gi: Vector<D>,
+    pub gj: Vector<D>,
     pub w: f64,
-    pub dx0: V2,
+    pub dx0: Vector<D>,
     pub vol_j: f64,
 }
 
@@ -30,34 +28,34 @@ pub struct RefPair {
 /// memory traffic. Where two weights coincide for every pair (the paper's
 /// scheme: g_ij = -g_ji = grad_0 W_ij) one array serves both.
 #[derive(Clone, Default)]
-pub struct Bonds {
+pub struct Bonds<const D: usize> {
     /// Row i is `start[i]..start[i + 1]`.
     pub start: Vec<usize>,
     pub j: Vec<u32>,
     /// V_j g_ij.
-    pub gi: Vec<V2>,
+    pub gi: Vec<Vector<D>>,
     /// V_j (-g_ji); empty when equal to `gi`.
-    gj: Vec<V2>,
+    gj: Vec<Vector<D>>,
     /// V_j grad_0 W_ij; empty when equal to `gi`.
-    grad: Vec<V2>,
+    grad: Vec<Vector<D>>,
     /// Hourglass option: X_j - X_i and V_j W_ij / |X_j - X_i|^2; empty when off.
-    hg: Vec<(V2, f64)>,
+    hg: Vec<(Vector<D>, f64)>,
 }
 
 /// One particle's row of [`Bonds`].
 #[derive(Clone, Copy)]
-pub struct BondRow<'a> {
+pub struct BondRow<'a, const D: usize> {
     pub j: &'a [u32],
-    pub gi: &'a [V2],
-    pub gj: &'a [V2],
-    pub grad: &'a [V2],
-    pub hg: &'a [(V2, f64)],
+    pub gi: &'a [Vector<D>],
+    pub gj: &'a [Vector<D>],
+    pub grad: &'a [Vector<D>],
+    pub hg: &'a [(Vector<D>, f64)],
 }
 
-impl Bonds {
-    pub fn new(start: Vec<usize>, pairs: &[RefPair], hourglass: bool) -> Self {
-        let same = |f: fn(&RefPair) -> V2| pairs.iter().all(|q| f(q) == q.gi);
-        let scaled = |f: fn(&RefPair) -> V2| pairs.iter().map(|q| f(q) * q.vol_j).collect::<Vec<V2>>();
+impl<const D: usize> Bonds<D> {
+    pub fn new(start: Vec<usize>, pairs: &[RefPair<D>], hourglass: bool) -> Self {
+        let same = |f: fn(&RefPair<D>) -> Vector<D>| pairs.iter().all(|q| f(q) == q.gi);
+        let scaled = |f: fn(&RefPair<D>) -> Vector<D>| pairs.iter().map(|q| f(q) * q.vol_j).collect::<Vec<Vector<D>>>();
         Bonds {
             start,
             j: pairs.iter().map(|q| q.j).collect(),
@@ -69,10 +67,10 @@ impl Bonds {
     }
 
     #[inline]
-    pub fn row<'a>(&'a self, i: usize) -> BondRow<'a> {
+    pub fn row<'a>(&'a self, i: usize) -> BondRow<'a, D> {
         let r = self.start[i]..self.start[i + 1];
         let gi = &self.gi[r.clone()];
-        let or_gi = |v: &'a [V2]| if v.is_empty() { gi } else { &v[r.clone()] };
+        let or_gi = |v: &'a [Vector<D>]| if v.is_empty() { gi } else { &v[r.clone()] };
         BondRow { j: &self.j[r.clone()], gi, gj: or_gi(&self.gj), grad: or_gi(&self.grad), hg: if self.hg.is_empty() { &[] } else { &self.hg[r] } }
     }
 }
@@ -84,40 +82,59 @@ impl Bonds {
 /// without it they differ where the kernel is truncated, and we take F = I + L
 /// so that an undeformed body has F = I everywhere.
 #[inline]
-pub fn deformation_gradient(i: usize, row: BondRow, u: &[V2]) -> M2 {
+pub fn deformation_gradient<const D: usize>(i: usize, row: BondRow<D>, u: &[Vector<D>]) -> Matrix<D> {
     let ui = u[i];
-    let mut l = M2::zeros();
+    let mut l = Matrix::<D>::zeros();
     for (&j, g) in row.j.iter().zip(row.gi) {
         let du = u[j as usize] - ui;
         l += du * g.transpose();
     }
-    M2::identity() + l
+    Matrix::<D>::identity() + l
 }
 
 /// Quadratic moving least squares about X_i: the weights g_ij such that
 /// sum_j V_j (u_j - u_i) (x) g_ij is the exact gradient at X_i of every field
-/// of degree two. With basis p(d) = [dx, dy, dx^2, dx dy, dy^2] / h^k and
-/// moment matrix M = sum_j V_j W_ij p_j p_j^T, g_ij = W_ij [M^-1 p_j]_(0..2) / h.
+/// of degree two. With basis p(d) = [d, the D (D + 1) / 2 products d_a d_b] / h^k
+/// ([dx, dy, dx^2, dx dy, dy^2] in 2-D, nine terms in 3-D) and moment matrix
+/// M = sum_j V_j W_ij p_j p_j^T, g_ij = W_ij [M^-1 p_j]_(0..D) / h.
 /// The first-order (Bonet-Lok) correction reproduces linear fields only, so at
 /// a free surface, where the neighbourhood is one-sided, it reads the strain
 /// of a bent beam about a point shifted inwards: the outer fibres, which carry
 /// the bending stress, are under-strained and the beam is too soft.
-/// Returns None where M is singular (fewer than five independent neighbours).
-pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> {
-    use nalgebra::{Matrix5, Vector5};
-    let basis = |d: V2| {
-        let (x, y) = (d.x / h, d.y / h);
-        Vector5::new(x, y, x * x, x * y, y * y)
-    };
-    let mut m = Matrix5::zeros();
+/// Returns None where M is singular (too few independent neighbours).
+pub fn quadratic_gradient_weights<const D: usize>(pairs: &[RefPair<D>], h: f64) -> Option<Vec<Vector<D>>> {
+    if D == 2 {
+        let basis = |d: &Vector<D>| {
+            let (x, y) = (d[0] / h, d[1] / h);
+            nalgebra::Vector5::new(x, y, x * x, x * y, y * y)
+        };
+        quadratic_fit(pairs, h, basis, |m| m.symmetric_eigenvalues().iter().copied().collect())
+    } else {
+        let basis = |d: &Vector<D>| {
+            let (x, y, z) = (d[0] / h, d[1] / h, d[2] / h);
+            nalgebra::SVector::<f64, 9>::from([x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+        };
+        quadratic_fit(pairs, h, basis, |m| m.symmetric_eigenvalues().iter().copied().collect())
+    }
+}
+
+/// The fit of `quadratic_gradient_weights` with its N-term basis;
+/// `eigenvalues`: the moment matrix's (nalgebra's needs a concrete N).
+fn quadratic_fit<const D: usize, const N: usize>(
+    pairs: &[RefPair<D>],
+    h: f64,
+    basis: impl Fn(&Vector<D>) -> nalgebra::SVector<f64, N>,
+    eigenvalues: impl Fn(&nalgebra::SMatrix<f64, N, N>) -> Vec<f64>,
+) -> Option<Vec<Vector<D>>> {
+    let mut m = nalgebra::SMatrix::<f64, N, N>::zeros();
     for q in pairs {
-        let p = basis(q.dx0);
+        let p = basis(&q.dx0);
         m += p * p.transpose() * (q.vol_j * q.w);
     }
     // Near-singular moments (e.g. two rows, where y^2 = a + b y on the
     // lattice) would give huge weights and a vanishing stable step.
-    let ev = m.symmetric_eigenvalues();
-    let (lo, hi) = (ev.min(), ev.max());
+    let ev = eigenvalues(&m);
+    let (lo, hi) = ev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &e| (lo.min(e), hi.max(e)));
     if !(lo > 1e-8 * hi) {
         return None;
     }
@@ -126,8 +143,8 @@ pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> 
         pairs
             .iter()
             .map(|q| {
-                let c = mi * basis(q.dx0);
-                V2::new(c[0], c[1]) * (q.w / h)
+                let c = mi * basis(&q.dx0);
+                Vector::<D>::from_fn(|k, _| c[k]) * (q.w / h)
             })
             .collect(),
     )
@@ -135,23 +152,23 @@ pub fn quadratic_gradient_weights(pairs: &[RefPair], h: f64) -> Option<Vec<V2>> 
 
 /// Inputs of the momentum sum that change each step: where the particles
 /// are and how they move, and the stress they carry.
-pub struct MomentumInputs<'a> {
-    pub motion: Motion<'a>,
-    pub stress: Stress<'a>,
+pub struct MomentumInputs<'a, const D: usize> {
+    pub motion: Motion<'a, D>,
+    pub stress: Stress<'a, D>,
 }
 
 /// Current positions, velocities and displacements.
-pub struct Motion<'a> {
-    pub x: &'a [V2],
-    pub v: &'a [V2],
-    pub u: &'a [V2],
+pub struct Motion<'a, const D: usize> {
+    pub x: &'a [Vector<D>],
+    pub v: &'a [Vector<D>],
+    pub u: &'a [Vector<D>],
 }
 
 /// Per particle: the first Piola-Kirchhoff stress P, J F^-T and F.
-pub struct Stress<'a> {
-    pub pk1: &'a [M2],
-    pub jfit: &'a [M2],
-    pub f: &'a [M2],
+pub struct Stress<'a, const D: usize> {
+    pub pk1: &'a [Matrix<D>],
+    pub jfit: &'a [Matrix<D>],
+    pub f: &'a [Matrix<D>],
 }
 
 /// Constants of the momentum sum.
@@ -178,8 +195,8 @@ pub struct MomentumParams {
 /// Hourglass option (Ganzenmueller 2015): a pair force along the current bond
 /// opposing the part of the bond stretch the linear map F does not explain.
 #[inline]
-pub fn internal_acceleration(i: usize, row: BondRow, inp: &MomentumInputs, prm: &MomentumParams) -> V2 {
-    let mut a = V2::zeros();
+pub fn internal_acceleration<const D: usize>(i: usize, row: BondRow<D>, inp: &MomentumInputs<D>, prm: &MomentumParams) -> Vector<D> {
+    let mut a = Vector::<D>::zeros();
     let r0 = prm.rho0;
     let (xi, vi, pi_k, jfi) = (inp.motion.x[i], inp.motion.v[i], inp.stress.pk1[i], inp.stress.jfit[i]);
     // Eq. 6-7 with c_s and the reference density (Eq. 21 pulls it back).
@@ -203,7 +220,7 @@ pub fn internal_acceleration(i: usize, row: BondRow, inp: &MomentumInputs, prm: 
     a /= r0;
     if prm.hourglass > 0.0 {
         let fi = inp.stress.f[i];
-        let mut b = V2::zeros();
+        let mut b = Vector::<D>::zeros();
         for (&j, &(dx0, wv)) in row.j.iter().zip(row.hg) {
             let j = j as usize;
             let xij = inp.motion.x[j] - xi;

@@ -13,10 +13,11 @@
 
 pub mod forces;
 pub mod interface;
+pub mod math;
 pub mod solver;
 pub mod stress;
 pub mod verlet;
 
 pub use cosim_proto::{FluidLoads, SolidConfig, SolidKinematics};
-pub use solver::{SolidError, SolidSolver};
+pub use solver::{AnySolid, SolidError, SolidSolver, Tlsph};
 pub use cosim_proto::{Checkpointed, Solver};

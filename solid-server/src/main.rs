@@ -7,7 +7,7 @@ use cosim_proto::{solid_solver_server::SolidSolverServer, MAX_MESSAGE_BYTES};
 #[tokio::main(flavor = "current_thread")]
 async fn main() {
     cosim_serve::main("solid-server", "TLSPH solid solver, served over gRPC (cosim.v1.SolidSolver)", |host| {
-        SolidSolverServer::new(cosim_serve::Server::<tlsph::SolidSolver>::new(host, "solid")).max_decoding_message_size(MAX_MESSAGE_BYTES).max_encoding_message_size(MAX_MESSAGE_BYTES)
+        SolidSolverServer::new(cosim_serve::Server::<tlsph::AnySolid>::new(host, "solid")).max_decoding_message_size(MAX_MESSAGE_BYTES).max_encoding_message_size(MAX_MESSAGE_BYTES)
     })
     .await
 }

@@ -7,21 +7,25 @@
 //! with `accelerations` the pipeline: deformation gradient (Eq. 14/19) ->
 //! stress (Eq. 13, 15-18) -> momentum (Eq. 20-21) + loads + gravity.
 
-use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, Motion, RefPair, Stress, V2};
+use crate::forces::{deformation_gradient, internal_acceleration, Bonds, MomentumInputs, MomentumParams, Motion, RefPair, Stress};
 use crate::interface::{coupling_kinematics, Chain};
+use crate::math::{det, Matrix, Vector, V2};
+use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke, StressState};
 use crate::verlet;
-use crate::stress::{neo_hookean, paper_hooke_almansi, st_venant_kirchhoff, von_mises, Hooke2D, StressState, M2};
 use cosim_proto::{BlowUp, FluidLoads, Kernel as ProtoKernel, ProbeKind, SolidConfig, SolidDescription, SolidKinematics, SolidSnapshot, SolverError, StepStats, StressModel};
 use rayon::prelude::*;
 use sph::reduce::{first_index, fixed_order_sum, max_of};
+use sph::lattice::Aabb;
 use sph::{CellGrid, Kernel, KernelKind, Rect};
 
+mod any;
 mod mirror;
 mod outline;
 mod retake;
 mod setup;
 mod state;
 
+pub use any::AnySolid;
 pub use cosim_proto::SolverError as SolidError;
 
 /// Eq. 25-26: transverse velocity of the first bending mode of a clamped-free
@@ -39,7 +43,7 @@ struct Body {
     youngs: f64,
     nu: f64,
     plane_strain: bool,
-    hooke: Hooke2D,
+    hooke: Hooke,
     /// c_s = sqrt(E / rho0) of Eq. 21 and 24.
     c: f64,
     /// The dilatational (P) wave speed sqrt((lambda + 2 mu) / rho0), the
@@ -47,39 +51,50 @@ struct Body {
     c_p: f64,
 }
 
-pub struct SolidSolver {
+/// The 2-D solid (the tests' and the finite-element cross-check's).
+pub type SolidSolver = Tlsph<2>;
+
+/// The TLSPH solid in `D` = 2 or 3 dimensions (`AnySolid` picks D from the
+/// configuration).
+pub struct Tlsph<const D: usize> {
     pub cfg: SolidConfig,
     bodies: Vec<Body>,
     pub body_of: Vec<u16>,
-    pub x0: Vec<V2>,
-    pub x: Vec<V2>,
-    pub v: Vec<V2>,
-    pub a: Vec<V2>,
-    u: Vec<V2>,
+    pub x0: Vec<Vector<D>>,
+    pub x: Vec<Vector<D>>,
+    pub v: Vec<Vector<D>>,
+    pub a: Vec<Vector<D>>,
+    u: Vec<Vector<D>>,
     pub vol0: Vec<f64>,
     pub clamped: Vec<bool>,
     /// Reference neighbour list with its gradient weights.
-    bonds: Bonds,
-    f: Vec<M2>,
+    bonds: Bonds<D>,
+    f: Vec<Matrix<D>>,
     /// Packed copies of P and J F^-T from `state` for the momentum loop,
     /// which reads them for every neighbour (a StressState is 104 bytes).
-    pk1: Vec<M2>,
-    jfit: Vec<M2>,
-    state: Vec<StressState>,
+    pk1: Vec<Matrix<D>>,
+    jfit: Vec<Matrix<D>>,
+    state: Vec<StressState<D>>,
     /// External acceleration from loads (cases) and from the fluid.
-    load_particles: Vec<(usize, V2, f64)>,
-    fluid_acc: Vec<V2>,
-    /// Coupling set: solid particle indices, and which of them are interface.
+    load_particles: Vec<(usize, Vector<D>, f64)>,
+    fluid_acc: Vec<Vector<D>>,
+    /// Coupling set: solid particle indices, and which of them are interface
+    /// (2-D: the chains along the bodies' outer layers).
     pub coupling: Vec<usize>,
     chains: Vec<Chain>,
-    /// (chain, node) of each interface entry, and its coupling index.
+    /// (chain, node) of each interface entry, and its coupling index (2-D).
     iface: Vec<(usize, usize, u32)>,
+    /// 3-D: each interface entry's coupling index, the reference area vector
+    /// N dA it carries (its face's, or at an edge or corner with
+    /// `interface_corners` the sum of its faces'), and whether it is an edge
+    /// or a corner.
+    surface: Vec<(u32, Vector<D>, bool)>,
     kernel: Kernel,
     h: f64,
-    g: V2,
+    g: Vector<D>,
     pub t: f64,
     pub step: u64,
-    domain: Rect,
+    domain: Aabb<D>,
     blow_up: Option<BlowUp>,
     /// When the Advance in progress must stop, and why the solver stopped if one did.
     advancing: cosim_proto::Advancing,
@@ -90,12 +105,12 @@ pub struct SolidSolver {
     /// particle that takes minus its image's displacement; and a buffer for
     /// the ghosts' elastic accelerations.
     ghosts: Vec<mirror::Ghost>,
-    ghost_acc: Vec<V2>,
+    ghost_acc: Vec<Vector<D>>,
     /// Per probe, the weights of its material point (`Probe.interpolate`),
     /// or None: the nearest particle.
     probe_points: Vec<Option<Vec<(usize, f64)>>>,
     /// The state a tentative step started from (`Retake`), once one has.
-    kept: Option<retake::Kept>,
+    kept: Option<retake::Kept<D>>,
 }
 
 
@@ -103,7 +118,7 @@ fn rect(r: &Option<cosim_proto::Rect>) -> Option<Rect> {
     r.as_ref().map(|r| Rect::new(r.x0, r.y0, r.x1, r.y1))
 }
 
-impl SolidSolver {
+impl<const D: usize> Tlsph<D> {
     /// Builds the solver in the stages of `setup`: the bodies' lattices,
     /// clamps and outer chains, the reference neighbours and gradients, the
     /// initial velocity and loads, the coupling set.
@@ -143,7 +158,7 @@ impl SolidSolver {
     /// velocities zero (no viscosity, no damping). Deterministic start vector.
     fn largest_stiffness_eigenvalue(&mut self, iterations: usize) -> f64 {
         let n = self.len();
-        let (x_save, v_save) = (self.x.clone(), std::mem::replace(&mut self.v, vec![V2::zeros(); n]));
+        let (x_save, v_save) = (self.x.clone(), std::mem::replace(&mut self.v, vec![Vector::<D>::zeros(); n]));
         self.accelerations();
         let a0 = self.a.clone();
         let eps = 1e-6 * self.cfg.dp;
@@ -168,12 +183,12 @@ impl SolidSolver {
     }
 
     /// Deformation gradient F of particle i at the last update.
-    pub fn deformation_gradient(&self, i: usize) -> M2 {
+    pub fn deformation_gradient(&self, i: usize) -> Matrix<D> {
         self.f[i]
     }
 
     /// Cauchy stress of particle i at the last update.
-    pub fn cauchy_stress(&self, i: usize) -> M2 {
+    pub fn cauchy_stress(&self, i: usize) -> Matrix<D> {
         self.state[i].sigma
     }
 
@@ -190,7 +205,7 @@ impl SolidSolver {
             for (g, image) in &self.ghosts {
                 u[*g] = match image.as_slice() {
                     [(m, w)] if *w == 1.0 => -u[*m],
-                    _ => -image.iter().fold(V2::zeros(), |s, &(m, w)| s + u[m] * w),
+                    _ => -image.iter().fold(Vector::<D>::zeros(), |s, &(m, w)| s + u[m] * w),
                 };
             }
         }
@@ -203,8 +218,8 @@ impl SolidSolver {
                 // Mirror clamp: the wall stores no strain energy (P = 0); the
                 // ghost's F (which may invert: it mirrors the root's rotation)
                 // serves only the viscous pull-back J F^-T, identity if singular.
-                let jfit = f.try_inverse().map_or(M2::identity(), |fi| fi.transpose() * f.determinant());
-                *st = StressState { p: M2::zeros(), sigma: M2::zeros(), energy: 0.0, j_f_inv_t: jfit };
+                let jfit = f.try_inverse().map_or(Matrix::<D>::identity(), |fi| fi.transpose() * det(f));
+                *st = StressState { p: Matrix::zeros(), sigma: Matrix::zeros(), energy: 0.0, j_f_inv_t: jfit };
                 return;
             }
             let b = &bodies[body_of[i] as usize];
@@ -213,7 +228,7 @@ impl SolidSolver {
                 StressModel::StVenantKirchhoff => st_venant_kirchhoff(f, &b.hooke),
                 StressModel::NeoHookean => neo_hookean(f, &b.hooke),
             };
-            *st = s.unwrap_or(StressState { p: M2::from_element(f64::NAN), sigma: M2::from_element(f64::NAN), energy: f64::NAN, j_f_inv_t: M2::from_element(f64::NAN) });
+            *st = s.unwrap_or_else(StressState::not_finite);
         });
         let singular = first_index(n, |i| !self.state[i].p[(0, 0)].is_finite());
         {
@@ -229,7 +244,7 @@ impl SolidSolver {
         let (cfg, h, v) = (&self.cfg, self.h, &self.v);
         self.a.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, a)| {
             if clamped[i] {
-                *a = V2::zeros();
+                *a = Vector::<D>::zeros();
                 return;
             }
             let b = &bodies[body_of[i] as usize];
@@ -280,7 +295,8 @@ impl SolidSolver {
         loads.validate(self.coupling.len()).map_err(SolidError::Request)?;
         for (k, &i) in self.coupling.iter().enumerate() {
             let m = self.bodies[self.body_of[i] as usize].rho0 * self.vol0[i];
-            self.fluid_acc[i] = if self.clamped[i] { V2::zeros() } else { V2::new(loads.force_x[k], loads.force_y[k]) / m };
+            let f = Vector::<D>::from_fn(|c, _| [&loads.force_x, &loads.force_y, &loads.force_z][c][k]);
+            self.fluid_acc[i] = if self.clamped[i] { Vector::<D>::zeros() } else { f / m };
         }
         Ok(())
     }
@@ -292,7 +308,7 @@ impl SolidSolver {
         // A particle faster than the fastest wave of its material: c_s is
         // not that bound for a nearly incompressible one.
         let (c, d) = (self.bodies.iter().map(|b| b.c_p).fold(0.0, f64::max), &self.domain);
-        let why = |i: usize| sph::lattice::out_of_bounds(self.x[i].x, self.x[i].y, self.v[i].x, self.v[i].y, d, c);
+        let why = |i: usize| sph::lattice::out_of_bounds_at(&crate::math::array(&self.x[i]), &crate::math::array(&self.v[i]), d, c);
         let i = first_index(self.len(), |i| why(i).is_some())?;
         Some(BlowUp { step: self.step, time: self.t, particle: i as u64, reason: format!("solid particle {i}: {}", why(i).unwrap_or_default()) })
     }
@@ -307,50 +323,98 @@ impl SolidSolver {
             v_max: max_of(n, |i| self.v[i].norm()),
             kinetic_energy: fixed_order_sum(n, |i| 0.5 * self.mass(i) * self.v[i].norm_squared()),
             strain_energy: fixed_order_sum(n, |i| self.vol0[i] * self.state[i].energy),
-            momentum_x: fixed_order_sum(n, |i| self.mass(i) * self.v[i].x),
-            momentum_y: fixed_order_sum(n, |i| self.mass(i) * self.v[i].y),
+            momentum_x: fixed_order_sum(n, |i| self.mass(i) * self.v[i][0]),
+            momentum_y: fixed_order_sum(n, |i| self.mass(i) * self.v[i][1]),
+            momentum_z: if D == 3 { fixed_order_sum(n, |i| self.mass(i) * self.v[i][D - 1]) } else { 0.0 },
             mass: fixed_order_sum(n, |i| self.mass(i)),
             ..Default::default()
         }
     }
 
-    /// The coupling particles' state (solid -> fluid).
+    /// The coupling particles' state (solid -> fluid): in 2-D the interface
+    /// along the chains of the bodies' outer layers (Eq. 23); in 3-D each
+    /// interface particle's area vector N dA pushed forward by its own F
+    /// (Nanson: n da = J F^-T N dA), the 3-D counterpart of Eq. 23's
+    /// segments.
     pub fn kinematics(&self) -> SolidKinematics {
-        // A clamped particle is wall: its F (the mirror clamp's image of
-        // the root's, which inverts under a large rotation) is no volume change.
-        let particle = |k: usize| {
-            let i = self.coupling[k];
-            (self.x[i], self.v[i], self.a[i], if self.clamped[i] { self.vol0[i] } else { self.vol0[i] * self.f[i].determinant() })
-        };
-        coupling_kinematics(self.coupling.len(), self.cfg.omit_acceleration, particle, &self.iface, &self.chains, &self.x)
+        let mass_free = |i: usize| if self.clamped[i] { self.vol0[i] } else { self.vol0[i] * det(&self.f[i]) };
+        if let Some(x) = (&self.x as &dyn std::any::Any).downcast_ref::<Vec<V2>>() {
+            let v2 = |v: &Vector<D>| V2::new(v[0], v[1]);
+            // A clamped particle is wall: its F (the mirror clamp's image of
+            // the root's, which inverts under a large rotation) is no volume change.
+            let particle = |k: usize| {
+                let i = self.coupling[k];
+                (v2(&self.x[i]), v2(&self.v[i]), v2(&self.a[i]), mass_free(i))
+            };
+            return coupling_kinematics(self.coupling.len(), self.cfg.omit_acceleration, particle, &self.iface, &self.chains, x);
+        }
+        let (n, m) = (self.coupling.len(), self.surface.len());
+        let na = if self.cfg.omit_acceleration { 0 } else { n };
+        let mut k = SolidKinematics::default();
+        let [(x, y, z), (vx, vy, vz), (ax, ay, az)] = [(&mut k.x, &mut k.y, &mut k.z), (&mut k.vx, &mut k.vy, &mut k.vz), (&mut k.ax, &mut k.ay, &mut k.az)];
+        for (c, len) in [(x, n), (y, n), (z, n), (vx, n), (vy, n), (vz, n), (ax, na), (ay, na), (az, na)] {
+            c.reserve_exact(len);
+        }
+        for &i in &self.coupling {
+            let (p, v, a) = (&self.x[i], &self.v[i], &self.a[i]);
+            (k.x.push(p[0]), k.y.push(p[1]), k.z.push(p[2]));
+            (k.vx.push(v[0]), k.vy.push(v[1]), k.vz.push(v[2]));
+            if na > 0 {
+                (k.ax.push(a[0]), k.ay.push(a[1]), k.az.push(a[2]));
+            }
+            k.volume.push(mass_free(i));
+        }
+        for (c, len) in [(&mut k.normal_x, m), (&mut k.normal_y, m), (&mut k.normal_z, m), (&mut k.segment_length, m)] {
+            c.reserve_exact(len);
+        }
+        for &(ci, nda, corner) in &self.surface {
+            let i = self.coupling[ci as usize];
+            let f = &self.f[i];
+            let area = match f.try_inverse() {
+                Some(fi) => fi.transpose() * nda * det(f),
+                None => nda,
+            };
+            let da = area.norm();
+            let nrm = if da > 0.0 { area / da } else { area };
+            if corner {
+                k.corner_index.push(ci);
+            }
+            k.interface_index.push(ci);
+            (k.normal_x.push(nrm[0]), k.normal_y.push(nrm[1]), k.normal_z.push(nrm[2]));
+            k.segment_length.push(da);
+        }
+        k
+    }
+
+    /// The mirror clamp's ghosts (clamped particles mirroring a free one).
+    pub fn ghost_count(&self) -> usize {
+        self.ghosts.len()
     }
 
     pub fn clamped_count(&self) -> usize {
         self.clamped.iter().filter(|&&c| c).count()
     }
 
-    fn nearest(&self, x: f64, y: f64) -> usize {
-        let p = V2::new(x, y);
+    /// The particle nearest to the reference point p (the first of equals).
+    fn nearest(&self, p: Vector<D>) -> usize {
         (0..self.len()).min_by(|&a, &b| (self.x0[a] - p).norm_squared().total_cmp(&(self.x0[b] - p).norm_squared())).unwrap_or(0)
     }
 
     /// Total fluid load on body `b` (N/m), summed in particle order.
-    pub fn fluid_force_on_body(&self, b: u16) -> V2 {
+    pub fn fluid_force_on_body(&self, b: u16) -> Vector<D> {
         let on = |i: usize| self.body_of[i] == b;
-        let fx = fixed_order_sum(self.len(), |i| if on(i) { self.mass(i) * self.fluid_acc[i].x } else { 0.0 });
-        let fy = fixed_order_sum(self.len(), |i| if on(i) { self.mass(i) * self.fluid_acc[i].y } else { 0.0 });
-        V2::new(fx, fy)
+        Vector::<D>::from_fn(|c, _| fixed_order_sum(self.len(), |i| if on(i) { self.mass(i) * self.fluid_acc[i][c] } else { 0.0 }))
     }
 
     /// Moment of the fluid load on body `b` about `o` (N m/m, counter-clockwise
-    /// positive), at the particles' current positions.
-    pub fn fluid_moment_on_body(&self, b: u16, o: V2) -> f64 {
+    /// positive; in 3-D its z component, N m), at the particles' current positions.
+    pub fn fluid_moment_on_body(&self, b: u16, o: Vector<D>) -> f64 {
         fixed_order_sum(self.len(), |i| {
             if self.body_of[i] != b {
                 return 0.0;
             }
             let (r, f) = (self.x[i] - o, self.mass(i) * self.fluid_acc[i]);
-            r.x * f.y - r.y * f.x
+            r[0] * f[1] - r[1] * f[0]
         })
     }
 
@@ -381,29 +445,35 @@ impl SolidSolver {
 
     pub fn probe(&self, k: usize) -> f64 {
         let pr = &self.cfg.probes[k];
+        let at = Vector::<D>::from_fn(|c, _| [pr.x, pr.y, pr.z][c]);
+        // A component that a 2-D solid has not: NaN (set-up refuses the probe).
+        let comp = |v: &Vector<D>, c: usize| if c < D { v[c] } else { f64::NAN };
         if let Some(w) = &self.probe_points[k] {
             // The weights are all of one body's particles.
             let b = &self.bodies[w.first().map_or(0, |&(j, _)| self.body_of[j] as usize)];
             let at = |f: &dyn Fn(usize) -> f64| w.iter().map(|&(j, wj)| wj * f(j)).sum::<f64>();
-            let sigma = || M2::from_fn(|r, c| at(&|j| self.state[j].sigma[(r, c)]));
+            let sigma = || Matrix::<D>::from_fn(|r, c| at(&|j| self.state[j].sigma[(r, c)]));
             return match ProbeKind::try_from(pr.kind) {
-                Ok(ProbeKind::ProbeDisplacementX) => at(&|j| self.x[j].x - self.x0[j].x),
-                Ok(ProbeKind::ProbeDisplacementY) => at(&|j| self.x[j].y - self.x0[j].y),
+                Ok(ProbeKind::ProbeDisplacementX) => at(&|j| self.x[j][0] - self.x0[j][0]),
+                Ok(ProbeKind::ProbeDisplacementY) => at(&|j| self.x[j][1] - self.x0[j][1]),
+                Ok(ProbeKind::ProbeDisplacementZ) => at(&|j| comp(&self.x[j], 2) - comp(&self.x0[j], 2)),
                 Ok(ProbeKind::ProbeStressYy) => sigma()[(1, 1)],
                 Ok(ProbeKind::ProbeVonMises) => von_mises(&sigma(), b.plane_strain, b.nu),
                 _ => f64::NAN,
             };
         }
-        let i = self.nearest(pr.x, pr.y);
+        let i = self.nearest(at);
         let b = &self.bodies[self.body_of[i] as usize];
         match ProbeKind::try_from(pr.kind) {
-            Ok(ProbeKind::ProbeDisplacementX) => self.x[i].x - self.x0[i].x,
-            Ok(ProbeKind::ProbeDisplacementY) => self.x[i].y - self.x0[i].y,
+            Ok(ProbeKind::ProbeDisplacementX) => self.x[i][0] - self.x0[i][0],
+            Ok(ProbeKind::ProbeDisplacementY) => self.x[i][1] - self.x0[i][1],
+            Ok(ProbeKind::ProbeDisplacementZ) => comp(&self.x[i], 2) - comp(&self.x0[i], 2),
             Ok(ProbeKind::ProbeStressYy) => self.state[i].sigma[(1, 1)],
             Ok(ProbeKind::ProbeVonMises) => von_mises(&self.state[i].sigma, b.plane_strain, b.nu),
-            Ok(ProbeKind::ProbeFluidForceX) => self.fluid_force_on_body(self.body_of[i]).x,
-            Ok(ProbeKind::ProbeFluidForceY) => self.fluid_force_on_body(self.body_of[i]).y,
-            Ok(ProbeKind::ProbeFluidMoment) => self.fluid_moment_on_body(self.body_of[i], V2::new(pr.x, pr.y)),
+            Ok(ProbeKind::ProbeFluidForceX) => self.fluid_force_on_body(self.body_of[i])[0],
+            Ok(ProbeKind::ProbeFluidForceY) => self.fluid_force_on_body(self.body_of[i])[1],
+            Ok(ProbeKind::ProbeFluidForceZ) => comp(&self.fluid_force_on_body(self.body_of[i]), 2),
+            Ok(ProbeKind::ProbeFluidMoment) => self.fluid_moment_on_body(self.body_of[i], at),
             Ok(ProbeKind::ProbePairStretchMin) => self.pair_stretch(self.body_of[i]).0,
             Ok(ProbeKind::ProbePairStretchMax) => self.pair_stretch(self.body_of[i]).1,
             _ => f64::NAN,
@@ -415,12 +485,17 @@ impl SolidSolver {
         if particles {
             for i in 0..self.len() {
                 let b = &self.bodies[self.body_of[i] as usize];
-                s.x.push(self.x[i].x);
-                s.y.push(self.x[i].y);
-                s.ux.push(self.x[i].x - self.x0[i].x);
-                s.uy.push(self.x[i].y - self.x0[i].y);
-                s.vx.push(self.v[i].x);
-                s.vy.push(self.v[i].y);
+                s.x.push(self.x[i][0]);
+                s.y.push(self.x[i][1]);
+                s.ux.push(self.x[i][0] - self.x0[i][0]);
+                s.uy.push(self.x[i][1] - self.x0[i][1]);
+                s.vx.push(self.v[i][0]);
+                s.vy.push(self.v[i][1]);
+                if D == 3 {
+                    s.z.push(self.x[i][2]);
+                    s.uz.push(self.x[i][2] - self.x0[i][2]);
+                    s.vz.push(self.v[i][2]);
+                }
                 s.sigma_yy.push(self.state[i].sigma[(1, 1)]);
                 s.von_mises.push(von_mises(&self.state[i].sigma, b.plane_strain, b.nu));
                 s.clamped.push(self.clamped[i] as u32);
@@ -430,15 +505,14 @@ impl SolidSolver {
     }
 }
 
-impl cosim_proto::Solid for SolidSolver {
+impl<const D: usize> cosim_proto::Solid for Tlsph<D> {
     fn configure(cfg: SolidConfig) -> Result<Self, SolverError> {
-        SolidSolver::new(cfg)
+        Tlsph::new(cfg)
     }
 
     /// Everything the contract's SolidConfig offers: this solver is the one it was written for.
     fn description() -> SolidDescription {
-        let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state", "retake"];
-        SolidDescription::every_model("solid-server", env!("CARGO_PKG_VERSION"), "total-Lagrangian SPH (He et al., section 3)", &options, ProbeKind::SOLID.iter().copied().chain(ProbeKind::PAIR_STRETCH))
+        AnySolid::description()
     }
 
     cosim_proto::solver_clock!();
@@ -453,16 +527,16 @@ impl cosim_proto::Solid for SolidSolver {
         &self.coupling
     }
     fn stable_dt(&self) -> f64 {
-        SolidSolver::stable_dt(self)
+        Tlsph::stable_dt(self)
     }
     fn sound_speed(&self) -> f64 {
-        SolidSolver::sound_speed(self)
+        Tlsph::sound_speed(self)
     }
     fn kinematics(&self) -> SolidKinematics {
-        SolidSolver::kinematics(self)
+        Tlsph::kinematics(self)
     }
     fn set_loads(&mut self, loads: &FluidLoads) -> Result<(), SolverError> {
-        SolidSolver::set_loads(self, loads)
+        Tlsph::set_loads(self, loads)
     }
 
     fn integrate(&mut self, h: f64) -> Option<BlowUp> {
@@ -471,15 +545,15 @@ impl cosim_proto::Solid for SolidSolver {
     }
 
     fn stats(&self) -> StepStats {
-        SolidSolver::stats(self)
+        Tlsph::stats(self)
     }
     fn probe(&self, k: usize) -> f64 {
-        SolidSolver::probe(self, k)
+        Tlsph::probe(self, k)
     }
     fn probe_count(&self) -> usize {
         self.cfg.probes.len()
     }
     fn snapshot(&self, particles: bool) -> SolidSnapshot {
-        SolidSolver::snapshot(self, particles)
+        Tlsph::snapshot(self, particles)
     }
 }

@@ -3,12 +3,12 @@
 //! drift over the free degrees of freedom, and the largest eigenvalue of
 //! the stiffness that bounds its step.
 
-use crate::forces::V2;
+use crate::math::Vector;
 use rayon::prelude::*;
 use sph::reduce::fixed_order_sum;
 
 /// The opening half: v += dt/2 a(n), then x += dt v, where not `fixed`.
-pub fn kick_drift(v: &mut [V2], x: &mut [V2], a: &[V2], fixed: &[bool], dt: f64) {
+pub fn kick_drift<const D: usize>(v: &mut [Vector<D>], x: &mut [Vector<D>], a: &[Vector<D>], fixed: &[bool], dt: f64) {
     let half = 0.5 * dt;
     v.par_iter_mut().zip(x.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (v, x))| {
         if !fixed[i] {
@@ -19,7 +19,7 @@ pub fn kick_drift(v: &mut [V2], x: &mut [V2], a: &[V2], fixed: &[bool], dt: f64)
 }
 
 /// The closing half: v += dt/2 a(n + 1), where not `fixed`.
-pub fn kick(v: &mut [V2], a: &[V2], fixed: &[bool], dt: f64) {
+pub fn kick<const D: usize>(v: &mut [Vector<D>], a: &[Vector<D>], fixed: &[bool], dt: f64) {
     let half = 0.5 * dt;
     v.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, v)| {
         if !fixed[i] {
@@ -33,16 +33,20 @@ pub fn kick(v: &mut [V2], a: &[V2], fixed: &[bool], dt: f64) {
 /// unit displacement field d (by finite differences of the accelerations).
 /// The start vector holds every wavelength (a fixed pseudo-random field over
 /// the free degrees of freedom), so the result is deterministic.
-pub fn largest_eigenvalue(fixed: &[bool], iterations: usize, mut stiffness: impl FnMut(&[V2]) -> Vec<V2>) -> f64 {
+pub fn largest_eigenvalue<const D: usize>(fixed: &[bool], iterations: usize, mut stiffness: impl FnMut(&[Vector<D>]) -> Vec<Vector<D>>) -> f64 {
     let n = fixed.len();
-    let mut d: Vec<V2> = (0..n)
+    let mut d: Vec<Vector<D>> = (0..n)
         .map(|i| {
             let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
             let s = (h as f64 / (1u64 << 53) as f64) * std::f64::consts::TAU;
             if fixed[i] {
-                V2::zeros()
+                Vector::<D>::zeros()
+            } else if D == 2 {
+                Vector::<D>::from_fn(|k, _| if k == 0 { s.cos() } else { s.sin() })
             } else {
-                V2::new(s.cos(), s.sin())
+                // A second angle from the hash's other bits.
+                let t = ((h >> 26) as f64 / (1u64 << 27) as f64) * std::f64::consts::PI;
+                Vector::<D>::from_fn(|k, _| [s.cos() * t.sin(), s.sin() * t.sin(), t.cos()][k])
             }
         })
         .collect();

@@ -323,11 +323,16 @@ pub fn wall_layers(support: f64, dp: f64) -> usize {
 /// NaN or infinite state, a position outside `domain`, or a speed above
 /// `c` (the solids' blow-up checks).
 pub fn out_of_bounds(x: f64, y: f64, vx: f64, vy: f64, domain: &Rect, c: f64) -> Option<String> {
-    let speed = vx.hypot(vy);
-    if !(x.is_finite() && y.is_finite() && speed.is_finite()) {
+    out_of_bounds_at(&[x, y], &[vx, vy], &Aabb::from(*domain), c)
+}
+
+/// `out_of_bounds` in `D` dimensions: position x, velocity v.
+pub fn out_of_bounds_at<const D: usize>(x: &[f64; D], v: &[f64; D], domain: &Aabb<D>, c: f64) -> Option<String> {
+    let speed = if D == 2 { v[0].hypot(v[1]) } else { v.iter().map(|c| c * c).sum::<f64>().sqrt() };
+    if !(x.iter().all(|c| c.is_finite()) && speed.is_finite()) {
         Some("NaN or infinite state".to_string())
-    } else if !domain.contains(x, y) {
-        Some(format!("left the domain at ({x:.6}, {y:.6})"))
+    } else if !domain.contains(x) {
+        Some(format!("left the domain at ({})", x.iter().map(|c| format!("{c:.6}")).collect::<Vec<_>>().join(", ")))
     } else if speed > c {
         Some(format!("speed {speed:.4} m/s above the sound speed {c:.4} m/s"))
     } else {

@@ -100,8 +100,11 @@ pub fn fluid_config(case: &Case, described: Option<&pb::FluidDescription>) -> Op
 /// goes; `tlsph`: the solver takes the TLSPH options (its Describe lists them).
 pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb::SolidConfig> {
     let s = case.solid.as_ref()?;
+    let g = case.gravity();
     Some(pb::SolidConfig {
         contract_version: pb::CONTRACT_VERSION,
+        dimension: case.dim() as u32,
+        gravity_z: g[2],
         dp: s.dp,
         tlsph: tlsph.then(|| tlsph_options(s)),
         gravity_x: case.gravity()[0],
@@ -110,8 +113,8 @@ pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb:
             .bodies
             .iter()
             .map(|b| pb::SolidBody {
-                rect: b.region().rect().map(rect),
-                shape: b.region().rect().is_none().then(|| b.region().pb()),
+                rect: b.region().rect().map(rect).or(b.region().boxed().map(|b| block(b))),
+                shape: (b.region().rect().is_none() && b.region().boxed().is_none()).then(|| b.region().pb()),
                 material: Some(pb::SolidMaterial { rho0: b.rho0, youngs_modulus: b.youngs_modulus, poisson_ratio: b.poisson_ratio }),
                 plane_strain: b.plane_strain,
                 thickness: b.thickness,
@@ -120,12 +123,13 @@ pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb:
         clamps: s
             .clamps
             .iter()
-            .map(|c| match c.rect() {
-                Some(r) => pb::Clamp { region: Some(rect(r)), shape: None },
-                None => pb::Clamp { region: None, shape: Some(c.pb()) },
+            .map(|c| match (c.rect(), c.boxed()) {
+                (Some(r), _) => pb::Clamp { region: Some(rect(r)), shape: None },
+                (None, Some(b)) => pb::Clamp { region: Some(block(b)), shape: None },
+                (None, None) => pb::Clamp { region: None, shape: Some(c.pb()) },
             })
             .collect(),
-        loads: s.loads.iter().map(|l| pb::Load { region: Some(rect(&l.rect)), fx: l.fx, fy: l.fy, ramp_time: l.ramp_time }).collect(),
+        loads: s.loads.iter().map(|l| pb::Load { region: Some(block(&l.rect)), fx: l.fx, fy: l.fy, fz: l.fz, ramp_time: l.ramp_time }).collect(),
         initial_velocity: s.initial_velocity.as_ref().map(|p| pb::PlateModeVelocity { x_clamp: p.x_clamp, length: p.length, kl: p.kl, v_tip: p.v_tip }),
         cfl: s.cfl,
         interface_corners: s.interface_corners,

@@ -52,16 +52,20 @@ pub enum ProbeKind {
     FrontX,
     /// Horizontal displacement of the solid particle nearest the point, m.
     DisplacementX,
-    /// Vertical displacement of the solid particle nearest the point, m.
+    /// Vertical displacement (2-D) or displacement along y (3-D) of the solid particle nearest the point, m.
     DisplacementY,
+    /// Displacement along z of the solid particle nearest the point (3-D), m.
+    DisplacementZ,
     /// Cauchy stress sigma_yy of the solid particle nearest the point, Pa.
     StressYy,
     /// Von Mises stress of the solid particle nearest the point, Pa.
     VonMises,
     /// Total fluid load along x on the body nearest the point, N/m.
     FluidForceX,
-    /// Total fluid load along y on the body nearest the point, N/m.
+    /// Total fluid load along y on the body nearest the point, N/m (N in 3-D).
     FluidForceY,
+    /// Total fluid load along z on the body nearest the point (3-D), N.
+    FluidForceZ,
     /// Moment about (x, y) of the fluid load on the body nearest that point, N m/m.
     FluidMoment,
     /// Smallest stretch |x_j - x_i| / |X_j - X_i| of the lattice-neighbour
@@ -73,16 +77,18 @@ pub enum ProbeKind {
 
 impl ProbeKind {
     /// (kind, its name in case files, the solver that answers it, unit, contract enum).
-    pub(crate) const TABLE: [(ProbeKind, &'static str, Side, &'static str, pb::ProbeKind); 12] = [
+    pub(crate) const TABLE: [(ProbeKind, &'static str, Side, &'static str, pb::ProbeKind); 14] = [
         (ProbeKind::SurfaceElevation, "surface_elevation", Side::Fluid, "m", pb::ProbeKind::ProbeSurfaceElevation),
         (ProbeKind::Pressure, "pressure", Side::Fluid, "Pa", pb::ProbeKind::ProbePressure),
         (ProbeKind::FrontX, "front_x", Side::Fluid, "m", pb::ProbeKind::ProbeFrontX),
         (ProbeKind::DisplacementX, "displacement_x", Side::Solid, "m", pb::ProbeKind::ProbeDisplacementX),
         (ProbeKind::DisplacementY, "displacement_y", Side::Solid, "m", pb::ProbeKind::ProbeDisplacementY),
+        (ProbeKind::DisplacementZ, "displacement_z", Side::Solid, "m", pb::ProbeKind::ProbeDisplacementZ),
         (ProbeKind::StressYy, "stress_yy", Side::Solid, "Pa", pb::ProbeKind::ProbeStressYy),
         (ProbeKind::VonMises, "von_mises", Side::Solid, "Pa", pb::ProbeKind::ProbeVonMises),
         (ProbeKind::FluidForceX, "fluid_force_x", Side::Solid, "N/m", pb::ProbeKind::ProbeFluidForceX),
         (ProbeKind::FluidForceY, "fluid_force_y", Side::Solid, "N/m", pb::ProbeKind::ProbeFluidForceY),
+        (ProbeKind::FluidForceZ, "fluid_force_z", Side::Solid, "N", pb::ProbeKind::ProbeFluidForceZ),
         (ProbeKind::FluidMoment, "fluid_moment", Side::Solid, "N m/m", pb::ProbeKind::ProbeFluidMoment),
         (ProbeKind::PairStretchMin, "pair_stretch_min", Side::Solid, "-", pb::ProbeKind::ProbePairStretchMin),
         (ProbeKind::PairStretchMax, "pair_stretch_max", Side::Solid, "-", pb::ProbeKind::ProbePairStretchMax),

@@ -420,8 +420,8 @@ pub enum WallKind {
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
-    /// The body's rectangle [x0, y0, x1, y1], filled at solid.dp (or `circle`, or `polygon`).
-    pub rect: Option<R4>,
+    /// The body's rectangle [x0, y0, x1, y1], filled at solid.dp (or `circle`, or `polygon`); in 3-D its box [x0, y0, z0, x1, y1, z1].
+    pub rect: Option<Vec<f64>>,
     /// A disk body [cx, cy, r] instead of `rect`.
     pub circle: Option<[f64; 3]>,
     /// A polygon body [[x, y], ...] (vertices in order) instead of `rect`.
@@ -445,7 +445,10 @@ impl Body {
     /// (validation refuses none or several).
     pub fn region(&self) -> Region {
         match (&self.rect, &self.circle, &self.polygon) {
-            (Some(r), _, _) => Region::Rect(*r),
+            (Some(r), _, _) => match <[f64; 6]>::try_from(r.as_slice()) {
+                Ok(b) => Region::Box(b),
+                Err(_) => Region::Rect(std::array::from_fn(|k| r.get(k).copied().unwrap_or(f64::NAN))),
+            },
             (None, Some(c), _) => Region::Circle { circle: *c, z: None },
             (None, None, Some(p)) => Region::Polygon { polygon: p.clone(), z: None },
             (None, None, None) => Region::Rect([0.0; 4]),
@@ -456,14 +459,17 @@ impl Body {
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Load {
-    /// The particles inside share the load equally.
-    pub rect: R4,
+    /// The particles inside share the load equally: [x0, y0, x1, y1], or in 3-D the box [x0, y0, z0, x1, y1, z1].
+    pub rect: Vec<f64>,
     /// Total force along x (divided by the thickness in plane stress).
     #[serde(default)]
     pub fx: f64,
     /// Total force along y (divided by the thickness in plane stress).
     #[serde(default)]
     pub fy: f64,
+    /// Total force along z (3-D).
+    #[serde(default)]
+    pub fz: f64,
     /// The load rises linearly from 0 over this time (0: applied at once).
     #[serde(default)]
     pub ramp_time: f64,

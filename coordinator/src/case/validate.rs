@@ -463,7 +463,7 @@ fn lattice_size(ck: &Checks, key: &str, domain: &R4, laid: &[sph::Rect], dp: f64
     sph::check_lattice_size(&d, laid, dp).map_err(|e| err(ck.file, key, e))
 }
 
-fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+pub(super) fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     let Some(s) = &lc.case.solid else { return Ok(()) };
     ck.positive("solid.dp", s.dp)?;
     use cosim_proto::bounds::*;
@@ -482,6 +482,9 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         let given = [b.rect.is_some(), b.circle.is_some(), b.polygon.is_some()].iter().filter(|&&g| g).count();
         if given != 1 {
             return Err(err(ck.file, &format!("solid.bodies[{k}]"), format!("needs exactly one of rect, circle, polygon (got {given})")));
+        }
+        if b.rect.as_ref().is_some_and(|r| r.len() != 4) {
+            return Err(err(ck.file, &key("rect"), format!("a 2-D body's rect is [x0, y0, x1, y1], got {} numbers", b.rect.as_ref().map_or(0, |r| r.len()))));
         }
         match b.region().rect() {
             Some(r) => ck.rect_in_domain(&key("rect"), r, &lc.case.domain_rect())?,
@@ -510,7 +513,13 @@ fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         ck.region(&format!("solid.clamps[{k}]"), r, None)?;
     }
     for (k, l) in s.loads.iter().enumerate() {
-        ck.rect(&format!("solid.loads[{k}].rect"), &l.rect)?;
+        let Ok(r) = <R4>::try_from(l.rect.as_slice()) else {
+            return Err(err(ck.file, &format!("solid.loads[{k}].rect"), format!("a 2-D load's region is [x0, y0, x1, y1], got {} numbers", l.rect.len())));
+        };
+        ck.rect(&format!("solid.loads[{k}].rect"), &r)?;
+        if l.fz != 0.0 {
+            return Err(err(ck.file, &format!("solid.loads[{k}].fz"), "belongs to a 3-D case (a 6-number domain)"));
+        }
         ck.non_negative(&format!("solid.loads[{k}].ramp_time"), l.ramp_time)?;
     }
     Ok(())
@@ -553,7 +562,10 @@ pub(super) fn probes(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
             }
         }
         use super::ProbeKind as K;
-        if p.interpolate && !matches!(p.kind, K::Pressure | K::DisplacementX | K::DisplacementY | K::StressYy | K::VonMises) {
+        if matches!(p.kind, K::DisplacementZ | K::FluidForceZ) && c.dim() == 2 {
+            return Err(err(f, &key("kind"), format!("{} is a probe of a 3-D case (a 6-number domain)", p.kind.name())));
+        }
+        if p.interpolate && !matches!(p.kind, K::Pressure | K::DisplacementX | K::DisplacementY | K::DisplacementZ | K::StressYy | K::VonMises) {
             return Err(err(f, &key("interpolate"), format!("a {} probe does not interpolate (only pressure, displacement and stress probes read the field at their point)", p.kind.name())));
         }
         if let Some(first) = c.probes[..k].iter().position(|q| q.name == p.name) {

@@ -1,7 +1,7 @@
 //! The checks of a 3-D case (a 6-number domain): boxes where a 2-D case
-//! has rectangles, a z in every point, and a fluid the 3-D solvers serve.
-//! A solid section is checked by the solid's own Describe at the run (a
-//! solid that does not serve 3-D is refused there, by name).
+//! has rectangles, a z in every point, and a fluid or a solid the 3-D
+//! solvers serve (a solid that does not serve 3-D is refused at the run by
+//! its own Describe, by name).
 
 use super::validate::{external, fluid_numbers, motion, probes, run, Checks};
 use super::{err, CaseError, LoadedCase};
@@ -46,8 +46,17 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
     let domain = a_box(&ck, "domain", &c.domain)?;
     run(&ck, lc)?;
     let Some(fl) = &c.fluid else {
-        return Err(err(&lc.path, "fluid", "a 3-D case needs a [fluid] section"));
+        let Some(s) = &c.solid else {
+            return Err(err(&lc.path, "fluid/solid", "a case needs a [fluid] or a [solid] section"));
+        };
+        solid(&ck, lc, s, &domain)?;
+        super::validate::periodic(&ck, lc)?;
+        external(lc)?;
+        return probes(&ck, lc);
     };
+    if let Some(s) = &c.solid {
+        solid(&ck, lc, s, &domain)?;
+    }
     fluid_numbers(&ck, lc, fl)?;
     if fl.blocks.is_empty() {
         return Err(err(ck.file, "fluid.blocks", "needs at least one fluid box"));
@@ -122,10 +131,83 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
         laid.push(box_in(&ck, &format!("{key}.shape"), b, &domain, "domain")?);
         motion(&ck, &format!("{key}.motion"), &w.motion)?;
     }
+    // Bodies may touch fluid and walls but not overlap the fluid.
+    for (k, b) in c.solid.iter().flat_map(|s| s.bodies.iter()).enumerate() {
+        let Some(bx) = b.rect.as_ref().and_then(|r| <[f64; 6]>::try_from(r.as_slice()).ok()) else { continue };
+        for (f, blk) in laid.iter().take(fl.blocks.len()).enumerate() {
+            if (0..3).all(|a| bx[a] < blk[a + 3] && blk[a] < bx[a + 3]) {
+                return Err(err(ck.file, &format!("solid.bodies[{k}].rect"), format!("{bx:?} overlaps fluid.blocks[{f}] {blk:?}: fluid, walls and bodies may touch but not overlap")));
+            }
+        }
+    }
     let aabb = |b: &[f64; 6]| sph::lattice::Aabb { lo: [b[0], b[1], b[2]], hi: [b[3], b[4], b[5]] };
     let laid: Vec<_> = laid.iter().map(aabb).collect();
     sph::lattice::check_box_size(&aabb(&domain), &laid, fl.dp).map_err(|e| err(ck.file, "fluid.dp", e))?;
     super::validate::periodic(&ck, lc)?;
     external(lc)?;
     probes(&ck, lc)
+}
+
+/// A 3-D solid: boxes for its bodies, clamps and loads, the numbers the
+/// solid bounds, and none of the 2-D notions (plane strain, thickness).
+fn solid(ck: &Checks, lc: &LoadedCase, s: &super::Solid, domain: &[f64; 6]) -> Result<(), CaseError> {
+    ck.positive("solid.dp", s.dp)?;
+    use cosim_proto::bounds::*;
+    if let Some(cfg) = super::contract::solid_config(&lc.case, 0.0, true) {
+        for (key, v, r) in cfg.ranges().into_iter().filter(|(k, ..)| *k != "coupling_reach").chain(cfg.tlsph_options().ranges()) {
+            ck.within(&format!("solid.{key}"), v, r)?;
+        }
+    }
+    if s.bodies.is_empty() {
+        return Err(err(ck.file, "solid.bodies", "needs at least one body"));
+    }
+    let mut laid = Vec::new();
+    for (k, b) in s.bodies.iter().enumerate() {
+        let key = |n: &str| format!("solid.bodies[{k}].{n}");
+        if b.circle.is_some() || b.polygon.is_some() {
+            return Err(err(ck.file, &format!("solid.bodies[{k}]"), "a 3-D body is a box: rect = [x0, y0, z0, x1, y1, z1]"));
+        }
+        let Some(r) = &b.rect else {
+            return Err(err(ck.file, &key("rect"), "a 3-D body needs its box [x0, y0, z0, x1, y1, z1]"));
+        };
+        let bx = box_in(ck, &key("rect"), r, domain, "domain")?;
+        let across: Vec<usize> = (0..3).map(|a| sph::lattice::cells_across(bx[a + 3] - bx[a], s.dp)).collect();
+        if across.iter().any(|&n| n < 2) {
+            return Err(err(ck.file, "solid.dp", format!("{} puts {} x {} x {} particles in {} {bx:?}: a body needs at least 2 across each way (use a smaller dp)", shown(s.dp), across[0], across[1], across[2], key("rect"))));
+        }
+        ck.within(&key("rho0"), b.rho0, DENSITY)?;
+        ck.within(&key("youngs_modulus"), b.youngs_modulus, YOUNGS_MODULUS)?;
+        if !(b.poisson_ratio > -1.0 && b.poisson_ratio < 0.5) {
+            return Err(err(ck.file, &key("poisson_ratio"), format!("must lie in (-1, 0.5), got {}", b.poisson_ratio)));
+        }
+        if b.plane_strain || b.thickness != 0.0 {
+            return Err(err(ck.file, &key(if b.plane_strain { "plane_strain" } else { "thickness" }), "is a 2-D notion: a 3-D body is the 3-D law over its box"));
+        }
+        laid.push(sph::lattice::Aabb { lo: [bx[0], bx[1], bx[2]], hi: [bx[3], bx[4], bx[5]] });
+    }
+    let d = sph::lattice::Aabb { lo: [domain[0], domain[1], domain[2]], hi: [domain[3], domain[4], domain[5]] };
+    sph::lattice::check_box_size(&d, &laid, s.dp).map_err(|e| err(ck.file, "solid.dp", e))?;
+    for (k, c) in s.clamps.iter().enumerate() {
+        let key = format!("solid.clamps[{k}]");
+        // A clamp may reach past the domain: it only selects particles.
+        let Some(b) = c.boxed() else {
+            return Err(err(ck.file, &key, "a 3-D clamp is a box [x0, y0, z0, x1, y1, z1]"));
+        };
+        a_box(ck, &key, b)?;
+    }
+    for (k, l) in s.loads.iter().enumerate() {
+        a_box(ck, &format!("solid.loads[{k}].rect"), &l.rect)?;
+        if !(l.fx.is_finite() && l.fy.is_finite() && l.fz.is_finite()) {
+            return Err(err(ck.file, &format!("solid.loads[{k}]"), "needs finite fx, fy, fz"));
+        }
+        ck.non_negative(&format!("solid.loads[{k}].ramp_time"), l.ramp_time)?;
+    }
+    if let Some(m) = &s.initial_velocity {
+        ck.positive("solid.initial_velocity.length", m.length)?;
+        let (a, b) = (m.x_clamp, m.x_clamp + m.length);
+        if !laid.iter().any(|r| r.hi[0] > a && r.lo[0] < b) {
+            return Err(err(ck.file, "solid.initial_velocity.x_clamp", format!("the mode's span x = {} to {} meets no body: no particle would be given a velocity", shown(a), shown(b))));
+        }
+    }
+    Ok(())
 }

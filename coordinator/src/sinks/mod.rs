@@ -58,7 +58,7 @@ impl Snapshot {
                 let clamped: Vec<f64> = s.clamped.iter().map(|&c| c as f64).collect();
                 let id: Vec<f64> = (0..s.x.len()).map(|i| i as f64).collect();
                 let scalars: [(&str, &[f64]); 4] = [("sigma_yy", &s.sigma_yy), ("von_mises", &s.von_mises), ("clamped", &clamped), ("particle", &id)];
-                write_vtu(path, format, [&s.x, &s.y, &[]], &scalars, &[("displacement", [&s.ux, &s.uy, &[]]), ("velocity", [&s.vx, &s.vy, &[]])])
+                write_vtu(path, format, [&s.x, &s.y, &s.z], &scalars, &[("displacement", [&s.ux, &s.uy, &s.uz]), ("velocity", [&s.vx, &s.vy, &s.vz])])
             }
         };
         r.map_err(|e| format!("{}: {e}", path.display()))

@@ -9,26 +9,32 @@ use sph::Shape;
 /// where a free particle sits at the image, else the linear fit there.
 pub(super) type Ghost = (usize, Vec<(usize, f64)>);
 
-/// The mirror clamp's ghosts. A rectangular clamp's faces are the edges of
-/// its region with free particles of the same body just beyond them, and
+/// A clamp's region as the mirror reads it: a box (a 2-D rectangle, a 3-D
+/// box) whose faces mirror, or (2-D) a circle or polygon.
+pub(super) enum ClampRegion<const D: usize> {
+    Box(Aabb<D>),
+    Shape(Shape),
+}
+
+/// The mirror clamp's ghosts. A box clamp's faces are the faces of its
+/// region with free particles of the same body just beyond them, and
 /// each clamped particle within the kernel support of a face is mirrored
-/// across the nearest face. A circle or polygon clamp mirrors each clamped
+/// across the nearest face. A circle or polygon clamp (2-D) mirrors each clamped
 /// particle within the support of its boundary across the boundary's nearest
 /// point, where free particles of the body lie beyond it. The image's
 /// displacement is a particle's where one sits there (a face midway between
 /// two rows), else the linear moving-least-squares fit over the body's free
 /// particles within the kernel's support of the image.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clamped: &[bool], grid: &CellGrid<2>, xs: &[f64], ys: &[f64], kernel: &Kernel, dp: f64) -> Result<Vec<Ghost>, SolidError> {
+pub(super) fn mirror_ghosts<const D: usize>(clamps: &[ClampRegion<D>], x0: &[Vector<D>], body_of: &[u16], clamped: &[bool], grid: &CellGrid<D>, xs: [&[f64]; D], kernel: &Kernel, dp: f64) -> Result<Vec<Ghost>, SolidError> {
     let n = x0.len();
     let support = kernel.support();
-    let coord = |p: &V2, axis: usize| if axis == 0 { p.x } else { p.y };
+    let coord = |p: &Vector<D>, axis: usize| p[axis];
     let mut taken = vec![false; n];
     let mut out = Vec::new();
     // The image's weights: a free particle of the body at m, or the fit.
-    let image_of = |j: usize, m: V2| -> Option<Vec<(usize, f64)>> {
+    let image_of = |j: usize, m: Vector<D>| -> Option<Vec<(usize, f64)>> {
         let (mut exact, mut ids) = (None, Vec::new());
-        grid.for_each_neighbour([m.x, m.y], support * support, [xs, ys], |k, _, r2| {
+        grid.for_each_neighbour(crate::math::array(&m), support * support, xs, |k, _, r2| {
             if !clamped[k] && body_of[k] == body_of[j] {
                 if r2 <= (1e-3 * dp).powi(2) {
                     exact = Some(k);
@@ -48,56 +54,59 @@ pub(super) fn mirror_ghosts(clamps: &[Shape], x0: &[V2], body_of: &[u16], clampe
             None
         }
     };
-    for (c, shape) in clamps.iter().enumerate() {
-        if let Shape::Rect(r) = shape {
-            let across = |p: &V2, axis: usize| if axis == 0 { p.y >= r.y0 && p.y <= r.y1 } else { p.x >= r.x0 && p.x <= r.x1 };
-            // (axis, coordinate of the edge, outward sign)
-            let faces: Vec<(usize, f64, f64)> = [(0, r.x0, -1.0), (0, r.x1, 1.0), (1, r.y0, -1.0), (1, r.y1, 1.0)]
-                .into_iter()
-                .filter(|&(axis, e, sgn)| {
-                    (0..n).any(|i| {
-                        let d = (coord(&x0[i], axis) - e) * sgn;
-                        !clamped[i] && d > 0.0 && d < dp && across(&x0[i], axis)
+    for (c, region) in clamps.iter().enumerate() {
+        let shape = match region {
+            ClampRegion::Shape(shape) => shape,
+            ClampRegion::Box(r) => {
+                // Within the box across every axis but `axis`.
+                let across = |p: &Vector<D>, axis: usize| (0..D).filter(|&a| a != axis).all(|a| p[a] >= r.lo[a] && p[a] <= r.hi[a]);
+                // (axis, coordinate of the face, outward sign)
+                let faces: Vec<(usize, f64, f64)> = (0..D)
+                    .flat_map(|axis| [(axis, r.lo[axis], -1.0), (axis, r.hi[axis], 1.0)])
+                    .filter(|&(axis, e, sgn)| {
+                        (0..n).any(|i| {
+                            let d = (coord(&x0[i], axis) - e) * sgn;
+                            !clamped[i] && d > 0.0 && d < dp && across(&x0[i], axis)
+                        })
                     })
-                })
-                .collect();
-            for j in 0..n {
-                if !clamped[j] || taken[j] || !r.contains(x0[j].x, x0[j].y) {
-                    continue;
+                    .collect();
+                for j in 0..n {
+                    if !clamped[j] || taken[j] || !r.contains(&crate::math::array(&x0[j])) {
+                        continue;
+                    }
+                    let Some(&(axis, e, _)) =
+                        faces.iter().filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support).min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
+                    else {
+                        continue;
+                    };
+                    let mut m = x0[j];
+                    m[axis] = 2.0 * e - m[axis];
+                    let Some(img) = image_of(j, m) else {
+                        let at = m.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ");
+                        return Err(SolidError::Config(format!(
+                            "clamps[{c}]: mirror_clamp cannot read the body at ({at}), the image of clamped particle {j} across the face {} = {e}: the free particles there do not fix a plane",
+                            ["x", "y", "z"][axis]
+                        )));
+                    };
+                    taken[j] = true;
+                    out.push((j, img));
                 }
-                let Some(&(axis, e, _)) =
-                    faces.iter().filter(|&&(axis, e, sgn)| (e - coord(&x0[j], axis)) * sgn < support).min_by(|a, b| ((a.1 - coord(&x0[j], a.0)) * a.2).total_cmp(&((b.1 - coord(&x0[j], b.0)) * b.2)))
-                else {
-                    continue;
-                };
-                let mut m = x0[j];
-                if axis == 0 {
-                    m.x = 2.0 * e - m.x;
-                } else {
-                    m.y = 2.0 * e - m.y;
-                }
-                let Some(img) = image_of(j, m) else {
-                    let name = if axis == 0 { "x" } else { "y" };
-                    return Err(SolidError::Config(format!(
-                        "clamps[{c}]: mirror_clamp cannot read the body at ({:.6}, {:.6}), the image of clamped particle {j} across the face {name} = {e}: the free particles there do not fix a plane",
-                        m.x, m.y
-                    )));
-                };
-                taken[j] = true;
-                out.push((j, img));
-            }
-            continue;
-        }
-        for j in 0..n {
-            if !clamped[j] || taken[j] || !shape.contains(x0[j].x, x0[j].y) {
                 continue;
             }
-            let (q, d) = shape.nearest_boundary(x0[j].x, x0[j].y);
+        };
+        for j in 0..n {
+            if !clamped[j] || taken[j] || !shape.contains(x0[j][0], x0[j][1]) {
+                continue;
+            }
+            let (q, d) = shape.nearest_boundary(x0[j][0], x0[j][1]);
             if d >= support {
                 continue;
             }
             // Boundary facing no free particle of the body: the particle stays held.
-            if let Some(img) = image_of(j, V2::new(2.0 * q[0] - x0[j].x, 2.0 * q[1] - x0[j].y)) {
+            let mut m = x0[j];
+            m[0] = 2.0 * q[0] - x0[j][0];
+            m[1] = 2.0 * q[1] - x0[j][1];
+            if let Some(img) = image_of(j, m) {
                 taken[j] = true;
                 out.push((j, img));
             }

@@ -6,30 +6,31 @@
 //! then put back, since they also depend on the velocities of the half
 //! step, before the closing kick).
 
-use super::{SolidError, SolidSolver};
-use crate::forces::V2;
+use super::{SolidError, Tlsph};
+use crate::math::Vector;
 use cosim_proto::{digest, SolverState, StateArrays};
 use prost::Message;
 
 pub const FORMAT: &str = "cosim.solid-server.state";
 pub const VERSION: u32 = 1;
 
-fn xy(v: &[V2]) -> impl Iterator<Item = f64> + '_ {
-    v.iter().flat_map(|p| [p.x, p.y])
+/// The components of each vector in turn (x, y[, z]).
+fn flat<const D: usize>(v: &[Vector<D>]) -> impl Iterator<Item = f64> + '_ {
+    v.iter().flat_map(|p| p.iter().copied())
 }
 
-impl SolidSolver {
+impl<const D: usize> Tlsph<D> {
     fn config_digest(&self) -> u64 {
         digest(&self.cfg.encode_to_vec())
     }
 
 }
 
-impl cosim_proto::Checkpointed for SolidSolver {
+impl<const D: usize> cosim_proto::Checkpointed for Tlsph<D> {
     /// The state a later RestoreState continues from bit for bit.
     fn save_state(&self) -> SolverState {
         let mut a = StateArrays::default();
-        a.put("x", xy(&self.x)).put("v", xy(&self.v)).put("a", xy(&self.a)).put("fluid_acc", xy(&self.fluid_acc)).put("t", [self.t]);
+        a.put("x", flat(&self.x)).put("v", flat(&self.v)).put("a", flat(&self.a)).put("fluid_acc", flat(&self.fluid_acc)).put("t", [self.t]);
         a.put_integers("step", [self.step]);
         SolverState::of_arrays(FORMAT, VERSION, self.t, self.step, self.config_digest(), &a)
     }
@@ -39,11 +40,11 @@ impl cosim_proto::Checkpointed for SolidSolver {
     fn restore_state(&mut self, s: &SolverState) -> Result<f64, SolidError> {
         let a = s.arrays(FORMAT, VERSION, self.config_digest()).map_err(SolidError::State)?;
         let n = self.len();
-        let read = |name: &str| -> Result<Vec<V2>, SolidError> {
-            let v = a.values(name, Some(2 * n)).map_err(|e| SolidError::State(format!("state not restored: {e}")))?;
+        let read = |name: &str| -> Result<Vec<Vector<D>>, SolidError> {
+            let v = a.values(name, Some(D * n)).map_err(|e| SolidError::State(format!("state not restored: {e}")))?;
             match v.iter().position(|x| !x.is_finite()) {
                 Some(i) => Err(SolidError::State(format!("state not restored: `{name}`[{i}] is not finite"))),
-                None => Ok(v.chunks_exact(2).map(|c| V2::new(c[0], c[1])).collect()),
+                None => Ok(v.chunks_exact(D).map(Vector::<D>::from_column_slice).collect()),
             }
         };
         let (x, v, acc, fluid) = (read("x")?, read("v")?, read("a")?, read("fluid_acc")?);

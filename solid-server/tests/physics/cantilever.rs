@@ -71,7 +71,7 @@ fn static_tip(alpha: f64, dp: f64, correction: bool, second_order: bool, hourgla
     let omega = 3.516 * (e * hh * hh / (12.0 * 1000.0 * l.powi(4))).sqrt();
     let period = 2.0 * std::f64::consts::PI / omega;
     c.damping = 2.0 * omega; // about critical for the first mode
-    c.loads.push(Load { region: Some(prect(l - 0.6 * dp, -0.6 * dp, l, 0.6 * dp)), fx: 0.0, fy: -p, ramp_time: 3.0 * period });
+    c.loads.push(Load { region: Some(prect(l - 0.6 * dp, -0.6 * dp, l, 0.6 * dp)), fx: 0.0, fy: -p, ramp_time: 3.0 * period, ..Default::default() });
     c.probes.push(probe("ux", ProbeKind::ProbeDisplacementX, l, 0.0));
     c.probes.push(probe("uy", ProbeKind::ProbeDisplacementY, l, 0.0));
     let mut s = SolidSolver::new(c).unwrap();

@@ -10,3 +10,4 @@ mod probes;
 mod root_step;
 mod shapes;
 mod state;
+mod three_d;

@@ -42,7 +42,7 @@ fn root_step(dp: f64) -> Vec<(f64, f64)> {
         shape: None,
     });
     c.clamps.push(Clamp { region: Some(prect(0.28, -0.02, 0.31, 0.0)), shape: None });
-    c.loads.push(Load { region: Some(prect(0.2915, 0.0, 0.2945, 0.012)), fx: 300.0, fy: 0.0, ramp_time: 0.0 });
+    c.loads.push(Load { region: Some(prect(0.2915, 0.0, 0.2945, 0.012)), fx: 300.0, fy: 0.0, ramp_time: 0.0, ..Default::default() });
     c.domain = Some(prect(0.2, -0.02, 0.4, 0.2));
     c.probes.push(probe("ux_top_right", ProbeKind::ProbeDisplacementX, 0.304, 0.08));
     let mut s = SolidSolver::new(c).unwrap();

@@ -13,7 +13,7 @@ use tlsph::{SolidError, SolidSolver};
 fn plate(options: bool) -> SolidConfig {
     let mut c = oscillating_plate(4.0, paper_solid).cfg;
     let dp = c.dp;
-    c.loads.push(Load { region: Some(prect(0.2 - 0.6 * dp, -0.6 * dp, 0.2, 0.6 * dp)), fx: 0.0, fy: -50.0, ramp_time: 0.05 });
+    c.loads.push(Load { region: Some(prect(0.2 - 0.6 * dp, -0.6 * dp, 0.2, 0.6 * dp)), fx: 0.0, fy: -50.0, ramp_time: 0.05, ..Default::default() });
     c.tlsph_mut().mirror_clamp = options;
     c.tlsph_mut().second_order_gradient = options;
     c
