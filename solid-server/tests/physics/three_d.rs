@@ -92,3 +92,48 @@ fn a_3d_clamp_face_mirrors() {
     assert_eq!(s.clamped_count(), 108);
     assert_eq!(s.ghost_count(), 108);
 }
+
+/// The 3-D interface: with `interface_corners` the outer layer's area
+/// vectors N dA close (sum zero) and the top face's add up to its area;
+/// under a homogeneous deformation each is J F^-T N dA (Nanson), so the
+/// sum stays zero and the top face's becomes J F^-T e_z A.
+#[test]
+fn the_3d_interface_areas_close_and_follow_the_deformation() {
+    let mut c = block("bonet_lok");
+    (c.coupling_reach, c.interface_corners) = (0.02, true);
+    let mut s = Tlsph::<3>::new(c).expect("the block configures");
+    let sum = |k: &cosim_proto::SolidKinematics, pick: &dyn Fn(usize) -> bool| -> [f64; 3] {
+        let mut a = [0.0; 3];
+        for (m, &ci) in k.interface_index.iter().enumerate() {
+            if pick(ci as usize) {
+                let da = k.segment_length[m];
+                for (c, n) in [&k.normal_x, &k.normal_y, &k.normal_z].iter().enumerate() {
+                    a[c] += n[m] * da;
+                }
+            }
+        }
+        a
+    };
+    let k0 = s.kinematics();
+    // The top layer (z = 0.055) in the reference state.
+    let on_top: Vec<bool> = k0.z.iter().map(|z| (z - 0.055).abs() < 1e-9).collect();
+    let top = |ci: usize| on_top[ci];
+    let all = |_: usize| true;
+    let (closed, t0) = (sum(&k0, &all), sum(&k0, &top));
+    assert!(closed.iter().all(|v| v.abs() < 1e-15), "{closed:?}");
+    // The top face's 60 particles, its 40 edge and corner ones by their top share too.
+    assert!((t0[2] - 0.1 * 0.06).abs() < 1e-15 && t0[0].abs() < 1e-15 && t0[1].abs() < 1e-15, "{t0:?}");
+    let g = Matrix::<3>::new(0.02, 0.0, 0.01, 0.0, -0.01, 0.0, 0.005, 0.0, 0.03);
+    for i in 0..s.len() {
+        s.x[i] = s.x0[i] + g * s.x0[i];
+    }
+    s.update_stress();
+    let k1 = s.kinematics();
+    let f = Matrix::<3>::identity() + g;
+    let expect = f.try_inverse().unwrap().transpose() * tlsph::math::vector([0.0, 0.0, 0.1 * 0.06]) * f.determinant();
+    let (closed, t1) = (sum(&k1, &all), sum(&k1, &top));
+    assert!(closed.iter().all(|v| v.abs() < 1e-14), "{closed:?}");
+    for c in 0..3 {
+        assert!((t1[c] - expect[c]).abs() < 1e-12, "{t1:?} against {expect:?}");
+    }
+}

@@ -64,3 +64,30 @@ fn the_dam_break_slab_runs_as_the_2d_dam_break() {
     assert!(worst < 0.01, "the slab's front is {worst} off the 2-D one");
     assert_eq!(summary(&slab).fluid.particles, 8000);
 }
+
+/// `hydrostatic_elastic_plate_3d` (the hydrostatic plate as a 3-D slab
+/// between side walls, dp 0.005: 3 200 fluid and 828 solid particles) to
+/// 0.25 s: the fluid's load on the plate, the 3-D interface's p dA n summed
+/// over the pushed-forward face areas, within 5 % of rho g H A over
+/// 0.1-0.25 s (measured 3.7 % short: the side walls' dummies beside the
+/// plate carry the water at its edges); the log says 3-D and
+/// replays bit for bit for the solid (the 3-D fluid's replay: above).
+#[test]
+fn the_3d_plate_carries_the_water_and_its_log_replays() {
+    let out = tmp("hydrostatic-plate-3d");
+    let o = run_case("hydrostatic_elastic_plate_3d.toml", &out, &["run.vtk=false", "run.end_time=0.25"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("hydrostatic_elastic_plate_3d_probes.csv")).unwrap();
+    let (t, f) = (csv_column(&csv, 0), csv_column(&csv, 2));
+    let late: Vec<f64> = t.iter().zip(&f).filter(|(t, _)| **t >= 0.1).map(|(_, f)| *f).collect();
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    let expect = -1000.0 * 9.81 * 0.1 * 0.2 * 0.02;
+    assert!(late.len() > 20 && (mean / expect - 1.0).abs() < 0.05, "load {mean} N against {expect} N");
+    let log = out.join("hydrostatic_elastic_plate_3d.mcap");
+    let info = cosim().args(["log", "info"]).arg(&log).output().unwrap();
+    assert!(text(&info).contains("fluid: 3-D"), "{}", text(&info));
+    for side in ["solid"] {
+        let r = cosim().args(["replay", "--solver", side]).arg(&log).output().unwrap();
+        assert!(r.status.success() && text(&r).contains("identical to the log, bit for bit"), "{side}: {}", text(&r));
+    }
+}
