@@ -48,17 +48,17 @@ fn a_case_needing_what_the_solver_lacks_is_refused_by_key() {
 }
 
 /// A 3-D case with a solid: a solid whose Describe does not list 3 among
-/// its dimensions (the Python beam, the built-in TLSPH for now) is refused
+/// its dimensions (the Python beam, the finite-element solid) is refused
 /// with exit 2, by key, before anything is configured.
 #[test]
 fn a_2d_only_solid_is_refused_on_a_3d_case() {
     let dir = tmp("h3-solid");
     let case = dir.join("h3s.toml");
     let text3 = std::fs::read_to_string(repo().join("cases/hydrostatic_3d.toml")).unwrap().replace("name = \"hydrostatic_3d\"", "name = \"h3s\"");
-    let solid = "\n[solid]\ndp = 0.02\nbodies = [{ rect = [0.1, 0.0, 0.12, 0.1], rho0 = 1100.0, youngs_modulus = 1.0e6, poisson_ratio = 0.4 }]\nclamps = [[0.09, -0.05, 0.13, 0.0]]\n";
+    let solid = "\n[solid]\ndp = 0.02\nbodies = [{ rect = [0.1, 0.1, 0.3, 0.2, 0.2, 0.34], rho0 = 1100.0, youngs_modulus = 1.0e6, poisson_ratio = 0.4 }]\nclamps = [[0.09, 0.09, 0.3, 0.21, 0.21, 0.32]]\n";
     std::fs::write(&case, text3 + solid).unwrap();
     let beam = python_beam();
-    for (extra, who, key) in [(None, "solid-server", "solid.solver"), (Some(beam.as_str()), "python-beam", "external.solid")] {
+    for (extra, who, key) in [(Some("solid.solver=\"fe\""), "fe-solid", "solid.solver"), (Some(beam.as_str()), "python-beam", "external.solid")] {
         let mut args = vec!["run".to_string(), case.display().to_string(), "--out".into(), dir.join("out").display().to_string()];
         if let Some(e) = extra {
             args.extend(["--set".to_string(), e.to_string()]);

@@ -69,8 +69,8 @@ fn the_dam_break_slab_runs_as_the_2d_dam_break() {
 /// between side walls, dp 0.005: 3 200 fluid and 828 solid particles) to
 /// 0.25 s: the fluid's load on the plate, the 3-D interface's p dA n summed
 /// over the pushed-forward face areas, within 5 % of rho g H A over
-/// 0.1-0.25 s (measured 3.7 % short: the side walls' dummies beside the
-/// plate carry the water at its edges); the log says 3-D and
+/// 0.1-0.25 s (measured 3.7 % short; probably the side walls' dummies
+/// beside the plate carrying the water at its edges); the log says 3-D and
 /// replays bit for bit for the solid (the 3-D fluid's replay: above).
 #[test]
 fn the_3d_plate_carries_the_water_and_its_log_replays() {
