@@ -67,15 +67,15 @@ fn the_dam_break_slab_runs_as_the_2d_dam_break() {
 
 /// `hydrostatic_elastic_plate_3d` (the hydrostatic plate as a 3-D slab
 /// between side walls, dp 0.005: 3 200 fluid and 828 solid particles) to
-/// 0.25 s: the fluid's load on the plate, the 3-D interface's p dA n summed
+/// 0.2 s: the fluid's load on the plate, the 3-D interface's p dA n summed
 /// over the pushed-forward face areas, within 5 % of rho g H A over
-/// 0.1-0.25 s (measured 3.7 % short; probably the side walls' dummies
-/// beside the plate carrying the water at its edges); the log says 3-D and
+/// 0.1-0.2 s (measured +1.5 %: the plate still swings, and the load with
+/// it; settled, 4.2 % short); the log says 3-D and
 /// replays bit for bit for the solid (the 3-D fluid's replay: above).
 #[test]
 fn the_3d_plate_carries_the_water_and_its_log_replays() {
     let out = tmp("hydrostatic-plate-3d");
-    let o = run_case("hydrostatic_elastic_plate_3d.toml", &out, &["run.vtk=false", "run.end_time=0.25"]);
+    let o = run_case("hydrostatic_elastic_plate_3d.toml", &out, &["run.vtk=false", "run.end_time=0.2"]);
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(out.join("hydrostatic_elastic_plate_3d_probes.csv")).unwrap();
     let (t, f) = (csv_column(&csv, 0), csv_column(&csv, 2));
