@@ -40,6 +40,9 @@ pub struct Bonds<const D: usize> {
     grad: Vec<Vector<D>>,
     /// Hourglass option: X_j - X_i and V_j W_ij / |X_j - X_i|^2; empty when off.
     hg: Vec<(Vector<D>, f64)>,
+    /// Periodic axes: what takes x_j to its image nearest x_i (whole
+    /// periods); empty without periodic axes.
+    shift: Vec<Vector<D>>,
 }
 
 /// One particle's row of [`Bonds`].
@@ -50,6 +53,8 @@ pub struct BondRow<'a, const D: usize> {
     pub gj: &'a [Vector<D>],
     pub grad: &'a [Vector<D>],
     pub hg: &'a [(Vector<D>, f64)],
+    /// Empty, or per bond the image shift of j.
+    pub shift: &'a [Vector<D>],
 }
 
 impl<const D: usize> Bonds<D> {
@@ -63,15 +68,24 @@ impl<const D: usize> Bonds<D> {
             gj: if same(|q| q.gj) { Vec::new() } else { scaled(|q| q.gj) },
             grad: if same(|q| q.grad) { Vec::new() } else { scaled(|q| q.grad) },
             hg: if hourglass { pairs.iter().map(|q| (q.dx0, q.vol_j * q.w / q.dx0.norm_squared())).collect() } else { Vec::new() },
+            shift: Vec::new(),
         }
     }
+
+    /// The bonds with their periodic image shifts (None: no periodic axis).
+    pub fn with_shifts(mut self, shift: Option<Vec<Vector<D>>>) -> Self {
+        self.shift = shift.unwrap_or_default();
+        self
+    }
+
 
     #[inline]
     pub fn row<'a>(&'a self, i: usize) -> BondRow<'a, D> {
         let r = self.start[i]..self.start[i + 1];
         let gi = &self.gi[r.clone()];
         let or_gi = |v: &'a [Vector<D>]| if v.is_empty() { gi } else { &v[r.clone()] };
-        BondRow { j: &self.j[r.clone()], gi, gj: or_gi(&self.gj), grad: or_gi(&self.grad), hg: if self.hg.is_empty() { &[] } else { &self.hg[r] } }
+        let part = |v: &'a [(Vector<D>, f64)]| if v.is_empty() { &v[..] } else { &v[r.clone()] };
+        BondRow { j: &self.j[r.clone()], gi, gj: or_gi(&self.gj), grad: or_gi(&self.grad), hg: part(&self.hg), shift: if self.shift.is_empty() { &[] } else { &self.shift[r] } }
     }
 }
 
@@ -202,12 +216,14 @@ pub fn internal_acceleration<const D: usize>(i: usize, row: BondRow<D>, inp: &Mo
     // Eq. 6-7 with c_s and the reference density (Eq. 21 pulls it back).
     let visc = sph::ConstantDensityViscosity::new(prm.h, prm.alpha, prm.c, r0);
     let bonds = row.j.iter().zip(row.gi).zip(row.gj).zip(row.grad);
+    // x_j, at its image nearest x_i across a periodic axis.
+    let xj = |k: usize, j: usize| if row.shift.is_empty() { inp.motion.x[j] } else { inp.motion.x[j] + row.shift[k] };
     if prm.alpha > 0.0 {
         let half_r0_sq = 0.5 * r0 * r0;
-        for (((&j, &gi), &gj), &grad) in bonds {
+        for (k, (((&j, &gi), &gj), &grad)) in bonds.enumerate() {
             let j = j as usize;
             let mut f = pi_k * gi + inp.stress.pk1[j] * gj;
-            let dx = xi - inp.motion.x[j];
+            let dx = xi - xj(k, j);
             let pi = visc.pi((vi - inp.motion.v[j]).dot(&dx), dx.norm_squared());
             f -= (jfi + inp.stress.jfit[j]) * grad * (half_r0_sq * pi);
             a += f;
@@ -221,9 +237,9 @@ pub fn internal_acceleration<const D: usize>(i: usize, row: BondRow<D>, inp: &Mo
     if prm.hourglass > 0.0 {
         let fi = inp.stress.f[i];
         let mut b = Vector::<D>::zeros();
-        for (&j, &(dx0, wv)) in row.j.iter().zip(row.hg) {
+        for (k, (&j, &(dx0, wv))) in row.j.iter().zip(row.hg).enumerate() {
             let j = j as usize;
-            let xij = inp.motion.x[j] - xi;
+            let xij = xj(k, j) - xi;
             let r = xij.norm();
             if r > 0.0 {
                 let e = xij / r;

@@ -32,12 +32,13 @@ pub fn negotiate(case: &Case, d: Option<&pb::SolidDescription>, name: &str) -> R
     }
     let takes = |o: &str| d.options.iter().any(|x| x == o);
     let lacks = |key: &str, what: &str| (key.to_string(), format!("{name} does not take {what} (its Describe lists the options [{}])", d.options.join(", ")));
-    let needs: [(bool, &str, &str, &str); 6] = [
+    let needs: [(bool, &str, &str, &str); 7] = [
+        (!case.periodic.is_empty(), "periodic", "periodic", "periodic axes"),
         (!s.loads.is_empty(), "loads", "solid.loads", "loads"),
         (s.initial_velocity.is_some(), "initial_velocity", "solid.initial_velocity", "an initial velocity"),
         (s.damping != 0.0, "damping", "solid.damping", "damping"),
         (s.interface_corners, "interface_corners", "solid.interface_corners", "the interface force at corners"),
-        (s.bodies.iter().any(|b| b.region().rect().is_none()) || s.clamps.iter().any(|c| c.rect().is_none()), "shapes", "solid.bodies", "bodies or clamps other than rectangles"),
+        (s.bodies.iter().any(|b| b.region().rect().is_none() && b.region().boxed().is_none()) || s.clamps.iter().any(|c| c.rect().is_none() && c.boxed().is_none()), "shapes", "solid.bodies", "bodies or clamps other than rectangles"),
         (case.probes.iter().any(|p| p.kind.side() == Side::Solid && p.interpolate), "interpolate", "probes", "probes at a material point (interpolate)"),
     ];
     if let Some((_, _, key, what)) = needs.iter().find(|(needed, option, ..)| *needed && !takes(option)) {

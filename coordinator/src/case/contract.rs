@@ -105,6 +105,7 @@ pub fn solid_config(case: &Case, coupling_reach: f64, tlsph: bool) -> Option<pb:
         contract_version: pb::CONTRACT_VERSION,
         dimension: case.dim() as u32,
         gravity_z: g[2],
+        periodic_axes: case.periodic.iter().map(|&a| u32::from(a)).collect(),
         dp: s.dp,
         tlsph: tlsph.then(|| tlsph_options(s)),
         gravity_x: case.gravity()[0],

@@ -55,7 +55,7 @@ pub const NOTES: &[Note] = &[
     n("name", "", "a file-name stem", "", Run),
     n("gravity", "m/s²", "2 numbers (3 in 3-D); finite, |g| <= 1e3", "Eq. 11, 8, 24", Scene),
     n("domain", "m", "4 numbers (2-D) or 6 (3-D); x1 > x0, y1 > y0 (z1 > z0)", "", Scene),
-    n("periodic", "", "axes 0 (x), 1 (y), 2 (z), each once; the extent a whole number of fluid.dp", "", Scene),
+    n("periodic", "", "axes 0 (x), 1 (y), 2 (z), each once; the extent a whole number of fluid.dp (solid.dp for a body spanning it)", "", Scene),
     n("run.end_time", "s", "> 0", "", Run),
     n("run.output_interval", "s", "> 0; at most 1e5 VTK outputs", "", Run),
     n("run.probe_interval", "s", "> 0; at most 1e7 rows", "", Run),

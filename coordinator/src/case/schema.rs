@@ -37,8 +37,10 @@ pub struct Case {
     /// particle leaving at one face comes back at the other, and particles
     /// meet across the faces (a channel, or a slab of a 2-D case a few
     /// particles thick). The domain's extent along each is a whole number of
-    /// fluid.dp; a tank has no sides along it. The vertical (y in 2-D, z in
-    /// 3-D) only with fluid.pair_sweep = "gather" and no tank.
+    /// fluid.dp (and solid.dp where a body spans it: a solid slab, continuous
+    /// across the faces); a tank has no sides along it. With a fluid, the
+    /// vertical (y in 2-D, z in 3-D) only with fluid.pair_sweep = "gather"
+    /// and no tank.
     #[serde(default)]
     pub periodic: Vec<Axis>,
     /// How long to run and what to write.

@@ -169,7 +169,7 @@ pub(super) fn periodic(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
         if a >= dim {
             return Err(err(ck.file, "periodic", format!("axis {a} ({}) is not an axis of a {dim}-D case", names[a])));
         }
-        if a + 1 == dim && !gather {
+        if a + 1 == dim && c.fluid.is_some() && !gather {
             return Err(err(ck.file, "periodic", format!("axis {a} ({}), the vertical, is periodic only with fluid.pair_sweep = \"gather\" (the symmetric sweep's bands run along it)", names[a])));
         }
         if a + 1 == dim && c.fluid.as_ref().is_some_and(|f| f.tank.is_some()) {
@@ -179,8 +179,24 @@ pub(super) fn periodic(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
             return Err(err(ck.file, "periodic", format!("axis {a} ({}) is given twice", names[a])));
         }
     }
-    if c.solid.is_some() || c.external.solid.is_some() {
-        return Err(err(ck.file, "periodic", "the solid solvers take no periodic axes: a periodic case is fluid alone"));
+    if let Some(s) = &c.solid {
+        // A body along a periodic axis spans the period (a slab) or keeps off its faces.
+        let (lo, hi) = (&c.domain[..dim], &c.domain[dim..]);
+        for (k, b) in s.bodies.iter().enumerate() {
+            let Some(r) = b.rect.as_ref().filter(|r| r.len() == 2 * dim) else { continue };
+            for &a in &c.periodic {
+                let a = a as usize;
+                let (b0, b1) = (r[a], r[a + dim]);
+                let spans = (b0 - lo[a]).abs() <= 1e-9 && (b1 - hi[a]).abs() <= 1e-9;
+                if !spans && !(b0 > lo[a] && b1 < hi[a]) {
+                    return Err(err(ck.file, &format!("solid.bodies[{k}].rect"), format!("along the periodic {} the body spans [{b0}, {b1}]: a body spans the domain's [{}, {}] (a slab) or keeps inside it", names[a], lo[a], hi[a])));
+                }
+                let cells = (hi[a] - lo[a]) / s.dp;
+                if spans && (cells - cells.round()).abs() > 1e-6 * cells.max(1.0) {
+                    return Err(err(ck.file, "periodic", format!("the domain's extent along {} is {}, not a whole number of solid.dp = {} ({cells:.4}): the body's lattice would not meet its image", names[a], hi[a] - lo[a], s.dp)));
+                }
+            }
+        }
     }
     let Some(fl) = &c.fluid else { return Ok(()) };
     let (lo, hi): (Vec<f64>, Vec<f64>) = (c.domain[..dim].to_vec(), c.domain[dim..].to_vec());

@@ -31,10 +31,10 @@ impl AnySolid {
     }
 
     /// Everything the contract's SolidConfig offers, in 2-D and 3-D (in 3-D
-    /// without a coupling set, shapes or the mirror clamp yet: Configure
-    /// says so): this solver is the one it was written for.
+    /// bodies and clamps are boxes: Configure says so): this solver is the
+    /// one it was written for.
     pub fn description() -> SolidDescription {
-        let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state", "retake"];
+        let options = ["tlsph", "loads", "initial_velocity", "damping", "interface_corners", "omit_acceleration", "shapes", "interpolate", "save_state", "retake", "periodic"];
         let kinds = ProbeKind::SOLID.iter().chain(&ProbeKind::PAIR_STRETCH).chain(&ProbeKind::SOLID_3D).copied();
         SolidDescription { dimensions: vec![2, 3], ..SolidDescription::every_model("solid-server", env!("CARGO_PKG_VERSION"), "total-Lagrangian SPH (He et al., section 3)", &options, kinds) }
     }

@@ -30,8 +30,8 @@ fn two<const D: usize>(v: &Vec<Vector<D>>) -> Option<&Vec<V2>> {
     (v as &dyn Any).downcast_ref::<Vec<V2>>()
 }
 
-/// What the contract allows, checked; the domain and the kernel.
-fn check<const D: usize>(cfg: &SolidConfig) -> Result<(Aabb<D>, Kernel), SolidError> {
+/// What the contract allows, checked; the domain, the kernel and the periodic axes.
+fn check<const D: usize>(cfg: &SolidConfig) -> Result<(Aabb<D>, Kernel, [bool; D]), SolidError> {
     let bad = |s: String| Err(SolidError::Config(s));
     if cfg.contract_version / 100 != cosim_proto::CONTRACT_VERSION / 100 {
         return Err(SolidError::Unsupported(format!("contract version {} not spoken (this solver speaks {})", cfg.contract_version, cosim_proto::CONTRACT_VERSION)));
@@ -98,7 +98,23 @@ fn check<const D: usize>(cfg: &SolidConfig) -> Result<(Aabb<D>, Kernel), SolidEr
         Ok(ProtoKernel::WendlandC2) => KernelKind::WendlandC2,
         Err(_) => return bad(format!("unknown kernel {}", cfg.tlsph_options().kernel)),
     };
-    Ok((domain, Kernel::new(kind, cfg.tlsph_options().h_factor * cfg.dp, D)))
+    let kernel = Kernel::new(kind, cfg.tlsph_options().h_factor * cfg.dp, D);
+    let mut periodic = [false; D];
+    for &a in &cfg.periodic_axes {
+        let a = a as usize;
+        if a >= D || std::mem::replace(&mut periodic[a], true) {
+            return bad(format!("periodic_axes: axis {a} is not an axis of a {D}-D configuration, or is given twice"));
+        }
+        let len = domain.size()[a];
+        let cells = len / cfg.dp;
+        if (cells - cells.round()).abs() > 1e-6 * cells.max(1.0) {
+            return bad(format!("periodic_axes: axis {a}: the domain's extent {len} is not a whole number of dp = {} ({cells:.4}): the lattice would not meet its image", cfg.dp));
+        }
+        if len < 2.5 * kernel.support() {
+            return bad(format!("periodic_axes: axis {a}: the domain's extent {len} is under 2.5 kernel supports ({:.4}): a pair would meet two images", 2.5 * kernel.support()));
+        }
+    }
+    Ok((domain, kernel, periodic))
 }
 
 /// The bodies' particles on their lattices, and each body's outer layer (2-D).
@@ -209,10 +225,19 @@ struct Reference<const D: usize> {
     xs: [Vec<f64>; D],
 }
 
-fn reference_pairs<const D: usize>(kernel: &Kernel, x0: &[Vector<D>], body_of: &[u16], vol0: &[f64]) -> Reference<D> {
+/// Along a periodic axis the grid tiles the domain's period and a pair is
+/// taken at its nearest image.
+fn reference_pairs<const D: usize>(kernel: &Kernel, x0: &[Vector<D>], body_of: &[u16], vol0: &[f64], periodic: [bool; D], domain: &Aabb<D>) -> Reference<D> {
     let (n, s) = (x0.len(), kernel.support());
-    let (lo, hi) = x0.iter().fold(([f64::MAX; D], [f64::MIN; D]), |(lo, hi), p| (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k]))));
-    let mut grid = CellGrid::new(lo, hi, s);
+    let (mut lo, mut hi) = x0.iter().fold(([f64::MAX; D], [f64::MIN; D]), |(lo, hi), p| (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k]))));
+    let mut grid = if periodic.iter().any(|&p| p) {
+        for a in (0..D).filter(|&a| periodic[a]) {
+            (lo[a], hi[a]) = (domain.lo[a], domain.hi[a]);
+        }
+        CellGrid::with_periods(lo, hi, s, 1, periodic)
+    } else {
+        CellGrid::new(lo, hi, s)
+    };
     let xs: [Vec<f64>; D] = std::array::from_fn(|k| x0.iter().map(|p| p[k]).collect());
     let pos = sph::math::slices(&xs);
     grid.rebuild(pos);
@@ -378,6 +403,23 @@ fn clamps<const D: usize>(cfg: &SolidConfig, x0: &Vec<Vector<D>>) -> Result<Vec<
     Ok(clamped)
 }
 
+/// Per bond, what takes neighbour j to its image nearest i: a whole number
+/// of periods along each periodic axis (zero for most bonds).
+fn image_shifts<const D: usize>(r: &Reference<D>, x0: &[Vector<D>], domain: &Aabb<D>, periodic: [bool; D]) -> Vec<Vector<D>> {
+    let n = r.start.len() - 1;
+    let mut out = Vec::with_capacity(r.pairs.len());
+    for i in 0..n {
+        for q in &r.pairs[r.start[i]..r.start[i + 1]] {
+            let off = x0[i] + q.dx0 - x0[q.j as usize];
+            out.push(Vector::<D>::from_fn(|a, _| {
+                let len = domain.hi[a] - domain.lo[a];
+                if periodic[a] { (off[a] / len).round() * len } else { 0.0 }
+            }));
+        }
+    }
+    out
+}
+
 /// A 3-D box body's coupling set (within the reach of its faces, as in
 /// 2-D) and its interface: its outer layer of free particles, each with
 /// the reference area vector it carries, dp^2 along its face's outward
@@ -385,7 +427,7 @@ fn clamps<const D: usize>(cfg: &SolidConfig, x0: &Vec<Vector<D>>) -> Result<Vec<
 /// as Eq. 23 leaves out a corner, or with `interface_corners` carries the
 /// sum of its faces' (so the closed surface's vectors sum to zero).
 #[allow(clippy::type_complexity)]
-fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of: &[u16], clamped: &[bool]) -> (Vec<usize>, Vec<(usize, usize, u32)>, Vec<(u32, Vector<D>, bool)>) {
+fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of: &[u16], clamped: &[bool], periodic: [bool; D]) -> (Vec<usize>, Vec<(usize, usize, u32)>, Vec<(u32, Vector<D>, bool)>) {
     let (mut coupling, mut surface) = (Vec::new(), Vec::new());
     if !(cfg.coupling_reach > 0.0) {
         return (coupling, Vec::new(), surface);
@@ -393,7 +435,8 @@ fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of
     let dp = cfg.dp;
     for (i, p) in x0.iter().enumerate() {
         let Some(r) = cfg.bodies[body_of[i] as usize].rect.as_ref().map(aabb::<D>) else { continue };
-        let d = (0..D).map(|a| (p[a] - r.lo[a]).min(r.hi[a] - p[a])).fold(f64::INFINITY, f64::min);
+        // A periodic axis has no faces: the body continues across the domain's.
+        let d = (0..D).filter(|&a| !periodic[a]).map(|a| (p[a] - r.lo[a]).min(r.hi[a] - p[a])).fold(f64::INFINITY, f64::min);
         if !(d < cfg.coupling_reach) {
             continue;
         }
@@ -404,7 +447,7 @@ fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of
         }
         let mut nda = Vector::<D>::zeros();
         let mut faces = 0;
-        for a in 0..D {
+        for a in (0..D).filter(|&a| !periodic[a]) {
             for (gap, sign) in [(p[a] - r.lo[a], -1.0), (r.hi[a] - p[a], 1.0)] {
                 if gap < dp {
                     nda[a] += sign * dp * dp;
@@ -421,13 +464,13 @@ fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of
 }
 
 pub(super) fn build<const D: usize>(cfg: SolidConfig) -> Result<Tlsph<D>, SolidError> {
-    let (domain, kernel) = check::<D>(&cfg)?;
+    let (domain, kernel, periodic) = check::<D>(&cfg)?;
     let (dp, h) = (cfg.dp, kernel.h);
     let mut lay = lay_bodies(&cfg, &domain)?;
     let n = lay.x0.len();
     let clamped = clamps(&cfg, &lay.x0)?;
     let chains = if D == 2 { open_chains(std::mem::take(&mut lay.rings), &clamped) } else { Vec::new() };
-    let mut reference = reference_pairs(&kernel, &lay.x0, &lay.body_of, &lay.vol0);
+    let mut reference = reference_pairs(&kernel, &lay.x0, &lay.body_of, &lay.vol0, periodic, &domain);
     gradient_weights(&cfg, h, &mut reference)?;
     let ghosts = if cfg.tlsph_options().mirror_clamp {
         let regions: Vec<ClampRegion<D>> = cfg
@@ -451,9 +494,11 @@ pub(super) fn build<const D: usize>(cfg: SolidConfig) -> Result<Tlsph<D>, SolidE
             let (c, i) = coupling_set(&cfg, x0, &lay.body_of, &chains);
             (c, i, Vec::new())
         }
-        None => coupling_surface(&cfg, &lay.x0, &lay.body_of, &clamped),
+        None => coupling_surface(&cfg, &lay.x0, &lay.body_of, &clamped, periodic),
     };
     let probe_points = material_points(&cfg, &kernel, &lay.x0, &lay.body_of)?;
+    let shifts = periodic.iter().any(|&p| p).then(|| image_shifts(&reference, &lay.x0, &domain, periodic));
+    let bonds = Bonds::new(reference.start, &reference.pairs, cfg.tlsph_options().hourglass > 0.0).with_shifts(shifts);
     let mut solver = Tlsph {
         bodies: lay.bodies,
         body_of: lay.body_of,
@@ -464,7 +509,7 @@ pub(super) fn build<const D: usize>(cfg: SolidConfig) -> Result<Tlsph<D>, SolidE
         x0: lay.x0,
         vol0: lay.vol0,
         clamped,
-        bonds: Bonds::new(reference.start, &reference.pairs, cfg.tlsph_options().hourglass > 0.0),
+        bonds,
         f: vec![Matrix::<D>::identity(); n],
         pk1: vec![Matrix::<D>::zeros(); n],
         jfit: vec![Matrix::<D>::identity(); n],

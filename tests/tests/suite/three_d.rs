@@ -91,3 +91,26 @@ fn the_3d_plate_carries_the_water_and_its_log_replays() {
         assert!(r.status.success() && text(&r).contains("identical to the log, bit for bit"), "{side}: {}", text(&r));
     }
 }
+
+/// `oscillating_plate_3d` coarse (H/dp = 5, a slab 8 particles deep,
+/// periodic along z: 2 160 solid particles) to one period against the 2-D
+/// plate at the same spacing and kernel: the tip's curve within 1 % of the
+/// peak at every probe row (measured 0.17 %; as shipped, H/dp = 10 over two
+/// periods, 0.19 %).
+#[test]
+fn the_oscillating_plate_slab_runs_as_the_2d_plate() {
+    let common = ["run.vtk=false", "run.end_time=0.26", "solid.dp=0.004"];
+    let (slab, flat) = (tmp("plate-slab"), tmp("plate-slab-2d"));
+    let deep = ["domain=[-0.3, -0.4, 0.0, 0.5, 0.4, 0.032]", "solid.bodies.0.rect=[-0.016, -0.01, 0.0, 0.2, 0.01, 0.032]", "probes.0.z=0.016"];
+    let o = run_case("oscillating_plate_3d.toml", &slab, common.iter().chain(&deep));
+    assert!(o.status.success(), "{}", text(&o));
+    let plane = ["solid.kernel=\"wendland_c2\"", "solid.bodies.0.rect=[-0.016, -0.01, 0.2, 0.01]"];
+    let o = run_case("oscillating_plate.toml", &flat, common.iter().chain(&plane));
+    assert!(o.status.success(), "{}", text(&o));
+    let tip = |dir: &std::path::Path, name: &str| csv_column(&std::fs::read_to_string(dir.join(format!("{name}_probes.csv"))).unwrap(), 1);
+    let (a, b) = (tip(&slab, "oscillating_plate_3d"), tip(&flat, "oscillating_plate"));
+    assert_eq!(a.len(), b.len());
+    let peak = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(peak > 0.1 && worst < 0.01 * peak, "the slab's tip {worst} off the 2-D plate's (peak {peak})");
+}
