@@ -698,7 +698,7 @@ mod tests {
             ("dam_break.toml", &["periodic=[1]"], "periodic"),
             ("dam_break_slab.toml", &["domain=[-0.2, 0.0, -0.2, 4.2, 0.41, 4.0]"], "periodic"),
             ("dam_break_slab.toml", &["fluid.tank.breadth=0.3", "fluid.blocks=[[0.0, 0.0, 0.0, 1.0, 0.3, 2.0]]"], "fluid.tank.breadth"),
-            ("dam_break_elastic_obstacle.toml", &["periodic=[0]"], "periodic"),
+            ("oscillating_plate.toml", &["periodic=[0]", "domain=[-0.008, -0.4, 0.5, 0.4]"], "solid.bodies[0].rect"),
         ] {
             assert_eq!(refused(name, sets).key, key, "{name} {sets:?}");
         }
