@@ -479,12 +479,11 @@ fn lattice_size(ck: &Checks, key: &str, domain: &R4, laid: &[sph::Rect], dp: f64
     sph::check_lattice_size(&d, laid, dp).map_err(|e| err(ck.file, key, e))
 }
 
-pub(super) fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
-    let Some(s) = &lc.case.solid else { return Ok(()) };
+/// What a solid section needs in either dimension: its spacing, the numbers
+/// the solid bounds (by the case keys of the same names; its coupling reach
+/// comes from the fluid, not the case), a body.
+pub(super) fn solid_numbers(ck: &Checks, lc: &LoadedCase, s: &super::Solid) -> Result<(), CaseError> {
     ck.positive("solid.dp", s.dp)?;
-    use cosim_proto::bounds::*;
-    // The numbers the solid bounds, by the case keys of the same names (its
-    // coupling reach comes from the fluid, not the case).
     if let Some(cfg) = super::contract::solid_config(&lc.case, 0.0, true) {
         for (key, v, r) in cfg.ranges().into_iter().filter(|(k, ..)| *k != "coupling_reach").chain(cfg.tlsph_options().ranges()) {
             ck.within(&format!("solid.{key}"), v, r)?;
@@ -493,6 +492,13 @@ pub(super) fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
     if s.bodies.is_empty() {
         return Err(err(ck.file, "solid.bodies", "needs at least one body"));
     }
+    Ok(())
+}
+
+pub(super) fn solid(ck: &Checks, lc: &LoadedCase) -> Result<(), CaseError> {
+    let Some(s) = &lc.case.solid else { return Ok(()) };
+    use cosim_proto::bounds::*;
+    solid_numbers(ck, lc, s)?;
     for (k, b) in s.bodies.iter().enumerate() {
         let key = |n: &str| format!("solid.bodies[{k}].{n}");
         let given = [b.rect.is_some(), b.circle.is_some(), b.polygon.is_some()].iter().filter(|&&g| g).count();

@@ -151,16 +151,8 @@ pub fn validate(lc: &LoadedCase) -> Result<(), CaseError> {
 /// A 3-D solid: boxes for its bodies, clamps and loads, the numbers the
 /// solid bounds, and none of the 2-D notions (plane strain, thickness).
 fn solid(ck: &Checks, lc: &LoadedCase, s: &super::Solid, domain: &[f64; 6]) -> Result<(), CaseError> {
-    ck.positive("solid.dp", s.dp)?;
     use cosim_proto::bounds::*;
-    if let Some(cfg) = super::contract::solid_config(&lc.case, 0.0, true) {
-        for (key, v, r) in cfg.ranges().into_iter().filter(|(k, ..)| *k != "coupling_reach").chain(cfg.tlsph_options().ranges()) {
-            ck.within(&format!("solid.{key}"), v, r)?;
-        }
-    }
-    if s.bodies.is_empty() {
-        return Err(err(ck.file, "solid.bodies", "needs at least one body"));
-    }
+    super::validate::solid_numbers(ck, lc, s)?;
     let mut laid = Vec::new();
     for (k, b) in s.bodies.iter().enumerate() {
         let key = |n: &str| format!("solid.bodies[{k}].{n}");
