@@ -325,11 +325,12 @@ fn clamps<const D: usize>(cfg: &SolidConfig, x0: &Vec<Vector<D>>) -> Result<Vec<
 /// normal; an edge or corner particle (on two or three faces) is left out,
 /// as Eq. 23 leaves out a corner, or with `interface_corners` carries the
 /// sum of its faces' (so the closed surface's vectors sum to zero).
-#[allow(clippy::type_complexity)]
-fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of: &[u16], clamped: &[bool], periodic: [bool; D]) -> (Vec<usize>, Vec<(usize, usize, u32)>, Vec<(u32, Vector<D>, bool)>) {
+type Surface<const D: usize> = Vec<(u32, Vector<D>, bool)>;
+
+fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of: &[u16], clamped: &[bool], periodic: [bool; D]) -> (Vec<usize>, Surface<D>) {
     let (mut coupling, mut surface) = (Vec::new(), Vec::new());
     if !(cfg.coupling_reach > 0.0) {
-        return (coupling, Vec::new(), surface);
+        return (coupling, surface);
     }
     let dp = cfg.dp;
     for (i, p) in x0.iter().enumerate() {
@@ -359,7 +360,7 @@ fn coupling_surface<const D: usize>(cfg: &SolidConfig, x0: &[Vector<D>], body_of
             surface.push((ci, nda, corner));
         }
     }
-    (coupling, Vec::new(), surface)
+    (coupling, surface)
 }
 
 pub(super) fn build<const D: usize>(cfg: SolidConfig) -> Result<Tlsph<D>, SolidError> {
@@ -393,7 +394,10 @@ pub(super) fn build<const D: usize>(cfg: SolidConfig) -> Result<Tlsph<D>, SolidE
             let (c, i) = coupling_set(&cfg, x0, &lay.body_of, &chains);
             (c, i, Vec::new())
         }
-        None => coupling_surface(&cfg, &lay.x0, &lay.body_of, &clamped, periodic),
+        None => {
+            let (c, surface) = coupling_surface(&cfg, &lay.x0, &lay.body_of, &clamped, periodic);
+            (c, Vec::new(), surface)
+        }
     };
     let probe_points = material_points(&cfg, &kernel, &lay.x0, &lay.body_of)?;
     let shifts = periodic.iter().any(|&p| p).then(|| image_shifts(&reference, &lay.x0, &domain, periodic));
